@@ -1,0 +1,10 @@
+# One static library per subsystem, each linking only the ones above it:
+# core → image → scene → gpu → trace/infer → codec (DESIGN.md section 2).
+add_subdirectory(core)
+add_subdirectory(image)
+add_subdirectory(scene)
+add_subdirectory(gpu)
+
+# The umbrella that programs and tests link.
+add_library(rayfold_engine INTERFACE)
+target_link_libraries(rayfold_engine INTERFACE rayfold_core rayfold_image rayfold_scene rayfold_gpu)

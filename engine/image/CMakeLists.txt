@@ -1,0 +1,1 @@
+add_library(rayfold_image INTERFACE)

@@ -1,0 +1,1 @@
+rayfold_add_shaders(TARGET rayfold_shaders SOURCES)

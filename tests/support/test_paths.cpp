@@ -1,0 +1,52 @@
+#include "tests/support/test_paths.h"
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+
+#include <gtest/gtest.h>
+
+namespace rayfold::test {
+namespace fs = std::filesystem;
+
+fs::path source_dir() { return RAYFOLD_SOURCE_DIR; }
+fs::path binary_dir() { return RAYFOLD_BINARY_DIR; }
+
+fs::path shared_dir() {
+  if (const char* env = std::getenv("RAYFOLD_SHARED_DIR"); env && *env) return env;
+  return source_dir().parent_path() / "shared";
+}
+
+fs::path program(const std::string& name) { return binary_dir() / "bin" / name; }
+
+ScratchDir::ScratchDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "scratch";
+  for (char& c : name)
+    if (c == '/') c = '_';
+  path_ = fs::temp_directory_path() / ("rayfold-test-" + std::to_string(::getpid())) / name;
+  fs::remove_all(path_);
+  fs::create_directories(path_);
+}
+
+ScratchDir::~ScratchDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+  fs::remove(path_.parent_path(), ec);  // only succeeds once empty
+}
+
+int run_command(const std::string& command, std::string* output) {
+  const std::string full = command + " 2>&1";
+  FILE* pipe = ::popen(full.c_str(), "r");
+  if (!pipe) return -1;
+  std::array<char, 4096> buffer{};
+  std::string text;
+  while (size_t n = std::fread(buffer.data(), 1, buffer.size(), pipe)) text.append(buffer.data(), n);
+  const int status = ::pclose(pipe);
+  if (output) *output = text;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace rayfold::test
