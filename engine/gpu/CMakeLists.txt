@@ -1,1 +1,12 @@
-add_library(rayfold_gpu INTERFACE)
+add_library(rayfold_gpu STATIC
+  buffer.cpp
+  context.cpp
+  image.cpp
+  memory.cpp
+  pipeline.cpp
+  render_target.cpp
+  sampler.cpp
+  shader_registry.cpp)
+target_link_libraries(rayfold_gpu PUBLIC rayfold_scene rayfold_image rayfold_core Vulkan::Vulkan)
+# vulkan_raii.hpp is large; one precompiled header keeps every gpu translation unit fast.
+target_precompile_headers(rayfold_gpu PUBLIC vulkan.h)

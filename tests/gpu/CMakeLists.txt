@@ -1,1 +1,1 @@
-# tests for gpu
+rayfold_add_test(test_gpu SOURCES context_test.cpp raster_test.cpp LABELS vulkan)

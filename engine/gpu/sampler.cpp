@@ -1,0 +1,54 @@
+#include "engine/gpu/sampler.h"
+
+#include <algorithm>
+
+#include "engine/core/error.h"
+
+namespace rayfold::gpu {
+
+FilterMode parse_filter_mode(std::string_view name) {
+  if (name == "nearest") return FilterMode::Nearest;
+  if (name == "bilinear") return FilterMode::Bilinear;
+  if (name == "trilinear") return FilterMode::Trilinear;
+  if (name == "anisotropic") return FilterMode::Anisotropic;
+  throw usage_error("unknown filter '{}' (expected nearest, bilinear, trilinear or anisotropic)", name);
+}
+
+const char* to_string(FilterMode mode) {
+  switch (mode) {
+    case FilterMode::Nearest: return "nearest";
+    case FilterMode::Bilinear: return "bilinear";
+    case FilterMode::Trilinear: return "trilinear";
+    case FilterMode::Anisotropic: return "anisotropic";
+  }
+  return "?";
+}
+
+vk::raii::Sampler make_sampler(const Context& context, FilterMode mode, AddressMode address, float max_anisotropy) {
+  const bool anisotropic = mode == FilterMode::Anisotropic;
+  if (anisotropic && !context.info().anisotropy)
+    throw device_error("device '{}' has no anisotropic filtering", context.info().name);
+  const vk::Filter filter = mode == FilterMode::Nearest ? vk::Filter::eNearest : vk::Filter::eLinear;
+  const vk::SamplerAddressMode wrap =
+      address == AddressMode::Repeat ? vk::SamplerAddressMode::eRepeat : vk::SamplerAddressMode::eClampToEdge;
+  // Nearest and bilinear read the finest level only: maxLod 0 pins them there.
+  const bool mipmapped = mode == FilterMode::Trilinear || anisotropic;
+  return vk::raii::Sampler(
+      context.device(),
+      vk::SamplerCreateInfo{.magFilter = filter,
+                            .minFilter = filter,
+                            .mipmapMode = mipmapped ? vk::SamplerMipmapMode::eLinear : vk::SamplerMipmapMode::eNearest,
+                            .addressModeU = wrap,
+                            .addressModeV = wrap,
+                            .addressModeW = wrap,
+                            .mipLodBias = 0.0f,
+                            .anisotropyEnable = anisotropic ? VK_TRUE : VK_FALSE,
+                            .maxAnisotropy = anisotropic ? std::min(max_anisotropy, context.info().max_anisotropy) : 1.0f,
+                            .compareEnable = VK_FALSE,
+                            .minLod = 0.0f,
+                            .maxLod = mipmapped ? VK_LOD_CLAMP_NONE : 0.0f,
+                            .borderColor = vk::BorderColor::eFloatTransparentBlack,
+                            .unnormalizedCoordinates = VK_FALSE});
+}
+
+}  // namespace rayfold::gpu
