@@ -1,0 +1,4 @@
+add_executable(rayfold-compile main.cpp preview_stage.cpp space_stage.cpp)
+target_include_directories(rayfold-compile PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(rayfold-compile PRIVATE rayfold_engine nlohmann_json::nlohmann_json)
+add_dependencies(rayfold-compile rayfold_shaders)
