@@ -87,6 +87,12 @@ void ValidationLog::add(std::string message) {
   messages_.push_back(std::move(message));
 }
 
+void ValidationLog::require_empty() const {
+  if (const size_t n = count(); n > 0)
+    throw internal_error("the Vulkan validation layer reported {} problem{} (first: {})", n, n == 1 ? "" : "s",
+                         messages().front());
+}
+
 size_t ValidationLog::count() const {
   std::lock_guard lock(mutex_);
   return messages_.size();

@@ -25,6 +25,8 @@ DevicePreference parse_device_preference(std::string_view name);  // throws a us
 class ValidationLog {
  public:
   void add(std::string message);
+  // Throws an internal Error if anything was reported: programs call it before exiting.
+  void require_empty() const;
   size_t count() const;
   std::vector<std::string> messages() const;
 

@@ -1,0 +1,145 @@
+#include "engine/gpu/scene_raster.h"
+
+#include <algorithm>
+#include <array>
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include "engine/core/error.h"
+#include "engine/gpu/render_target.h"
+#include "engine/gpu/sampler.h"
+#include "engine/image/color.h"
+
+namespace rayfold::gpu {
+namespace {
+
+struct Vertex {
+  glm::vec3 position;
+  glm::vec3 normal;
+  glm::vec2 uv;
+};
+
+constexpr int kMaxLights = 8;
+
+// std140 mirrors of the uniform blocks in scene_preview.frag.
+struct FrameUniforms {
+  glm::vec4 camera_position;
+  glm::vec4 light_position[kMaxLights];
+  glm::vec4 light_radiance[kMaxLights];
+  glm::ivec4 light_count;
+  glm::vec4 ambient;
+};
+
+struct MaterialUniforms {
+  glm::vec4 base_color;
+  glm::vec4 emissive;
+  glm::ivec4 has_texture;
+};
+
+struct ObjectPushConstants {
+  glm::mat4 clip_from_object;
+  glm::mat4 world_from_object;
+};
+
+GpuImage upload_texture(Context& context, const Image& image) {
+  GpuImage texture(context, ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat,
+                                      .width = static_cast<uint32_t>(image.width()),
+                                      .height = static_cast<uint32_t>(image.height())});
+  texture.upload_level(context, 0, 0, image);
+  return texture;
+}
+
+}  // namespace
+
+SceneRaster::SceneRaster(Context& context, const Scene& scene) : context_(context) {
+  for (const Object& object : scene.objects) {
+    const Mesh& mesh = object.mesh;
+    std::vector<Vertex> vertices(mesh.positions.size());
+    for (size_t i = 0; i < vertices.size(); ++i)
+      vertices[i] = {mesh.positions[i], i < mesh.normals.size() ? mesh.normals[i] : glm::vec3(0, 1, 0),
+                     i < mesh.uvs.size() ? mesh.uvs[i] : glm::vec2(0)};
+    if (vertices.empty() || mesh.indices.empty()) throw bad_input("object has no triangles").for_object(object.name);
+    ObjectGeometry g{
+        .vertices = Buffer(context, vertices.size() * sizeof(Vertex), vk::BufferUsageFlagBits::eVertexBuffer, MemoryUse::DeviceLocal),
+        .indices = Buffer(context, mesh.indices.size() * sizeof(uint32_t), vk::BufferUsageFlagBits::eIndexBuffer, MemoryUse::DeviceLocal),
+        .index_count = static_cast<uint32_t>(mesh.indices.size())};
+    g.vertices.upload(context, std::span<const Vertex>(vertices));
+    g.indices.upload(context, std::span<const uint32_t>(mesh.indices));
+    objects_.push_back(std::move(g));
+  }
+  for (const Texture& t : scene.textures) textures_.push_back(upload_texture(context, t.srgb ? srgb_to_linear(t.image) : t.image));
+  white_ = upload_texture(context, Image(1, 1, glm::vec4(1.0f)));
+  sampler_ = make_sampler(context, FilterMode::Bilinear, AddressMode::Repeat);
+}
+
+Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint32_t width, uint32_t height) {
+  if (scene.objects.size() != objects_.size()) throw internal_error("SceneRaster used with a different scene");
+  const vk::Format format = vk::Format::eR32G32B32A32Sfloat;
+  RenderTarget target(context_, width, height, {format}, true);
+  const GraphicsPipeline pipeline(
+      context_, GraphicsPipelineDesc{
+                    .vertex_shader = "scene_preview.vert",
+                    .fragment_shader = "scene_preview.frag",
+                    .color_formats = {format},
+                    .depth_format = vk::Format::eD32Sfloat,
+                    .vertex_stride = sizeof(Vertex),
+                    .attributes = {{.location = 0, .binding = 0, .format = vk::Format::eR32G32B32Sfloat, .offset = offsetof(Vertex, position)},
+                                   {.location = 1, .binding = 0, .format = vk::Format::eR32G32B32Sfloat, .offset = offsetof(Vertex, normal)},
+                                   {.location = 2, .binding = 0, .format = vk::Format::eR32G32Sfloat, .offset = offsetof(Vertex, uv)}},
+                    .bindings = {vk::DescriptorType::eUniformBuffer, vk::DescriptorType::eUniformBuffer,
+                                 vk::DescriptorType::eCombinedImageSampler},
+                    .push_constant_bytes = sizeof(ObjectPushConstants)});
+
+  const glm::mat4 view = scene.view_matrix(camera);
+  const glm::mat4 projection = scene.projection_matrix(camera, static_cast<float>(width) / static_cast<float>(height));
+
+  FrameUniforms frame{};
+  frame.camera_position = glm::vec4(glm::vec3(glm::inverse(view)[3]), 1.0f);
+  int count = 0;
+  for (const Light& light : scene.lights) {
+    if (count == kMaxLights) break;
+    const bool directional = light.type == LightType::Directional;
+    frame.light_position[count] =
+        directional ? glm::vec4(-scene.light_direction(light), 0.0f) : glm::vec4(scene.light_position(light), 1.0f);
+    frame.light_radiance[count] = glm::vec4(light.color * light.intensity, 0.0f);
+    ++count;
+  }
+  frame.light_count = glm::ivec4(count, 0, 0, 0);
+  frame.ambient = glm::vec4(glm::vec3(count ? 0.3f : 3.0f), 0.0f);  // unlit scenes still show their shapes
+  Buffer frame_buffer(context_, sizeof frame, vk::BufferUsageFlagBits::eUniformBuffer, MemoryUse::Upload);
+  frame_buffer.upload(context_, std::as_bytes(std::span(&frame, 1)));
+
+  std::vector<Buffer> material_buffers;
+  for (const Object& object : scene.objects) {
+    const Material& m = scene.material_of(object);
+    const MaterialUniforms u{.base_color = m.base_color,
+                             .emissive = glm::vec4(m.emissive, 0.0f),
+                             .has_texture = glm::ivec4(m.base_color_texture >= 0 ? 1 : 0, 0, 0, 0)};
+    material_buffers.emplace_back(context_, sizeof u, vk::BufferUsageFlagBits::eUniformBuffer, MemoryUse::Upload);
+    material_buffers.back().upload(context_, std::as_bytes(std::span(&u, 1)));
+  }
+
+  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+    target.begin(cmd);
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+      const Object& object = scene.objects[i];
+      const Material& m = scene.material_of(object);
+      const GpuImage& texture = m.base_color_texture >= 0 ? textures_.at(static_cast<size_t>(m.base_color_texture)) : white_;
+      pipeline.bind(cmd,
+                    DescriptorWrites()
+                        .uniform_buffer(0, frame_buffer)
+                        .uniform_buffer(1, material_buffers[i])
+                        .sampled_image(2, texture, *sampler_),
+                    width, height);
+      const glm::mat4 world = scene.object_to_world(object);
+      pipeline.push_constants(cmd, ObjectPushConstants{projection * view * world, world});
+      cmd.bindVertexBuffers(0, objects_[i].vertices.handle(), vk::DeviceSize{0});
+      cmd.bindIndexBuffer(objects_[i].indices.handle(), 0, vk::IndexType::eUint32);
+      cmd.drawIndexed(objects_[i].index_count, 1, 0, 0, 0);
+    }
+    target.end(cmd);
+  });
+  return target.read_rgba(context_, 0);
+}
+
+}  // namespace rayfold::gpu

@@ -1,0 +1,38 @@
+#pragma once
+// Rasterizes a Scene with Vulkan: geometry and base-colour textures are uploaded once, then
+// any camera and any node transforms (a parameter sample) can be drawn. The preview shading is
+// Lambert under the scene's point lights — a look at scene and camera, not a gold render.
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/gpu/buffer.h"
+#include "engine/gpu/image.h"
+#include "engine/gpu/pipeline.h"
+#include "engine/scene/scene.h"
+
+namespace rayfold::gpu {
+
+class SceneRaster {
+ public:
+  SceneRaster(Context& context, const Scene& scene);
+
+  // Draws the scene as its nodes are now placed (Scene::world) from `camera` into a linear
+  // RGBA32F image of width×height.
+  Image render_preview(const Scene& scene, const Camera& camera, uint32_t width, uint32_t height);
+
+ private:
+  struct ObjectGeometry {
+    Buffer vertices;  // interleaved position, normal, uv (object space)
+    Buffer indices;
+    uint32_t index_count = 0;
+  };
+
+  Context& context_;
+  std::vector<ObjectGeometry> objects_;
+  std::vector<GpuImage> textures_;  // linear RGBA32F, one level
+  GpuImage white_;                  // bound when a material has no texture
+  vk::raii::Sampler sampler_ = nullptr;
+};
+
+}  // namespace rayfold::gpu
