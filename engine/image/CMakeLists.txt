@@ -1,1 +1,8 @@
-add_library(rayfold_image INTERFACE)
+add_library(rayfold_image STATIC
+  color.cpp
+  exr.cpp
+  metrics.cpp
+  png.cpp)
+target_link_libraries(rayfold_image
+  PUBLIC rayfold_core glm::glm
+  PRIVATE OpenEXR::OpenEXR PkgConfig::STB)
