@@ -1,0 +1,533 @@
+// rayfold-make-demo OUT_DIR: writes OUT_DIR/demo.glb, the reference demo scene (DESIGN.md
+// section 3): a closed room with a wooden table, a mirror vase and a glass cup on it, a
+// swinging spherical light and a camera, plus the animations "camera_arc" and "light_swing"
+// that sweep the same two parameters as assets/demo/space.json. Everything is generated from
+// fixed constants, so every run writes the same bytes.
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/mat3x3.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <tiny_gltf.h>
+
+#include "assets/demo_meshes.h"
+#include "assets/demo_textures.h"
+#include "engine/core/error.h"
+#include "engine/core/file_io.h"
+#include "engine/core/log.h"
+
+namespace rayfold::demo {
+namespace {
+
+// The room: metres, +Y up, the table at the origin and the camera toward +Z. It is closed on
+// all sides so that the mirror and the glass, and the indirect light, always see a room.
+constexpr float kRoomLeft = -2.5f, kRoomRight = 2.5f;
+constexpr float kRoomBack = -2.5f, kRoomFront = 3.0f;  // deeper in front, behind the camera
+constexpr float kWallHeight = 2.8f;
+constexpr float kRoomWidth = kRoomRight - kRoomLeft, kRoomDepth = kRoomFront - kRoomBack;
+constexpr float kWallLength = 2.0f * (kRoomWidth + kRoomDepth);  // once round the room
+constexpr float kCell = 0.5f;  // floor, wall and ceiling grid spacing
+constexpr float kTableTop = 0.77f;   // height of the table's upper surface
+constexpr float kTopThickness = 0.04f;
+
+// The two parameters. Both placements in the file are the middle of their sweeps, since the
+// space's dimensions move nodes relative to where the file puts them.
+const glm::vec3 kOrbitCenter{0.0f, 0.8f, 0.0f};
+const glm::vec3 kOrbitAxis{0.0f, 1.0f, 0.0f};
+constexpr float kOrbitStartDeg = -40.0f, kOrbitEndDeg = 40.0f;
+const glm::vec3 kCameraEye{0.0f, 1.45f, 2.45f};
+const glm::vec3 kCameraTarget{0.0f, 0.85f, 0.0f};
+
+const glm::vec3 kPendulumPivot{0.0f, 2.7f, 0.0f};
+const glm::vec3 kPendulumAxis{0.0f, 0.0f, 1.0f};
+constexpr float kRodLength = 0.6f;  // at rest 2.1 m up: the sphere clears the top of the view by 1°
+constexpr float kSwingAmplitudeDeg = 35.0f;
+constexpr float kSphereLightRadius = 0.08f;
+
+constexpr int kAnimationKeys = 9;
+
+float radians(float degrees) { return degrees * std::numbers::pi_v<float> / 180.0f; }
+
+// ---------------------------------------------------------------------------------------------
+// Geometry of the objects, each in its node's local frame.
+
+int cells(float length) { return std::max(1, int(std::lround(length / kCell))); }
+
+MeshData make_floor() {
+  // Seen from above, s runs along +X and t toward the back wall; v = 0 is the back edge.
+  const UvPatch uv{{0.0f, 1.0f}, {1.0f, 0.0f}, {0.0f, -1.0f}};
+  return make_plane({kRoomLeft, 0.0f, kRoomFront}, {kRoomWidth, 0.0f, 0.0f}, {0.0f, 0.0f, -kRoomDepth},
+                    cells(kRoomWidth), cells(kRoomDepth), uv);
+}
+
+MeshData make_walls() {
+  // The four walls, facing into the room, unrolled as one strip: u runs once round the room
+  // from the front-left corner (left, back, right, front), so the wallpaper continues round
+  // every corner but that one, and v = 0 is the top edge.
+  const glm::vec3 up{0.0f, kWallHeight, 0.0f};
+  struct Wall {
+    glm::vec3 origin, along;  // bottom corner where the strip enters the wall, and its run
+  };
+  const Wall walls[] = {
+      {{kRoomLeft, 0.0f, kRoomFront}, {0.0f, 0.0f, -kRoomDepth}},   // left, front to back
+      {{kRoomLeft, 0.0f, kRoomBack}, {kRoomWidth, 0.0f, 0.0f}},     // back, left to right
+      {{kRoomRight, 0.0f, kRoomBack}, {0.0f, 0.0f, kRoomDepth}},    // right, back to front
+      {{kRoomRight, 0.0f, kRoomFront}, {-kRoomWidth, 0.0f, 0.0f}},  // front, right to left
+  };
+  MeshData mesh;
+  float u = 0.0f;
+  for (const Wall& w : walls) {
+    const float length = glm::length(w.along);
+    const UvPatch uv{{u / kWallLength, 1.0f}, {length / kWallLength, 0.0f}, {0.0f, -1.0f}};
+    mesh.append(make_plane(w.origin, w.along, up, cells(length), cells(kWallHeight), uv));
+    u += length;
+  }
+  return mesh;
+}
+
+MeshData make_ceiling() {
+  // Facing down; seen from below with the back wall at the top of the image, as on the floor.
+  const UvPatch uv{{1.0f, 0.0f}, {-1.0f, 0.0f}, {0.0f, 1.0f}};
+  // Nothing looks at it closely, so it gets a coarser grid.
+  return make_plane({kRoomLeft, kWallHeight, kRoomBack}, {kRoomWidth, 0.0f, 0.0f}, {0.0f, 0.0f, kRoomDepth},
+                    cells(kRoomWidth) / 2, cells(kRoomDepth) / 2, uv);
+}
+
+MeshData make_table_top() {
+  return make_box({1.2f, kTopThickness, 0.8f}, 0.2f);
+}
+
+MeshData make_table_stand() {
+  // A turned pedestal: a bevelled foot, a waisted column and a flared head that carries the top.
+  const glm::vec2 foot[] = {{0.0f, 0.0f}, {0.26f, 0.0f}, {0.26f, 0.02f}, {0.23f, 0.04f}};
+  const glm::vec2 neck[] = {{0.23f, 0.04f}, {0.10f, 0.058f}, {0.06f, 0.085f}, {0.045f, 0.14f}};
+  const glm::vec2 head[] = {{0.045f, 0.60f}, {0.05f, 0.655f}, {0.085f, 0.69f}, {0.14f, 0.71f}};
+  std::vector<glm::vec2> profile(std::begin(foot), std::end(foot) - 1);
+  for (glm::vec2 p : sample_smooth_curve(neck, 2)) profile.push_back(p);
+  for (glm::vec2 p : sample_smooth_curve(head, 2)) profile.push_back(p);
+  profile.push_back({0.14f, kTableTop - kTopThickness});
+  profile.push_back({0.0f, kTableTop - kTopThickness});
+  return make_surface_of_revolution(profile, 32, 40.0f);
+}
+
+MeshData make_vase() {
+  // A closed shell: the base, the outer wall up to a rolled lip, and a short inner neck that
+  // ends in a plug, so the mirror has no open edges for rays to slip through.
+  std::vector<glm::vec2> profile{{0.0f, 0.0f}, {0.046f, 0.0f}};
+  const glm::vec2 outer[] = {{0.050f, 0.006f}, {0.072f, 0.04f}, {0.088f, 0.10f}, {0.080f, 0.16f},
+                             {0.052f, 0.215f}, {0.034f, 0.25f}, {0.033f, 0.275f}, {0.045f, 0.30f}};
+  for (glm::vec2 p : sample_smooth_curve(outer, 2)) profile.push_back(p);
+  const glm::vec2 lip_centre{0.0415f, 0.30f};
+  const float lip_radius = 0.0035f;
+  for (int k = 1; k <= 6; ++k) {
+    const float a = std::numbers::pi_v<float> * float(k) / 6.0f;
+    profile.push_back(lip_centre + lip_radius * glm::vec2(std::cos(a), std::sin(a)));
+  }
+  profile.push_back({0.031f, 0.28f});
+  profile.push_back({0.0295f, 0.255f});
+  profile.push_back({0.0f, 0.25f});
+  for (glm::vec2& p : profile) p *= 1.3f;  // drawn 30 cm tall; 39 cm reads better from the camera
+  return make_surface_of_revolution(profile, 48, 40.0f);
+}
+
+MeshData make_cup() {
+  // A tumbler with 4 mm walls and an 8 mm base; the walls are subdivided because hybrid
+  // rendering traces refraction at the vertices.
+  std::vector<glm::vec2> profile{{0.0f, 0.0f}, {0.034f, 0.0f}, {0.037f, 0.003f}};
+  const glm::vec2 outer_top{0.044f, 0.095f}, inner_top{0.040f, 0.095f};
+  for (int k = 1; k <= 4; ++k) profile.push_back(glm::mix(glm::vec2(0.037f, 0.003f), outer_top, float(k) / 4.0f));
+  const glm::vec2 lip_centre = 0.5f * (outer_top + inner_top);
+  const float lip_radius = 0.5f * (outer_top.x - inner_top.x);
+  for (int k = 1; k <= 5; ++k) {
+    const float a = std::numbers::pi_v<float> * float(k) / 5.0f;
+    profile.push_back(lip_centre + lip_radius * glm::vec2(std::cos(a), std::sin(a)));
+  }
+  const glm::vec2 inner_bottom{0.0345f, 0.012f};
+  for (int k = 1; k <= 4; ++k) profile.push_back(glm::mix(inner_top, inner_bottom, float(k) / 4.0f));
+  profile.push_back({0.031f, 0.008f});
+  profile.push_back({0.0f, 0.008f});
+  for (glm::vec2& p : profile) p *= 1.2f;  // drawn 10 cm tall, made 12 cm
+  return make_surface_of_revolution(profile, 48, 40.0f);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Placements.
+
+// The rotation that turns a glTF camera (looking down -Z, +Y up) toward `target`.
+glm::quat look_at(glm::vec3 eye, glm::vec3 target) {
+  const glm::vec3 forward = glm::normalize(target - eye);
+  const glm::vec3 right = glm::normalize(glm::cross(forward, glm::vec3(0.0f, 1.0f, 0.0f)));
+  const glm::vec3 up = glm::cross(right, forward);
+  return glm::normalize(glm::quat_cast(glm::mat3(right, up, -forward)));
+}
+
+struct Placement {
+  glm::vec3 translation;
+  glm::quat rotation;
+};
+
+// The camera's rigid placement turned by `degrees` about the orbit axis through its centre.
+Placement camera_on_arc(float degrees) {
+  const glm::quat turn = glm::angleAxis(radians(degrees), kOrbitAxis);
+  return {kOrbitCenter + turn * (kCameraEye - kOrbitCenter), turn * look_at(kCameraEye, kCameraTarget)};
+}
+
+glm::vec3 light_on_pendulum(float degrees) {
+  const glm::quat turn = glm::angleAxis(radians(degrees), kPendulumAxis);
+  return kPendulumPivot + turn * glm::vec3(0.0f, -kRodLength, 0.0f);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Assembling the glTF model; every array lives in one binary buffer.
+
+tinygltf::Value object_value(std::initializer_list<std::pair<const std::string, tinygltf::Value>> members) {
+  return tinygltf::Value(tinygltf::Value::Object(members));
+}
+
+// The double nearest the float's shortest decimal form, so the JSON says 1.45 and not
+// 1.4500000476837158 while still reading back as the same float.
+double tidy(float f) {
+  const std::string text = fmt::format("{}", f);
+  double d = 0.0;
+  std::from_chars(text.data(), text.data() + text.size(), d);
+  return d;
+}
+
+std::vector<double> to_doubles(glm::vec3 v) { return {tidy(v.x), tidy(v.y), tidy(v.z)}; }
+std::vector<double> to_doubles(glm::quat q) { return {tidy(q.x), tidy(q.y), tidy(q.z), tidy(q.w)}; }  // glTF order
+
+class GlbBuilder {
+ public:
+  GlbBuilder() {
+    model_.asset.version = "2.0";
+    model_.asset.generator = "rayfold-make-demo";
+    model_.buffers.emplace_back();
+  }
+
+  tinygltf::Model& model() { return model_; }
+
+  // A buffer view over a copy of `bytes`, starting on a 4-byte boundary as accessors require.
+  int add_view(const void* bytes, size_t size, int target) {
+    std::vector<unsigned char>& data = model_.buffers[0].data;
+    data.resize((data.size() + 3) & ~size_t(3), 0);
+    tinygltf::BufferView view;
+    view.buffer = 0;
+    view.byteOffset = data.size();
+    view.byteLength = size;
+    view.target = target;
+    const auto* begin = static_cast<const unsigned char*>(bytes);
+    data.insert(data.end(), begin, begin + size);
+    model_.bufferViews.push_back(view);
+    return int(model_.bufferViews.size()) - 1;
+  }
+
+  template <typename T>
+  int add_accessor(const std::vector<T>& values, int component_type, int type, int target,
+                   std::vector<double> min = {}, std::vector<double> max = {}) {
+    tinygltf::Accessor accessor;
+    accessor.bufferView = add_view(values.data(), values.size() * sizeof(T), target);
+    accessor.componentType = component_type;
+    accessor.type = type;
+    accessor.count = values.size();
+    accessor.minValues = std::move(min);
+    accessor.maxValues = std::move(max);
+    model_.accessors.push_back(accessor);
+    return int(model_.accessors.size()) - 1;
+  }
+
+  int add_mesh(const std::string& name, const MeshData& mesh, int material) {
+    glm::vec3 lo = mesh.positions.front(), hi = lo;
+    for (glm::vec3 p : mesh.positions) {
+      lo = glm::min(lo, p);
+      hi = glm::max(hi, p);
+    }
+    tinygltf::Primitive primitive;
+    primitive.mode = TINYGLTF_MODE_TRIANGLES;
+    primitive.material = material;
+    primitive.attributes["POSITION"] = add_accessor(mesh.positions, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
+                                                    TINYGLTF_TARGET_ARRAY_BUFFER, to_doubles(lo), to_doubles(hi));
+    primitive.attributes["NORMAL"] = add_accessor(mesh.normals, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
+                                                  TINYGLTF_TARGET_ARRAY_BUFFER);
+    primitive.attributes["TEXCOORD_0"] = add_accessor(mesh.uvs, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2,
+                                                      TINYGLTF_TARGET_ARRAY_BUFFER);
+    // Every demo mesh is small enough for 16-bit indices; larger ones fall back to 32 bits.
+    if (mesh.vertex_count() <= 65535) {
+      const std::vector<uint16_t> narrow(mesh.indices.begin(), mesh.indices.end());
+      primitive.indices = add_accessor(narrow, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR,
+                                       TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+    } else {
+      primitive.indices = add_accessor(mesh.indices, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR,
+                                       TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+    }
+    tinygltf::Mesh gltf_mesh;
+    gltf_mesh.name = name;
+    gltf_mesh.primitives.push_back(primitive);
+    model_.meshes.push_back(gltf_mesh);
+    return int(model_.meshes.size()) - 1;
+  }
+
+  int add_sampler(int wrap) {
+    tinygltf::Sampler sampler;
+    sampler.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+    sampler.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+    sampler.wrapS = wrap;
+    sampler.wrapT = TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE;
+    model_.samplers.push_back(sampler);
+    return int(model_.samplers.size()) - 1;
+  }
+
+  // A PNG embedded in the binary chunk, referenced by buffer view rather than by URI.
+  int add_texture(const std::string& name, const Rgb8Image& pixels, int sampler) {
+    const std::vector<uint8_t> png = encode_png(pixels);
+    tinygltf::Image image;
+    image.name = name;
+    image.mimeType = "image/png";
+    image.bufferView = add_view(png.data(), png.size(), 0);
+    model_.images.push_back(image);
+    tinygltf::Texture texture;
+    texture.name = name;
+    texture.source = int(model_.images.size()) - 1;
+    texture.sampler = sampler;
+    model_.textures.push_back(texture);
+    return int(model_.textures.size()) - 1;
+  }
+
+  int add_material(tinygltf::Material material) {
+    model_.materials.push_back(std::move(material));
+    return int(model_.materials.size()) - 1;
+  }
+
+  int add_node(tinygltf::Node node) {
+    model_.nodes.push_back(std::move(node));
+    return int(model_.nodes.size()) - 1;
+  }
+
+  void use_extension(const std::string& name) { model_.extensionsUsed.push_back(name); }
+
+  std::vector<std::byte> serialize() {
+    model_.buffers[0].data.resize((model_.buffers[0].data.size() + 3) & ~size_t(3), 0);
+    std::ostringstream stream;
+    tinygltf::TinyGLTF writer;
+    if (!writer.WriteGltfSceneToStream(&model_, stream, /*prettyPrint=*/false, /*writeBinary=*/true)) {
+      throw internal_error("tinygltf could not serialise the demo scene");
+    }
+    const std::string bytes = std::move(stream).str();
+    const auto* begin = reinterpret_cast<const std::byte*>(bytes.data());
+    return {begin, begin + bytes.size()};
+  }
+
+ private:
+  tinygltf::Model model_;
+};
+
+tinygltf::Material textured_material(const std::string& name, int texture, double roughness) {
+  tinygltf::Material m;
+  m.name = name;
+  m.pbrMetallicRoughness.baseColorTexture.index = texture;
+  m.pbrMetallicRoughness.metallicFactor = 0.0;
+  m.pbrMetallicRoughness.roughnessFactor = roughness;
+  return m;
+}
+
+tinygltf::Node mesh_node(const std::string& name, int mesh, glm::vec3 translation) {
+  tinygltf::Node node;
+  node.name = name;
+  node.mesh = mesh;
+  if (translation != glm::vec3(0.0f)) node.translation = to_doubles(translation);
+  return node;
+}
+
+// LINEAR keys at evenly spaced times over [0, 1], one sampler per animated property.
+void add_animation(GlbBuilder& glb, const std::string& name, int node, const std::vector<glm::vec3>& translations,
+                   const std::vector<glm::quat>& rotations) {
+  tinygltf::Animation animation;
+  animation.name = name;
+  const size_t keys = translations.size();
+  std::vector<float> times(keys);
+  for (size_t k = 0; k < keys; ++k) times[k] = float(k) / float(keys - 1);
+  const int input = glb.add_accessor(times, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, 0, {0.0}, {1.0});
+  auto add_channel = [&](int output, const char* path) {
+    tinygltf::AnimationSampler sampler;
+    sampler.input = input;
+    sampler.output = output;
+    sampler.interpolation = "LINEAR";
+    animation.samplers.push_back(sampler);
+    tinygltf::AnimationChannel channel;
+    channel.sampler = int(animation.samplers.size()) - 1;
+    channel.target_node = node;
+    channel.target_path = path;
+    animation.channels.push_back(channel);
+  };
+  add_channel(glb.add_accessor(translations, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, 0), "translation");
+  if (!rotations.empty()) {
+    // glTF stores quaternions as (x, y, z, w); glm::quat's memory order is not guaranteed to be.
+    std::vector<glm::vec4> xyzw;
+    for (const glm::quat& q : rotations) xyzw.push_back({q.x, q.y, q.z, q.w});
+    add_channel(glb.add_accessor(xyzw, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC4, 0), "rotation");
+  }
+  glb.model().animations.push_back(animation);
+}
+
+struct ObjectSummary {
+  std::string name;
+  size_t triangles;
+};
+
+int run(const std::filesystem::path& out_dir) {
+  GlbBuilder glb;
+
+  // Textures, each sized to keep features legible at the demo's viewing distance.
+  const int clamp = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE);
+  const int wrap_around = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_REPEAT);  // u closes on lathe shapes
+  const int floor_tex = glb.add_texture("floor_tiles", make_floor_texture(512, {kRoomWidth, kRoomDepth}, 0.5f), clamp);
+  const int wall_tex = glb.add_texture(
+      "wallpaper", make_wallpaper_texture(3072, 512, kWallLength, kWallHeight), clamp);
+  const int wood_tex = glb.add_texture("wood", make_wood_texture(512), wrap_around);
+
+  // Materials: diffuse-ish textured surfaces, a near-perfect mirror, clear glass and plain paint
+  // on the ceiling, which only reflections and indirect light ever see.
+  const int floor_mat = glb.add_material(textured_material("floor_tiles", floor_tex, 0.5));
+  const int wall_mat = glb.add_material(textured_material("wallpaper", wall_tex, 0.9));
+  const int wood_mat = glb.add_material(textured_material("wood", wood_tex, 0.6));
+  tinygltf::Material mirror;
+  mirror.name = "mirror";
+  mirror.pbrMetallicRoughness.baseColorFactor = {0.97, 0.96, 0.94, 1.0};
+  mirror.pbrMetallicRoughness.metallicFactor = 1.0;
+  mirror.pbrMetallicRoughness.roughnessFactor = 0.05;
+  const int mirror_mat = glb.add_material(mirror);
+  tinygltf::Material glass;
+  glass.name = "glass";
+  glass.pbrMetallicRoughness.metallicFactor = 0.0;
+  glass.pbrMetallicRoughness.roughnessFactor = 0.0;
+  glass.extensions["KHR_materials_transmission"] = object_value({{"transmissionFactor", tinygltf::Value(1.0)}});
+  glass.extensions["KHR_materials_ior"] = object_value({{"ior", tinygltf::Value(1.5)}});
+  const int glass_mat = glb.add_material(glass);
+  tinygltf::Material paint;
+  paint.name = "ceiling_paint";
+  paint.pbrMetallicRoughness.baseColorFactor = {0.8, 0.79, 0.76, 1.0};
+  paint.pbrMetallicRoughness.metallicFactor = 0.0;
+  paint.pbrMetallicRoughness.roughnessFactor = 0.9;
+  const int paint_mat = glb.add_material(paint);
+  glb.use_extension("KHR_materials_transmission");
+  glb.use_extension("KHR_materials_ior");
+
+  // The objects, one node and one single-primitive mesh each.
+  struct ObjectSpec {
+    const char* name;
+    MeshData mesh;
+    int material;
+    glm::vec3 translation;
+  };
+  const ObjectSpec objects[] = {
+      {"floor", make_floor(), floor_mat, glm::vec3(0.0f)},
+      {"walls", make_walls(), wall_mat, glm::vec3(0.0f)},
+      {"ceiling", make_ceiling(), paint_mat, glm::vec3(0.0f)},
+      {"table_top", make_table_top(), wood_mat, {0.0f, kTableTop - 0.5f * kTopThickness, 0.0f}},
+      {"table_stand", make_table_stand(), wood_mat, glm::vec3(0.0f)},
+      {"vase", make_vase(), mirror_mat, {-0.22f, kTableTop, -0.08f}},
+      {"cup", make_cup(), glass_mat, {0.20f, kTableTop, 0.12f}},
+  };
+  tinygltf::Scene scene;
+  scene.name = "demo";
+  std::vector<ObjectSummary> summary;
+  size_t triangles = 0;
+  for (const ObjectSpec& o : objects) {
+    const int mesh = glb.add_mesh(o.name, o.mesh, o.material);
+    scene.nodes.push_back(glb.add_node(mesh_node(o.name, mesh, o.translation)));
+    summary.push_back({o.name, o.mesh.triangle_count()});
+    triangles += o.mesh.triangle_count();
+  }
+
+  // The camera, at the middle of its arc.
+  tinygltf::Camera camera;
+  camera.name = "camera";
+  camera.type = "perspective";
+  camera.perspective.yfov = 0.9;
+  camera.perspective.aspectRatio = 4.0 / 3.0;
+  camera.perspective.znear = 0.05;
+  camera.perspective.zfar = 50.0;
+  glb.model().cameras.push_back(camera);
+  const Placement rest = camera_on_arc(0.0f);
+  tinygltf::Node camera_node;
+  camera_node.name = "camera";
+  camera_node.camera = 0;
+  camera_node.translation = to_doubles(rest.translation);
+  camera_node.rotation = to_doubles(rest.rotation);
+  const int camera_index = glb.add_node(camera_node);
+  scene.nodes.push_back(camera_index);
+
+  // The light: a warm point light that the extras make a sphere, hanging at rest on its rod.
+  tinygltf::Light light;
+  light.name = "swing";
+  light.type = "point";
+  light.color = {1.0, 0.92, 0.8};
+  light.intensity = 5.0;  // candela
+  glb.model().lights.push_back(light);
+  tinygltf::Node light_node;
+  light_node.name = "swing";
+  light_node.translation = to_doubles(light_on_pendulum(0.0f));
+  light_node.extensions["KHR_lights_punctual"] = object_value({{"light", tinygltf::Value(0)}});
+  light_node.extras =
+      object_value({{"rayfold", object_value({{"sphere_light_radius", tinygltf::Value(tidy(kSphereLightRadius))}})}});
+  const int light_index = glb.add_node(light_node);
+  scene.nodes.push_back(light_index);
+
+  glb.model().scenes.push_back(scene);
+  glb.model().defaultScene = 0;
+
+  // The same sweeps as glTF animations, for spaces whose dimensions are of kind "animation".
+  std::vector<glm::vec3> camera_positions, light_positions;
+  std::vector<glm::quat> camera_rotations;
+  for (int k = 0; k < kAnimationKeys; ++k) {
+    const float f = float(k) / float(kAnimationKeys - 1);
+    const Placement p = camera_on_arc(glm::mix(kOrbitStartDeg, kOrbitEndDeg, f));
+    camera_positions.push_back(p.translation);
+    // Keep consecutive keys in one hemisphere so LINEAR (slerp) takes the short way round.
+    glm::quat q = p.rotation;
+    if (!camera_rotations.empty() && glm::dot(camera_rotations.back(), q) < 0.0f) q = -q;
+    camera_rotations.push_back(q);
+    light_positions.push_back(light_on_pendulum(glm::mix(-kSwingAmplitudeDeg, kSwingAmplitudeDeg, f)));
+  }
+  add_animation(glb, "camera_arc", camera_index, camera_positions, camera_rotations);
+  add_animation(glb, "light_swing", light_index, light_positions, {});
+
+  const std::vector<std::byte> bytes = glb.serialize();
+  std::filesystem::create_directories(out_dir);
+  const std::filesystem::path out = out_dir / "demo.glb";
+  write_file_atomic(out, bytes);
+
+  std::string per_object;
+  for (const ObjectSummary& s : summary) per_object += fmt::format("{}{} {}", per_object.empty() ? "" : ", ", s.name, s.triangles);
+  fmt::print("{}: {} objects, {} triangles ({}), {} bytes\n", out.string(), summary.size(), triangles, per_object,
+             bytes.size());
+  return 0;
+}
+
+}  // namespace
+}  // namespace rayfold::demo
+
+int main(int argc, char** argv) {
+  try {
+    if (argc != 2) throw rayfold::usage_error("usage: rayfold-make-demo OUT_DIR");
+    return rayfold::demo::run(argv[1]);
+  } catch (const rayfold::Error& e) {
+    rayfold::log::error("{}", e.what());
+    return rayfold::exit_code(e.kind());
+  } catch (const std::exception& e) {
+    rayfold::log::error("{}", e.what());
+    return rayfold::exit_code(rayfold::ErrorKind::Internal);
+  }
+}
