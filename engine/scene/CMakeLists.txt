@@ -1,1 +1,9 @@
-add_library(rayfold_scene INTERFACE)
+add_library(rayfold_scene STATIC
+  animation.cpp
+  gltf_loader.cpp
+  parameter_space.cpp
+  scene.cpp)
+target_link_libraries(rayfold_scene
+  PUBLIC rayfold_image rayfold_core glm::glm
+  # tinygltf stays private: only gltf_loader.cpp includes it, no header exposes it.
+  PRIVATE rayfold_tinygltf nlohmann_json::nlohmann_json)

@@ -1,0 +1,118 @@
+#pragma once
+// A parameterized image space (space.json, docs/space-format.md): which scene and camera, the
+// image settings, and the dimensions along which the imagery varies. Samples are numbered with
+// the first dimension fastest, linear = i0 + n0·(i1 + n1·(i2 + …)); parameter blocks tile the
+// sample grid and are numbered the same way over the grid of blocks.
+
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "engine/scene/scene.h"
+
+namespace rayfold {
+
+enum class DimensionKind { Animation, CameraOrbit, LightPendulum, NodeRotation };
+
+const char* dimension_kind_name(DimensionKind kind);  // as space.json spells it
+
+struct Dimension {
+  std::string name;
+  DimensionKind kind = DimensionKind::Animation;
+  int samples = 1;
+  // What it drives: the animation (animation), the light's node name (light_pendulum) or the
+  // node (node_rotation); empty for camera_orbit, which moves the space's camera.
+  std::string target;
+  glm::vec3 center{0.0f};            // camera_orbit: orbit centre; light_pendulum: pivot (world)
+  glm::vec3 axis{0.0f, 1.0f, 0.0f};  // rotation axis in world space, unit length
+  // The parameter's range: degrees for the rotating kinds (±amplitude for light_pendulum),
+  // seconds for animation (the animation's own range, filled in by ParameterSpace::bind).
+  double start = 0.0;
+  double end = 0.0;
+
+  // A full turn (|end − start| = 360° on camera_orbit or node_rotation): the samples are
+  // start + i·360°/N with the end excluded, and the dimension is cyclic.
+  bool wraps() const;
+  // The parameter at index i along this dimension (degrees or seconds).
+  double value(int i) const;
+};
+
+struct ImageSettings {
+  int width = 0;
+  int height = 0;
+  int supersampling = 1;  // rendered at width·s × height·s, then box-filtered down
+};
+
+class ParameterSpace {
+ public:
+  // Throw bad-input Errors naming the file and the field for anything malformed.
+  static ParameterSpace load(const std::filesystem::path& path);
+  // base_dir resolves the relative scene path; source_name is the file named in errors.
+  static ParameterSpace parse(std::string_view text, const std::filesystem::path& base_dir,
+                              const std::string& source_name);
+
+  const std::string& source() const { return source_; }
+  const std::filesystem::path& scene_path() const { return scene_path_; }
+  const std::string& camera_name() const { return camera_name_; }  // empty: the first camera
+  const ImageSettings& image() const { return image_; }
+  int samples_per_pixel() const { return samples_per_pixel_; }
+  const std::vector<Dimension>& dimensions() const { return dimensions_; }
+
+  size_t sample_count() const { return sample_count_; }
+  std::vector<int> multi_index(size_t linear) const;
+  size_t linear_index(std::span<const int> index) const;
+  std::vector<double> parameter_values(size_t linear) const;  // Dimension::value per dimension
+
+  // Blocks: block_size() per dimension, already clamped to the dimension's sample count.
+  const std::vector<int>& block_size() const { return block_size_; }
+  std::vector<int> block_grid() const;  // blocks per dimension, ⌈samples / block size⌉
+  size_t block_count() const;
+  size_t block_of(size_t linear) const;
+  struct BlockRange {
+    std::vector<int> first;  // the block's first sample index per dimension
+    std::vector<int> count;  // its extent per dimension (smaller at the far edge)
+  };
+  BlockRange block_range(size_t block) const;
+  std::vector<size_t> block_samples(size_t block) const;  // linear indices, ascending
+
+  // Resolves the camera and every dimension's target against the scene (bad input for unknown
+  // names), fills in animation time ranges, and records the scene's as-loaded node transforms
+  // that apply() starts from.
+  void bind(const Scene& scene);
+  Scene load_scene();  // load_gltf(scene_path()), then bind
+  bool bound() const { return bound_; }
+  int camera_index() const { return camera_index_; }  // into Scene::cameras, once bound
+
+  // Poses the scene as sample `linear`: back to the recorded transforms, then each dimension in
+  // order, each acting on the placement the ones before it left, then world transforms. `scene`
+  // is the one bound or a copy of it (or of another load of the same file).
+  void apply(Scene& scene, size_t linear) const;
+
+ private:
+  std::string source_;
+  std::filesystem::path scene_path_;
+  std::string camera_name_;
+  ImageSettings image_;
+  int samples_per_pixel_ = 64;
+  std::vector<Dimension> dimensions_;
+  std::vector<int> block_size_;
+  size_t sample_count_ = 1;
+
+  // Filled by bind().
+  bool bound_ = false;
+  int camera_index_ = -1;
+  std::vector<int> target_index_;  // per dimension: animation, light, node or camera index
+  std::vector<Node> base_nodes_;
+};
+
+// Parses a sample selection such as "0-15,40" (inclusive ranges and single indices, comma
+// separated) against a space of `count` samples; returns the indices sorted without repeats.
+// Throws a usage Error for a malformed list or an index out of range.
+std::vector<size_t> parse_sample_list(std::string_view list, size_t count);
+
+}  // namespace rayfold
