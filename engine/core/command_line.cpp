@@ -31,6 +31,10 @@ int parse(CLI::App& app, int argc, char** argv) {
     return 0;
   } catch (const CLI::ParseError& e) {
     std::string message = e.what();
+    // CLI11 reports "a subcommand is required" for a misspelt one; name what was typed instead.
+    if (const auto extra = app.remaining(); !extra.empty() && app.get_subcommands().empty() &&
+                                            extra.front().rfind('-', 0) != 0)
+      message = "unknown subcommand '" + extra.front() + "'";
     for (char& c : message)
       if (c == '\n') c = ' ';
     std::fprintf(stderr, "%s: error: %s (see --help)\n", app.get_name().c_str(), message.c_str());

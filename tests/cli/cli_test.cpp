@@ -14,13 +14,13 @@ namespace rayfold {
 namespace {
 namespace fs = std::filesystem;
 
-struct Run {
+struct CommandResult {
   int code;
   std::string output;
 };
 
-Run run(const std::string& program, const std::string& args) {
-  Run r;
+CommandResult run(const std::string& program, const std::string& args) {
+  CommandResult r;
   r.code = test::run_command(test::program(program).string() + " " + args, &r.output);
   return r;
 }
@@ -32,7 +32,7 @@ int count_lines(const std::string& text) {
 }
 
 // A failing command prints exactly one line, naming the program.
-void expect_one_line_error(const Run& r, int code, const std::string& needle, const std::string& program = "rayfold-compile") {
+void expect_one_line_error(const CommandResult& r, int code, const std::string& needle, const std::string& program = "rayfold-compile") {
   EXPECT_EQ(r.code, code) << r.output;
   EXPECT_EQ(count_lines(r.output), 1) << r.output;
   EXPECT_EQ(r.output.rfind(program + ": error: ", 0), 0u) << r.output;
@@ -60,11 +60,11 @@ fs::path write_space(const test::ScratchDir& dir, const std::string& dimensions,
 
 TEST(Cli, HelpExitsZero) {
   for (const std::string program : {"rayfold-compile", "rayfold-play"}) {
-    const Run r = run(program, "--help");
+    const CommandResult r = run(program, "--help");
     EXPECT_EQ(r.code, 0) << r.output;
     EXPECT_NE(r.output.find("--device"), std::string::npos) << r.output;
   }
-  const Run sub = run("rayfold-compile", "preview --help");
+  const CommandResult sub = run("rayfold-compile", "preview --help");
   EXPECT_EQ(sub.code, 0);
   EXPECT_NE(sub.output.find("--samples"), std::string::npos) << sub.output;
 }
@@ -87,7 +87,8 @@ TEST(Cli, MissingSpaceFileIsBadInput) {
 TEST(Cli, MalformedGltfIsBadInput) {
   test::ScratchDir dir;
   write(dir / "broken.gltf", R"({"asset": {"version": "2.0"}, "meshes": [{"primitives": [)");
-  write(dir / "space.json", R"({"version": 1, "scene": "broken.gltf", "image": {"width": 8, "height": 8}, "dimensions": []})");
+  write(dir / "space.json", R"({"version": 1, "scene": "broken.gltf", "image": {"width": 8, "height": 8},
+    "dimensions": [{"name": "t", "kind": "animation", "samples": 2, "animation": "a"}]})");
   expect_one_line_error(run("rayfold-compile", "space " + (dir / "space.json").string()), 65, "broken.gltf");
 }
 
@@ -116,14 +117,14 @@ TEST(Cli, SpaceErrorsAreBadInput) {
 }
 
 TEST(Cli, SpaceSummaryOfTheSmallDemo) {
-  const Run r = run("rayfold-compile", "space " + small_space());
+  const CommandResult r = run("rayfold-compile", "space " + small_space());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("32 parameter samples"), std::string::npos) << r.output;
 }
 
 TEST(Cli, PreviewWritesFramesAndReport) {
   test::ScratchDir dir;
-  const Run r = run("rayfold-compile", "--device cpu --validation preview " + small_space() + " --samples 0,31 --out " +
+  const CommandResult r = run("rayfold-compile", "--device cpu --validation preview " + small_space() + " --samples 0,31 --out " +
                                            dir.path().string());
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* name : {"preview_0000.png", "preview_0031.png", "preview.json"})
@@ -143,7 +144,7 @@ TEST(Cli, PreviewWritesFramesAndReport) {
 }
 
 TEST(Cli, DevicesListsLavapipe) {
-  const Run r = run("rayfold-play", "--device cpu --validation devices");
+  const CommandResult r = run("rayfold-play", "--device cpu --validation devices");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("* llvmpipe"), std::string::npos) << r.output;
 }
