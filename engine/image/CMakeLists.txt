@@ -2,6 +2,7 @@ add_library(rayfold_image STATIC
   color.cpp
   exr.cpp
   metrics.cpp
+  pixel_filter.cpp
   png.cpp)
 target_link_libraries(rayfold_image
   PUBLIC rayfold_core glm::glm
