@@ -1,4 +1,10 @@
-add_executable(rayfold-compile main.cpp preview_stage.cpp space_stage.cpp)
+add_executable(rayfold-compile
+  main.cpp
+  preview_stage.cpp
+  render_stage.cpp
+  report.cpp
+  space_stage.cpp
+  work_dir.cpp)
 target_include_directories(rayfold-compile PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(rayfold-compile PRIVATE rayfold_engine nlohmann_json::nlohmann_json)
 add_dependencies(rayfold-compile rayfold_shaders)

@@ -27,6 +27,22 @@ int main(int argc, char** argv) {
     preview->add_option("--width", preview_options.width, "Image width (default: the space's)");
     preview->add_option("--height", preview_options.height, "Image height (default: the space's)");
 
+    compiler::RenderOptions render_options;
+    auto* render = app.add_subcommand("render", "Ray trace gold-standard layers for every parameter sample (resumable)");
+    render->add_option("SPACE", render_options.space_file, "space.json")->required();
+    render->add_option("--work", render_options.work_dir, "Work directory")->required();
+    render->add_option("--samples", render_options.samples, "Samples to render, e.g. 0-15,40 (default: all)");
+    render->add_option("--spp", render_options.spp, "Samples per pixel (default: the space's)")->check(CLI::PositiveNumber);
+    render->add_option("--threads", render_options.threads, "Worker threads (default: all cores)");
+
+    compiler::ImportOptions import_options;
+    auto* import = app.add_subcommand("import", "Import layered EXRs rendered elsewhere (Blender Cycles, plain layout)");
+    import->add_option("SPACE", import_options.space_file, "space.json")->required();
+    import->add_option("--work", import_options.work_dir, "Work directory")->required();
+    import->add_option("--from", import_options.from_dir, "Folder of per-sample EXRs")->required();
+    import->add_option("--samples", import_options.samples, "Samples to import (default: all)");
+    import->add_option("--pattern", import_options.pattern, "File name of sample i, fmt syntax")->capture_default_str();
+
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);
     const compiler::GlobalOptions global{
@@ -37,6 +53,8 @@ int main(int argc, char** argv) {
     int code = 0;
     if (*space) code = compiler::run_space(space_file);
     if (*preview) code = compiler::run_preview(global, preview_options);
+    if (*render) code = compiler::run_render(render_options);
+    if (*import) code = compiler::run_import(import_options);
     global.device.validation_log->require_empty();
     return code;
   });

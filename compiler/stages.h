@@ -26,4 +26,26 @@ struct PreviewOptions {
 // `preview`: rasterizes the scene at parameter samples to PNGs and writes preview.json.
 int run_preview(const GlobalOptions& global, const PreviewOptions& options);
 
+struct RenderOptions {
+  std::filesystem::path space_file;
+  std::filesystem::path work_dir;
+  std::string samples;               // empty: every sample of the space
+  std::optional<int> spp;            // default: the space's samples_per_pixel
+  unsigned threads = 0;              // 0: all cores
+};
+// `render`: gold-standard layers of each sample into DIR/samples/<i>/gold.exr, skipping
+// samples already rendered with the same inputs; adds the `render` section to DIR/report.json.
+int run_render(const RenderOptions& options);
+
+struct ImportOptions {
+  std::filesystem::path space_file;
+  std::filesystem::path work_dir;
+  std::filesystem::path from_dir;
+  std::string samples;                       // empty: every sample of the space
+  std::string pattern = "sample_{:04}.exr";  // file name of sample i in from_dir (fmt syntax)
+};
+// `import`: layered EXRs from another renderer (Blender Cycles multi-layer with Cryptomatte,
+// or the plain layout of docs/layers.md) into the same DIR/samples/<i>/gold.exr layout.
+int run_import(const ImportOptions& options);
+
 }  // namespace rayfold::compiler

@@ -31,6 +31,11 @@ void ProgressBar::finish() {
   draw_locked(true);
 }
 
+void ProgressBar::set_detail(std::string detail) {
+  std::lock_guard lock(mutex_);
+  detail_ = std::move(detail);
+}
+
 void ProgressBar::draw_locked(bool final) {
   using namespace std::chrono;
   const auto now = steady_clock::now();
@@ -45,9 +50,9 @@ void ProgressBar::draw_locked(bool final) {
     const int filled = static_cast<int>(fraction * width);
     std::string bar(filled, '#');
     bar.resize(width, '.');
-    std::fprintf(stderr, "\r%s [%s] %llu/%llu%s %.1fs", label_.c_str(), bar.c_str(),
+    std::fprintf(stderr, "\r%s [%s] %llu/%llu%s %.1fs %s\033[K", label_.c_str(), bar.c_str(),
                  static_cast<unsigned long long>(done_), static_cast<unsigned long long>(total_),
-                 unit.c_str(), seconds);
+                 unit.c_str(), seconds, detail_.c_str());
     if (final) std::fputc('\n', stderr);
     std::fflush(stderr);
     return;
@@ -56,7 +61,8 @@ void ProgressBar::draw_locked(bool final) {
   if (decile == last_decile_ && !final) return;
   if (final && decile == last_decile_ && done_ == total_) return;
   last_decile_ = decile;
-  log::info("{}: {}/{}{} ({:.0f}%, {:.1f}s)", label_, done_, total_, unit, fraction * 100, seconds);
+  log::info("{}: {}/{}{} ({:.0f}%, {:.1f}s){}", label_, done_, total_, unit, fraction * 100, seconds,
+            detail_.empty() ? "" : ", " + detail_);
 }
 
 }  // namespace rayfold

@@ -19,6 +19,8 @@ class ProgressBar {
   // Thread-safe; workers call it as units finish.
   void advance(uint64_t count = 1);
   void finish();
+  // A short note drawn after the counts, e.g. "41.2 Mrays/s".
+  void set_detail(std::string detail);
 
   uint64_t done() const { return done_; }
 
@@ -27,6 +29,7 @@ class ProgressBar {
 
   std::string label_;
   std::string unit_;
+  std::string detail_;
   uint64_t total_;
   uint64_t done_ = 0;
   int last_decile_ = -1;

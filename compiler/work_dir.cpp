@@ -1,0 +1,22 @@
+#include "compiler/work_dir.h"
+
+#include <string>
+
+#include "engine/core/file_io.h"
+
+namespace rayfold::compiler {
+namespace fs = std::filesystem;
+
+SamplePaths sample_paths(const fs::path& work_dir, size_t sample) {
+  const fs::path dir = work_dir / "samples" / std::to_string(sample);
+  return {dir, dir / "gold.exr", dir / "gold.key"};
+}
+
+bool is_up_to_date(const fs::path& product, const fs::path& key_file, const Hash128& key) {
+  if (!fs::exists(product) || !fs::exists(key_file)) return false;
+  std::string text = read_text_file(key_file);
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+  return text == key.hex();
+}
+
+}  // namespace rayfold::compiler

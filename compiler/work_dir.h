@@ -1,0 +1,21 @@
+#pragma once
+// The work directory's layout (docs/report-format.md): one folder per parameter sample, each
+// product beside a key file holding the hash of the inputs and settings that made it.
+
+#include <filesystem>
+
+#include "engine/core/hash.h"
+
+namespace rayfold::compiler {
+
+struct SamplePaths {
+  std::filesystem::path dir;       // DIR/samples/<i>
+  std::filesystem::path gold;      // gold.exr
+  std::filesystem::path gold_key;  // gold.key
+};
+SamplePaths sample_paths(const std::filesystem::path& work_dir, size_t sample);
+
+// True when `product` exists and `key_file` holds `key`: the work can be skipped.
+bool is_up_to_date(const std::filesystem::path& product, const std::filesystem::path& key_file, const Hash128& key);
+
+}  // namespace rayfold::compiler

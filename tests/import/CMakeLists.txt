@@ -1,0 +1,1 @@
+# tests/import: filled in by its owner

@@ -1,0 +1,1 @@
+# tests/trace: filled in by its owner
