@@ -1,0 +1,96 @@
+// `rayfold-compile render` as a user runs it: resumable after a kill, deterministic files,
+// nothing written for a bad sample list, the report's render section.
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <filesystem>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "engine/core/file_io.h"
+#include "tests/support/test_paths.h"
+
+extern char** environ;
+
+namespace rayfold {
+namespace {
+namespace fs = std::filesystem;
+
+std::string compile() { return test::program("rayfold-compile").string(); }
+std::string small_space() { return (test::source_dir() / "assets/demo/space-small.json").string(); }
+
+int count_finished(const fs::path& work) {
+  int n = 0;
+  if (!fs::exists(work / "samples")) return 0;
+  for (const auto& entry : fs::directory_iterator(work / "samples")) n += fs::exists(entry.path() / "gold.key");
+  return n;
+}
+
+TEST(Render, ResumesAfterAKillWithoutRedoingFinishedSamples) {
+  test::ScratchDir dir;
+  const fs::path work = dir / "work";
+  const std::string work_arg = work.string(), space = small_space();
+  const char* argv[] = {"rayfold-compile", "render", space.c_str(), "--work", work_arg.c_str(), "--samples", "0-7",
+                        "--spp", "16", "--threads", "1", nullptr};
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, compile().c_str(), nullptr, nullptr, const_cast<char**>(argv), environ), 0);
+  // Kill it once two samples are finished (and before all eight are).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(3);
+  while (count_finished(work) < 2 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  const int finished = count_finished(work);
+  ASSERT_GE(finished, 2);
+  ASSERT_LT(finished, 8) << "the render finished before it could be killed; the test needs slower samples";
+
+  std::map<std::string, fs::file_time_type> before;
+  for (const auto& entry : fs::directory_iterator(work / "samples"))
+    if (fs::exists(entry.path() / "gold.key")) before[entry.path().filename()] = fs::last_write_time(entry.path() / "gold.exr");
+  // No temporary of the killed write is mistaken for a product: only complete samples have keys.
+
+  std::string output;
+  ASSERT_EQ(test::run_command(compile() + " render " + space + " --work " + work_arg + " --samples 0-7 --spp 16", &output), 0)
+      << output;
+  EXPECT_EQ(count_finished(work), 8);
+  for (const auto& [name, time] : before)
+    EXPECT_EQ(fs::last_write_time(work / "samples" / name / "gold.exr"), time) << "sample " << name << " was re-rendered";
+  const auto report = nlohmann::json::parse(read_text_file(work / "report.json"));
+  EXPECT_EQ(report["render"]["skipped"].get<int>(), finished);
+  EXPECT_EQ(report["render"]["rendered"].get<int>(), 8 - finished);
+  EXPECT_GT(report["render"]["rays_per_second_per_core"].get<double>(), 0.0);
+  EXPECT_GT(report["render"]["seconds_per_sample"].get<double>(), 0.0);
+}
+
+TEST(Render, SameBitsWithAnyThreadCount) {
+  test::ScratchDir dir;
+  for (const char* threads : {"1", "2"}) {
+    std::string output;
+    ASSERT_EQ(test::run_command(compile() + " render " + small_space() + " --work " + (dir / threads).string() +
+                                    " --samples 5 --spp 4 --threads " + threads,
+                                &output),
+              0)
+        << output;
+  }
+  EXPECT_EQ(read_file(dir / "1/samples/5/gold.exr"), read_file(dir / "2/samples/5/gold.exr"));
+}
+
+TEST(Render, OutOfRangeSampleListWritesNothing) {
+  test::ScratchDir dir;
+  std::string output;
+  EXPECT_EQ(test::run_command(compile() + " render " + small_space() + " --work " + (dir / "work").string() + " --samples 30-40",
+                              &output),
+            64)
+      << output;
+  EXPECT_NE(output.find("out of range"), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(dir / "work"));
+}
+
+}  // namespace
+}  // namespace rayfold
