@@ -6,6 +6,7 @@ add_library(rayfold_gpu STATIC
   pipeline.cpp
   render_target.cpp
   sampler.cpp
+  scene_geometry.cpp
   scene_raster.cpp
   shader_registry.cpp)
 target_link_libraries(rayfold_gpu PUBLIC rayfold_scene rayfold_image rayfold_core Vulkan::Vulkan)

@@ -22,11 +22,18 @@ RenderTarget::RenderTarget(Context& context, uint32_t width, uint32_t height, st
                                       .usage = vk::ImageUsageFlagBits::eDepthStencilAttachment | vk::ImageUsageFlagBits::eSampled});
 }
 
-void RenderTarget::begin(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear) { begin_rendering(cmd, true, clear); }
+void RenderTarget::begin(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear) {
+  begin_rendering(cmd, true, true, clear);
+}
 
-void RenderTarget::resume(const vk::raii::CommandBuffer& cmd) { begin_rendering(cmd, false, {}); }
+void RenderTarget::resume(const vk::raii::CommandBuffer& cmd) { begin_rendering(cmd, false, false, {}); }
 
-void RenderTarget::begin_rendering(const vk::raii::CommandBuffer& cmd, bool clear, std::array<float, 4> clear_color) {
+void RenderTarget::begin_over_depth(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear) {
+  begin_rendering(cmd, true, false, clear);
+}
+
+void RenderTarget::begin_rendering(const vk::raii::CommandBuffer& cmd, bool clear_colors, bool clear_depth,
+                                   std::array<float, 4> clear_color) {
   std::vector<vk::RenderingAttachmentInfo> attachments;
   for (size_t i = 0; i < colors_.size(); ++i) {
     colors_[i].transition(cmd, vk::ImageLayout::eColorAttachmentOptimal);
@@ -37,7 +44,7 @@ void RenderTarget::begin_rendering(const vk::raii::CommandBuffer& cmd, bool clea
       value.color = vk::ClearColorValue(clear_color);
     attachments.push_back({.imageView = colors_[i].attachment_view(),
                            .imageLayout = vk::ImageLayout::eColorAttachmentOptimal,
-                           .loadOp = clear ? vk::AttachmentLoadOp::eClear : vk::AttachmentLoadOp::eLoad,
+                           .loadOp = clear_colors ? vk::AttachmentLoadOp::eClear : vk::AttachmentLoadOp::eLoad,
                            .storeOp = vk::AttachmentStoreOp::eStore,
                            .clearValue = value});
   }
@@ -46,7 +53,7 @@ void RenderTarget::begin_rendering(const vk::raii::CommandBuffer& cmd, bool clea
     depth_->transition(cmd, vk::ImageLayout::eDepthAttachmentOptimal);
     depth_attachment = {.imageView = depth_->attachment_view(),
                         .imageLayout = vk::ImageLayout::eDepthAttachmentOptimal,
-                        .loadOp = clear ? vk::AttachmentLoadOp::eClear : vk::AttachmentLoadOp::eLoad,
+                        .loadOp = clear_depth ? vk::AttachmentLoadOp::eClear : vk::AttachmentLoadOp::eLoad,
                         .storeOp = vk::AttachmentStoreOp::eStore,
                         .clearValue = vk::ClearValue(vk::ClearDepthStencilValue{1.0f, 0})};
   }

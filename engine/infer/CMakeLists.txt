@@ -1,0 +1,10 @@
+add_library(rayfold_infer STATIC
+  cgls_solver.cpp
+  device_sparse_matrix.cpp
+  least_squares.cpp
+  regularized_system.cpp
+  rendering_matrix.cpp
+  solve_kernels.cpp
+  sparse_matrix.cpp
+  texel_id_capture.cpp)
+target_link_libraries(rayfold_infer PUBLIC rayfold_gpu rayfold_scene rayfold_image rayfold_core)

@@ -1,0 +1,70 @@
+#pragma once
+// Conjugate gradients on the device for min ‖M·x − rhs‖² + Σ d·(x − t)², the three colour
+// channels at once, each with its own step lengths (they share M, not their scalars). Two forms
+// (thesis section 3.5): CGLS, a product by M and one by Mᵀ a step, or CG on the normal matrix
+// MᵀM built on the CPU, one product a step. The diagonal term is the range penalty's active set.
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "engine/gpu/buffer.h"
+#include "engine/infer/device_sparse_matrix.h"
+#include "engine/infer/solve_kernels.h"
+#include "engine/infer/sparse_matrix.h"
+
+namespace rayfold {
+
+class ThreadPool;
+
+enum class CgForm { LeastSquares, NormalMatrix };
+
+class CglsSolver {
+ public:
+  CglsSolver(gpu::Context& context, const SparseMatrix& m, std::span<const glm::vec3> rhs, CgForm form,
+             uint64_t max_binding_bytes, ThreadPool& pool);
+
+  // The diagonal term's weight d and target t per texel and channel; empty spans remove it.
+  void set_penalty(std::span<const glm::vec3> weight, std::span<const glm::vec3> target);
+
+  struct Run {
+    int iterations = 0;
+    double relative_residual = 0.0;  // the worst channel's, as the iteration tracked it
+  };
+  // Iterates from x until every channel's normal-equations residual ‖Mᵀ(rhs − Mx) + d·(t − x)‖
+  // is at most tolerance times ‖Mᵀrhs + d·t‖, or for max_iterations; x receives the result.
+  Run solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance);
+
+  // That relative residual at x, recomputed from x rather than tracked.
+  double relative_residual(std::span<const glm::vec3> x);
+
+  CgForm form() const { return form_; }
+
+ private:
+  void upload_x(std::span<const glm::vec3> x);
+  // z = the normal-equations residual at x; p = z; partial_a = z·z.
+  void record_start(const vk::raii::CommandBuffer& cmd) const;
+  glm::dvec3 read_sum(const gpu::Buffer& partials, uint32_t count) const;
+  glm::dvec3 reference_norms() const;
+  double worst_relative(const glm::dvec3& gamma, const glm::dvec3& reference) const;
+
+  gpu::Context& context_;
+  CgForm form_;
+  SolveKernels kernels_;
+  uint32_t texels_ = 0;
+  uint32_t rows_ = 0;  // rows of M (LeastSquares) or texels (NormalMatrix)
+  std::vector<glm::dvec3> mt_rhs_;  // Mᵀ·rhs on the CPU, for the reference norms
+  std::optional<DeviceSparseMatrix> forward_;  // M or MᵀM
+  std::optional<DeviceSparseMatrix> adjoint_;  // Mᵀ (LeastSquares only)
+  gpu::Buffer rhs_;  // rhs (LeastSquares) or Mᵀ·rhs (NormalMatrix)
+  gpu::Buffer x_, p_, z_, q_, r_;  // r_: the data residual rhs − Mx (LeastSquares only)
+  gpu::Buffer penalty_weight_, penalty_target_;
+  std::vector<glm::vec3> penalty_weight_host_, penalty_target_host_;
+  bool has_penalty_ = false;
+  gpu::Buffer partial_a_, partial_b_;
+};
+
+}  // namespace rayfold

@@ -1,0 +1,91 @@
+#include "engine/infer/least_squares.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/core/error.h"
+#include "engine/core/log.h"
+#include "engine/core/thread_pool.h"
+#include "engine/infer/cgls_solver.h"
+
+namespace rayfold {
+namespace {
+
+void check_settings(const SolveSettings& s) {
+  if (s.max_iterations < 0) throw bad_input("max_iterations {} is negative", s.max_iterations);
+  if (!(s.tolerance >= 0.0f)) throw bad_input("solver tolerance {} is not ≥ 0", s.tolerance);
+  if (!(s.range_weight >= 0.0f) || !std::isfinite(s.range_weight)) throw bad_input("range weight {} is not ≥ 0", s.range_weight);
+  if (s.range_passes < 1) throw bad_input("range_passes {} is below 1", s.range_passes);
+}
+
+// Grows the range penalty's active set by the channels of x outside [0,1]: weight mu, target
+// the bound crossed. Channels stay in the set once in it, so the passes cannot cycle; one that
+// came back inside is still pulled to the bound it crossed, which keeps it in range.
+void grow_range_penalty(std::span<const glm::vec3> x, float mu, std::vector<glm::vec3>& weight, std::vector<glm::vec3>& target) {
+  weight.resize(x.size(), glm::vec3(0.0f));
+  target.resize(x.size(), glm::vec3(0.0f));
+  for (size_t i = 0; i < x.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      if (x[i][c] > 1.0f) {
+        weight[i][c] = mu;
+        target[i][c] = 1.0f;
+      } else if (x[i][c] < 0.0f) {
+        weight[i][c] = mu;
+        target[i][c] = 0.0f;
+      }
+    }
+}
+
+}  // namespace
+
+SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system, const SolveSettings& settings,
+                         std::span<const glm::vec3> initial) {
+  check_settings(settings);
+  const uint32_t texels = system.matrix.columns;
+  std::vector<glm::vec3> x(texels, glm::vec3(0.0f));
+  if (!initial.empty()) {
+    if (initial.size() != texels) throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), texels);
+    for (size_t i = 0; i < texels; ++i)
+      if (std::isfinite(initial[i].x) && std::isfinite(initial[i].y) && std::isfinite(initial[i].z)) x[i] = initial[i];
+  }
+
+  SolveResult result;
+  result.used_normal_matrix = settings.path == SolvePath::NormalMatrix ||
+                              (settings.path == SolvePath::Auto && 2ull * system.matrix.rows > 4ull * texels);
+  ThreadPool pool;
+  CglsSolver solver(context, system.matrix, system.rhs, result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares,
+                    settings.matrix_chunk_bytes ? settings.matrix_chunk_bytes : context.info().max_storage_range, pool);
+
+  const float mu = settings.range_weight * static_cast<float>(system.data_rows) / static_cast<float>(texels);
+  std::vector<glm::vec3> weight(texels, glm::vec3(0.0f)), target(texels, glm::vec3(0.0f)), next_weight, next_target;
+  for (int pass = 0; pass < settings.range_passes; ++pass) {
+    const CglsSolver::Run run = solver.solve(x, settings.max_iterations, settings.tolerance);
+    result.iterations += run.iterations;
+    result.range_passes = pass + 1;
+    log::debug("texture solve pass {}: {} iterations, relative residual {:.3g}", pass, run.iterations, run.relative_residual);
+    if (!settings.range) break;
+    next_weight = weight;
+    next_target = target;
+    grow_range_penalty(x, mu, next_weight, next_target);
+    if ((next_weight == weight && next_target == target) || pass + 1 == settings.range_passes) break;
+    weight.swap(next_weight);
+    target.swap(next_target);
+    solver.set_penalty(weight, target);
+  }
+  result.relative_residual = solver.relative_residual(x);
+  result.texels = std::move(x);
+  return result;
+}
+
+SolveResult solve_textures(gpu::Context& context, std::span<const Observation> views, const SolveSettings& settings,
+                           std::span<const glm::vec3> initial) {
+  return solve_system(context, build_regularized_system(views, settings.pyramid_weight), settings, initial);
+}
+
+SolveResult solve_textures(gpu::Context& context, const RenderingMatrix& a, std::span<const glm::vec3> b,
+                           const SolveSettings& settings, std::span<const glm::vec3> initial) {
+  const Observation view{&a, b};
+  return solve_textures(context, std::span(&view, 1), settings, initial);
+}
+
+}  // namespace rayfold

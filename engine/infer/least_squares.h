@@ -1,0 +1,62 @@
+#pragma once
+// Texture inference by least squares (DESIGN.md section 7, thesis section 3.5): the texture x,
+// every MIP level of it, that minimises ‖A·x − b‖² over the stacked views, plus the pyramidal
+// term (eq. 3.9) and a range penalty keeping texels in [0,1] (our form of eq. 3.8), solved by
+// conjugate gradients whose products run as compute shaders.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "engine/gpu/context.h"
+#include "engine/infer/regularized_system.h"
+#include "engine/infer/rendering_matrix.h"
+
+namespace rayfold {
+
+enum class SolvePath {
+  Auto,          // normal matrix when 2·rows > 4·texels (thesis section 3.5), else CGLS
+  Cgls,          // products with A and Aᵀ each step
+  NormalMatrix,  // one product with the CPU-built AᵀA each step
+};
+
+struct SolveSettings {
+  int max_iterations = 200;   // per range pass
+  float tolerance = 1e-4f;    // per channel: ‖Aᵀ(b − Ax)‖ / ‖Aᵀb‖ of the regularized system
+  float pyramid_weight = 0.01f;  // λ_p of eq. 3.9
+  // Range: μ·Σ (max(0, x−1)² + max(0, −x)²) with μ = range_weight·N_rows/N_texels. It is
+  // quadratic on the texels out of range, so each pass solves a linear least-squares problem
+  // (warm-started CG) with a diagonal penalty pulling the channels found out of range so far
+  // to the bound they crossed, until a pass finds no new ones. The thesis's barrier (eq. 3.8)
+  // would need a strictly feasible start and a nonlinear line search instead.
+  bool range = true;
+  float range_weight = 10.0f;
+  int range_passes = 6;  // at most, including the unpenalized first one
+  SolvePath path = SolvePath::Auto;
+  // Largest storage binding a matrix chunk may use; 0 is the device's max_storage_range. Tests
+  // shrink it to run the multi-chunk path.
+  uint64_t matrix_chunk_bytes = 0;
+};
+
+struct SolveResult {
+  std::vector<glm::vec3> texels;  // every level, in TexelLayout column order
+  int iterations = 0;             // CG iterations over all range passes
+  int range_passes = 0;
+  double relative_residual = 0.0;  // recomputed at the result, worst channel
+  bool used_normal_matrix = false;
+};
+
+// Solves for the texture seen by all views at once (eq. 3.7: a diffuse layer stacks every
+// viewpoint of a block); initial, when given, warm-starts it (e.g. a neighbouring sample).
+SolveResult solve_textures(gpu::Context& context, std::span<const Observation> views, const SolveSettings& settings,
+                           std::span<const glm::vec3> initial = {});
+SolveResult solve_textures(gpu::Context& context, const RenderingMatrix& a, std::span<const glm::vec3> b,
+                           const SolveSettings& settings, std::span<const glm::vec3> initial = {});
+
+// The same on an already built system (tests compare it against a CPU solve of this system).
+SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system, const SolveSettings& settings,
+                         std::span<const glm::vec3> initial = {});
+
+}  // namespace rayfold

@@ -1,0 +1,99 @@
+#include "engine/infer/regularized_system.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/core/error.h"
+
+namespace rayfold {
+namespace {
+
+bool same_layout(const TexelLayout& a, const TexelLayout& b) {
+  return a.width == b.width && a.height == b.height && a.levels == b.levels && a.level_offset == b.level_offset;
+}
+
+void append_data_rows(const Observation& view, uint32_t texel_count, RegularizedSystem& system) {
+  const RenderingMatrix& a = *view.matrix;
+  if (view.pixels.size() != a.rows())
+    throw bad_input("a view has {} target pixels for a rendering matrix of {} rows", view.pixels.size(), a.rows());
+  if (a.row_start.size() != a.rows() + 1 || a.row_start.back() != a.nonzeros() || a.column.size() != a.nonzeros())
+    throw bad_input("a rendering matrix's row-compressed arrays disagree in length");
+  SparseMatrix& m = system.matrix;
+  for (size_t r = 0; r < a.rows(); ++r) {
+    for (uint32_t e = a.row_start[r]; e < a.row_start[r + 1]; ++e) {
+      if (a.column[e] >= texel_count) throw bad_input("a rendering matrix names texel {} of {}", a.column[e], texel_count);
+      if (!std::isfinite(a.weight[e])) throw bad_input("a rendering matrix holds a non-finite weight in row {}", r);
+      m.column.push_back(a.column[e]);
+      m.value.push_back(a.weight[e]);
+    }
+    m.end_row();
+    const glm::vec3 b = view.pixels[r];
+    if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.z)) throw bad_input("target pixel {} is not finite", r);
+    system.rhs.push_back(b);
+  }
+}
+
+// One row per texel of each level but the last: weight·(texel − upsample(next level) at it).
+void append_pyramid_rows(float row_weight, RegularizedSystem& system) {
+  const TexelLayout& layout = system.texels;
+  SparseMatrix& m = system.matrix;
+  std::vector<std::pair<uint32_t, float>> entries;
+  for (uint32_t level = 0; level + 1 < layout.levels; ++level) {
+    const uint32_t w = layout.level_width(level), h = layout.level_height(level);
+    const uint32_t cw = layout.level_width(level + 1), ch = layout.level_height(level + 1);
+    for (uint32_t y = 0; y < h; ++y) {
+      const ProlongationTap ty = prolongation_tap(y, h, ch);
+      for (uint32_t x = 0; x < w; ++x) {
+        const ProlongationTap tx = prolongation_tap(x, w, cw);
+        entries.clear();
+        entries.emplace_back(layout.column(level, x, y), row_weight);
+        for (int j = 0; j < 2; ++j)
+          for (int i = 0; i < 2; ++i)
+            entries.emplace_back(layout.column(level + 1, tx.index[i], ty.index[j]), -row_weight * tx.weight[i] * ty.weight[j]);
+        std::sort(entries.begin(), entries.end());
+        // Clamped taps land on one texel; merge them so every row lists a column once.
+        for (size_t e = 0; e < entries.size(); ++e) {
+          if (!m.column.empty() && m.row_start.back() < m.column.size() && m.column.back() == entries[e].first)
+            m.value.back() += entries[e].second;
+          else {
+            m.column.push_back(entries[e].first);
+            m.value.push_back(entries[e].second);
+          }
+        }
+        m.end_row();
+        system.rhs.emplace_back(0.0f);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+ProlongationTap prolongation_tap(uint32_t fine_index, uint32_t fine_size, uint32_t coarse_size) {
+  const double u = (fine_index + 0.5) * coarse_size / fine_size - 0.5;
+  const double base = std::floor(u);
+  const float f = static_cast<float>(u - base);
+  const auto clamp = [&](double i) { return static_cast<uint32_t>(std::clamp(i, 0.0, coarse_size - 1.0)); };
+  return {{clamp(base), clamp(base + 1.0)}, {1.0f - f, f}};
+}
+
+RegularizedSystem build_regularized_system(std::span<const Observation> views, float pyramid_weight) {
+  if (views.empty()) throw bad_input("a texture solve needs at least one view");
+  RegularizedSystem system;
+  system.texels = views.front().matrix->texels;
+  const uint32_t texel_count = system.texels.texel_count();
+  if (texel_count == 0) throw bad_input("a texture solve over an empty texel layout");
+  system.matrix.columns = texel_count;
+  for (const Observation& view : views) {
+    if (!same_layout(view.matrix->texels, system.texels)) throw bad_input("stacked views disagree on the texel layout");
+    append_data_rows(view, texel_count, system);
+  }
+  system.data_rows = system.matrix.rows;
+  if (system.data_rows == 0) throw bad_input("no view covers a single pixel of the texture");
+  if (pyramid_weight < 0.0f || !std::isfinite(pyramid_weight)) throw bad_input("pyramid weight {} is not ≥ 0", pyramid_weight);
+  if (pyramid_weight > 0.0f)
+    append_pyramid_rows(std::sqrt(pyramid_weight * static_cast<float>(system.data_rows) / static_cast<float>(texel_count)), system);
+  return system;
+}
+
+}  // namespace rayfold

@@ -1,0 +1,47 @@
+#pragma once
+// The linear least-squares system a texture solve minimises: the rows of every view that saw
+// the texture stacked (thesis eq. 3.7), then one pyramidal row per texel of every MIP level but
+// the coarsest (eq. 3.9), so that ‖matrix·x − rhs‖² is the data term plus the pyramidal term.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "engine/infer/rendering_matrix.h"
+#include "engine/infer/sparse_matrix.h"
+
+namespace rayfold {
+
+// One view of the texture: its rendering matrix and the target colour of each of its rows
+// (the segmented gold-standard layer at the row's pixel).
+struct Observation {
+  const RenderingMatrix* matrix = nullptr;
+  std::span<const glm::vec3> pixels;
+};
+
+struct RegularizedSystem {
+  TexelLayout texels;
+  SparseMatrix matrix;          // data rows first, then pyramidal rows
+  std::vector<glm::vec3> rhs;   // a colour per row of matrix; zero on pyramidal rows
+  uint32_t data_rows = 0;
+};
+
+// The pyramidal term is pyramid_weight·(N_rows/N_texels)·Σ_ℓ ‖level_ℓ − upsample(level_ℓ+1)‖²
+// with N_rows the data rows of all views; the factor makes it comparable to the data term,
+// which sums over pixels while the pyramid sums over texels (thesis section 3.5.3).
+// Throws a BadInput error when the views disagree on the texel layout or a view's pixel count
+// differs from its row count.
+RegularizedSystem build_regularized_system(std::span<const Observation> views, float pyramid_weight);
+
+// The bilinear prolongation `upsample`: texel i of a level n_fine wide reads the next coarser
+// level (n_coarse wide) at its own centre, (i + ½)·n_coarse/n_fine − ½ in coarse texels, with
+// clamp-to-edge addressing; for halving levels that is the 3:1 (¾, ¼) stencil in each axis.
+struct ProlongationTap {
+  uint32_t index[2];
+  float weight[2];
+};
+ProlongationTap prolongation_tap(uint32_t fine_index, uint32_t fine_size, uint32_t coarse_size);
+
+}  // namespace rayfold

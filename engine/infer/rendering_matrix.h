@@ -1,0 +1,43 @@
+#pragma once
+// The rendering matrix A of one object at one parameter sample (DESIGN.md section 6): a row per
+// covered pixel, a column per texel of any MIP level, an entry per filter weight the GPU's
+// sampler gave that texel for that pixel. Rendering the object with texture x gives b = A·x,
+// with all colour channels sharing A. Stored row-compressed, rows and columns ascending.
+
+#include <cstdint>
+#include <vector>
+
+namespace rayfold {
+
+// The texel columns of a square-or-rectangular texture with a full MIP chain, level 0 first.
+struct TexelLayout {
+  uint32_t width = 0;
+  uint32_t height = 0;
+  uint32_t levels = 0;
+  std::vector<uint32_t> level_offset;  // first column of each level; back() + last level = count
+
+  static TexelLayout full_chain(uint32_t width, uint32_t height);
+  uint32_t level_width(uint32_t level) const;
+  uint32_t level_height(uint32_t level) const;
+  uint32_t column(uint32_t level, uint32_t x, uint32_t y) const {
+    return level_offset[level] + y * level_width(level) + x;
+  }
+  uint32_t texel_count() const;
+};
+
+struct RenderingMatrix {
+  uint32_t image_width = 0;   // the pixel grid the rows index
+  uint32_t image_height = 0;
+  TexelLayout texels;
+  std::vector<uint32_t> row_pixel;  // pixel index y·width + x of each row, ascending
+  std::vector<uint32_t> row_start;  // CSR: entries of row r are [row_start[r], row_start[r+1])
+  std::vector<uint32_t> column;
+  std::vector<float> weight;
+
+  size_t rows() const { return row_pixel.size(); }
+  size_t nonzeros() const { return weight.size(); }
+  // y = A·x for one channel (x has texels.texel_count() values), y per row.
+  std::vector<float> multiply(const std::vector<float>& x) const;
+};
+
+}  // namespace rayfold

@@ -1,0 +1,76 @@
+#pragma once
+// Captures an object's rendering matrix by texel identifiers (DESIGN.md section 6; thesis 3.4).
+// Each pass renders the object with a probe texture: channel R is 1 at the probed texels and 0
+// elsewhere, channels G,B hold at *every* texel the identifier of the probed texel whose filter
+// neighbourhood it lies in (split over two channels so each stays below 2^16, where lavapipe's
+// normalized anisotropic filter keeps it integral), channel A a check code of that identifier.
+// A pixel's R is then the filter weight of one texel, and G,B name its column. Probed texels are
+// spaced so no two neighbourhoods meet in one footprint: every 6th texel on every 3rd level
+// for trilinear (6·6·3 = 108 passes whatever the texture size), every 3rd texel of level 0 for
+// bilinear (9 passes), and for anisotropic filtering (one level per pixel) a spacing grown from
+// the measured footprint until the check channel reports no collision.
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <glm/mat3x2.hpp>
+#include <glm/vec4.hpp>
+
+#include "engine/gpu/context.h"
+#include "engine/gpu/image.h"
+#include "engine/gpu/pipeline.h"
+#include "engine/gpu/render_target.h"
+#include "engine/gpu/sampler.h"
+#include "engine/gpu/scene_geometry.h"
+#include "engine/infer/rendering_matrix.h"
+
+namespace rayfold {
+
+struct CaptureRequest {
+  size_t object = 0;
+  uint32_t texture_width = 64;
+  uint32_t texture_height = 64;
+  gpu::FilterMode filter = gpu::FilterMode::Trilinear;
+  uint32_t image_width = 640;   // the pixel grid of the rows (supersampled resolution)
+  uint32_t image_height = 480;
+  // Chart transform of texture coordinates: (u', v') = M·(u, v, 1). Identity by default.
+  glm::mat3x2 uv_transform{1, 0, 0, 1, 0, 0};
+};
+
+struct CaptureStats {
+  uint32_t renderings = 0;  // probe passes (excluding the depth pre-pass)
+  uint32_t spacing_x = 0, spacing_y = 0, level_spacing = 0;
+  double seconds = 0.0;
+};
+
+class TexelIdCapture {
+ public:
+  TexelIdCapture(gpu::Context& context, const Scene& scene);
+
+  // A of one object as the scene is posed now, seen from `camera`; only pixels where the object
+  // is the visible surface (whole-scene depth pre-pass) become rows.
+  RenderingMatrix capture(const Scene& scene, const Camera& camera, const CaptureRequest& request,
+                          CaptureStats* stats = nullptr);
+
+  // The same object rendered through the same pipeline with texture `texels` (RGBA per column of
+  // the request's TexelLayout): the picture A·x must reproduce.
+  Image render_textured(const Scene& scene, const Camera& camera, const CaptureRequest& request,
+                        const std::vector<glm::vec4>& texels);
+
+ private:
+  struct Pass;
+  TexelLayout layout_for(const CaptureRequest& request) const;
+  void render_depth(const Scene& scene, const glm::mat4& clip_from_world, gpu::RenderTarget& target);
+  void render_object(const Scene& scene, const glm::mat4& clip_from_world, const CaptureRequest& request,
+                     const gpu::GpuImage& texture, gpu::RenderTarget& target);
+  gpu::GpuImage upload_texture(const TexelLayout& layout, const std::vector<glm::vec4>& texels);
+
+  gpu::Context& context_;
+  gpu::SceneGeometry geometry_;
+  gpu::GraphicsPipeline depth_pipeline_;
+  gpu::GraphicsPipeline capture_pipeline_;
+  gpu::ComputePipeline compact_pipeline_;
+};
+
+}  // namespace rayfold

@@ -1,0 +1,1 @@
+rayfold_add_test(test_capture SOURCES capture_test.cpp LABELS vulkan)

@@ -1,0 +1,140 @@
+// The central conformance test of texture inference (DESIGN.md section 6): the rendering matrix
+// captured by texel identifiers predicts what the real pipeline renders for any texture x.
+
+#include <cmath>
+#include <random>
+
+#include <fmt/format.h>
+#include <glm/gtc/quaternion.hpp>
+
+#include "engine/infer/texel_id_capture.h"
+#include "tests/gpu/vulkan_fixture.h"
+
+namespace rayfold {
+namespace {
+
+// A 2 m × 2 m floor quad (uv over [0,1]²) and a small box hovering over part of it, which
+// occludes some of the floor so the depth pre-pass must keep those pixels out of A.
+Scene floor_scene(bool grazing) {
+  Scene scene;
+  Mesh floor;
+  floor.positions = {{-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}};
+  floor.normals.assign(4, {0, 1, 0});
+  floor.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  floor.indices = {0, 2, 1, 0, 3, 2};
+  Mesh box;
+  box.positions = {{-0.2f, 0.1f, -0.2f}, {0.2f, 0.1f, -0.2f}, {0.2f, 0.1f, 0.2f}, {-0.2f, 0.1f, 0.2f}};
+  box.normals.assign(4, {0, 1, 0});
+  box.uvs = floor.uvs;
+  box.indices = floor.indices;
+
+  scene.nodes.resize(3);
+  scene.nodes[0].name = "floor";
+  scene.nodes[1].name = "box";
+  scene.nodes[1].translation = {0.3f, 0.0f, 0.2f};
+  scene.nodes[2].name = "camera";
+  if (grazing) {
+    // Eye 0.25 m above the floor looking across it: strongly anisotropic footprints.
+    scene.nodes[2].translation = {0.0f, 0.25f, 1.6f};
+    scene.nodes[2].rotation = glm::angleAxis(glm::radians(-12.0f), glm::vec3(1, 0, 0));
+  } else {
+    scene.nodes[2].translation = {0.0f, 2.2f, 0.0f};
+    scene.nodes[2].rotation = glm::angleAxis(glm::radians(-90.0f), glm::vec3(1, 0, 0));
+  }
+  scene.objects.push_back({.name = "floor", .node = 0, .material = -1, .mesh = floor});
+  scene.objects.push_back({.name = "box", .node = 1, .material = -1, .mesh = box});
+  scene.cameras.push_back({.name = "camera", .node = 2, .yfov = 0.9f, .aspect_ratio = 0.0f, .znear = 0.05f, .zfar = 0.0f});
+  scene.update_world_transforms();
+  return scene;
+}
+
+struct Case {
+  gpu::FilterMode filter;
+  bool grazing;
+  uint32_t texture_size;
+};
+
+std::string case_name(const testing::TestParamInfo<Case>& info) {
+  return std::string(gpu::to_string(info.param.filter)) + (info.param.grazing ? "Grazing" : "Frontal") +
+         std::to_string(info.param.texture_size);
+}
+
+class CaptureConformance : public test::VulkanTest, public testing::WithParamInterface<Case> {};
+
+TEST_P(CaptureConformance, RenderEqualsAx) {
+  const Case c = GetParam();
+  const Scene scene = floor_scene(c.grazing);
+  TexelIdCapture capture(context(), scene);
+  const CaptureRequest request{.object = 0,
+                               .texture_width = c.texture_size,
+                               .texture_height = c.texture_size,
+                               .filter = c.filter,
+                               .image_width = 160,
+                               .image_height = 120};
+  CaptureStats stats;
+  const RenderingMatrix A = capture.capture(scene, scene.cameras[0], request, &stats);
+  RecordProperty("renderings", std::to_string(stats.renderings));
+  RecordProperty("nonzeros", std::to_string(A.nonzeros()));
+  ASSERT_GT(A.rows(), 1000u);
+  if (c.filter == gpu::FilterMode::Trilinear) {
+    EXPECT_EQ(stats.renderings, 108u);
+  }
+  if (c.filter == gpu::FilterMode::Bilinear) {
+    EXPECT_EQ(stats.renderings, 9u);
+  }
+
+  // Rows are convex combinations: the sampler's weights are non-negative and sum to one.
+  double worst_sum = 0;
+  for (size_t r = 0; r < A.rows(); ++r) {
+    double sum = 0;
+    for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) {
+      EXPECT_GT(A.weight[e], 0.0f);
+      sum += A.weight[e];
+    }
+    worst_sum = std::max(worst_sum, std::abs(sum - 1.0));
+  }
+  EXPECT_LT(worst_sum, 1e-5);
+
+  // A fresh random texture every run (seeded from the clock, printed for reproduction).
+  const auto seed = static_cast<uint32_t>(std::random_device{}());
+  SCOPED_TRACE("texture seed " + std::to_string(seed));
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  std::vector<glm::vec4> x(A.texels.texel_count());
+  for (auto& t : x) t = {uniform(rng), uniform(rng), uniform(rng), uniform(rng)};
+  const Image rendered = capture.render_textured(scene, scene.cameras[0], request, x);
+
+  double worst = 0;
+  std::vector<bool> is_row(size_t{request.image_width} * request.image_height, false);
+  for (int channel = 0; channel < 4; ++channel) {
+    std::vector<float> xc(x.size());
+    for (size_t i = 0; i < x.size(); ++i) xc[i] = x[i][channel];
+    const std::vector<float> b = A.multiply(xc);
+    for (size_t r = 0; r < A.rows(); ++r) {
+      is_row[A.row_pixel[r]] = true;
+      const uint32_t px = A.row_pixel[r] % request.image_width, py = A.row_pixel[r] / request.image_width;
+      worst = std::max(worst, std::abs(double(rendered.at(int(px), int(py))[channel]) - b[r]));
+    }
+  }
+  RecordProperty("max_abs_error", fmt::format("{:.3g}", worst));
+  EXPECT_LE(worst, 1e-4);
+  // Every pixel the object covers is a row, and no other pixel is.
+  int stray = 0;
+  for (size_t p = 0; p < is_row.size(); ++p) {
+    const glm::vec4 v = rendered.pixels()[p];
+    if (!is_row[p] && (v.x != 0 || v.y != 0 || v.z != 0 || v.w != 0)) ++stray;
+  }
+  EXPECT_EQ(stray, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Filters, CaptureConformance,
+    testing::Values(Case{gpu::FilterMode::Bilinear, false, 64}, Case{gpu::FilterMode::Bilinear, true, 512},
+                    Case{gpu::FilterMode::Trilinear, false, 64}, Case{gpu::FilterMode::Trilinear, true, 64},
+                    Case{gpu::FilterMode::Trilinear, false, 512}, Case{gpu::FilterMode::Trilinear, true, 512},
+                    Case{gpu::FilterMode::Anisotropic, false, 64}, Case{gpu::FilterMode::Anisotropic, true, 64},
+                    Case{gpu::FilterMode::Anisotropic, false, 512}, Case{gpu::FilterMode::Anisotropic, true, 512}),
+    case_name);
+
+}  // namespace
+}  // namespace rayfold
