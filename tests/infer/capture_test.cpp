@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <glm/gtc/quaternion.hpp>
 
+#include "engine/infer/display_filter.h"
 #include "engine/infer/texel_id_capture.h"
 #include "tests/gpu/vulkan_fixture.h"
 
@@ -125,6 +126,63 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
     if (!is_row[p] && (v.x != 0 || v.y != 0 || v.z != 0 || v.w != 0)) ++stray;
   }
   EXPECT_EQ(stray, 0);
+}
+
+// Captured at 2× and filtered to display pixels, A still predicts the render — now the render
+// filtered with the segmentation's Gaussian and divided by coverage, as gold layers are.
+using DisplayFilter = test::VulkanTest;
+
+TEST_F(DisplayFilter, FilteredMatrixPredictsTheFilteredRender) {
+  const Scene scene = floor_scene(/*grazing=*/true);
+  TexelIdCapture capture(context(), scene);
+  const CaptureRequest request{.object = 0, .texture_width = 64, .texture_height = 64,
+                               .filter = gpu::FilterMode::Trilinear, .image_width = 160, .image_height = 120};
+  const RenderingMatrix fine = capture.capture(scene, scene.cameras[0], request);
+  const PixelFilter filter;
+  std::vector<float> coverage;
+  const RenderingMatrix A = filter_to_display(fine, filter, {.supersampling = 2, .coverage_threshold = 0.5f}, &coverage);
+  ASSERT_GT(A.rows(), 500u);
+  // A display pixel spans 2×2 capture pixels; the 0.5 coverage threshold keeps about as many
+  // silhouette pixels as it drops.
+  EXPECT_NEAR(double(A.rows()), fine.rows() / 4.0, fine.rows() / 4.0 * 0.1);
+
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  std::vector<glm::vec4> x(A.texels.texel_count());
+  for (auto& t : x) t = {uniform(rng), uniform(rng), uniform(rng), 1.0f};
+  const Image rendered = capture.render_textured(scene, scene.cameras[0], request, x);
+  std::vector<bool> mask(rendered.pixel_count(), false);
+  for (uint32_t p : fine.row_pixel) mask[p] = true;
+  const Image filtered = filter_image_to_display(rendered, mask, filter, 2);
+
+  double worst = 0, worst_sum = 0;
+  std::vector<float> xr(x.size());
+  for (size_t i = 0; i < x.size(); ++i) xr[i] = x[i].x;
+  const std::vector<float> b = A.multiply(xr);
+  for (size_t r = 0; r < A.rows(); ++r) {
+    const uint32_t p = A.row_pixel[r];
+    EXPECT_GE(coverage[p], 0.5f);
+    worst = std::max(worst, std::abs(double(filtered.pixels()[p].x) - b[r]));
+    double sum = 0;
+    for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) sum += A.weight[e];
+    worst_sum = std::max(worst_sum, std::abs(sum - 1.0));
+  }
+  RecordProperty("max_abs_error", fmt::format("{:.3g}", worst));
+  EXPECT_LE(worst, 1e-4);
+  EXPECT_LT(worst_sum, 1e-6);
+}
+
+TEST(Segmentation, DividesByCoverageAboveTheThreshold) {
+  Image layer(2, 1), coverage(2, 1);
+  layer.at(0, 0) = {0.2f, 0.4f, 0.6f, 1};
+  coverage.at(0, 0) = glm::vec4(0.8f);
+  layer.at(1, 0) = {0.1f, 0.1f, 0.1f, 1};
+  coverage.at(1, 0) = glm::vec4(0.3f);
+  const Image s = segment_layer(layer, coverage, 0.5f);
+  EXPECT_NEAR(s.at(0, 0).x, 0.25f, 1e-7);
+  EXPECT_NEAR(s.at(0, 0).z, 0.75f, 1e-7);
+  EXPECT_EQ(s.at(0, 0).w, 1.0f);
+  EXPECT_EQ(s.at(1, 0).w, 0.0f) << "below the threshold: not a constraint";
 }
 
 INSTANTIATE_TEST_SUITE_P(
