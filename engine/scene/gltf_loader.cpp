@@ -1,7 +1,8 @@
 // glTF 2.0 → rayfold::Scene. tinygltf parses the file and decodes Draco and the images; this
 // file turns its model into Rayfold's, validating everything it reads so that a malformed or
 // unsupported file ends in one bad-input Error naming the file and the object, never a crash.
-// The only translation unit that includes tiny_gltf.h besides third_party/tinygltf_draco.cpp.
+// Draco streams are checked by draco_check.cpp before tinygltf decodes them. tiny_gltf.h is
+// included only here, in draco_check.cpp (for its declarations) and third_party/tinygltf_draco.cpp.
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
 #include "engine/core/log.h"
+#include "engine/scene/draco_check.h"
 #include "engine/scene/scene.h"
 
 namespace rayfold {
@@ -57,66 +59,18 @@ void make_unique(std::vector<std::string*>& names) {
 }
 
 // --- Pre-validation ---------------------------------------------------------------------------
-// tinygltf decodes KHR_draco_mesh_compression while parsing meshes and indexes buffer views and
-// accessors from the extension without bounds checks, so those references are checked here on
-// the raw JSON first.
+// tinygltf decodes KHR_draco_mesh_compression while parsing meshes, without bounds checks and
+// ignoring decode failures, so draco_check decodes and verifies every Draco stream first.
 
-bool is_index(const json& v, size_t size) {
-  return v.is_number_integer() && v.get<int64_t>() >= 0 && static_cast<uint64_t>(v.get<int64_t>()) < size;
-}
-
-// Returns whether any primitive is Draco-compressed.
-bool check_draco_references(const json& doc) {
-  bool any = false;
-  const json empty = json::array();
-  auto array = [&](const char* key) -> const json& {
-    auto it = doc.find(key);
-    return it != doc.end() && it->is_array() ? *it : empty;
-  };
-  const json& meshes = array("meshes");
-  const json& views = array("bufferViews");
-  const json& buffers = array("buffers");
-  const json& accessors = array("accessors");
-  for (size_t m = 0; m < meshes.size(); ++m) {
-    if (!meshes[m].is_object() || !meshes[m].contains("primitives") || !meshes[m]["primitives"].is_array()) continue;
-    const std::string mesh_name = meshes[m].value("name", "mesh" + std::to_string(m));
-    for (const json& prim : meshes[m]["primitives"]) {
-      if (!prim.is_object() || !prim.contains("extensions") || !prim["extensions"].is_object()) continue;
-      auto ext = prim["extensions"].find("KHR_draco_mesh_compression");
-      if (ext == prim["extensions"].end()) continue;
-      any = true;
-      auto fail = [&](std::string_view why) {
-        return bad_input("KHR_draco_mesh_compression: {}", why).for_object(mesh_name);
-      };
-      if (!ext->is_object()) throw fail("the extension is not an object");
-      if (!ext->contains("bufferView") || !is_index((*ext)["bufferView"], views.size()))
-        throw fail("'bufferView' is missing or out of range");
-      const json& view = views[(*ext)["bufferView"].get<size_t>()];
-      if (!view.is_object() || !view.contains("buffer") || !is_index(view["buffer"], buffers.size()))
-        throw fail("the buffer view's 'buffer' is missing or out of range");
-      const json& buffer = buffers[view["buffer"].get<size_t>()];
-      const json offset = view.value("byteOffset", json(0));
-      const json length = view.value("byteLength", json(0));
-      const json buffer_length = buffer.is_object() ? buffer.value("byteLength", json(0)) : json(0);
-      if (!offset.is_number_unsigned() && !(offset.is_number_integer() && offset.get<int64_t>() >= 0))
-        throw fail("the buffer view's 'byteOffset' is invalid");
-      if (!length.is_number_integer() || !buffer_length.is_number_integer() ||
-          offset.get<int64_t>() + length.get<int64_t>() > buffer_length.get<int64_t>())
-        throw fail("the buffer view does not fit in its buffer");
-      if (!prim.contains("indices") || !is_index(prim["indices"], accessors.size()))
-        throw fail("the primitive needs an in-range 'indices' accessor");
-      if (!ext->contains("attributes") || !(*ext)["attributes"].is_object())
-        throw fail("'attributes' is missing");
-      const json& attributes = prim.contains("attributes") && prim["attributes"].is_object() ? prim["attributes"] : json::object();
-      for (const auto& [name, id] : (*ext)["attributes"].items()) {
-        if (!id.is_number_integer() || id.get<int64_t>() < 0)
-          throw fail(fmt::format("attribute '{}' has an invalid Draco id", name));
-        if (!attributes.contains(name) || !is_index(attributes[name], accessors.size()))
-          throw fail(fmt::format("attribute '{}' has no in-range accessor in the primitive", name));
-      }
-    }
+// tinygltf reads external buffers through these callbacks; the files draco_check read are served
+// from its copy, so tinygltf decodes exactly the bytes that were checked.
+bool read_checked_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* files) {
+  const auto& checked = *static_cast<const draco_check::Files*>(files);
+  if (auto it = checked.find(path); it != checked.end()) {
+    *out = it->second;
+    return true;
   }
-  return any;
+  return tinygltf::ReadWholeFile(out, err, path, nullptr);
 }
 
 // The JSON of a .gltf, or of a .glb's first chunk; nullopt when the container is broken, which
@@ -746,6 +700,10 @@ Scene load_gltf(const std::string& path, const SceneLoadOptions& options) {
     // The container is told by its magic number, not by the file name.
     const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
     bool draco = false;
+    draco_check::Files checked_files;
+    const std::string base_dir = fs::path(path).parent_path().string();
+    // Also refuses a BIN chunk that overruns the file, which tinygltf would read past the end of.
+    const std::span<const std::byte> bin = binary ? draco_check::glb_bin_chunk(bytes) : std::span<const std::byte>();
     if (const auto text = json_text(bytes, binary)) {
       json doc;
       try {
@@ -757,13 +715,14 @@ Scene load_gltf(const std::string& path, const SceneLoadOptions& options) {
         throw bad_input("not valid glTF JSON: {}", one_line(what));
       }
       if (!doc.is_object()) throw bad_input("not valid glTF: the JSON document is not an object");
-      draco = check_draco_references(doc);
+      draco = draco_check::check({.doc = doc, .binary = binary, .bin = bin, .base_dir = base_dir}, checked_files);
     }
 
     tinygltf::TinyGLTF gltf;
+    gltf.SetFsCallbacks({&tinygltf::FileExists, &tinygltf::ExpandFilePath, &read_checked_file, &tinygltf::WriteWholeFile,
+                         &checked_files});
     tinygltf::Model model;
     std::string err, warn;
-    const std::string base_dir = fs::path(path).parent_path().string();
     const bool ok =
         binary ? gltf.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
                                            static_cast<unsigned int>(bytes.size()), base_dir)
