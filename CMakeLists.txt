@@ -20,17 +20,22 @@ option(RAYFOLD_BUILD_TESTS "Build the GoogleTest suite" ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(RAYFOLD_SHADER_OUTPUT_DIR ${CMAKE_BINARY_DIR}/share/rayfold/shaders)
 
-add_library(rayfold_options INTERFACE)
-target_compile_options(rayfold_options INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${RAYFOLD_WERROR}>:-Werror>)
+# Sanitizer flags apply to everything we compile, third-party glue included, so that e.g.
+# tinygltf's Draco path is instrumented too; warnings apply to our own code only.
+add_library(rayfold_sanitizers INTERFACE)
 if(RAYFOLD_SANITIZE STREQUAL "address")
-  target_compile_options(rayfold_options INTERFACE -fsanitize=address -fno-omit-frame-pointer)
-  target_link_options(rayfold_options INTERFACE -fsanitize=address)
+  target_compile_options(rayfold_sanitizers INTERFACE -fsanitize=address -fno-omit-frame-pointer)
+  target_link_options(rayfold_sanitizers INTERFACE -fsanitize=address)
 elseif(RAYFOLD_SANITIZE STREQUAL "undefined")
-  target_compile_options(rayfold_options INTERFACE -fsanitize=undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
-  target_link_options(rayfold_options INTERFACE -fsanitize=undefined)
+  target_compile_options(rayfold_sanitizers INTERFACE -fsanitize=undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(rayfold_sanitizers INTERFACE -fsanitize=undefined)
 elseif(NOT RAYFOLD_SANITIZE STREQUAL "")
   message(FATAL_ERROR "RAYFOLD_SANITIZE must be empty, 'address' or 'undefined', not '${RAYFOLD_SANITIZE}'")
 endif()
+
+add_library(rayfold_options INTERFACE)
+target_compile_options(rayfold_options INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${RAYFOLD_WERROR}>:-Werror>)
+target_link_libraries(rayfold_options INTERFACE rayfold_sanitizers)
 
 find_package(Threads REQUIRED)
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
