@@ -1,4 +1,5 @@
 add_executable(rayfold-compile
+  import_stage.cpp
   main.cpp
   preview_stage.cpp
   render_stage.cpp

@@ -142,4 +142,47 @@ Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint
   return target.read_rgba(context_, 0);
 }
 
+std::vector<uint32_t> SceneRaster::render_object_ids(const Scene& scene, const Camera& camera, uint32_t width,
+                                                     uint32_t height) {
+  if (scene.objects.size() != objects_.size()) throw internal_error("SceneRaster used with a different scene");
+  const vk::Format format = vk::Format::eR32Uint;
+  RenderTarget target(context_, width, height, {format}, true);
+  const GraphicsPipeline pipeline(
+      context_, GraphicsPipelineDesc{
+                    .vertex_shader = "scene_preview.vert",
+                    .fragment_shader = "object_id.frag",
+                    .color_formats = {format},
+                    .depth_format = vk::Format::eD32Sfloat,
+                    .vertex_stride = sizeof(Vertex),
+                    .attributes = {{.location = 0, .binding = 0, .format = vk::Format::eR32G32B32Sfloat, .offset = offsetof(Vertex, position)},
+                                   {.location = 1, .binding = 0, .format = vk::Format::eR32G32B32Sfloat, .offset = offsetof(Vertex, normal)},
+                                   {.location = 2, .binding = 0, .format = vk::Format::eR32G32Sfloat, .offset = offsetof(Vertex, uv)}},
+                    .bindings = {vk::DescriptorType::eUniformBuffer},
+                    .push_constant_bytes = sizeof(ObjectPushConstants)});
+
+  // One small uniform buffer per object holds its id (object_id.frag says why not a push constant).
+  std::vector<Buffer> id_buffers;
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const glm::uvec4 id(static_cast<uint32_t>(i + 1), 0u, 0u, 0u);
+    id_buffers.emplace_back(context_, sizeof id, vk::BufferUsageFlagBits::eUniformBuffer, MemoryUse::Upload);
+    id_buffers.back().upload(context_, std::as_bytes(std::span(&id, 1)));
+  }
+
+  const glm::mat4 view = scene.view_matrix(camera);
+  const glm::mat4 projection = scene.projection_matrix(camera, static_cast<float>(width) / static_cast<float>(height));
+  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+    target.begin(cmd);
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+      pipeline.bind(cmd, DescriptorWrites().uniform_buffer(0, id_buffers[i]), width, height);
+      const glm::mat4 world = scene.object_to_world(scene.objects[i]);
+      pipeline.push_constants(cmd, ObjectPushConstants{projection * view * world, world});
+      cmd.bindVertexBuffers(0, objects_[i].vertices.handle(), vk::DeviceSize{0});
+      cmd.bindIndexBuffer(objects_[i].indices.handle(), 0, vk::IndexType::eUint32);
+      cmd.drawIndexed(objects_[i].index_count, 1, 0, 0, 0);
+    }
+    target.end(cmd);
+  });
+  return target.read_uint(context_, 0);
+}
+
 }  // namespace rayfold::gpu

@@ -20,6 +20,9 @@ class SceneRaster {
   // Draws the scene as its nodes are now placed (Scene::world) from `camera` into a linear
   // RGBA32F image of width×height.
   Image render_preview(const Scene& scene, const Camera& camera, uint32_t width, uint32_t height);
+  // The nearest object at each pixel centre, as index into Scene::objects + 1 (0: none), row-major
+  // with the top row first: aliased silhouettes to check segmentation and imported masks against.
+  std::vector<uint32_t> render_object_ids(const Scene& scene, const Camera& camera, uint32_t width, uint32_t height);
 
  private:
   struct ObjectGeometry {

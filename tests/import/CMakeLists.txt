@@ -1,1 +1,7 @@
-# tests/import: filled in by its owner
+# Gold layers, Cryptomatte, and `rayfold-compile import` on the shared Cycles renders; the
+# alignment test rasterizes on the device, hence the vulkan label for the whole binary.
+rayfold_add_test(test_import
+  SOURCES gold_layers_test.cpp cryptomatte_test.cpp import_test.cpp
+  LABELS vulkan
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_import rayfold-compile)
