@@ -5,5 +5,9 @@ rayfold_add_shaders(TARGET rayfold_shaders SOURCES
   scale_add.comp
   scene_preview.frag
   scene_preview.vert
+  solve_combine.comp
+  solve_diagonal.comp
+  solve_dot.comp
+  solve_multiply.comp
   textured_quad.frag
   textured_quad.vert)

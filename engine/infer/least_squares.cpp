@@ -18,22 +18,31 @@ void check_settings(const SolveSettings& s) {
   if (s.range_passes < 1) throw bad_input("range_passes {} is below 1", s.range_passes);
 }
 
-// Grows the range penalty's active set by the channels of x outside [0,1]: weight mu, target
+// Grows the range penalty's active set by the channels of x outside [0,1]: weight mu[i], target
 // the bound crossed. Channels stay in the set once in it, so the passes cannot cycle; one that
 // came back inside is still pulled to the bound it crossed, which keeps it in range.
-void grow_range_penalty(std::span<const glm::vec3> x, float mu, std::vector<glm::vec3>& weight, std::vector<glm::vec3>& target) {
-  weight.resize(x.size(), glm::vec3(0.0f));
-  target.resize(x.size(), glm::vec3(0.0f));
+void grow_range_penalty(std::span<const glm::vec3> x, std::span<const float> mu, std::vector<glm::vec3>& weight,
+                        std::vector<glm::vec3>& target) {
   for (size_t i = 0; i < x.size(); ++i)
     for (int c = 0; c < 3; ++c) {
       if (x[i][c] > 1.0f) {
-        weight[i][c] = mu;
+        weight[i][c] = mu[i];
         target[i][c] = 1.0f;
       } else if (x[i][c] < 0.0f) {
-        weight[i][c] = mu;
+        weight[i][c] = mu[i];
         target[i][c] = 0.0f;
       }
     }
+}
+
+// range_weight·(MᵀM)ᵢᵢ per texel: the pull to [0,1] is range_weight times the hold the data and
+// the pyramid have on that texel alone, whether one pixel sees it or thousands do.
+std::vector<float> range_penalty_weights(const SparseMatrix& m, float range_weight) {
+  std::vector<double> diagonal(m.columns, 0.0);
+  for (size_t e = 0; e < m.nonzeros(); ++e) diagonal[m.column[e]] += double{m.value[e]} * m.value[e];
+  std::vector<float> mu(m.columns);
+  for (uint32_t i = 0; i < m.columns; ++i) mu[i] = static_cast<float>(range_weight * diagonal[i]);
+  return mu;
 }
 
 }  // namespace
@@ -56,7 +65,7 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
   CglsSolver solver(context, system.matrix, system.rhs, result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares,
                     settings.matrix_chunk_bytes ? settings.matrix_chunk_bytes : context.info().max_storage_range, pool);
 
-  const float mu = settings.range_weight * static_cast<float>(system.data_rows) / static_cast<float>(texels);
+  const std::vector<float> mu = settings.range ? range_penalty_weights(system.matrix, settings.range_weight) : std::vector<float>();
   std::vector<glm::vec3> weight(texels, glm::vec3(0.0f)), target(texels, glm::vec3(0.0f)), next_weight, next_target;
   for (int pass = 0; pass < settings.range_passes; ++pass) {
     const CglsSolver::Run run = solver.solve(x, settings.max_iterations, settings.tolerance);

@@ -26,8 +26,10 @@ struct SolveSettings {
   int max_iterations = 200;   // per range pass
   float tolerance = 1e-4f;    // per channel: ‖Aᵀ(b − Ax)‖ / ‖Aᵀb‖ of the regularized system
   float pyramid_weight = 0.01f;  // λ_p of eq. 3.9
-  // Range: μ·Σ (max(0, x−1)² + max(0, −x)²) with μ = range_weight·N_rows/N_texels. It is
-  // quadratic on the texels out of range, so each pass solves a linear least-squares problem
+  // Range: Σᵢ μᵢ·(max(0, xᵢ−1)² + max(0, −xᵢ)²) with μᵢ = range_weight·(AᵀA)ᵢᵢ of the
+  // regularized system, so the pull to [0,1] is range_weight times the hold the data has on
+  // each texel (a single N_rows/N_texels factor lets heavily seen coarse texels ignore it).
+  // Quadratic on the texels out of range, so each pass solves a linear least-squares problem
   // (warm-started CG) with a diagonal penalty pulling the channels found out of range so far
   // to the bound they crossed, until a pass finds no new ones. The thesis's barrier (eq. 3.8)
   // would need a strictly feasible start and a nonlinear line search instead.
