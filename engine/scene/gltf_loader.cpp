@@ -241,7 +241,8 @@ std::optional<double> number(const tinygltf::Value* object, const char* key) {
 // extensionsRequired is refused.
 const std::set<std::string> kSupportedRequired = {"KHR_draco_mesh_compression", "KHR_mesh_quantization",
                                                   "KHR_lights_punctual", "KHR_materials_transmission",
-                                                  "KHR_materials_ior", "KHR_materials_emissive_strength"};
+                                                  "KHR_materials_ior", "KHR_materials_emissive_strength",
+                                                  "KHR_materials_volume"};
 
 class Converter {
  public:
@@ -336,6 +337,22 @@ class Converter {
       if (auto t = number(find_extension(src.extensions, "KHR_materials_transmission"), "transmissionFactor"))
         m.transmission = static_cast<float>(*t);
       if (auto ior = number(find_extension(src.extensions, "KHR_materials_ior"), "ior")) m.ior = static_cast<float>(*ior);
+      if (const tinygltf::Value* volume = find_extension(src.extensions, "KHR_materials_volume")) {
+        if (auto d = number(volume, "attenuationDistance")) {
+          if (!(*d > 0.0)) throw bad_input("KHR_materials_volume: attenuationDistance must be positive").for_object(m.name);
+          m.attenuation_distance = static_cast<float>(*d);
+        }
+        if (const tinygltf::Value* color = find_value(*volume, "attenuationColor")) {
+          if (!color->IsArray() || color->ArrayLen() != 3)
+            throw bad_input("KHR_materials_volume: attenuationColor must have 3 numbers").for_object(m.name);
+          for (int k = 0; k < 3; ++k) {
+            const tinygltf::Value& c = color->Get(k);
+            if (!c.IsNumber() || !(c.GetNumberAsDouble() >= 0.0 && c.GetNumberAsDouble() <= 1.0))
+              throw bad_input("KHR_materials_volume: attenuationColor must be numbers in [0, 1]").for_object(m.name);
+            m.attenuation_color[k] = static_cast<float>(c.GetNumberAsDouble());
+          }
+        }
+      }
       scene_.materials.push_back(std::move(m));
     }
   }

@@ -5,6 +5,7 @@
 // parameter dimension that moves a node moves whatever is attached to it.
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -42,6 +43,10 @@ struct Material {
   float roughness = 1.0f;
   float transmission = 0.0f;       // KHR_materials_transmission
   float ior = 1.5f;                // KHR_materials_ior
+  // KHR_materials_volume (thickness is a rasterizer's approximation and is not kept): light
+  // travelling a distance d inside keeps attenuation_color^(d / attenuation_distance) (Beer).
+  glm::vec3 attenuation_color{1.0f};  // linear
+  float attenuation_distance = std::numeric_limits<float>::infinity();
   glm::vec3 emissive{0.0f};        // linear radiance scale (factor × emissive_strength)
   int emissive_texture = -1;
 

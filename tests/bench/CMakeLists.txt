@@ -4,3 +4,11 @@
 add_executable(rayfold-bench-solve solve_bench.cpp ../solve/synthetic_matrix.cpp)
 target_link_libraries(rayfold-bench-solve PRIVATE rayfold_engine nlohmann_json::nlohmann_json)
 add_dependencies(rayfold-bench-solve rayfold_shaders)
+
+# rayfold-bench-trace: the gold renderer's rays/s/core next to Embree's bare primary-ray loop,
+# and its noise. Embree is linked directly for the bare loop.
+add_executable(rayfold-bench-trace trace_bench.cpp)
+target_link_libraries(rayfold-bench-trace PRIVATE rayfold_trace embree nlohmann_json::nlohmann_json)
+# Its smoke run at a tiny size is a test (DESIGN.md section 14).
+rayfold_add_test(test_bench_trace SOURCES trace_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_bench_trace rayfold-bench-trace)

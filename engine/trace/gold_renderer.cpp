@@ -1,0 +1,436 @@
+#include "engine/trace/gold_renderer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <glm/geometric.hpp>
+
+#if defined(__SSE2__)
+#include <pmmintrin.h>
+#include <xmmintrin.h>
+#endif
+
+#include "engine/core/error.h"
+#include "engine/core/thread_pool.h"
+#include "engine/trace/bsdf.h"
+#include "engine/trace/camera.h"
+#include "engine/trace/embree_scene.h"
+#include "engine/trace/lights.h"
+#include "engine/trace/sampling.h"
+#include "engine/trace/texture.h"
+
+namespace rayfold {
+namespace {
+
+constexpr int kTileSize = 16;
+
+// Rays leave a surface from a point pushed off it along the geometric normal by this much
+// (relative to the point's magnitude), so they cannot hit the triangle they start on.
+constexpr float kRayOffset = 1e-4f;
+
+// The texture-footprint cone widens by this fraction of each non-delta lobe's width: wide
+// enough that lookups after a bounce read small, cached mip levels, narrow enough (a tenth of
+// the lobe) that the blur is far below what the lobe itself averages over (texture.h).
+constexpr float kConeSpreadPerLobeWidth = 0.1f;
+
+float offset_scale(glm::vec3 p) {
+  return kRayOffset * (1.0f + std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
+}
+
+glm::vec3 offset_point(glm::vec3 p, glm::vec3 normal, glm::vec3 direction) {
+  const float side = glm::dot(direction, normal) >= 0.0f ? 1.0f : -1.0f;
+  return p + (side * offset_scale(p)) * normal;
+}
+
+float max_component(glm::vec3 v) { return std::max({v.x, v.y, v.z}); }
+
+// The 2D samples of the first path vertex, stratified across the pixel's samples like the
+// film position (each dimension by its own permutation of the strata).
+struct FirstVertexSamples {
+  glm::vec2 light{0.0f};
+  glm::vec2 bsdf{0.0f};
+};
+
+// What one camera sample contributes, by layer.
+struct SampleRadiance {
+  int object = -1;  // the first-hit object; -1: the primary ray hit no object
+  glm::vec3 diffuse{0.0f};
+  glm::vec3 specular{0.0f};
+  glm::vec3 background{0.0f};
+};
+
+struct RayCounts {
+  uint64_t primary = 0;
+  uint64_t secondary = 0;
+  uint64_t shadow = 0;
+};
+
+// Per-object material data the tracer needs at every hit.
+struct ObjectShading {
+  const Material* material = nullptr;
+  glm::vec3 sigma{0.0f};  // Beer absorption coefficient inside (KHR_materials_volume), per metre
+};
+
+class PathTracer {
+ public:
+  PathTracer(const Scene& scene, const EmbreeScene& geometry, const TextureSet& textures, const LightSet& lights,
+             const GoldRenderSettings& settings)
+      : geometry_(geometry), textures_(textures), lights_(lights), settings_(settings) {
+    shading_.resize(scene.objects.size());
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+      const Material& m = scene.material_of(scene.objects[i]);
+      shading_[i].material = &m;
+      if (m.transmission > 0.0f && std::isfinite(m.attenuation_distance) && m.attenuation_distance > 0.0f) {
+        // σ = −ln(colour)/distance, so colour^(d/distance) = exp(−σ d); a black channel absorbs all.
+        for (int c = 0; c < 3; ++c)
+          shading_[i].sigma[c] = m.attenuation_color[c] > 0.0f
+                                     ? -std::log(m.attenuation_color[c]) / m.attenuation_distance
+                                     : std::numeric_limits<float>::infinity();
+      }
+    }
+  }
+
+  SampleRadiance trace(Ray ray, Rng& rng, const FirstVertexSamples& first, RayCounts& counts) const;
+
+ private:
+  // footprint: the texture filter width in uv units (0: the finest level).
+  MaterialPoint material_at(const SurfacePoint& point, float footprint) const {
+    const Material& m = *shading_[static_cast<size_t>(point.object)].material;
+    MaterialPoint p;
+    p.base_color = glm::vec3(m.base_color);
+    if (m.base_color_texture >= 0)
+      p.base_color *= glm::vec3(textures_.sample(m.base_color_texture, point.uv, footprint));
+    p.metallic = m.metallic;
+    p.roughness = m.roughness;
+    p.transmission = m.transmission;
+    p.ior = m.ior;
+    return p;
+  }
+
+  const EmbreeScene& geometry_;
+  const TextureSet& textures_;
+  const LightSet& lights_;
+  const GoldRenderSettings& settings_;
+  std::vector<ObjectShading> shading_;
+};
+
+SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& first, RayCounts& counts) const {
+  SampleRadiance out;
+  Hit hit = geometry_.intersect(ray, RayCoherence::Coherent);
+  ++counts.primary;
+  // A sphere light seen directly belongs to no object, so it goes to the background layer.
+  if (auto sphere = lights_.intersect_spheres(ray, hit.found() ? hit.t : ray.tfar)) {
+    out.background = lights_.sphere_radiance(sphere->light, ray.origin);
+    return out;
+  }
+  if (!hit.found()) return out;
+  out.object = hit.object;
+
+  // Throughput after the first hit, by the lobe family of the first scattering event: every
+  // later contribution C adds β_diffuse·C to the diffuse layer and β_specular·C to the specular.
+  glm::vec3 beta_diffuse(0.0f), beta_specular(0.0f);
+  auto add = [&](glm::vec3 radiance) {
+    out.diffuse += beta_diffuse * radiance;
+    out.specular += beta_specular * radiance;
+  };
+  float eta_scale = 1.0f;  // the η² that refraction divided out of β, undone for roulette
+  // A ray cone for texture level of detail: its world-space width at the current hit and how
+  // fast it grows with distance. It stays 0 through mirrors and glass.
+  float cone_width = 0.0f, cone_spread = 0.0f;
+  glm::vec3 previous_point(0.0f);
+  float previous_pdf = 0.0f;
+  bool previous_delta = true;
+
+  for (int bounce = 0;; ++bounce) {
+    const SurfacePoint point = geometry_.surface_point(hit);
+    const glm::vec3 wo = -glm::normalize(ray.direction);
+
+    // Emission: seen directly it is the object's own (view-independent) diffuse radiance; hit by
+    // a BSDF sample it is weighted against the light sample that could have found it.
+    const glm::vec3 emitted = lights_.emitted(point);
+    if (max_component(emitted) > 0.0f) {
+      if (bounce == 0) {
+        out.diffuse += emitted;
+      } else {
+        const float w =
+            previous_delta ? 1.0f : power_heuristic(previous_pdf, lights_.emitter_pdf(point, previous_point));
+        add(emitted * w);
+      }
+    }
+
+    float footprint = 0.0f;
+    if (cone_width > 0.0f) {
+      // The cone's cross-section stretches by 1/cos on a slanted surface (capped at 4×).
+      const float cos_view = std::max(0.25f, std::abs(glm::dot(wo, point.geometric_normal)));
+      footprint = cone_width * point.uv_per_length / cos_view;
+    }
+    const Bsdf bsdf(material_at(point, footprint), point, wo);
+    if (bsdf.is_black()) break;
+    const bool continues = bounce < settings_.max_bounces;
+
+    // Next-event estimation through the non-delta lobes.
+    if (bsdf.has_non_delta() && !lights_.empty()) {
+      const float u_select = rng.uniform();
+      const glm::vec2 u_light = bounce == 0 ? first.light : rng.uniform2();
+      if (const std::optional<LightSample> light = lights_.sample(point.position, u_select, u_light)) {
+        float bsdf_pdf = 0.0f;
+        const BsdfValue f = bsdf.eval(light->direction, &bsdf_pdf);
+        if (max_component(f.diffuse + f.specular) > 0.0f) {
+          Ray shadow;
+          shadow.origin = offset_point(point.position, point.geometric_normal, light->direction);
+          shadow.direction = light->direction;
+          shadow.tfar = light->infinite
+                            ? std::numeric_limits<float>::infinity()
+                            : glm::length(light->target - shadow.origin) - 2.0f * offset_scale(light->target);
+          ++counts.shadow;
+          if (shadow.tfar > 0.0f && !geometry_.occluded(shadow)) {
+            // With no BSDF sample to follow (the last vertex), light sampling carries it all.
+            const float w = light->delta || !continues ? 1.0f : power_heuristic(light->pdf, bsdf_pdf);
+            const glm::vec3 scale = light->radiance * (bsdf.cos_theta(light->direction) * w / light->pdf);
+            if (bounce == 0) {
+              out.diffuse += f.diffuse * scale;
+              out.specular += f.specular * scale;
+            } else {
+              add((f.diffuse + f.specular) * scale);
+            }
+          }
+        }
+      }
+    }
+    if (!continues) break;
+
+    const float u_lobe = rng.uniform();
+    const glm::vec2 u_direction = bounce == 0 ? first.bsdf : rng.uniform2();
+    const std::optional<BsdfSample> scatter = bsdf.sample(u_lobe, u_direction);
+    if (!scatter) break;
+    if (bounce == 0) {
+      beta_diffuse = scatter->weight_diffuse;
+      beta_specular = scatter->weight_specular;
+    } else {
+      const glm::vec3 weight = scatter->weight_diffuse + scatter->weight_specular;
+      beta_diffuse *= weight;
+      beta_specular *= weight;
+    }
+    if (scatter->transmitted) eta_scale *= scatter->eta * scatter->eta;
+    cone_spread += kConeSpreadPerLobeWidth * scatter->lobe_width;
+    if (bounce >= settings_.roulette_after) {
+      // Survive with probability ~ throughput, so dim paths end early without bias.
+      const float survive = std::min(1.0f, max_component((beta_diffuse + beta_specular) * eta_scale));
+      if (!(rng.uniform() < survive)) break;
+      beta_diffuse /= survive;
+      beta_specular /= survive;
+    }
+
+    previous_point = point.position;
+    previous_pdf = scatter->pdf;
+    previous_delta = scatter->delta;
+    ray = Ray{};
+    ray.origin = offset_point(point.position, point.geometric_normal, scatter->wi);
+    ray.direction = scatter->wi;
+    hit = geometry_.intersect(ray);
+    ++counts.secondary;
+    if (hit.found()) cone_width += cone_spread * hit.t;
+    const std::optional<SphereLightHit> sphere = lights_.intersect_spheres(ray, hit.found() ? hit.t : ray.tfar);
+
+    // Beer's law: a ray leaving a transmissive object toward its back side travels inside it.
+    const ObjectShading& here = shading_[static_cast<size_t>(point.object)];
+    if (max_component(here.sigma) > 0.0f && glm::dot(scatter->wi, point.geometric_normal) < 0.0f) {
+      const float distance = sphere ? sphere->t : hit.t;  // an open mesh lets it run to infinity
+      glm::vec3 transmittance(1.0f);
+      for (int c = 0; c < 3; ++c)
+        if (here.sigma[c] > 0.0f) transmittance[c] = std::exp(-here.sigma[c] * distance);
+      beta_diffuse *= transmittance;
+      beta_specular *= transmittance;
+    }
+
+    if (sphere) {
+      const float w =
+          previous_delta ? 1.0f : power_heuristic(previous_pdf, lights_.sphere_pdf(sphere->light, point.position));
+      add(lights_.sphere_radiance(sphere->light, point.position) * w);
+      break;  // lights are not scattering surfaces
+    }
+    if (!hit.found()) break;  // glTF has no environment: escaping rays carry nothing
+    if (max_component(beta_diffuse + beta_specular) <= 0.0f) break;
+  }
+  return out;
+}
+
+// A pixel's sums over its samples, for the objects its samples hit first (a handful at most).
+struct PixelSums {
+  struct Entry {
+    int object;
+    uint32_t hits;
+    glm::dvec3 diffuse, specular;
+  };
+  std::vector<Entry> objects;
+  uint32_t background_hits = 0;
+  glm::dvec3 background{0.0};
+
+  void clear() {
+    objects.clear();
+    background_hits = 0;
+    background = glm::dvec3(0.0);
+  }
+
+  void add(const SampleRadiance& s) {
+    if (s.object < 0) {
+      ++background_hits;
+      background += glm::dvec3(s.background);
+      return;
+    }
+    auto it = std::find_if(objects.begin(), objects.end(), [&](const Entry& e) { return e.object == s.object; });
+    if (it == objects.end()) it = objects.insert(objects.end(), Entry{s.object, 0, glm::dvec3(0.0), glm::dvec3(0.0)});
+    ++it->hits;
+    it->diffuse += glm::dvec3(s.diffuse);
+    it->specular += glm::dvec3(s.specular);
+  }
+};
+
+bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// Flush-to-zero and denormals-are-zero for the worker's float math, as Embree recommends for
+// speed; every tile runs under the same mode, so results stay independent of the schedule.
+class FastFloatMode {
+ public:
+#if defined(__SSE2__)
+  FastFloatMode() : saved_(_mm_getcsr()) {
+    _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+    _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+  }
+  ~FastFloatMode() { _mm_setcsr(saved_); }
+
+ private:
+  unsigned saved_;
+#endif
+};
+
+void validate(const GoldRenderSettings& s) {
+  if (s.width < 1 || s.height < 1) throw bad_input("gold render size {}x{} must be positive", s.width, s.height);
+  if (s.samples_per_pixel < 1) throw bad_input("samples per pixel must be at least 1, not {}", s.samples_per_pixel);
+  if (s.max_bounces < 0) throw bad_input("max bounces must not be negative, not {}", s.max_bounces);
+  if (s.roulette_after < 0) throw bad_input("roulette_after must not be negative, not {}", s.roulette_after);
+}
+
+}  // namespace
+
+GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRenderSettings& settings,
+                       GoldRenderStats* stats, const std::function<void(uint64_t)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  validate(settings);
+  const int width = settings.width, height = settings.height;
+  const int strata = strata_per_axis(settings.samples_per_pixel);
+  const uint32_t samples = static_cast<uint32_t>(strata * strata);
+
+  ThreadPool pool(settings.threads);
+  const EmbreeDevice device(pool.size());
+  const EmbreeScene geometry(device, scene);
+  const TextureSet textures(scene);
+  const LightSet lights(scene, geometry, textures);
+  const PinholeCamera pinhole(scene, camera, width, height);
+  const PathTracer tracer(scene, geometry, textures, lights, settings);
+
+  GoldLayers layers;
+  layers.width = width;
+  layers.height = height;
+  const glm::vec4 black(0.0f, 0.0f, 0.0f, 1.0f);
+  layers.background = Image(width, height, black);
+  layers.objects.resize(scene.objects.size());
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    ObjectLayers& o = layers.objects[i];
+    o.name = scene.objects[i].name;
+    o.coverage = Image(width, height);
+    o.diffuse = Image(width, height, black);
+    o.specular = Image(width, height, black);
+  }
+
+  const int tiles_x = (width + kTileSize - 1) / kTileSize;
+  const int tiles_y = (height + kTileSize - 1) / kTileSize;
+  const size_t tile_count = static_cast<size_t>(tiles_x) * static_cast<size_t>(tiles_y);
+  std::atomic<uint64_t> primary{0}, secondary{0}, shadow{0}, tiles_done{0};
+
+  pool.parallel_for(0, tile_count, [&](size_t tile) {
+    const FastFloatMode float_mode;
+    const int x0 = static_cast<int>(tile % static_cast<size_t>(tiles_x)) * kTileSize;
+    const int y0 = static_cast<int>(tile / static_cast<size_t>(tiles_x)) * kTileSize;
+    const int x1 = std::min(width, x0 + kTileSize), y1 = std::min(height, y0 + kTileSize);
+    RayCounts counts;
+    PixelSums sums;
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) {
+        sums.clear();
+        const uint64_t pixel_key = hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), ~0u);
+        const auto light_permutation = static_cast<uint32_t>(pixel_key);
+        const auto bsdf_permutation = static_cast<uint32_t>(pixel_key >> 32);
+        for (uint32_t s = 0; s < samples; ++s) {
+          Rng rng(hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), s));
+          const glm::vec2 film = film_position(settings.filter, x, y, static_cast<int>(s), strata, rng.uniform2());
+          FirstVertexSamples first;
+          const auto n = static_cast<uint32_t>(strata);
+          first.light = stratified_2d(permutation_element(s, samples, light_permutation), n, rng.uniform2());
+          first.bsdf = stratified_2d(permutation_element(s, samples, bsdf_permutation), n, rng.uniform2());
+          SampleRadiance r = tracer.trace(pinhole.ray(film), rng, first, counts);
+          // A NaN or infinity from a degenerate configuration would poison the pixel's mean;
+          // the sample keeps its coverage and loses its radiance.
+          if (!finite(r.diffuse) || !finite(r.specular) || !finite(r.background))
+            r.diffuse = r.specular = r.background = glm::vec3(0.0f);
+          sums.add(r);
+        }
+        const double inv = 1.0 / static_cast<double>(samples);
+        for (const PixelSums::Entry& e : sums.objects) {
+          ObjectLayers& o = layers.objects[static_cast<size_t>(e.object)];
+          const auto coverage = static_cast<float>(e.hits * inv);
+          o.coverage.at(x, y) = glm::vec4(coverage);
+          // Radiance premultiplied by coverage (the sum over all samples, not just o's, over N);
+          // alpha 1, as docs/layers.md has readers return it.
+          o.diffuse.at(x, y) = glm::vec4(glm::vec3(e.diffuse * inv), 1.0f);
+          o.specular.at(x, y) = glm::vec4(glm::vec3(e.specular * inv), 1.0f);
+        }
+        layers.background.at(x, y) = glm::vec4(glm::vec3(sums.background * inv), 1.0f);
+      }
+    }
+    primary += counts.primary;
+    secondary += counts.secondary;
+    shadow += counts.shadow;
+    const uint64_t done = ++tiles_done;
+    if (progress) progress(done);
+  });
+
+  // combined from the stored layers in one fixed order, so the identity
+  // combined = Σ_o (diffuse_o + specular_o) + background holds to one float rounding.
+  layers.combined = Image(width, height);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      glm::dvec3 sum(layers.background.at(x, y));
+      for (const ObjectLayers& o : layers.objects)
+        sum += glm::dvec3(o.diffuse.at(x, y)) + glm::dvec3(o.specular.at(x, y));
+      layers.combined.at(x, y) = glm::vec4(glm::vec3(sum), 1.0f);
+    }
+  }
+
+  layers.attributes["renderer"] = "rayfold-gold";
+  layers.attributes["renderer_version"] = "1";
+  layers.attributes["width"] = std::to_string(width);
+  layers.attributes["height"] = std::to_string(height);
+  layers.attributes["samples_per_pixel"] = std::to_string(samples);
+  layers.attributes["requested_samples_per_pixel"] = std::to_string(settings.samples_per_pixel);
+  layers.attributes["max_bounces"] = std::to_string(settings.max_bounces);
+  layers.attributes["roulette_after"] = std::to_string(settings.roulette_after);
+  layers.attributes["seed"] = std::to_string(settings.seed);
+  layers.attributes["filter"] =
+      fmt::format("gaussian sigma={} radius={}", settings.filter.sigma(), settings.filter.radius());
+  layers.attributes["camera"] = camera.name;
+
+  if (stats) {
+    stats->primary_rays = primary;
+    stats->secondary_rays = secondary;
+    stats->shadow_rays = shadow;
+    stats->threads = pool.size();
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  return layers;
+}
+
+}  // namespace rayfold

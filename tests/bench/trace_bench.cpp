@@ -1,0 +1,235 @@
+// rayfold-bench-trace: the gold renderer's speed next to Embree's bare primary-ray speed on the
+// same scene, and its noise at the chosen sample count (DESIGN.md section 14; not a test).
+//
+//   rays/s/core, renderer   (primary + secondary + shadow rays) / seconds / threads of one
+//                           render_gold call, BVH build and layer assembly included
+//   rays/s/core, bare loop  rtcIntersect1 over the same primary rays (same camera, same film
+//                           positions, same per-pixel sample count), no shading, same threads
+//   noise                   two extra renders at a reduced sample count s' with other seeds;
+//                           per pixel, Var ≈ (c₁ − c₂)²/2 of the grey combined value, scaled to
+//                           the chosen count s by s'/s (variance ∝ 1/samples). Reported as the
+//                           RMS per-pixel standard error and the standard error of the image mean.
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include <embree3/rtcore.h>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "engine/core/command_line.h"
+#include "engine/core/error.h"
+#include "engine/core/file_io.h"
+#include "engine/core/program.h"
+#include "engine/core/thread_pool.h"
+#include "engine/scene/parameter_space.h"
+#include "engine/trace/camera.h"
+#include "engine/trace/embree_scene.h"
+#include "engine/trace/gold_renderer.h"
+#include "engine/trace/sampling.h"
+
+namespace rayfold {
+namespace {
+
+struct Options {
+  int width = 640;
+  int height = 480;
+  int spp = 64;
+  size_t sample = 0;
+  std::string space = "assets/demo/space.json";
+  std::string out = "bench-results/trace.json";
+  unsigned threads = 0;
+};
+
+struct BareResult {
+  uint64_t rays = 0;
+  uint64_t hits = 0;
+  double seconds = 0.0;
+};
+
+// The renderer's primary rays, traced one by one with rtcIntersect1 and nothing else.
+BareResult bare_primary_loop(const Scene& scene, const Camera& camera, const GoldRenderSettings& settings,
+                             ThreadPool& pool) {
+  const EmbreeDevice device(pool.size());
+  const EmbreeScene geometry(device, scene);
+  const PinholeCamera pinhole(scene, camera, settings.width, settings.height);
+  const int strata = strata_per_axis(settings.samples_per_pixel);
+  const auto samples = static_cast<uint32_t>(strata * strata);
+  constexpr int kTile = 16;
+  const int tiles_x = (settings.width + kTile - 1) / kTile, tiles_y = (settings.height + kTile - 1) / kTile;
+  std::atomic<uint64_t> rays{0}, hits{0};
+  const auto start = std::chrono::steady_clock::now();
+  pool.parallel_for(0, static_cast<size_t>(tiles_x) * static_cast<size_t>(tiles_y), [&](size_t tile) {
+    const int x0 = static_cast<int>(tile % static_cast<size_t>(tiles_x)) * kTile;
+    const int y0 = static_cast<int>(tile / static_cast<size_t>(tiles_x)) * kTile;
+    uint64_t local_rays = 0, local_hits = 0;
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    for (int y = y0; y < std::min(settings.height, y0 + kTile); ++y)
+      for (int x = x0; x < std::min(settings.width, x0 + kTile); ++x)
+        for (uint32_t s = 0; s < samples; ++s) {
+          Rng rng(hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), s));
+          const Ray ray =
+              pinhole.ray(film_position(settings.filter, x, y, static_cast<int>(s), strata, rng.uniform2()));
+          RTCRayHit rh{};
+          rh.ray.org_x = ray.origin.x;
+          rh.ray.org_y = ray.origin.y;
+          rh.ray.org_z = ray.origin.z;
+          rh.ray.tnear = ray.tnear;
+          rh.ray.dir_x = ray.direction.x;
+          rh.ray.dir_y = ray.direction.y;
+          rh.ray.dir_z = ray.direction.z;
+          rh.ray.tfar = ray.tfar;
+          rh.ray.mask = ~0u;
+          rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+          rtcIntersect1(geometry.handle(), &context, &rh);
+          ++local_rays;
+          local_hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        }
+    rays += local_rays;
+    hits += local_hits;
+  });
+  BareResult r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.rays = rays;
+  r.hits = hits;
+  return r;
+}
+
+struct Noise {
+  int reduced_spp = 0;
+  double pixel_rms_standard_error = 0.0;
+  double mean_pixel_standard_error = 0.0;
+  double mean_pixel = 0.0;
+};
+
+double grey(const glm::vec4& c) { return (double(c.r) + double(c.g) + double(c.b)) / 3.0; }
+
+Noise estimate_noise(const Scene& scene, const Camera& camera, GoldRenderSettings settings, int full_spp) {
+  Noise n;
+  const int full = strata_per_axis(full_spp) * strata_per_axis(full_spp);
+  // A sixteenth of the samples (at least one): cheap, and still a sample of the same noise.
+  settings.samples_per_pixel = std::max(1, full / 16);
+  n.reduced_spp = strata_per_axis(settings.samples_per_pixel) * strata_per_axis(settings.samples_per_pixel);
+  settings.seed += 1000003;
+  const GoldLayers a = render_gold(scene, camera, settings);
+  settings.seed += 1000003;
+  const GoldLayers b = render_gold(scene, camera, settings);
+  double variance_sum = 0.0, mean_sum = 0.0;
+  const size_t pixels = a.combined.pixel_count();
+  for (size_t i = 0; i < pixels; ++i) {
+    const double ca = grey(a.combined.pixels()[i]), cb = grey(b.combined.pixels()[i]);
+    variance_sum += 0.5 * (ca - cb) * (ca - cb);
+    mean_sum += 0.5 * (ca + cb);
+  }
+  const double scale = static_cast<double>(n.reduced_spp) / static_cast<double>(full);
+  const double mean_variance = variance_sum / static_cast<double>(pixels) * scale;  // per pixel, at full spp
+  n.pixel_rms_standard_error = std::sqrt(mean_variance);
+  n.mean_pixel_standard_error = std::sqrt(mean_variance / static_cast<double>(pixels));
+  n.mean_pixel = mean_sum / static_cast<double>(pixels);
+  return n;
+}
+
+int run(const Options& options) {
+  ParameterSpace space = ParameterSpace::load(options.space);
+  Scene scene = space.load_scene();
+  if (options.sample >= space.sample_count())
+    throw usage_error("--sample {} is out of range: the space has {} samples", options.sample, space.sample_count());
+  space.apply(scene, options.sample);
+  const Camera& camera = scene.cameras.at(static_cast<size_t>(space.camera_index()));
+
+  GoldRenderSettings settings;
+  settings.width = options.width;
+  settings.height = options.height;
+  settings.samples_per_pixel = options.spp;
+  settings.threads = options.threads;
+  settings.seed = options.sample;
+
+  GoldRenderStats stats;
+  render_gold(scene, camera, settings, &stats);
+  const double renderer_per_core = static_cast<double>(stats.total_rays()) / stats.seconds / stats.threads;
+
+  ThreadPool pool(options.threads);
+  const BareResult bare = bare_primary_loop(scene, camera, settings, pool);
+  const double bare_per_core = static_cast<double>(bare.rays) / bare.seconds / pool.size();
+
+  const Noise noise = estimate_noise(scene, camera, settings, options.spp);
+  const int spp = strata_per_axis(options.spp) * strata_per_axis(options.spp);
+
+  const nlohmann::json report = {
+      {"benchmark", "trace"},
+      {"version", 1},
+      {"space", options.space},
+      {"sample", options.sample},
+      {"width", options.width},
+      {"height", options.height},
+      {"samples_per_pixel", spp},
+      {"threads", stats.threads},
+      {"hardware_threads", std::thread::hardware_concurrency()},
+      {"seconds_per_sample", stats.seconds},
+      {"renderer",
+       {{"seconds", stats.seconds},
+        {"rays",
+         {{"primary", stats.primary_rays},
+          {"secondary", stats.secondary_rays},
+          {"shadow", stats.shadow_rays},
+          {"total", stats.total_rays()}}},
+        {"rays_per_second_per_core", renderer_per_core}}},
+      {"bare_primary",
+       {{"seconds", bare.seconds},
+        {"rays", bare.rays},
+        {"hits", bare.hits},
+        {"rays_per_second_per_core", bare_per_core}}},
+      {"ratio", renderer_per_core / bare_per_core},
+      {"noise",
+       {{"method",
+         "two renders at reduced_spp with other seeds; per-pixel variance (c1-c2)^2/2 scaled by reduced_spp/spp"},
+        {"reduced_spp", noise.reduced_spp},
+        {"mean_pixel", noise.mean_pixel},
+        {"pixel_rms_standard_error", noise.pixel_rms_standard_error},
+        {"mean_pixel_standard_error", noise.mean_pixel_standard_error}}}};
+  const std::filesystem::path out(options.out);
+  if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
+  write_text_file_atomic(out, report.dump(2) + "\n");
+
+  fmt::print("| trace {}x{}, {} spp, sample {}, {} threads | value |\n| --- | ---: |\n", options.width, options.height,
+             spp, options.sample, stats.threads);
+  fmt::print("| renderer rays/s/core | {:.3g} |\n", renderer_per_core);
+  fmt::print("| bare rtcIntersect1 primary rays/s/core | {:.3g} |\n", bare_per_core);
+  fmt::print("| ratio (goal ≥ 0.5) | {:.3f} |\n", renderer_per_core / bare_per_core);
+  fmt::print("| seconds per sample | {:.2f} |\n", stats.seconds);
+  fmt::print("| rays per camera sample | {:.2f} |\n",
+             static_cast<double>(stats.total_rays()) / static_cast<double>(stats.primary_rays));
+  fmt::print("| per-pixel standard error (RMS) | {:.4g} |\n", noise.pixel_rms_standard_error);
+  fmt::print("| standard error of the mean pixel ({:.4g}) | {:.3g} |\n", noise.mean_pixel,
+             noise.mean_pixel_standard_error);
+  fmt::print("\nwrote {}\n", out.string());
+  return 0;
+}
+
+}  // namespace
+}  // namespace rayfold
+
+int main(int argc, char** argv) {
+  using namespace rayfold;
+  return run_program("rayfold-bench-trace", [&] {
+    Options options;
+    CLI::App app{"Benchmarks the gold renderer against Embree's bare primary-ray loop on one demo sample.",
+                 "rayfold-bench-trace"};
+    app.add_option("--width", options.width, "image width")->check(CLI::PositiveNumber);
+    app.add_option("--height", options.height, "image height")->check(CLI::PositiveNumber);
+    app.add_option("--spp", options.spp, "samples per pixel (rounded up to a square)")->check(CLI::PositiveNumber);
+    app.add_option("--sample", options.sample, "parameter sample to render");
+    app.add_option("--space", options.space, "space.json of the scene");
+    app.add_option("--out", options.out, "where to write the JSON results");
+    app.add_option("--threads", options.threads, "worker threads (0: all cores)");
+    if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
+    return run(options);
+  });
+}
