@@ -110,12 +110,15 @@ Bsdf::Bsdf(const MaterialPoint& material, const SurfacePoint& point, glm::vec3 w
 }
 
 float Bsdf::dielectric_fresnel_schlick(float cos_theta) const {
-  return fresnel_schlick(glm::vec3(f0_dielectric_), glm::vec3(f90_dielectric_), cos_theta).x;
+  const float m = std::clamp(1.0f - cos_theta, 0.0f, 1.0f);
+  const float m2 = m * m;
+  return f0_dielectric_ + (f90_dielectric_ - f0_dielectric_) * (m2 * m2 * m);
 }
 
 glm::vec3 Bsdf::reflection_fresnel(float cos_theta) const {
-  return dielectric_weight_ * dielectric_fresnel_schlick(cos_theta) +
-         metallic_ * fresnel_schlick(base_, glm::vec3(1.0f), cos_theta);
+  glm::vec3 f(dielectric_weight_ * dielectric_fresnel_schlick(cos_theta));
+  if (metallic_ > 0.0f) f += metallic_ * fresnel_schlick(base_, glm::vec3(1.0f), cos_theta);
+  return f;
 }
 
 BsdfValue Bsdf::eval_local(glm::vec3 wo, glm::vec3 wi, float* pdf) const {

@@ -69,16 +69,6 @@ float WorldMesh::triangle_area(size_t triangle) const {
   return 0.5f * glm::length(glm::cross(p1 - p0, p2 - p0));
 }
 
-glm::vec3 WorldMesh::triangle_normal(size_t triangle) const {
-  const glm::vec3& p0 = positions[indices[3 * triangle]];
-  const glm::vec3& p1 = positions[indices[3 * triangle + 1]];
-  const glm::vec3& p2 = positions[indices[3 * triangle + 2]];
-  const glm::vec3 n = glm::cross(p1 - p0, p2 - p0);
-  const float length = glm::length(n);
-  if (!(length > 0.0f)) return glm::vec3(0.0f, 0.0f, 1.0f);  // degenerate: any unit vector will do
-  return (mirrored ? -n : n) / length;
-}
-
 EmbreeScene::EmbreeScene(const EmbreeDevice& device, const Scene& scene) {
   scene_ = rtcNewScene(device.handle());
   device.check("rtcNewScene");
@@ -123,6 +113,15 @@ EmbreeScene::EmbreeScene(const EmbreeDevice& device, const Scene& scene) {
     world.uvs = mesh.uvs;
     world.indices.assign(mesh.indices.begin(),
                          mesh.indices.end() - static_cast<std::ptrdiff_t>(mesh.indices.size() % 3));
+    world.face_normals.resize(world.triangle_count());
+    for (size_t t = 0; t < world.triangle_count(); ++t) {
+      const glm::vec3& p0 = world.positions[world.indices[3 * t]];
+      const glm::vec3 n =
+          glm::cross(world.positions[world.indices[3 * t + 1]] - p0, world.positions[world.indices[3 * t + 2]] - p0);
+      const float length = glm::length(n);
+      // A degenerate triangle gets any unit vector: rays hit it with zero probability.
+      world.face_normals[t] = length > 0.0f ? (world.mirrored ? -n : n) / length : glm::vec3(0.0f, 0.0f, 1.0f);
+    }
     if (world.triangle_count() == 0) continue;
     if (!world.uvs.empty()) {
       world.uv_per_length.resize(world.triangle_count());

@@ -74,13 +74,13 @@ struct WorldMesh {
   std::vector<glm::vec3> normals;  // empty when the mesh has none
   std::vector<glm::vec2> uvs;      // empty when the mesh has none
   std::vector<uint32_t> indices;
-  std::vector<float> uv_per_length;  // per triangle: √(uv area / world area); empty without uvs
-  bool mirrored = false;             // the transform flips handedness, so world winding is clockwise
+  std::vector<glm::vec3> face_normals;  // per triangle: unit, on the glTF front side
+  std::vector<float> uv_per_length;     // per triangle: √(uv area / world area); empty without uvs
+  bool mirrored = false;                // the transform flips handedness, so world winding is clockwise
 
   size_t triangle_count() const { return indices.size() / 3; }
   float triangle_area(size_t triangle) const;
-  // The unit geometric normal on the glTF front side.
-  glm::vec3 triangle_normal(size_t triangle) const;
+  glm::vec3 triangle_normal(size_t triangle) const { return face_normals[triangle]; }
 };
 
 // How the rays of one call relate, which Embree uses to pick its traversal.

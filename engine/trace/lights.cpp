@@ -117,12 +117,11 @@ std::optional<LightSample> LightSet::sample_punctual(const Punctual& light, glm:
   if (distance <= light.radius * 1.0001f) return std::nullopt;  // inside the sphere: it lights nothing there
   const float one_minus_cos_max = sphere_cone_one_minus_cos(light.radius, distance);
   const glm::vec3 local = sample_uniform_cone(u, one_minus_cos_max);
-  s.direction = glm::normalize(Frame::from_z(axis).to_world(local));
+  s.direction = Frame::from_z(axis).to_world(local);  // unit: an orthonormal frame and a unit vector
   // Distance along the sampled direction to the near side of the sphere.
   const float along = distance * local.z;
   const float t = along - std::sqrt(std::max(0.0f, light.radius * light.radius - distance * distance + along * along));
   s.target = point + t * s.direction;
-  s.target_normal = glm::normalize(s.target - light.position);
   s.radiance = punctual_falloff(light, -axis, distance) / (kPi * light.radius * light.radius);
   s.pdf = uniform_cone_pdf(one_minus_cos_max);
   return s;
@@ -142,7 +141,6 @@ std::optional<LightSample> LightSet::sample_triangle(int object, int triangle, g
   const float area = mesh.triangle_area(static_cast<size_t>(triangle));
   if (!(cos_light > 1e-6f) || !(area > 0.0f)) return std::nullopt;
   s.target = on_light.position;
-  s.target_normal = on_light.geometric_normal;
   s.pdf = distance2 / (area * cos_light);  // area density 1/A turned into solid angle
   return s;
 }

@@ -97,14 +97,21 @@ TextureSet::TextureSet(const Scene& scene) {
 }
 
 glm::vec4 TextureSet::bilinear(const Stored& t, const Level& l, glm::vec2 uv) const {
-  // Texel centres sit at (i + 0.5) / size.
-  const float x = uv.x * static_cast<float>(l.width) - 0.5f, y = uv.y * static_cast<float>(l.height) - 0.5f;
-  if (!(std::abs(x) < 1e8f) || !(std::abs(y) < 1e8f)) return glm::vec4(1.0f);  // NaN or absurd coordinates
+  // Repeat wrapping in float first, so the texel indices need no integer division.
+  float u = uv.x - std::floor(uv.x), v = uv.y - std::floor(uv.y);
+  if (!(u >= 0.0f && v >= 0.0f)) return glm::vec4(1.0f);  // NaN or infinite coordinates
+  if (u >= 1.0f) u = 0.0f;                                // a tiny negative coordinate rounds up to 1
+  if (v >= 1.0f) v = 0.0f;
+  // Texel centres sit at (i + 0.5) / size, so x ∈ [−0.5, width − 0.5).
+  const float x = u * static_cast<float>(l.width) - 0.5f, y = v * static_cast<float>(l.height) - 0.5f;
   const float fx = std::floor(x), fy = std::floor(y);
   const float tx = x - fx, ty = y - fy;
-  auto wrap = [](int64_t i, int n) { return static_cast<int>(((i % n) + n) % n); };
-  const auto ix = static_cast<int64_t>(fx), iy = static_cast<int64_t>(fy);
-  const int x0 = wrap(ix, l.width), x1 = wrap(ix + 1, l.width), y0 = wrap(iy, l.height), y1 = wrap(iy + 1, l.height);
+  int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
+  int x1 = x0 + 1, y1 = y0 + 1;
+  if (x0 < 0) x0 = l.width - 1;
+  if (y0 < 0) y0 = l.height - 1;
+  if (x1 >= l.width) x1 = 0;
+  if (y1 >= l.height) y1 = 0;
   const glm::vec4 top = (1.0f - tx) * texel(t, l, x0, y0) + tx * texel(t, l, x1, y0);
   const glm::vec4 bottom = (1.0f - tx) * texel(t, l, x0, y1) + tx * texel(t, l, x1, y1);
   return (1.0f - ty) * top + ty * bottom;

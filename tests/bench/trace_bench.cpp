@@ -5,6 +5,9 @@
 //                           render_gold call, BVH build and layer assembly included
 //   rays/s/core, bare loop  rtcIntersect1 over the same primary rays (same camera, same film
 //                           positions, same per-pixel sample count), no shading, same threads
+//   rays per CPU second     the same counts over the process's CPU time in each phase: on a
+//                           machine shared with other work, wall-clock per-core rates understate
+//                           both sides, CPU time does not
 //   noise                   two extra renders at a reduced sample count s' with other seeds;
 //                           per pixel, Var ≈ (c₁ − c₂)²/2 of the grey combined value, scaled to
 //                           the chosen count s by s'/s (variance ∝ 1/samples). Reported as the
@@ -14,6 +17,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -50,7 +54,15 @@ struct BareResult {
   uint64_t rays = 0;
   uint64_t hits = 0;
   double seconds = 0.0;
+  double cpu_seconds = 0.0;
 };
+
+// CPU time of the whole process (every thread), for rates that ignore other processes' load.
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 
 // The renderer's primary rays, traced one by one with rtcIntersect1 and nothing else.
 BareResult bare_primary_loop(const Scene& scene, const Camera& camera, const GoldRenderSettings& settings,
@@ -64,6 +76,7 @@ BareResult bare_primary_loop(const Scene& scene, const Camera& camera, const Gol
   const int tiles_x = (settings.width + kTile - 1) / kTile, tiles_y = (settings.height + kTile - 1) / kTile;
   std::atomic<uint64_t> rays{0}, hits{0};
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = process_cpu_seconds();
   pool.parallel_for(0, static_cast<size_t>(tiles_x) * static_cast<size_t>(tiles_y), [&](size_t tile) {
     const int x0 = static_cast<int>(tile % static_cast<size_t>(tiles_x)) * kTile;
     const int y0 = static_cast<int>(tile / static_cast<size_t>(tiles_x)) * kTile;
@@ -97,6 +110,7 @@ BareResult bare_primary_loop(const Scene& scene, const Camera& camera, const Gol
   });
   BareResult r;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.cpu_seconds = process_cpu_seconds() - cpu_start;
   r.rays = rays;
   r.hits = hits;
   return r;
@@ -152,12 +166,16 @@ int run(const Options& options) {
   settings.seed = options.sample;
 
   GoldRenderStats stats;
+  const double cpu_start = process_cpu_seconds();
   render_gold(scene, camera, settings, &stats);
+  const double renderer_cpu_seconds = process_cpu_seconds() - cpu_start;
   const double renderer_per_core = static_cast<double>(stats.total_rays()) / stats.seconds / stats.threads;
+  const double renderer_per_cpu_second = static_cast<double>(stats.total_rays()) / renderer_cpu_seconds;
 
   ThreadPool pool(options.threads);
   const BareResult bare = bare_primary_loop(scene, camera, settings, pool);
   const double bare_per_core = static_cast<double>(bare.rays) / bare.seconds / pool.size();
+  const double bare_per_cpu_second = static_cast<double>(bare.rays) / bare.cpu_seconds;
 
   const Noise noise = estimate_noise(scene, camera, settings, options.spp);
   const int spp = strata_per_axis(options.spp) * strata_per_axis(options.spp);
@@ -180,13 +198,18 @@ int run(const Options& options) {
           {"secondary", stats.secondary_rays},
           {"shadow", stats.shadow_rays},
           {"total", stats.total_rays()}}},
-        {"rays_per_second_per_core", renderer_per_core}}},
+        {"rays_per_second_per_core", renderer_per_core},
+        {"cpu_seconds", renderer_cpu_seconds},
+        {"rays_per_cpu_second", renderer_per_cpu_second}}},
       {"bare_primary",
        {{"seconds", bare.seconds},
         {"rays", bare.rays},
         {"hits", bare.hits},
-        {"rays_per_second_per_core", bare_per_core}}},
+        {"rays_per_second_per_core", bare_per_core},
+        {"cpu_seconds", bare.cpu_seconds},
+        {"rays_per_cpu_second", bare_per_cpu_second}}},
       {"ratio", renderer_per_core / bare_per_core},
+      {"ratio_cpu_time", renderer_per_cpu_second / bare_per_cpu_second},
       {"noise",
        {{"method",
          "two renders at reduced_spp with other seeds; per-pixel variance (c1-c2)^2/2 scaled by reduced_spp/spp"},
@@ -203,6 +226,8 @@ int run(const Options& options) {
   fmt::print("| renderer rays/s/core | {:.3g} |\n", renderer_per_core);
   fmt::print("| bare rtcIntersect1 primary rays/s/core | {:.3g} |\n", bare_per_core);
   fmt::print("| ratio (goal ≥ 0.5) | {:.3f} |\n", renderer_per_core / bare_per_core);
+  fmt::print("| rays per CPU second: renderer / bare | {:.3g} / {:.3g} = {:.3f} |\n", renderer_per_cpu_second,
+             bare_per_cpu_second, renderer_per_cpu_second / bare_per_cpu_second);
   fmt::print("| seconds per sample | {:.2f} |\n", stats.seconds);
   fmt::print("| rays per camera sample | {:.2f} |\n",
              static_cast<double>(stats.total_rays()) / static_cast<double>(stats.primary_rays));

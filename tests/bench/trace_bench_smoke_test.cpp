@@ -29,6 +29,8 @@ TEST(TraceBench, SmokeRunWritesTheResults) {
   EXPECT_EQ(j.at("bare_primary").at("rays"), 32 * 24);
   EXPECT_GT(j.at("bare_primary").at("rays_per_second_per_core").get<double>(), 0.0);
   EXPECT_GT(j.at("ratio").get<double>(), 0.0);
+  EXPECT_GT(j.at("ratio_cpu_time").get<double>(), 0.0);
+  EXPECT_GT(j.at("renderer").at("rays_per_cpu_second").get<double>(), 0.0);
   EXPECT_GT(j.at("seconds_per_sample").get<double>(), 0.0);
   EXPECT_GE(j.at("noise").at("pixel_rms_standard_error").get<double>(), 0.0);
   EXPECT_GE(j.at("noise").at("mean_pixel_standard_error").get<double>(), 0.0);
