@@ -1,4 +1,8 @@
 rayfold_add_shaders(TARGET rayfold_shaders SOURCES
+  capture.frag
+  capture.vert
+  capture_compact.comp
+  depth_only.frag
   lod_query.frag
   object_id.frag
   primitive_id.frag

@@ -1,6 +1,8 @@
 add_library(rayfold_infer STATIC
   cgls_solver.cpp
   device_sparse_matrix.cpp
+  display_filter.cpp
+  forward_mapping.cpp
   least_squares.cpp
   regularized_system.cpp
   rendering_matrix.cpp
