@@ -17,7 +17,7 @@
 namespace rayfold {
 
 enum class SolvePath {
-  Auto,          // normal matrix when 2·rows > 4·texels (thesis section 3.5), else CGLS
+  Auto,          // normal matrix when 2·rows > 4·texels, rows counting the pyramidal ones (thesis 3.5)
   Cgls,          // products with A and Aᵀ each step
   NormalMatrix,  // one product with the CPU-built AᵀA each step
 };

@@ -6,7 +6,8 @@
 //   8·slices (offset, width) + 8·stored entries (column, weight; padding included)
 //   + 16·nonzeros (one x gather each) + 16·rows (y written).
 // The copy moves 2·size (read and write). "compulsory" counts x once (16·columns) instead of
-// per gather: the traffic a perfect cache would leave.
+// per gather: the traffic a perfect cache would leave. "stream" is the solver's unit-stride
+// vector update, the ceiling of a compute shader that gathers nothing.
 
 #include <algorithm>
 #include <chrono>
@@ -80,6 +81,21 @@ nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernel
           {"compulsory_fraction_of_copy", compulsory / seconds / copy_bytes_per_second}};
 }
 
+// y = a·x + b·y over n vec4 elements moves 48·n bytes with unit-stride access only: what a
+// compute shader reaches on this device when it gathers nothing.
+nlohmann::json stream_figures(gpu::Context& context, const SolveKernels& kernels, uint32_t n, int repeats, double copy_bytes_per_second) {
+  gpu::Buffer x = make_device_vector(context, n), y = make_device_vector(context, n);
+  const double seconds = seconds_per_repeat(context, repeats, [&](const vk::raii::CommandBuffer& cmd) {
+    kernels.combine(cmd, glm::vec4(0.5f), x, glm::vec4(0.5f), y, n);
+  });
+  const double bytes = 48.0 * n;
+  return {{"elements", n},
+          {"seconds", seconds},
+          {"bytes", bytes},
+          {"bytes_per_second", bytes / seconds},
+          {"fraction_of_copy", bytes / seconds / copy_bytes_per_second}};
+}
+
 nlohmann::json copy_figures(gpu::Context& context, int repeats) {
   const vk::DeviceSize size = 64ull << 20;
   const gpu::Buffer source(context, size, vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::DeviceLocal);
@@ -106,6 +122,7 @@ int run(gpu::Context& context, const BenchOptions& options) {
   const SolveKernels kernels(context);
   const nlohmann::json copy = copy_figures(context, options.repeats);
   const double copy_rate = copy["bytes_per_second"];
+  const nlohmann::json stream = stream_figures(context, kernels, 1u << 20, options.repeats, copy_rate);
   const DeviceSparseMatrix forward(context, system.matrix, context.info().max_storage_range);
   const nlohmann::json multiply = product_figures(context, kernels, forward, options.repeats, copy_rate);
   const DeviceSparseMatrix adjoint(context, transpose(system.matrix), context.info().max_storage_range);
@@ -123,6 +140,7 @@ int run(gpu::Context& context, const BenchOptions& options) {
       {"data_rows", a.rows()},
       {"texels", texels},
       {"copy", copy},
+      {"stream", stream},
       {"multiply", multiply},
       {"multiply_transpose", multiply_transpose},
       {"cg",
@@ -137,10 +155,11 @@ int run(gpu::Context& context, const BenchOptions& options) {
 
   const std::string line =
       fmt::format("| {} | {}×{} rows, {} texels | A·x {:.2f} GB/s ({:.0f}% of copy) | Aᵀ·r {:.2f} GB/s ({:.0f}%) | copy {:.2f} GB/s | "
-                  "{} CG iterations to {:.0e} ({}) |",
+                  "streaming y = a·x + b·y {:.0f}% | {} CG iterations to {:.0e} ({}) |",
                   context.info().name, width, height, texels, multiply["bytes_per_second"].get<double>() / 1e9,
                   100.0 * multiply["fraction_of_copy"].get<double>(), multiply_transpose["bytes_per_second"].get<double>() / 1e9,
-                  100.0 * multiply_transpose["fraction_of_copy"].get<double>(), copy_rate / 1e9, solve.iterations,
+                  100.0 * multiply_transpose["fraction_of_copy"].get<double>(), copy_rate / 1e9,
+                  100.0 * stream["fraction_of_copy"].get<double>(), solve.iterations,
                   settings.tolerance, solve.used_normal_matrix ? "AᵀA" : "CGLS");
   if (options.out.has_parent_path()) std::filesystem::create_directories(options.out.parent_path());
   write_text_file_atomic(options.out, report.dump(2) + "\n");

@@ -25,6 +25,7 @@ TEST(SolveBench, TinyRunWritesItsFigures) {
     for (const char* field : {"seconds", "bytes", "bytes_per_second", "fraction_of_copy", "compulsory_fraction_of_copy"})
       EXPECT_GT(report[product][field].get<double>(), 0.0) << product << "." << field;
   EXPECT_GT(report["copy"]["bytes_per_second"].get<double>(), 0.0);
+  EXPECT_GT(report["stream"]["fraction_of_copy"].get<double>(), 0.0);
   EXPECT_GT(report["cg"]["iterations"].get<int>(), 0);
   EXPECT_LE(report["cg"]["relative_residual"].get<double>(), report["cg"]["tolerance"].get<double>());
   EXPECT_TRUE(report["cg"]["used_normal_matrix"].is_boolean());
