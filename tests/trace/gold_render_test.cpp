@@ -317,5 +317,17 @@ TEST(GoldRenderer, RejectsBadSettings) {
   EXPECT_THROW(render_gold(scene, scene.cameras[0], settings), Error);
 }
 
+TEST(GoldRenderer, MalformedMeshIsBadInputNamingTheObject) {
+  Scene scene = layer_scene();
+  scene.objects[2].mesh.indices.back() = 1000000;  // past the last vertex
+  try {
+    render_gold(scene, scene.cameras[0], small_settings(8, 8, 1));
+    ADD_FAILURE() << "expected a bad-input error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
+    EXPECT_NE(std::string(e.what()).find("glass"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace rayfold
