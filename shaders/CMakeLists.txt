@@ -14,4 +14,7 @@ rayfold_add_shaders(TARGET rayfold_shaders SOURCES
   solve_dot.comp
   solve_multiply.comp
   textured_quad.frag
-  textured_quad.vert)
+  textured_quad.vert
+  chart_coordinates.frag
+  triangle_id.frag
+  triangle_id.vert)

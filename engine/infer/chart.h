@@ -1,0 +1,136 @@
+#pragma once
+// Texture domains per object and parameter block (DESIGN.md section 5, thesis 3.2). From the
+// block's samples rasterized with triangle identifiers, a chart is chosen in six steps:
+//  1. the visible triangles of the object, with their covered pixels, over all samples;
+//  2. for a texture dimension that wraps, the branch cut moved into the largest gap of the
+//     visible texture extents (if there is none the dimension keeps wrapping);
+//  3. the affine map of texture coordinates closest to an isometry (equation 3.1);
+//  4. scaling along the direction of largest stretch until the texture→screen Jacobian's largest
+//     singular value over every covered pixel is below a threshold;
+//  5. rotation onto the minimum-area rectangle around the visible texture;
+//  6. the resolution: the used rectangle inside the next power of two, reduced per object.
+// The result is one affine map of (u, v) — six numbers — plus sizes, which is what capture
+// (CaptureRequest::uv_transform, texture_width/height) and the player consume.
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include <glm/mat3x2.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "engine/gpu/context.h"
+#include "engine/infer/visibility.h"
+#include "engine/scene/scene.h"
+
+namespace rayfold {
+
+struct ChartSettings {
+  // Largest allowed stretch of a texel on screen (pixels per texel in any direction).
+  double max_singular_value = 1.25;
+  // Per-object resolution reduction: the texture is scaled by 2^-k after the bound is met.
+  uint32_t reduction_exponent = 0;
+  // Texels between the visible texture and the used region's edge, so a bilinear footprint at
+  // the visible border stays inside the used (stored) texels.
+  double margin_texels = 0.5;
+  // Largest texture side; a chart that would need more is scaled down and reports the stretch.
+  uint32_t max_texture_size = 8192;
+  // Whether u and v wrap; unset, it is detected from the mesh (detect_texture_wrap).
+  std::optional<bool> wrap_u;
+  std::optional<bool> wrap_v;
+  // Gauss-Newton steps refining equation 3.1 after its linear least-squares start.
+  int isometry_iterations = 20;
+};
+
+struct Chart {
+  // Branch cut, applied to each vertex's uv before the affine map: a coordinate below the cut
+  // moves up one period (u < cut.x → u + 1), so the visible part of a wrapping dimension becomes
+  // one interval. cut_u/cut_v say whether the dimension is cut at all.
+  bool cut_u = false;
+  bool cut_v = false;
+  glm::vec2 cut{0.0f};
+  // (u, v, 1) after the cut → normalized coordinates of the width×height texture: the used
+  // region is [0, used_width/width]×[0, used_height/height].
+  glm::mat3x2 uv_to_texture{1, 0, 0, 1, 0, 0};
+  uint32_t width = 0;  // power-of-two texture
+  uint32_t height = 0;
+  uint32_t used_width = 0;  // used region, starting at texel 0
+  uint32_t used_height = 0;
+  // The dimension kept its period (no gap to cut in): the map along it is (u, v) ↦ u, the used
+  // region is the whole axis, and the sampler must repeat along it.
+  bool wraps_u = false;
+  bool wraps_v = false;
+  // Largest singular value of the texture→screen Jacobian (pixels per texel) over every covered
+  // pixel of the block, at the final resolution: above the bound only through reduction_exponent
+  // or max_texture_size.
+  double max_singular_value = 0.0;
+  size_t visible_triangles = 0;   // 0: no sample sees the object; the caller skips it
+  size_t degenerate_triangles = 0;  // visible, without texture area: outside the stretch bound
+  size_t covered_pixels = 0;      // summed over the block's samples
+
+  glm::vec2 cut_uv(glm::vec2 uv) const {
+    if (cut_u && uv.x < cut.x) uv.x += 1.0f;
+    if (cut_v && uv.y < cut.y) uv.y += 1.0f;
+    return uv;
+  }
+  // Normalized texture coordinates of a vertex uv.
+  glm::vec2 texture_coordinates(glm::vec2 uv) const { return uv_to_texture * glm::vec3(cut_uv(uv), 1.0f); }
+};
+
+// The mesh with the chart's branch cut applied to its uvs: what capture and playback upload, so
+// that the affine uv_to_texture then suffices in the shader.
+Mesh with_branch_cut(const Mesh& mesh, const Chart& chart);
+
+// Rule: a dimension wraps when the mesh closes on itself across it, i.e. at least two vertex
+// pairs share a position (to 1e-6 of the mesh's size) while their coordinate in that dimension
+// differs by one period (1, to 1e-4) and the other coordinate agrees (to 1e-4) — the duplicated
+// seam of a surface of revolution.
+struct TextureWrap {
+  bool u = false;
+  bool v = false;
+};
+TextureWrap detect_texture_wrap(const Mesh& mesh);
+
+// Where to cut a period [start, start + 1) so the union of `intervals` (visible extents, inside
+// the period) becomes one interval: the middle of the largest gap between them, or `start` itself
+// when the largest gap already contains the seam. None when no gap is wider than `min_gap`.
+std::optional<double> branch_cut_position(std::vector<glm::dvec2> intervals, double start, double min_gap);
+
+// Accumulates what the samples of one parameter block show of every object, then gives each
+// object's chart. One triangle-ID render per sample serves all objects. base_scene must outlive
+// the builder: its meshes are read again when a chart is made.
+class ChartBuilder {
+ public:
+  ChartBuilder(gpu::Context& context, const Scene& base_scene, uint32_t image_width, uint32_t image_height);
+  ~ChartBuilder();
+  ChartBuilder(const ChartBuilder&) = delete;
+  ChartBuilder& operator=(const ChartBuilder&) = delete;
+
+  // One sample of the block, as the scene is posed for it (a copy of base_scene, re-posed).
+  void add_sample(const Scene& posed, const Camera& camera);
+  size_t sample_count() const { return samples_; }
+  // Forgets the samples: the next block starts.
+  void clear();
+
+  Chart chart(size_t object, const ChartSettings& settings = {}) const;
+
+ private:
+  struct Observations;
+  const Scene& scene_;
+  uint32_t image_width_;
+  uint32_t image_height_;
+  TriangleIdRaster raster_;
+  size_t samples_ = 0;
+  std::vector<std::unique_ptr<Observations>> objects_;  // null while an object is unseen
+};
+
+// One object's chart from a block given as posed copies of the scene.
+Chart compute_chart(gpu::Context& context, const Scene& base_scene, size_t object, std::span<const Scene> posed_block,
+                    const Camera& camera, uint32_t image_width, uint32_t image_height, const ChartSettings& settings = {});
+
+}  // namespace rayfold

@@ -1,0 +1,1 @@
+rayfold_add_test(test_chart SOURCES chart_test.cpp LABELS vulkan)
