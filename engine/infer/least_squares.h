@@ -38,7 +38,8 @@ struct SolveSettings {
   int range_passes = 6;  // at most, including the unpenalized first one
   SolvePath path = SolvePath::Auto;
   // Largest storage binding a matrix chunk may use; 0 is the device's max_storage_range. Tests
-  // shrink it to run the multi-chunk path.
+  // shrink it to run the multi-chunk path. Vectors are not chunked: a texel or row vector of
+  // vec4s must fit one binding (8M elements on lavapipe), else the solve throws a Device error.
   uint64_t matrix_chunk_bytes = 0;
 };
 

@@ -150,11 +150,12 @@ int run(gpu::Context& context, const BenchOptions& options) {
         {"tolerance", settings.tolerance},
         {"used_normal_matrix", solve.used_normal_matrix},
         {"seconds", solve_seconds}}},
+      {"goal_fraction_of_copy", 0.5},
       {"bytes_formula",
        "8·slices + 8·stored_entries + 16·nonzeros (x gathers) + 16·rows (y writes); copy: 2·buffer_bytes"}};
 
   const std::string line =
-      fmt::format("| {} | {}×{} rows, {} texels | A·x {:.2f} GB/s ({:.0f}% of copy) | Aᵀ·r {:.2f} GB/s ({:.0f}%) | copy {:.2f} GB/s | "
+      fmt::format("| {} | {}×{} rows, {} texels | A·x {:.2f} GB/s ({:.0f}% of copy, goal 50%) | Aᵀ·r {:.2f} GB/s ({:.0f}%) | copy {:.2f} GB/s | "
                   "streaming y = a·x + b·y {:.0f}% | {} CG iterations to {:.0e} ({}) |",
                   context.info().name, width, height, texels, multiply["bytes_per_second"].get<double>() / 1e9,
                   100.0 * multiply["fraction_of_copy"].get<double>(), multiply_transpose["bytes_per_second"].get<double>() / 1e9,
