@@ -148,12 +148,13 @@ SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& fi
     const SurfacePoint point = geometry_.surface_point(hit);
     const glm::vec3 wo = -glm::normalize(ray.direction);
 
-    // Emission: seen directly it is the object's own (view-independent) diffuse radiance; hit by
-    // a BSDF sample it is weighted against the light sample that could have found it.
+    // Emission: seen directly it is no diffuse interaction, so it joins the object's specular
+    // layer (as Cycles' Emit pass does on import, docs/layers.md); hit by a BSDF sample it is
+    // weighted against the light sample that could have found it.
     const glm::vec3 emitted = lights_.emitted(point);
     if (max_component(emitted) > 0.0f) {
       if (bounce == 0) {
-        out.diffuse += emitted;
+        out.specular += emitted;
       } else {
         const float w =
             previous_delta ? 1.0f : power_heuristic(previous_pdf, lights_.emitter_pdf(point, previous_point));
