@@ -3,6 +3,7 @@
 #include "engine/core/error.h"
 
 #include "engine/gpu/buffer.h"
+#include "engine/gpu/image.h"
 #include "engine/gpu/pipeline.h"
 #include "tests/gpu/vulkan_fixture.h"
 
@@ -79,6 +80,39 @@ TEST(DevicePreference, ParsesNamesAndRejectsOthers) {
   EXPECT_EQ(gpu::parse_device_preference("gpu"), gpu::DevicePreference::Gpu);
   EXPECT_EQ(gpu::parse_device_preference("auto"), gpu::DevicePreference::Auto);
   EXPECT_THROW(gpu::parse_device_preference("tpu"), Error);
+}
+
+}  // namespace
+}  // namespace rayfold
+
+namespace rayfold {
+namespace {
+
+// Cube maps with full MIP chains (environment maps, DESIGN.md section 9): every face and
+// level uploads and reads back bit-exactly, with the cube view created and validation silent.
+using CubeMap = test::VulkanTest;
+
+TEST_F(CubeMap, FacesAndLevelsRoundTrip) {
+  constexpr uint32_t size = 16;
+  const uint32_t levels = gpu::full_mip_count(size, size);
+  gpu::GpuImage cube(context(), gpu::ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat, .width = size, .height = size,
+                                               .mip_levels = levels, .cube = true});
+  EXPECT_EQ(cube.layers(), 6u);
+  std::vector<std::vector<std::byte>> written;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> uniform(-4.0f, 4.0f);
+  for (uint32_t face = 0; face < 6; ++face)
+    for (uint32_t level = 0; level < levels; ++level) {
+      const uint32_t s = gpu::mip_size(size, level);
+      std::vector<float> texels(size_t{s} * s * 4);
+      for (float& t : texels) t = uniform(rng);
+      const auto bytes = std::as_bytes(std::span(texels));
+      written.emplace_back(bytes.begin(), bytes.end());
+      cube.upload_level(context(), level, face, bytes);
+    }
+  size_t i = 0;
+  for (uint32_t face = 0; face < 6; ++face)
+    for (uint32_t level = 0; level < levels; ++level) EXPECT_EQ(cube.download_level(context(), level, face), written[i++]);
 }
 
 }  // namespace
