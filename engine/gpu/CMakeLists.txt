@@ -1,7 +1,7 @@
 add_library(rayfold_gpu STATIC
   buffer.cpp
   context.cpp
-  image.cpp
+  gpu_image.cpp
   memory.cpp
   pipeline.cpp
   render_target.cpp

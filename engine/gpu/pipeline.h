@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "engine/gpu/buffer.h"
-#include "engine/gpu/image.h"
+#include "engine/gpu/gpu_image.h"
 
 namespace rayfold::gpu {
 

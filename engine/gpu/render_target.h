@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "engine/gpu/image.h"
+#include "engine/gpu/gpu_image.h"
 
 namespace rayfold::gpu {
 

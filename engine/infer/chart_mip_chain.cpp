@@ -4,7 +4,7 @@
 #include <bit>
 
 #include "engine/core/error.h"
-#include "engine/gpu/image.h"
+#include "engine/gpu/gpu_image.h"
 
 namespace rayfold {
 namespace {

@@ -18,7 +18,7 @@
 #include <glm/vec4.hpp>
 
 #include "engine/gpu/context.h"
-#include "engine/gpu/image.h"
+#include "engine/gpu/gpu_image.h"
 #include "engine/gpu/pipeline.h"
 #include "engine/gpu/render_target.h"
 #include "engine/gpu/sampler.h"

@@ -3,7 +3,7 @@
 #include "engine/core/error.h"
 
 #include "engine/gpu/buffer.h"
-#include "engine/gpu/image.h"
+#include "engine/gpu/gpu_image.h"
 #include "engine/gpu/pipeline.h"
 #include "tests/gpu/vulkan_fixture.h"
 

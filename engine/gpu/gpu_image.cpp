@@ -1,4 +1,4 @@
-#include "engine/gpu/image.h"
+#include "engine/gpu/gpu_image.h"
 
 #include <algorithm>
 #include <bit>

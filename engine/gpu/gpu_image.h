@@ -1,5 +1,5 @@
 #pragma once
-// Device images: 2D textures with full MIP chains, cube maps, and render attachments.
+// Device images (GpuImage): 2D textures with full MIP chains, cube maps, and render attachments.
 // The image tracks one layout for all its subresources, which is all Rayfold's passes need.
 
 #include <cstdint>
