@@ -39,24 +39,23 @@ void Allocation::release() {
 
 vk::DeviceMemory Allocation::memory() const { return *owner_->blocks_[block_]->memory; }
 
-void Allocation::flush() const {
+// The atom-aligned range of the block that covers this allocation, or nothing when the
+// memory is coherent (or not mapped) and needs no flush or invalidate.
+std::optional<vk::MappedMemoryRange> Allocation::non_coherent_range() const {
   const auto& block = *owner_->blocks_[block_];
-  if (block.host_coherent || !mapped_) return;
+  if (block.host_coherent || !mapped_) return std::nullopt;
   const vk::DeviceSize atom = owner_->non_coherent_atom_;
   const vk::DeviceSize begin = offset_ / atom * atom;
   const vk::DeviceSize end = std::min(block.size, align_up(offset_ + size_, atom));
-  owner_->device_.flushMappedMemoryRanges(
-      vk::MappedMemoryRange{.memory = *block.memory, .offset = begin, .size = end - begin});
+  return vk::MappedMemoryRange{.memory = *block.memory, .offset = begin, .size = end - begin};
+}
+
+void Allocation::flush() const {
+  if (const auto range = non_coherent_range()) owner_->device_.flushMappedMemoryRanges(*range);
 }
 
 void Allocation::invalidate() const {
-  const auto& block = *owner_->blocks_[block_];
-  if (block.host_coherent || !mapped_) return;
-  const vk::DeviceSize atom = owner_->non_coherent_atom_;
-  const vk::DeviceSize begin = offset_ / atom * atom;
-  const vk::DeviceSize end = std::min(block.size, align_up(offset_ + size_, atom));
-  owner_->device_.invalidateMappedMemoryRanges(
-      vk::MappedMemoryRange{.memory = *block.memory, .offset = begin, .size = end - begin});
+  if (const auto range = non_coherent_range()) owner_->device_.invalidateMappedMemoryRanges(*range);
 }
 
 DeviceAllocator::DeviceAllocator(const vk::raii::Device& device, const vk::raii::PhysicalDevice& physical_device,

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include "engine/gpu/vulkan.h"
@@ -41,6 +42,7 @@ class Allocation {
  private:
   friend class DeviceAllocator;
   void release();
+  std::optional<vk::MappedMemoryRange> non_coherent_range() const;
 
   DeviceAllocator* owner_ = nullptr;
   uint32_t block_ = 0;

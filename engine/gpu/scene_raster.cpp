@@ -13,12 +13,6 @@
 namespace rayfold::gpu {
 namespace {
 
-struct Vertex {
-  glm::vec3 position;
-  glm::vec3 normal;
-  glm::vec2 uv;
-};
-
 constexpr int kMaxLights = 8;
 
 // std140 mirrors of the uniform blocks in scene_preview.frag.
@@ -51,29 +45,14 @@ GpuImage upload_texture(Context& context, const Image& image) {
 
 }  // namespace
 
-SceneRaster::SceneRaster(Context& context, const Scene& scene) : context_(context) {
-  for (const Object& object : scene.objects) {
-    const Mesh& mesh = object.mesh;
-    std::vector<Vertex> vertices(mesh.positions.size());
-    for (size_t i = 0; i < vertices.size(); ++i)
-      vertices[i] = {mesh.positions[i], i < mesh.normals.size() ? mesh.normals[i] : glm::vec3(0, 1, 0),
-                     i < mesh.uvs.size() ? mesh.uvs[i] : glm::vec2(0)};
-    if (vertices.empty() || mesh.indices.empty()) throw bad_input("object has no triangles").for_object(object.name);
-    ObjectGeometry g{
-        .vertices = Buffer(context, vertices.size() * sizeof(Vertex), vk::BufferUsageFlagBits::eVertexBuffer, MemoryUse::DeviceLocal),
-        .indices = Buffer(context, mesh.indices.size() * sizeof(uint32_t), vk::BufferUsageFlagBits::eIndexBuffer, MemoryUse::DeviceLocal),
-        .index_count = static_cast<uint32_t>(mesh.indices.size())};
-    g.vertices.upload(context, std::span<const Vertex>(vertices));
-    g.indices.upload(context, std::span<const uint32_t>(mesh.indices));
-    objects_.push_back(std::move(g));
-  }
+SceneRaster::SceneRaster(Context& context, const Scene& scene) : context_(context), geometry_(context, scene) {
   for (const Texture& t : scene.textures) textures_.push_back(upload_texture(context, t.srgb ? srgb_to_linear(t.image) : t.image));
   white_ = upload_texture(context, Image(1, 1, glm::vec4(1.0f)));
   sampler_ = make_sampler(context, FilterMode::Bilinear, AddressMode::Repeat);
 }
 
 Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint32_t width, uint32_t height) {
-  if (scene.objects.size() != objects_.size()) throw internal_error("SceneRaster used with a different scene");
+  if (scene.objects.size() != geometry_.object_count()) throw internal_error("SceneRaster used with a different scene");
   const vk::Format format = vk::Format::eR32G32B32A32Sfloat;
   RenderTarget target(context_, width, height, {format}, true);
   const GraphicsPipeline pipeline(
@@ -82,10 +61,8 @@ Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint
                     .fragment_shader = "scene_preview.frag",
                     .color_formats = {format},
                     .depth_format = vk::Format::eD32Sfloat,
-                    .vertex_stride = sizeof(Vertex),
-                    .attributes = {{.location = 0, .binding = 0, .format = vk::Format::eR32G32B32Sfloat, .offset = offsetof(Vertex, position)},
-                                   {.location = 1, .binding = 0, .format = vk::Format::eR32G32B32Sfloat, .offset = offsetof(Vertex, normal)},
-                                   {.location = 2, .binding = 0, .format = vk::Format::eR32G32Sfloat, .offset = offsetof(Vertex, uv)}},
+                    .vertex_stride = SceneGeometry::vertex_stride(),
+                    .attributes = SceneGeometry::vertex_attributes(),
                     .bindings = {vk::DescriptorType::eUniformBuffer, vk::DescriptorType::eUniformBuffer,
                                  vk::DescriptorType::eCombinedImageSampler},
                     .push_constant_bytes = sizeof(ObjectPushConstants)});
@@ -133,9 +110,7 @@ Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint
                     width, height);
       const glm::mat4 world = scene.object_to_world(object);
       pipeline.push_constants(cmd, ObjectPushConstants{projection * view * world, world});
-      cmd.bindVertexBuffers(0, objects_[i].vertices.handle(), vk::DeviceSize{0});
-      cmd.bindIndexBuffer(objects_[i].indices.handle(), 0, vk::IndexType::eUint32);
-      cmd.drawIndexed(objects_[i].index_count, 1, 0, 0, 0);
+      geometry_.draw(cmd, i);
     }
     target.end(cmd);
   });
@@ -144,7 +119,7 @@ Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint
 
 std::vector<uint32_t> SceneRaster::render_object_ids(const Scene& scene, const Camera& camera, uint32_t width,
                                                      uint32_t height) {
-  if (scene.objects.size() != objects_.size()) throw internal_error("SceneRaster used with a different scene");
+  if (scene.objects.size() != geometry_.object_count()) throw internal_error("SceneRaster used with a different scene");
   const vk::Format format = vk::Format::eR32Uint;
   RenderTarget target(context_, width, height, {format}, true);
   const GraphicsPipeline pipeline(
@@ -153,10 +128,8 @@ std::vector<uint32_t> SceneRaster::render_object_ids(const Scene& scene, const C
                     .fragment_shader = "object_id.frag",
                     .color_formats = {format},
                     .depth_format = vk::Format::eD32Sfloat,
-                    .vertex_stride = sizeof(Vertex),
-                    .attributes = {{.location = 0, .binding = 0, .format = vk::Format::eR32G32B32Sfloat, .offset = offsetof(Vertex, position)},
-                                   {.location = 1, .binding = 0, .format = vk::Format::eR32G32B32Sfloat, .offset = offsetof(Vertex, normal)},
-                                   {.location = 2, .binding = 0, .format = vk::Format::eR32G32Sfloat, .offset = offsetof(Vertex, uv)}},
+                    .vertex_stride = SceneGeometry::vertex_stride(),
+                    .attributes = SceneGeometry::vertex_attributes(),
                     .bindings = {vk::DescriptorType::eUniformBuffer},
                     .push_constant_bytes = sizeof(ObjectPushConstants)});
 
@@ -176,9 +149,7 @@ std::vector<uint32_t> SceneRaster::render_object_ids(const Scene& scene, const C
       pipeline.bind(cmd, DescriptorWrites().uniform_buffer(0, id_buffers[i]), width, height);
       const glm::mat4 world = scene.object_to_world(scene.objects[i]);
       pipeline.push_constants(cmd, ObjectPushConstants{projection * view * world, world});
-      cmd.bindVertexBuffers(0, objects_[i].vertices.handle(), vk::DeviceSize{0});
-      cmd.bindIndexBuffer(objects_[i].indices.handle(), 0, vk::IndexType::eUint32);
-      cmd.drawIndexed(objects_[i].index_count, 1, 0, 0, 0);
+      geometry_.draw(cmd, i);
     }
     target.end(cmd);
   });

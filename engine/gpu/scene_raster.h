@@ -9,6 +9,7 @@
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/gpu_image.h"
 #include "engine/gpu/pipeline.h"
+#include "engine/gpu/scene_geometry.h"
 #include "engine/scene/scene.h"
 
 namespace rayfold::gpu {
@@ -25,14 +26,8 @@ class SceneRaster {
   std::vector<uint32_t> render_object_ids(const Scene& scene, const Camera& camera, uint32_t width, uint32_t height);
 
  private:
-  struct ObjectGeometry {
-    Buffer vertices;  // interleaved position, normal, uv (object space)
-    Buffer indices;
-    uint32_t index_count = 0;
-  };
-
   Context& context_;
-  std::vector<ObjectGeometry> objects_;
+  SceneGeometry geometry_;
   std::vector<GpuImage> textures_;  // linear RGBA32F, one level
   GpuImage white_;                  // bound when a material has no texture
   vk::raii::Sampler sampler_ = nullptr;
