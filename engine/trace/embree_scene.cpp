@@ -168,11 +168,8 @@ EmbreeScene::EmbreeScene(const EmbreeDevice& device, const Scene& scene) {
 
 EmbreeScene::~EmbreeScene() { rtcReleaseScene(scene_); }
 
-Hit EmbreeScene::intersect(const Ray& ray, RayCoherence coherence) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  if (coherence == RayCoherence::Coherent) context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  RTCRayHit rh;
+RTCRayHit embree_ray_hit(const Ray& ray) {
+  RTCRayHit rh{};
   rh.ray.org_x = ray.origin.x;
   rh.ray.org_y = ray.origin.y;
   rh.ray.org_z = ray.origin.z;
@@ -188,6 +185,14 @@ Hit EmbreeScene::intersect(const Ray& ray, RayCoherence coherence) const {
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+
+Hit EmbreeScene::intersect(const Ray& ray, RayCoherence coherence) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  if (coherence == RayCoherence::Coherent) context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  RTCRayHit rh = embree_ray_hit(ray);
   rtcIntersect1(scene_, &context, &rh);
   Hit hit;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;

@@ -86,6 +86,9 @@ struct WorldMesh {
 // How the rays of one call relate, which Embree uses to pick its traversal.
 enum class RayCoherence { Coherent, Incoherent };
 
+// An Embree ray-hit record for `ray`, with no hit yet: what rtcIntersect1 takes.
+RTCRayHit embree_ray_hit(const Ray& ray);
+
 class EmbreeScene {
  public:
   // Builds the scene as `scene` is posed now (Node::world). Objects without triangles get no

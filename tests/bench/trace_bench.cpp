@@ -90,17 +90,7 @@ BareResult bare_primary_loop(const Scene& scene, const Camera& camera, const Gol
           Rng rng(hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), s));
           const Ray ray =
               pinhole.ray(film_position(settings.filter, x, y, static_cast<int>(s), strata, rng.uniform2()));
-          RTCRayHit rh{};
-          rh.ray.org_x = ray.origin.x;
-          rh.ray.org_y = ray.origin.y;
-          rh.ray.org_z = ray.origin.z;
-          rh.ray.tnear = ray.tnear;
-          rh.ray.dir_x = ray.direction.x;
-          rh.ray.dir_y = ray.direction.y;
-          rh.ray.dir_z = ray.direction.z;
-          rh.ray.tfar = ray.tfar;
-          rh.ray.mask = ~0u;
-          rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+          RTCRayHit rh = embree_ray_hit(ray);
           rtcIntersect1(geometry.handle(), &context, &rh);
           ++local_rays;
           local_hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
