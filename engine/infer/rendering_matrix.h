@@ -5,7 +5,12 @@
 // with all colour channels sharing A. Stored row-compressed, rows and columns ascending.
 
 #include <cstdint>
+#include <span>
 #include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "engine/image/image.h"
 
 namespace rayfold {
 
@@ -38,6 +43,15 @@ struct RenderingMatrix {
   size_t nonzeros() const { return weight.size(); }
   // y = A·x for one channel (x has texels.texel_count() values), y per row.
   std::vector<float> multiply(const std::vector<float>& x) const;
+  // The same for RGB texels, accumulated in double: how a texture is evaluated on the rows.
+  std::vector<glm::vec3> multiply(std::span<const glm::vec3> x) const;
 };
+
+// The rows of `a` whose pixel is marked in `keep` (one flag per pixel of a's grid), in order:
+// e.g. only the pixels a gold layer's coverage lets constrain the texture.
+RenderingMatrix keep_rows(const RenderingMatrix& a, const std::vector<bool>& keep);
+
+// The colour of `image` (of a's pixel grid) at every row's pixel: the right-hand side b.
+std::vector<glm::vec3> row_values(const RenderingMatrix& a, const Image& image);
 
 }  // namespace rayfold

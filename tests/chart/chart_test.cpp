@@ -16,6 +16,8 @@
 #include "engine/gpu/scene_geometry.h"
 #include "engine/infer/chart.h"
 #include "engine/infer/chart_mip_chain.h"
+#include "engine/infer/least_squares.h"
+#include "engine/infer/texel_id_capture.h"
 #include "engine/infer/min_area_rectangle.h"
 #include "engine/infer/visibility.h"
 #include "tests/gpu/vulkan_fixture.h"
@@ -497,7 +499,9 @@ TEST(UsedRegionMips, OddLevelsReplicateTheBorderSoUndefinedTexelsNeverFilterIn) 
 
 // ---- bad input ------------------------------------------------------------------------------
 
-TEST_F(ChartTest, DegenerateUvTrianglesDoNotProduceNaN) {
+// A plane with two visible triangles above it that have no texture area: one with collinear
+// uvs, one with all three equal.
+Mesh plane_with_degenerate_uv_triangles() {
   Mesh mesh = plane_mesh(4);
   // Two visible triangles above the plane: one with collinear uvs, one with all three equal.
   const auto base = uint32_t(mesh.positions.size());
@@ -510,7 +514,11 @@ TEST_F(ChartTest, DegenerateUvTrianglesDoNotProduceNaN) {
     mesh.uvs.push_back(uvs[k]);
     mesh.indices.push_back(base + uint32_t(k));
   }
-  const Scene scene = make_scene({mesh}, {0.0f, 2.0f, 2.0f}, {0, 0, 0});
+  return mesh;
+}
+
+TEST_F(ChartTest, DegenerateUvTrianglesDoNotProduceNaN) {
+  const Scene scene = make_scene({plane_with_degenerate_uv_triangles()}, {0.0f, 2.0f, 2.0f}, {0, 0, 0});
   const std::vector<Scene> block = {scene};
   const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight);
   EXPECT_EQ(chart.degenerate_triangles, 2u);
@@ -521,6 +529,44 @@ TEST_F(ChartTest, DegenerateUvTrianglesDoNotProduceNaN) {
   EXPECT_LE(chart.max_singular_value, 1.25);
   EXPECT_GT(chart.width, 1u);
   EXPECT_LE(chart.width, 1024u);
+}
+
+TEST_F(ChartTest, DegenerateUvTrianglesDoNotBreakTheSolve) {
+  // Their pixels all read one texel (or one line of texels); the system stays consistent, so
+  // the solve must still reproduce a picture that a texture can make, with every texel finite.
+  const Scene scene = make_scene({plane_with_degenerate_uv_triangles()}, {0.0f, 2.0f, 2.0f}, {0, 0, 0});
+  const std::vector<Scene> block = {scene};
+  const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight);
+  ASSERT_EQ(chart.degenerate_triangles, 2u);
+  TexelIdCapture capture(context(), scene);
+  const CaptureRequest request{.object = 0, .texture_width = chart.width, .texture_height = chart.height,
+                               .filter = gpu::FilterMode::Trilinear, .image_width = kWidth, .image_height = kHeight,
+                               .uv_transform = chart.uv_to_texture};
+  const RenderingMatrix A = capture.capture(scene, scene.cameras[0], request);
+  ASSERT_GT(A.rows(), 1000u);
+  // A smooth texture in [0.2, 0.8], MIP levels included, rendered through the pipeline.
+  const TexelLayout& layout = A.texels;
+  std::vector<glm::vec4> truth(layout.texel_count());
+  for (uint32_t l = 0; l < layout.levels; ++l)
+    for (uint32_t y = 0; y < layout.level_height(l); ++y)
+      for (uint32_t x = 0; x < layout.level_width(l); ++x) {
+        const float u = (x + 0.5f) / layout.level_width(l), v = (y + 0.5f) / layout.level_height(l);
+        truth[layout.column(l, x, y)] = glm::vec4(0.5f + 0.3f * std::sin(6 * u), 0.5f + 0.3f * std::cos(5 * v), 0.5f, 1.0f);
+      }
+  const Image rendered = capture.render_textured(scene, scene.cameras[0], request, truth);
+  std::vector<glm::vec3> b;
+  for (uint32_t p : A.row_pixel) b.push_back(glm::vec3(rendered.pixels()[p]));
+  const SolveResult result = solve_textures(context(), A, b, SolveSettings{});
+  ASSERT_EQ(result.texels.size(), size_t(layout.texel_count()));
+  for (const glm::vec3& t : result.texels) ASSERT_TRUE(std::isfinite(t.x) && std::isfinite(t.y) && std::isfinite(t.z));
+  const std::vector<glm::vec3> ax = A.multiply(result.texels);
+  double sum = 0;
+  for (size_t r = 0; r < ax.size(); ++r) sum += glm::dot(glm::dvec3(ax[r] - b[r]), glm::dvec3(ax[r] - b[r]));
+  const double rms = std::sqrt(sum / (3.0 * double(ax.size())));
+  RecordProperty("rms", std::to_string(rms));
+  // The pyramidal term pulls a little against the data (measured 5.5e-4); 5e-3 is 1/120 of the
+  // texture's range.
+  EXPECT_LT(rms, 5e-3);
 }
 
 TEST_F(ChartTest, AnObjectNoSampleSeesHasNoVisibleTriangles) {
