@@ -24,13 +24,23 @@ const char* to_string(FilterMode mode) {
   return "?";
 }
 
+namespace {
+
+vk::SamplerAddressMode vk_address(AddressMode mode) {
+  return mode == AddressMode::Repeat ? vk::SamplerAddressMode::eRepeat : vk::SamplerAddressMode::eClampToEdge;
+}
+
+}  // namespace
+
 vk::raii::Sampler make_sampler(const Context& context, FilterMode mode, AddressMode address, float max_anisotropy) {
+  return make_sampler(context, mode, address, address, max_anisotropy);
+}
+
+vk::raii::Sampler make_sampler(const Context& context, FilterMode mode, AddressMode u, AddressMode v, float max_anisotropy) {
   const bool anisotropic = mode == FilterMode::Anisotropic;
   if (anisotropic && !context.info().anisotropy)
     throw device_error("device '{}' has no anisotropic filtering", context.info().name);
   const vk::Filter filter = mode == FilterMode::Nearest ? vk::Filter::eNearest : vk::Filter::eLinear;
-  const vk::SamplerAddressMode wrap =
-      address == AddressMode::Repeat ? vk::SamplerAddressMode::eRepeat : vk::SamplerAddressMode::eClampToEdge;
   // Nearest and bilinear read the finest level only: maxLod 0 pins them there.
   const bool mipmapped = mode == FilterMode::Trilinear || anisotropic;
   return vk::raii::Sampler(
@@ -38,9 +48,10 @@ vk::raii::Sampler make_sampler(const Context& context, FilterMode mode, AddressM
       vk::SamplerCreateInfo{.magFilter = filter,
                             .minFilter = filter,
                             .mipmapMode = mipmapped ? vk::SamplerMipmapMode::eLinear : vk::SamplerMipmapMode::eNearest,
-                            .addressModeU = wrap,
-                            .addressModeV = wrap,
-                            .addressModeW = wrap,
+                            .addressModeU = vk_address(u),
+                            .addressModeV = vk_address(v),
+                            // 2D textures never read W; it follows u so the one-mode overload is unchanged.
+                            .addressModeW = vk_address(u),
                             .mipLodBias = 0.0f,
                             .anisotropyEnable = anisotropic ? VK_TRUE : VK_FALSE,
                             .maxAnisotropy = anisotropic ? std::min(max_anisotropy, context.info().max_anisotropy) : 1.0f,

@@ -30,19 +30,46 @@ struct CompactParams {
 uint32_t check_code(uint32_t id) { return ((id * 2654435761u) >> 16) & 0xFFFFu; }
 
 // Which texels one pass probes: a grid of spacing (sx, sy) at offset (ox, oy) on the levels
-// ≡ phase (mod level_spacing).
+// ≡ phase (mod level_spacing). Along an axis that wraps the grid is cyclic.
 struct ProbeGrid {
   uint32_t sx, sy, ox, oy;
   uint32_t level_spacing, phase;
+  bool wrap_x = false, wrap_y = false;
 };
 
 // Nearest grid coordinate to texel coordinate t on an axis of `size` texels, or -1 if the
-// grid has no point on this axis.
-int nearest_grid(double t, uint32_t spacing, uint32_t offset, uint32_t size) {
+// grid has no point on this axis. On a wrapping axis distance is taken modulo `size`: the
+// spacing then divides `size` (periodic grid) or exceeds it (one point, nearest to every texel).
+int nearest_grid(double t, uint32_t spacing, uint32_t offset, uint32_t size, bool wraps) {
   if (offset >= size) return -1;
+  if (wraps) {
+    if (size <= spacing) return static_cast<int>(offset);
+    const double g = offset + spacing * std::round((t - offset) / spacing);
+    const int64_t n = static_cast<int64_t>(g) % static_cast<int64_t>(size);
+    return static_cast<int>(n < 0 ? n + size : n);
+  }
   const double k = std::round((t - offset) / spacing);
   const double last = std::floor(double(size - 1 - offset) / spacing);
   return static_cast<int>(offset + spacing * std::clamp(k, 0.0, last));
+}
+
+// Probe spacing along an axis that repeats, at least `minimum`. The grid must tile the period of
+// every level: otherwise the neighbourhood of the last probe of a level and that of its first
+// meet across the wrap, closer than the spacing, and a footprint straddling the seam mixes them.
+// So the smallest spacing that divides every level it does not exceed (a level no wider than the
+// spacing holds a single probe, nearest to all its texels cyclically); rounding down instead
+// would shrink the neighbourhoods below what the filter needs. For the power-of-two textures of
+// charts this is the next power of two: 4 for bilinear, 8 for trilinear, and for anisotropic
+// filtering the footprint's spacing rounded up. It never exceeds the widest level.
+uint32_t wrapping_spacing(uint32_t minimum, const TexelLayout& layout, bool x_axis) {
+  for (uint32_t spacing = std::max(minimum, 1u);; ++spacing) {
+    bool tiles = true;
+    for (uint32_t m = 0; m < layout.levels && tiles; ++m) {
+      const uint32_t size = x_axis ? layout.level_width(m) : layout.level_height(m);
+      tiles = size <= spacing || size % spacing == 0;
+    }
+    if (tiles) return spacing;
+  }
 }
 
 // The probe texture of one pass, every level, in TexelLayout order.
@@ -65,7 +92,7 @@ std::vector<glm::vec4> probe_texels(const TexelLayout& layout, const ProbeGrid& 
       for (uint32_t x = 0; x < mw; ++x) {
         // Texel centre in level l's texel coordinates.
         const double tx = (x + 0.5) * lw / mw - 0.5, ty = (y + 0.5) * lh / mh - 0.5;
-        const int gx = nearest_grid(tx, grid.sx, grid.ox, lw), gy = nearest_grid(ty, grid.sy, grid.oy, lh);
+        const int gx = nearest_grid(tx, grid.sx, grid.ox, lw, grid.wrap_x), gy = nearest_grid(ty, grid.sy, grid.oy, lh, grid.wrap_y);
         if (gx < 0 || gy < 0) continue;
         const uint32_t id = layout.column(static_cast<uint32_t>(l), static_cast<uint32_t>(gx), static_cast<uint32_t>(gy));
         const bool probed = static_cast<int>(m) == l && static_cast<int>(x) == gx && static_cast<int>(y) == gy;
@@ -77,13 +104,20 @@ std::vector<glm::vec4> probe_texels(const TexelLayout& layout, const ProbeGrid& 
 }
 
 // Per texel: its own coordinates and their squares in its level's units, so a render gives each
-// pixel's footprint mean and variance (the filter is linear and normalized).
-std::vector<glm::vec4> moment_texels(const TexelLayout& layout) {
+// pixel's footprint mean and variance (the filter is linear and normalized). With `shift_x` /
+// `shift_y` the coordinate starts half a level further, cyclically: a footprint straddling the
+// seam of a repeating axis, whose variance the plain coordinates overstate by the whole period,
+// is then measured correctly.
+std::vector<glm::vec4> moment_texels(const TexelLayout& layout, bool shift_x = false, bool shift_y = false) {
   std::vector<glm::vec4> texels(layout.texel_count());
-  for (uint32_t m = 0; m < layout.levels; ++m)
-    for (uint32_t y = 0; y < layout.level_height(m); ++y)
-      for (uint32_t x = 0; x < layout.level_width(m); ++x)
-        texels[layout.column(m, x, y)] = glm::vec4(float(x), float(x) * float(x), float(y), float(y) * float(y));
+  for (uint32_t m = 0; m < layout.levels; ++m) {
+    const uint32_t w = layout.level_width(m), h = layout.level_height(m);
+    for (uint32_t y = 0; y < h; ++y)
+      for (uint32_t x = 0; x < w; ++x) {
+        const float cx = float(shift_x ? (x + w / 2) % w : x), cy = float(shift_y ? (y + h / 2) % h : y);
+        texels[layout.column(m, x, y)] = glm::vec4(cx, cx * cx, cy, cy * cy);
+      }
+  }
   return texels;
 }
 
@@ -150,7 +184,7 @@ void TexelIdCapture::render_depth(const Scene& scene, const glm::mat4& clip_from
 
 void TexelIdCapture::render_object(const Scene& scene, const glm::mat4& clip_from_world, const CaptureRequest& request,
                                    const gpu::GpuImage& texture, gpu::RenderTarget& target) {
-  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter);
+  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
   const glm::mat3x2& m = request.uv_transform;
   const ObjectPushConstants push{clip_from_world * scene.object_to_world(scene.objects[request.object]),
                                  glm::vec4(m[0][0], m[1][0], m[2][0], 0), glm::vec4(m[0][1], m[1][1], m[2][1], 0)};
@@ -222,25 +256,46 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
     return true;
   };
 
+  const bool wrap_x = request.address_u == gpu::AddressMode::Repeat, wrap_y = request.address_v == gpu::AddressMode::Repeat;
+  // A spacing that is enough along a clamped axis, made cyclic along a repeating one.
+  auto spacing_x = [&](uint32_t s) { return wrap_x ? wrapping_spacing(s, layout, true) : s; };
+  auto spacing_y = [&](uint32_t s) { return wrap_y ? wrapping_spacing(s, layout, false) : s; };
   ProbeGrid base{};
   switch (request.filter) {
     case FilterMode::Nearest:
-    case FilterMode::Bilinear: base = {3, 3, 0, 0, 1, 0}; break;
-    case FilterMode::Trilinear: base = {6, 6, 0, 0, 3, 0}; break;
+    case FilterMode::Bilinear: base = {spacing_x(3), spacing_y(3), 0, 0, 1, 0}; break;
+    case FilterMode::Trilinear: base = {spacing_x(6), spacing_y(6), 0, 0, 3, 0}; break;
     case FilterMode::Anisotropic: {
-      // The footprint's spread per axis, measured by rendering texel coordinates and squares.
+      // The footprint's spread per axis, measured by rendering texel coordinates and squares;
+      // along a repeating axis also with the coordinates shifted half a level, keeping per pixel
+      // the smaller variance (only a footprint across the seam differs, and then only the shifted
+      // one is right).
       const Image moments = render_textured(scene, camera, request, moment_texels(layout));
-      double spread_x = 0, spread_y = 0;
-      for (const glm::vec4& p : moments.pixels()) {
-        spread_x = std::max(spread_x, std::sqrt(std::max(0.0, double(p.y) - double(p.x) * p.x)));
-        spread_y = std::max(spread_y, std::sqrt(std::max(0.0, double(p.w) - double(p.z) * p.z)));
-      }
       ++renderings;
+      std::optional<Image> shifted;
+      if (wrap_x || wrap_y) {
+        shifted = render_textured(scene, camera, request, moment_texels(layout, wrap_x, wrap_y));
+        ++renderings;
+      }
+      double spread_x = 0, spread_y = 0;
+      for (size_t i = 0; i < moments.pixel_count(); ++i) {
+        const glm::vec4 p = moments.pixels()[i];
+        double var_x = double(p.y) - double(p.x) * p.x, var_y = double(p.w) - double(p.z) * p.z;
+        if (shifted) {
+          const glm::vec4 q = shifted->pixels()[i];
+          if (wrap_x) var_x = std::min(var_x, double(q.y) - double(q.x) * q.x);
+          if (wrap_y) var_y = std::min(var_y, double(q.w) - double(q.z) * q.z);
+        }
+        spread_x = std::max(spread_x, std::sqrt(std::max(0.0, var_x)));
+        spread_y = std::max(spread_y, std::sqrt(std::max(0.0, var_y)));
+      }
       auto spacing = [](double spread) { return std::max(3u, static_cast<uint32_t>(std::ceil(6.0 * spread)) + 3u); };
-      base = {spacing(spread_x), spacing(spread_y), 0, 0, 1, 0};
+      base = {spacing_x(spacing(spread_x)), spacing_y(spacing(spread_y)), 0, 0, 1, 0};
       break;
     }
   }
+  base.wrap_x = wrap_x;
+  base.wrap_y = wrap_y;
 
   for (;;) {
     found.clear();
@@ -248,13 +303,13 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
     for (uint32_t phase = 0; phase < base.level_spacing && clean; ++phase)
       for (uint32_t oy = 0; oy < base.sy && clean; ++oy)
         for (uint32_t ox = 0; ox < base.sx && clean; ++ox)
-          clean = run_pass({base.sx, base.sy, ox, oy, base.level_spacing, phase});
+          clean = run_pass({base.sx, base.sy, ox, oy, base.level_spacing, phase, wrap_x, wrap_y});
     if (clean) break;
     if (request.filter != FilterMode::Anisotropic)
       throw internal_error("probe neighbourhoods collided under {} filtering", gpu::to_string(request.filter));
     // The measured spread underestimated the filter's support: widen the grid and start over.
-    base.sx *= 2;
-    base.sy *= 2;
+    base.sx = spacing_x(base.sx * 2);
+    base.sy = spacing_y(base.sy * 2);
     log::debug("anisotropic capture: widening probe spacing to {}x{}", base.sx, base.sy);
   }
 

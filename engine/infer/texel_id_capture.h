@@ -9,6 +9,12 @@
 // for trilinear (6·6·3 = 108 passes whatever the texture size), every 3rd texel of level 0 for
 // bilinear (9 passes), and for anisotropic filtering (one level per pixel) a spacing grown from
 // the measured footprint until the check channel reports no collision.
+// Along a texture dimension the sampler repeats (a chart's wraps_u / wraps_v) a footprint can
+// straddle the seam, so neighbourhoods are cyclic (distance modulo the level size) and the
+// spacing must tile every level's period: every 8th texel for trilinear (8·6·3 = 144 passes with
+// one repeating dimension, 8·8·3 = 192 with two), every 4th for bilinear, and the anisotropic
+// spacing rounded up to a divisor of the levels (a power of two). A level narrower than the
+// spacing holds one probe per pass, whose neighbourhood is the whole level.
 
 #include <cstdint>
 #include <optional>
@@ -36,6 +42,9 @@ struct CaptureRequest {
   uint32_t image_height = 480;
   // Chart transform of texture coordinates: (u', v') = M·(u, v, 1). Identity by default.
   glm::mat3x2 uv_transform{1, 0, 0, 1, 0, 0};
+  // Sampler addressing per texture axis: Repeat along a dimension the chart keeps periodic.
+  gpu::AddressMode address_u = gpu::AddressMode::Clamp;
+  gpu::AddressMode address_v = gpu::AddressMode::Clamp;
 };
 
 struct CaptureStats {
