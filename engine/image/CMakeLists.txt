@@ -2,6 +2,7 @@ add_library(rayfold_image STATIC
   color.cpp
   cryptomatte.cpp
   exr.cpp
+  exr_mipmap.cpp
   metrics.cpp
   pixel_filter.cpp
   png.cpp)
