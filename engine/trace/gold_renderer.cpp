@@ -21,6 +21,7 @@
 #include "engine/trace/lights.h"
 #include "engine/trace/sampling.h"
 #include "engine/trace/texture.h"
+#include "engine/trace/texture_tracer.h"
 
 namespace rayfold {
 namespace {
@@ -93,7 +94,13 @@ class PathTracer {
     }
   }
 
+  // A camera ray's contribution: what it hits first, and the path from there.
   SampleRadiance trace(Ray ray, Rng& rng, const FirstVertexSamples& first, RayCounts& counts) const;
+  // The path from a first hit at `point` seen from direction `wo` (unit, towards the viewer):
+  // adds its radiance to out.diffuse and out.specular. The camera ray and the texture tracer
+  // (texture_tracer.h) both enter here, so their light transport is the same.
+  void trace_from(SurfacePoint point, glm::vec3 wo, Rng& rng, const FirstVertexSamples& first, RayCounts& counts,
+                  SampleRadiance& out) const;
 
  private:
   // footprint: the texture filter width in uv units (0: the finest level).
@@ -119,7 +126,7 @@ class PathTracer {
 
 SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& first, RayCounts& counts) const {
   SampleRadiance out;
-  Hit hit = geometry_.intersect(ray, RayCoherence::Coherent);
+  const Hit hit = geometry_.intersect(ray, RayCoherence::Coherent);
   ++counts.primary;
   // A sphere light seen directly belongs to no object, so it goes to the background layer.
   if (auto sphere = lights_.intersect_spheres(ray, hit.found() ? hit.t : ray.tfar)) {
@@ -128,7 +135,12 @@ SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& fi
   }
   if (!hit.found()) return out;
   out.object = hit.object;
+  trace_from(geometry_.surface_point(hit), -glm::normalize(ray.direction), rng, first, counts, out);
+  return out;
+}
 
+void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, Rng& rng, const FirstVertexSamples& first,
+                            RayCounts& counts, SampleRadiance& out) const {
   // Throughput after the first hit, by the lobe family of the first scattering event: every
   // later contribution C adds β_diffuse·C to the diffuse layer and β_specular·C to the specular.
   glm::vec3 beta_diffuse(0.0f), beta_specular(0.0f);
@@ -145,9 +157,6 @@ SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& fi
   bool previous_delta = true;
 
   for (int bounce = 0;; ++bounce) {
-    const SurfacePoint point = geometry_.surface_point(hit);
-    const glm::vec3 wo = -glm::normalize(ray.direction);
-
     // Emission: seen directly it is no diffuse interaction, so it joins the object's specular
     // layer (as Cycles' Emit pass does on import, docs/layers.md); hit by a BSDF sample it is
     // weighted against the light sample that could have found it.
@@ -228,10 +237,10 @@ SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& fi
     previous_point = point.position;
     previous_pdf = scatter->pdf;
     previous_delta = scatter->delta;
-    ray = Ray{};
+    Ray ray;
     ray.origin = offset_point(point.position, point.geometric_normal, scatter->wi);
     ray.direction = scatter->wi;
-    hit = geometry_.intersect(ray);
+    const Hit hit = geometry_.intersect(ray);
     ++counts.secondary;
     if (hit.found()) cone_width += cone_spread * hit.t;
     const std::optional<SphereLightHit> sphere = lights_.intersect_spheres(ray, hit.found() ? hit.t : ray.tfar);
@@ -255,8 +264,9 @@ SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& fi
     }
     if (!hit.found()) break;  // glTF has no environment: escaping rays carry nothing
     if (max_component(beta_diffuse + beta_specular) <= 0.0f) break;
+    point = geometry_.surface_point(hit);
+    wo = -glm::normalize(ray.direction);
   }
-  return out;
 }
 
 // A pixel's sums over its samples, for the objects its samples hit first (a handful at most).
@@ -308,11 +318,16 @@ class FastFloatMode {
 #endif
 };
 
+// The settings the path itself uses, which the texture tracer shares.
+void validate_path_settings(const GoldRenderSettings& s) {
+  if (s.max_bounces < 0) throw bad_input("max bounces must not be negative, not {}", s.max_bounces);
+  if (s.roulette_after < 0) throw bad_input("roulette_after must not be negative, not {}", s.roulette_after);
+}
+
 void validate(const GoldRenderSettings& s) {
   if (s.width < 1 || s.height < 1) throw bad_input("gold render size {}x{} must be positive", s.width, s.height);
   if (s.samples_per_pixel < 1) throw bad_input("samples per pixel must be at least 1, not {}", s.samples_per_pixel);
-  if (s.max_bounces < 0) throw bad_input("max bounces must not be negative, not {}", s.max_bounces);
-  if (s.roulette_after < 0) throw bad_input("roulette_after must not be negative, not {}", s.roulette_after);
+  validate_path_settings(s);
 }
 
 }  // namespace
@@ -434,4 +449,59 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
   return layers;
 }
 
+namespace detail {
+
+// Members in construction order: each refers to the ones before it.
+struct SurfaceTracer::State {
+  State(const Scene& scene, const GoldRenderSettings& s, unsigned threads)
+      : settings(s),
+        pool(threads),
+        device(pool.size()),
+        geometry(device, scene),
+        textures(scene),
+        lights(scene, geometry, textures),
+        tracer(scene, geometry, textures, lights, settings) {}
+
+  GoldRenderSettings settings;
+  ThreadPool pool;
+  EmbreeDevice device;
+  EmbreeScene geometry;
+  TextureSet textures;
+  LightSet lights;
+  PathTracer tracer;
+};
+
+SurfaceTracer::SurfaceTracer(const Scene& scene, const GoldRenderSettings& settings, unsigned threads) {
+  validate_path_settings(settings);
+  state_ = std::make_unique<State>(scene, settings, threads);
+}
+
+SurfaceTracer::~SurfaceTracer() = default;
+
+void SurfaceTracer::parallel_for(size_t count, const std::function<void(size_t)>& body) {
+  state_->pool.parallel_for(0, count, [&](size_t i) {
+    const FastFloatMode float_mode;
+    body(i);
+  });
+}
+
+SurfaceRadiance SurfaceTracer::radiance(int object, int triangle, glm::vec2 barycentrics, glm::vec3 eye, Rng& rng,
+                                        glm::vec2 u_light, glm::vec2 u_bsdf) const {
+  const SurfacePoint point = state_->geometry.surface_point(object, triangle, barycentrics.x, barycentrics.y);
+  const glm::vec3 to_eye = eye - point.position;
+  // An eye on the surface itself has no direction to it; the normal is the view that sees the point.
+  const float distance = glm::length(to_eye);
+  const glm::vec3 wo = distance > 0.0f ? to_eye / distance : point.geometric_normal;
+  FirstVertexSamples first;
+  first.light = u_light;
+  first.bsdf = u_bsdf;
+  RayCounts counts;
+  SampleRadiance out;
+  out.object = object;
+  state_->tracer.trace_from(point, wo, rng, first, counts, out);
+  if (!finite(out.diffuse) || !finite(out.specular)) return {};
+  return {out.diffuse, out.specular};
+}
+
+}  // namespace detail
 }  // namespace rayfold
