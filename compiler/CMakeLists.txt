@@ -1,5 +1,6 @@
 add_executable(rayfold-compile
   import_stage.cpp
+  infer_stage.cpp
   main.cpp
   preview_stage.cpp
   render_stage.cpp

@@ -43,6 +43,30 @@ int main(int argc, char** argv) {
     import->add_option("--samples", import_options.samples, "Samples to import (default: all)");
     import->add_option("--pattern", import_options.pattern, "File name of sample i, fmt syntax")->capture_default_str();
 
+    compiler::InferOptions infer_options;
+    std::string infer_filter = "anisotropic";
+    bool no_baselines = false;
+    auto* infer = app.add_subcommand("infer", "Infer the textures a rasterizer reproduces the gold layers with (resumable)");
+    infer->add_option("SPACE", infer_options.space_file, "space.json")->required();
+    infer->add_option("--work", infer_options.work_dir, "Work directory (with gold layers from render or import)")->required();
+    infer->add_option("--samples", infer_options.samples, "Samples to infer (default: all)");
+    infer->add_option("--filter", infer_filter, "Texture filter: bilinear, trilinear or anisotropic")->capture_default_str();
+    infer->add_option("--coverage-threshold", infer_options.coverage_threshold, "Gold coverage a constraining pixel needs")
+        ->capture_default_str()
+        ->check(CLI::Range(0.01f, 1.0f));
+    infer->add_option("--max-texels-per-pixel", infer_options.max_texels_per_pixel,
+                      "Halve a chart's resolution while its used texels exceed this many per covered pixel")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    infer->add_option("--tolerance", infer_options.tolerance, "Solver tolerance (relative residual of the normal equations)")
+        ->capture_default_str()
+        ->check(CLI::Range(1e-7f, 0.5f));
+    infer->add_flag("--no-baselines", no_baselines, "Skip the forward-mapping and ray-traced-texture comparisons");
+    infer->add_option("--baseline-spp", infer_options.baseline_spp, "Paths per texel of the ray-traced baseline")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    infer->add_option("--threads", infer_options.threads, "Worker threads of the ray-traced baseline (default: all cores)");
+
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);
     const compiler::GlobalOptions global{
@@ -55,6 +79,11 @@ int main(int argc, char** argv) {
     if (*preview) code = compiler::run_preview(global, preview_options);
     if (*render) code = compiler::run_render(render_options);
     if (*import) code = compiler::run_import(import_options);
+    if (*infer) {
+      infer_options.filter = gpu::parse_filter_mode(infer_filter);
+      infer_options.baselines = !no_baselines;
+      code = compiler::run_infer(global, infer_options);
+    }
     global.device.validation_log->require_empty();
     return code;
   });

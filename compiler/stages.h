@@ -7,6 +7,7 @@
 #include <string>
 
 #include "engine/gpu/context.h"
+#include "engine/gpu/sampler.h"
 
 namespace rayfold::compiler {
 
@@ -47,5 +48,22 @@ struct ImportOptions {
 // `import`: layered EXRs from another renderer (Blender Cycles multi-layer with Cryptomatte,
 // or the plain layout of docs/layers.md) into the same DIR/samples/<i>/gold.exr layout.
 int run_import(const ImportOptions& options);
+
+struct InferOptions {
+  std::filesystem::path space_file;
+  std::filesystem::path work_dir;
+  std::string samples;                                     // empty: every sample of the space
+  gpu::FilterMode filter = gpu::FilterMode::Anisotropic;   // the sampler the player will use
+  float coverage_threshold = 0.5f;                         // gold coverage a pixel needs to be a constraint
+  double max_texels_per_pixel = 4.0;                       // resolution cap: used texels per covered pixel
+  float tolerance = 1e-3f;                                 // CG's relative normal-equations residual
+  bool baselines = true;                                   // forward mapping and ray-traced textures too
+  int baseline_spp = 16;                                   // paths per texel of the ray-traced baseline
+  unsigned threads = 0;                                    // for the ray-traced baseline; 0: all cores
+};
+// `infer`: charts per block, rendering matrices per object and sample, and the least-squares
+// textures of every layer into DIR/samples/<i>/textures/<object>.<layer>.exr (resumable per
+// diffuse group); adds the `infer` section to DIR/report.json.
+int run_infer(const GlobalOptions& global, const InferOptions& options);
 
 }  // namespace rayfold::compiler

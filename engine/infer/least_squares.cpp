@@ -1,6 +1,7 @@
 #include "engine/infer/least_squares.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "engine/core/error.h"
@@ -15,19 +16,20 @@ void check_settings(const SolveSettings& s) {
   if (s.max_iterations < 0) throw bad_input("max_iterations {} is negative", s.max_iterations);
   if (!(s.tolerance >= 0.0f)) throw bad_input("solver tolerance {} is not ≥ 0", s.tolerance);
   if (!(s.range_weight >= 0.0f) || !std::isfinite(s.range_weight)) throw bad_input("range weight {} is not ≥ 0", s.range_weight);
+  if (!(s.range_max > 0.0f) || !std::isfinite(s.range_max)) throw bad_input("range maximum {} is not > 0", s.range_max);
   if (s.range_passes < 1) throw bad_input("range_passes {} is below 1", s.range_passes);
 }
 
-// Grows the range penalty's active set by the channels of x outside [0,1]: weight mu[i], target
+// Grows the range penalty's active set by the channels of x outside [0,top]: weight mu[i], target
 // the bound crossed. Channels stay in the set once in it, so the passes cannot cycle; one that
 // came back inside is still pulled to the bound it crossed, which keeps it in range.
-void grow_range_penalty(std::span<const glm::vec3> x, std::span<const float> mu, std::vector<glm::vec3>& weight,
+void grow_range_penalty(std::span<const glm::vec3> x, std::span<const float> mu, float top, std::vector<glm::vec3>& weight,
                         std::vector<glm::vec3>& target) {
   for (size_t i = 0; i < x.size(); ++i)
     for (int c = 0; c < 3; ++c) {
-      if (x[i][c] > 1.0f) {
+      if (x[i][c] > top) {
         weight[i][c] = mu[i];
-        target[i][c] = 1.0f;
+        target[i][c] = top;
       } else if (x[i][c] < 0.0f) {
         weight[i][c] = mu[i];
         target[i][c] = 0.0f;
@@ -35,14 +37,11 @@ void grow_range_penalty(std::span<const glm::vec3> x, std::span<const float> mu,
     }
 }
 
-// range_weight·(MᵀM)ᵢᵢ per texel: the pull to [0,1] is range_weight times the hold the data and
-// the pyramid have on that texel alone, whether one pixel sees it or thousands do.
-std::vector<float> range_penalty_weights(const SparseMatrix& m, float range_weight) {
+// (MᵀM)ᵢᵢ per texel: the hold the data and the pyramid have on that texel alone.
+std::vector<double> normal_diagonal(const SparseMatrix& m) {
   std::vector<double> diagonal(m.columns, 0.0);
   for (size_t e = 0; e < m.nonzeros(); ++e) diagonal[m.column[e]] += double{m.value[e]} * m.value[e];
-  std::vector<float> mu(m.columns);
-  for (uint32_t i = 0; i < m.columns; ++i) mu[i] = static_cast<float>(range_weight * diagonal[i]);
-  return mu;
+  return diagonal;
 }
 
 }  // namespace
@@ -50,38 +49,58 @@ std::vector<float> range_penalty_weights(const SparseMatrix& m, float range_weig
 SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system, const SolveSettings& settings,
                          std::span<const glm::vec3> initial) {
   check_settings(settings);
+  const auto start = std::chrono::steady_clock::now();
   const uint32_t texels = system.matrix.columns;
-  std::vector<glm::vec3> x(texels, glm::vec3(0.0f));
+
+  // Jacobi (column) scaling: CG runs on y = D·x with M·D⁻¹, Dᵢ = √(MᵀM)ᵢᵢ, so every texel has
+  // unit hold. A texel near the camera is seen by many pixels and one far along a grazing floor
+  // by a sliver of one; unscaled, that spread of the diagonal stalls CG for hundreds of steps.
+  const std::vector<double> diagonal = normal_diagonal(system.matrix);
+  std::vector<float> scale(texels);  // Dᵢ
+  for (uint32_t i = 0; i < texels; ++i) scale[i] = diagonal[i] > 0 ? static_cast<float>(std::sqrt(diagonal[i])) : 1.0f;
+  SparseMatrix scaled = system.matrix;
+  for (size_t e = 0; e < scaled.nonzeros(); ++e) scaled.value[e] /= scale[scaled.column[e]];
+
+  std::vector<glm::vec3> y(texels, glm::vec3(0.0f));
   if (!initial.empty()) {
     if (initial.size() != texels) throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), texels);
     for (size_t i = 0; i < texels; ++i)
-      if (std::isfinite(initial[i].x) && std::isfinite(initial[i].y) && std::isfinite(initial[i].z)) x[i] = initial[i];
+      if (std::isfinite(initial[i].x) && std::isfinite(initial[i].y) && std::isfinite(initial[i].z)) y[i] = initial[i] * scale[i];
   }
 
   SolveResult result;
   result.used_normal_matrix = settings.path == SolvePath::NormalMatrix ||
                               (settings.path == SolvePath::Auto && 2ull * system.matrix.rows > 4ull * texels);
   ThreadPool pool;
-  CglsSolver solver(context, system.matrix, system.rhs, result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares,
+  CglsSolver solver(context, scaled, system.rhs, result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares,
                     settings.matrix_chunk_bytes ? settings.matrix_chunk_bytes : context.info().max_storage_range, pool);
 
-  const std::vector<float> mu = settings.range ? range_penalty_weights(system.matrix, settings.range_weight) : std::vector<float>();
+  // The range penalty μᵢ(xᵢ − tᵢ)² with μᵢ = range_weight·(MᵀM)ᵢᵢ is range_weight·(yᵢ − Dᵢtᵢ)²
+  // in the scaled unknowns.
+  std::vector<glm::vec3> x(texels);
   std::vector<glm::vec3> weight(texels, glm::vec3(0.0f)), target(texels, glm::vec3(0.0f)), next_weight, next_target;
+  std::vector<glm::vec3> scaled_target(texels);
+  const std::vector<float> mu(settings.range ? texels : 0, settings.range_weight);
   for (int pass = 0; pass < settings.range_passes; ++pass) {
-    const CglsSolver::Run run = solver.solve(x, settings.max_iterations, settings.tolerance);
+    const CglsSolver::Run run = solver.solve(y, settings.max_iterations, settings.tolerance);
     result.iterations += run.iterations;
     result.range_passes = pass + 1;
     log::debug("texture solve pass {}: {} iterations, relative residual {:.3g}", pass, run.iterations, run.relative_residual);
+    for (uint32_t i = 0; i < texels; ++i) x[i] = y[i] / scale[i];
     if (!settings.range) break;
     next_weight = weight;
     next_target = target;
-    grow_range_penalty(x, mu, next_weight, next_target);
+    grow_range_penalty(x, mu, settings.range_max, next_weight, next_target);
     if ((next_weight == weight && next_target == target) || pass + 1 == settings.range_passes) break;
     weight.swap(next_weight);
     target.swap(next_target);
-    solver.set_penalty(weight, target);
+    for (uint32_t i = 0; i < texels; ++i) scaled_target[i] = target[i] * scale[i];
+    solver.set_penalty(weight, scaled_target);
   }
-  result.relative_residual = solver.relative_residual(x);
+  result.relative_residual = solver.relative_residual(y);
+  log::debug("texture solve: {} texels, {} rows, {} nonzeros: {} iterations in {} passes, {:.2f} s", texels, system.matrix.rows,
+             system.matrix.nonzeros(), result.iterations, result.range_passes,
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   result.texels = std::move(x);
   return result;
 }

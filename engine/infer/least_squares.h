@@ -24,7 +24,7 @@ enum class SolvePath {
 
 struct SolveSettings {
   int max_iterations = 200;   // per range pass
-  float tolerance = 1e-4f;    // per channel: ‖Aᵀ(b − Ax)‖ / ‖Aᵀb‖ of the regularized system
+  float tolerance = 1e-4f;    // per channel: ‖Aᵀ(b − Ax)‖ / ‖Aᵀb‖ of the regularized system, Jacobi-scaled
   float pyramid_weight = 0.01f;  // λ_p of eq. 3.9
   // Range: Σᵢ μᵢ·(max(0, xᵢ−1)² + max(0, −xᵢ)²) with μᵢ = range_weight·(AᵀA)ᵢᵢ of the
   // regularized system, so the pull to [0,1] is range_weight times the hold the data has on
@@ -35,6 +35,9 @@ struct SolveSettings {
   // would need a strictly feasible start and a nonlinear line search instead.
   bool range = true;
   float range_weight = 10.0f;
+  // The top of the range: 1 for LDR content; linear HDR layers pass the largest value their
+  // data holds, so the penalty stops overshoot without clipping highlights the gold image has.
+  float range_max = 1.0f;
   int range_passes = 6;  // at most, including the unpenalized first one
   SolvePath path = SolvePath::Auto;
   // Largest storage binding a matrix chunk may use; 0 is the device's max_storage_range. Tests

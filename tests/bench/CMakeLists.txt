@@ -12,3 +12,11 @@ target_link_libraries(rayfold-bench-trace PRIVATE rayfold_trace embree nlohmann_
 # Its smoke run at a tiny size is a test (DESIGN.md section 14).
 rayfold_add_test(test_bench_trace SOURCES trace_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_bench_trace rayfold-bench-trace)
+
+# rayfold-bench-infer: PSNR of least squares vs. the baselines and capture + solve time vs. the
+# gold render, through rayfold-compile itself. Its smoke run (a tiny space) is a test.
+add_executable(rayfold-bench-infer infer_bench.cpp)
+target_link_libraries(rayfold-bench-infer PRIVATE rayfold_core nlohmann_json::nlohmann_json)
+add_dependencies(rayfold-bench-infer rayfold-compile)
+rayfold_add_test(test_bench_infer SOURCES infer_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_bench_infer rayfold-bench-infer)

@@ -1,0 +1,179 @@
+// `rayfold-compile infer` as a user runs it, after `render`, on a small scene written here: a
+// diffuse floor, a glossy torus whose texture wraps in both dimensions, and a card behind the
+// camera that no sample sees. Checks the report's figures, the texture files, resuming, and
+// refusing a work directory without gold layers.
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "engine/core/file_io.h"
+#include "engine/image/exr_mipmap.h"
+#include "tests/scene/gltf_writer.h"
+#include "tests/support/test_paths.h"
+
+namespace rayfold {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string compile() { return test::program("rayfold-compile").string(); }
+
+test::TestMesh quad(float half, float y) {
+  test::TestMesh m;
+  m.positions = {{-half, y, -half}, {half, y, -half}, {half, y, half}, {-half, y, half}};
+  m.normals.assign(4, {0, 1, 0});
+  m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  m.indices = {0, 2, 1, 0, 3, 2};
+  return m;
+}
+
+fs::path write_scene(const test::ScratchDir& dir) {
+  test::GltfWriter w;
+  json& doc = w.doc();
+  doc["materials"] = {
+      {{"name", "matte"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.7, 0.6, 0.5, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}},
+      {{"name", "glossy"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.3, 0.5, 0.8, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.35}}}}};
+  const int floor = w.add_mesh(quad(1.5f, 0.0f), "floor");
+  const int torus = w.add_mesh(test::make_torus(24, 12, 0.45f, 0.18f), "torus");
+  const int card = w.add_mesh(quad(0.3f, 0.0f), "card");
+  doc["meshes"][floor]["primitives"][0]["material"] = 0;
+  doc["meshes"][torus]["primitives"][0]["material"] = 1;
+  doc["meshes"][card]["primitives"][0]["material"] = 0;
+  w.add_node({{"name", "floor"}, {"mesh", floor}});
+  w.add_node({{"name", "torus"}, {"mesh", torus}, {"translation", {0, 0.18, 0}}});
+  // Behind the camera, facing away: no sample of the orbit sees it.
+  w.add_node({{"name", "card"}, {"mesh", card}, {"translation", {0, 1.0, 6.0}}});
+  doc["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.7}, {"znear", 0.05}}}}};
+  // 3 m out and 2 m up, looking down at the origin.
+  w.add_node({{"name", "camera"}, {"camera", 0}, {"translation", {0, 2.0, 3.0}}, {"rotation", {-0.2897, 0, 0, 0.9571}}});
+  doc["extensionsUsed"] = {"KHR_lights_punctual"};
+  doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 12.0}, {"color", {1, 1, 1}}}};
+  w.add_node({{"name", "lamp"}, {"translation", {0.8, 2.2, 0.8}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  w.write_glb(dir / "scene.glb");
+  std::ofstream(dir / "space.json") << R"({"version": 1, "scene": "scene.glb", "camera": "camera",
+    "image": {"width": 64, "height": 48, "supersampling": 2}, "samples_per_pixel": 16, "block": [2, 2],
+    "dimensions": [
+      {"name": "view", "kind": "camera_orbit", "samples": 2, "center": [0, 0, 0], "axis": [0, 1, 0], "start_deg": -12, "end_deg": 12},
+      {"name": "light", "kind": "light_pendulum", "samples": 2, "light": "lamp", "pivot": [0, 3, 0], "axis": [0, 0, 1], "amplitude_deg": 20}]})";
+  return dir / "space.json";
+}
+
+class Infer : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::ScratchDir;
+    space_ = write_scene(*dir_).string();
+    work_ = (*dir_ / "work").string();
+    std::string output;
+    ASSERT_EQ(test::run_command(compile() + " render " + space_ + " --work " + work_, &output), 0) << output;
+    ASSERT_EQ(test::run_command(compile() + " infer " + space_ + " --work " + work_ + " --filter trilinear", &output), 0)
+        << output;
+    report_ = json::parse(read_text_file(fs::path(work_) / "report.json"));
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static const json& layer(const std::string& object, const std::string& layer) {
+    return report_.at("infer").at("objects").at(object).at(layer);
+  }
+
+  static inline test::ScratchDir* dir_ = nullptr;
+  static inline std::string space_, work_;
+  static inline json report_;
+};
+
+TEST_F(Infer, ReportsEveryLayerOfEverySeenObject) {
+  const json& infer = report_.at("infer");
+  EXPECT_EQ(infer.at("samples").get<int>(), 4);
+  EXPECT_EQ(infer.at("inferred").get<int>(), 4);
+  EXPECT_EQ(infer.at("filter").get<std::string>(), "trilinear");
+  EXPECT_GT(infer.at("seconds_per_sample").at("capture").get<double>(), 0.0);
+  EXPECT_GT(infer.at("seconds_per_sample").at("solve").get<double>(), 0.0);
+  EXPECT_GT(infer.at("fraction_of_gold_render").get<double>(), 0.0);
+  for (const char* object : {"floor", "torus"})
+    for (const char* name : {"diffuse", "specular"}) {
+      const json& l = layer(object, name);
+      SCOPED_TRACE(std::string(object) + "." + name);
+      // 108 renderings for trilinear whatever the texture size; more when a dimension wraps.
+      if (std::string(object) == "floor") EXPECT_EQ(l.at("renderings_per_sample").get<double>(), 108.0);
+      else EXPECT_GE(l.at("renderings_per_sample").get<double>(), 108.0);
+      EXPECT_GT(l.at("cg_iterations").get<double>(), 0.0);
+      for (const char* method : {"least_squares", "forward_mapping", "raytraced_texture"})
+        EXPECT_TRUE(std::isfinite(l.at("psnr_db").at(method).get<double>())) << method;  // none is exact here
+    }
+  // The diffuse layer is solved once per light position from both viewpoints, the specular
+  // layer once per sample.
+  EXPECT_EQ(layer("floor", "diffuse").at("solves").get<int>(), 2);
+  EXPECT_EQ(layer("floor", "specular").at("solves").get<int>(), 4);
+}
+
+TEST_F(Infer, LeastSquaresBeatsBothBaselinesOnTheMatteFloor) {
+  const json& psnr = layer("floor", "diffuse").at("psnr_db");
+  const double ls = psnr.at("least_squares").get<double>();
+  // A smooth, diffusely lit floor at 16 paths per pixel: the fit is limited by the gold noise.
+  EXPECT_GT(ls, 25.0);
+  EXPECT_GT(ls, psnr.at("forward_mapping").get<double>());
+  EXPECT_GT(ls, psnr.at("raytraced_texture").get<double>());
+}
+
+TEST_F(Infer, AnObjectNoSampleSeesGetsANoteAndNoTexture) {
+  const json& infer = report_.at("infer");
+  EXPECT_FALSE(infer.at("objects").contains("card"));
+  bool noted = false;
+  for (const json& note : infer.at("notes")) noted |= note.get<std::string>().find("'card' is seen by no sample") != std::string::npos;
+  EXPECT_TRUE(noted) << infer.at("notes").dump();
+  for (int s = 0; s < 4; ++s) {
+    const fs::path textures = fs::path(work_) / "samples" / std::to_string(s) / "textures";
+    EXPECT_FALSE(fs::exists(textures / "card.diffuse.exr"));
+    EXPECT_TRUE(fs::exists(textures / "floor.diffuse.exr"));
+    EXPECT_TRUE(fs::exists(textures / "torus.specular.exr"));
+  }
+}
+
+TEST_F(Infer, TexturesAreFiniteMipPyramidsSharedAcrossTheViewsOfADiffuseGroup) {
+  const fs::path samples = fs::path(work_) / "samples";
+  const MipmapExr t = read_mipmap_exr(samples / "0" / "textures" / "floor.diffuse.exr");
+  ASSERT_FALSE(t.levels.empty());
+  const int w = t.levels[0].width(), h = t.levels[0].height();
+  EXPECT_EQ(w & (w - 1), 0) << "power of two";
+  EXPECT_EQ(t.levels.size(), size_t(std::log2(std::max(w, h))) + 1);
+  EXPECT_EQ(t.attributes.at("object"), "floor");
+  for (const Image& level : t.levels)
+    for (const glm::vec4& p : level.pixels()) ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
+  // Samples 0 and 1 differ only in the viewpoint: one diffuse solve serves both.
+  const MipmapExr other = read_mipmap_exr(samples / "1" / "textures" / "floor.diffuse.exr");
+  ASSERT_EQ(other.levels.size(), t.levels.size());
+  for (size_t l = 0; l < t.levels.size(); ++l)
+    EXPECT_TRUE(std::equal(t.levels[l].pixels().begin(), t.levels[l].pixels().end(), other.levels[l].pixels().begin()));
+}
+
+TEST_F(Infer, SecondRunSkipsEverythingAndKeepsTheFiles) {
+  const fs::path texture = fs::path(work_) / "samples" / "3" / "textures" / "torus.specular.exr";
+  const auto before = fs::last_write_time(texture);
+  std::string output;
+  ASSERT_EQ(test::run_command(compile() + " infer " + space_ + " --work " + work_ + " --filter trilinear", &output), 0) << output;
+  const json report = json::parse(read_text_file(fs::path(work_) / "report.json"));
+  EXPECT_EQ(report["infer"]["skipped"].get<int>(), 4);
+  EXPECT_EQ(report["infer"]["inferred"].get<int>(), 0);
+  EXPECT_EQ(fs::last_write_time(texture), before);
+  // The figures survive a run that only skipped.
+  EXPECT_EQ(report["infer"]["objects"], report_["infer"]["objects"]);
+}
+
+TEST(InferInput, RefusesAWorkDirectoryWithoutGoldLayersAndWritesNothing) {
+  test::ScratchDir dir;
+  const std::string space = write_scene(dir).string();
+  const fs::path work = dir / "empty";
+  std::string output;
+  const int code = test::run_command(compile() + " infer " + space + " --work " + work.string(), &output);
+  EXPECT_EQ(code, 65) << output;
+  EXPECT_NE(output.find("sample 0 has no gold layers"), std::string::npos) << output;
+  EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << output;
+  EXPECT_FALSE(fs::exists(work));
+}
+
+}  // namespace
+}  // namespace rayfold
