@@ -44,7 +44,7 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 // Bumped when inference changes, so earlier results are redone rather than skipped.
-constexpr int64_t kInferVersion = 1;
+constexpr int64_t kInferVersion = 2;
 // Largest texture side: a chart's texels with their MIP chain must fit one storage binding.
 constexpr uint32_t kMaxTextureSize = 2048;
 
@@ -212,6 +212,7 @@ SolveSettings with_range_of(SolveSettings settings, std::span<const std::span<co
 // coverage lets constrain it, and the segmented layers at those rows.
 struct ObjectView {
   RenderingMatrix matrix;
+  RenderingMatrix bilinear;  // level 0 at display resolution, for the forward-mapping baseline
   std::vector<glm::vec3> target[2];  // diffuse, specular
   Image segmented[2];
   size_t sample = 0;
@@ -505,6 +506,11 @@ class InferStage {
         ls.add_errors(v.matrix, v.target[0], LeastSquares, diffuse.texels);
         write_texture(v.sample, name, "diffuse", v.matrix.texels, diffuse.texels, work.block);
       }
+      if (options_.baselines) {
+        const auto baseline_start = Clock::now();
+        forward_diffuse(views[o], ls);
+        stats.baseline_seconds += seconds_since(baseline_start);
+      }
     }
     for (size_t o = 0; o < objects; ++o)
       if (work.charts[o] && views[o].empty())
@@ -514,12 +520,12 @@ class InferStage {
   }
 
   // The two baselines of DESIGN.md section 7, evaluated through the same matrix as the solve.
+  // The diffuse layer's forward mapping is the group's (forward_diffuse below), like its solve.
   void add_baselines(TexelIdCapture& capture, const Scene& posed, const Camera& camera, size_t o, const Chart& chart,
-                     const ObjectView& view, std::map<std::string, LayerStats>& stats) {
+                     ObjectView& view, std::map<std::string, LayerStats>& stats) {
     const TexelLayout& layout = view.matrix.texels;
     // Forward mapping reads where texels land off a bilinear matrix at display resolution.
-    const RenderingMatrix bilinear =
-        capture.capture(posed, camera, request_for(o, chart, gpu::FilterMode::Bilinear, width_, height_));
+    view.bilinear = capture.capture(posed, camera, request_for(o, chart, gpu::FilterMode::Bilinear, width_, height_));
     TextureTraceRequest trace;
     trace.object = o;
     trace.width = chart.width;
@@ -531,11 +537,18 @@ class InferStage {
     trace.threads = options_.threads;
     const TracedTexture traced = trace_into_texture(posed, trace, GoldRenderSettings());
     const Image* traced_layers[2] = {&traced.diffuse, &traced.specular};
-    for (int l = 0; l < 2; ++l) {
-      LayerStats& ls = stats[kLayers[l]];
-      ls.add_errors(view.matrix, view.target[l], ForwardMapping, rgb(forward_map(bilinear, view.segmented[l], layout)));
-      ls.add_errors(view.matrix, view.target[l], RaytracedTexture, traced_texels(*traced_layers[l], layout));
-    }
+    for (int l = 0; l < 2; ++l)
+      stats[kLayers[l]].add_errors(view.matrix, view.target[l], RaytracedTexture, traced_texels(*traced_layers[l], layout));
+    stats["specular"].add_errors(view.matrix, view.target[1], ForwardMapping,
+                                 rgb(forward_map(view.bilinear, view.segmented[1], layout)));
+  }
+
+  // One view-independent forward-mapped texture from every viewpoint of the group.
+  static void forward_diffuse(std::span<const ObjectView> views, LayerStats& stats) {
+    std::vector<ForwardView> sources;
+    for (const ObjectView& v : views) sources.push_back({&v.bilinear, &v.segmented[0]});
+    const std::vector<glm::vec3> texels = rgb(forward_map(sources, views.front().matrix.texels));
+    for (const ObjectView& v : views) stats.add_errors(v.matrix, v.target[0], ForwardMapping, texels);
   }
 
   json report_section(const GroupStats& total, size_t skipped) const {

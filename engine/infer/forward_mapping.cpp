@@ -67,33 +67,46 @@ void fill_and_build_mips(std::vector<glm::vec4>& texels, const TexelLayout& layo
 
 std::vector<glm::vec4> forward_map(const RenderingMatrix& A, const Image& segmented, const TexelLayout& layout,
                                    const ForwardMappingSettings& settings) {
+  const ForwardView view{&A, &segmented};
+  return forward_map(std::span(&view, 1), layout, settings);
+}
+
+std::vector<glm::vec4> forward_map(std::span<const ForwardView> views, const TexelLayout& layout,
+                                   const ForwardMappingSettings& settings) {
   const uint32_t level0 = layout.level_width(0) * layout.level_height(0);
-  // Where each level-0 texel lands: the weight-averaged centre of the pixels it feeds.
-  std::vector<glm::dvec3> landing(level0, glm::dvec3(0.0));  // x·w, y·w, w
-  for (size_t r = 0; r < A.rows(); ++r) {
-    const double px = A.row_pixel[r] % A.image_width + 0.5, py = A.row_pixel[r] / A.image_width + 0.5;
-    for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e)
-      if (A.column[e] < level0) landing[A.column[e]] += glm::dvec3(px, py, 1.0) * double(A.weight[e]);
+  std::vector<glm::dvec4> combined(level0, glm::dvec4(0.0));  // colour·w, w over the views
+  const int a = settings.lanczos_lobes;
+  for (const ForwardView& view : views) {
+    const RenderingMatrix& A = *view.bilinear;
+    const Image& segmented = *view.segmented;
+    // Where each level-0 texel lands: the weight-averaged centre of the pixels it feeds.
+    std::vector<glm::dvec3> landing(level0, glm::dvec3(0.0));  // x·w, y·w, w
+    for (size_t r = 0; r < A.rows(); ++r) {
+      const double px = A.row_pixel[r] % A.image_width + 0.5, py = A.row_pixel[r] / A.image_width + 0.5;
+      for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e)
+        if (A.column[e] < level0) landing[A.column[e]] += glm::dvec3(px, py, 1.0) * double(A.weight[e]);
+    }
+    for (uint32_t t = 0; t < level0; ++t) {
+      if (landing[t].z <= 0) continue;
+      const glm::dvec2 p = glm::dvec2(landing[t]) / landing[t].z;
+      glm::dvec3 sum(0.0);
+      double weight = 0;
+      for (int y = int(std::floor(p.y - a)); y <= int(std::ceil(p.y + a)); ++y)
+        for (int x = int(std::floor(p.x - a)); x <= int(std::ceil(p.x + a)); ++x) {
+          if (x < 0 || y < 0 || x >= segmented.width() || y >= segmented.height()) continue;
+          const glm::vec4 v = segmented.at(x, y);
+          if (v.w <= 0) continue;
+          const double w = lanczos(x + 0.5 - p.x, a) * lanczos(y + 0.5 - p.y, a);
+          sum += w * glm::dvec3(v);
+          weight += w;
+        }
+      // Lanczos lobes are negative in places; a texel with no positive support stays a hole.
+      if (weight > 1e-6) combined[t] += glm::dvec4(sum / weight * landing[t].z, landing[t].z);
+    }
   }
   std::vector<glm::vec4> texels(layout.texel_count(), glm::vec4(0.0f));
-  const int a = settings.lanczos_lobes;
-  for (uint32_t t = 0; t < level0; ++t) {
-    if (landing[t].z <= 0) continue;
-    const glm::dvec2 p = glm::dvec2(landing[t]) / landing[t].z;
-    glm::dvec3 sum(0.0);
-    double weight = 0;
-    for (int y = int(std::floor(p.y - a)); y <= int(std::ceil(p.y + a)); ++y)
-      for (int x = int(std::floor(p.x - a)); x <= int(std::ceil(p.x + a)); ++x) {
-        if (x < 0 || y < 0 || x >= segmented.width() || y >= segmented.height()) continue;
-        const glm::vec4 v = segmented.at(x, y);
-        if (v.w <= 0) continue;
-        const double w = lanczos(x + 0.5 - p.x, a) * lanczos(y + 0.5 - p.y, a);
-        sum += w * glm::dvec3(v);
-        weight += w;
-      }
-    // Lanczos lobes are negative in places; a texel with no positive support stays a hole.
-    if (weight > 1e-6) texels[t] = glm::vec4(glm::vec3(sum / weight), 1.0f);
-  }
+  for (uint32_t t = 0; t < level0; ++t)
+    if (combined[t].w > 0) texels[t] = glm::vec4(glm::vec3(glm::dvec3(combined[t]) / combined[t].w), 1.0f);
   fill_and_build_mips(texels, layout);
   return texels;
 }

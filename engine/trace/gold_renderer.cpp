@@ -21,7 +21,7 @@
 #include "engine/trace/lights.h"
 #include "engine/trace/sampling.h"
 #include "engine/trace/texture.h"
-#include "engine/trace/texture_tracer.h"
+#include "engine/trace/surface_tracer.h"
 
 namespace rayfold {
 namespace {
@@ -449,8 +449,6 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
   return layers;
 }
 
-namespace detail {
-
 // Members in construction order: each refers to the ones before it.
 struct SurfaceTracer::State {
   State(const Scene& scene, const GoldRenderSettings& s, unsigned threads)
@@ -503,5 +501,4 @@ SurfaceRadiance SurfaceTracer::radiance(int object, int triangle, glm::vec2 bary
   return {out.diffuse, out.specular};
 }
 
-}  // namespace detail
 }  // namespace rayfold

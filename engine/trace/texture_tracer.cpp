@@ -12,6 +12,7 @@
 
 #include "engine/core/error.h"
 #include "engine/trace/camera.h"
+#include "engine/trace/surface_tracer.h"
 
 namespace rayfold {
 namespace {
@@ -188,7 +189,7 @@ TracedTexture trace_into_texture(const Scene& scene, const TextureTraceRequest& 
   const uint32_t width = request.width, height = request.height;
   const Object& object = scene.objects[request.object];
   // The tracer first: building its geometry checks the mesh's indices before they are used here.
-  detail::SurfaceTracer tracer(scene, settings, request.threads);
+  SurfaceTracer tracer(scene, settings, request.threads);
   const TexelFootprints footprints(object.mesh, request.texture_coordinates, width, height);
 
   const int strata = strata_per_axis(request.samples_per_texel);
@@ -226,7 +227,7 @@ TracedTexture trace_into_texture(const Scene& scene, const TextureTraceRequest& 
           const std::optional<std::pair<int, glm::vec2>> found = footprints.find(x, y, offset);
           if (!found) continue;
           ++hits;
-          const detail::SurfaceRadiance r =
+          const SurfaceRadiance r =
               tracer.radiance(object_index, found->first, found->second, request.eye, rng, u_light, u_bsdf);
           diffuse += glm::dvec3(r.diffuse);
           specular += glm::dvec3(r.specular);
