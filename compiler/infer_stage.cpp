@@ -570,7 +570,18 @@ class InferStage {
                                   {"samples", s.samples},
                                   {"texture", {s.texture_width, s.texture_height}}};
       }
+    // Pooled over every object and layer: the error of the whole inferred picture.
+    LayerStats pooled;
+    for (const auto& [object, layers] : total.objects)
+      for (const auto& [layer, s] : layers) pooled.merge(s);
+    json pooled_psnr = json::object();
+    for (int m = 0; m < kMethods; ++m) {
+      if (m != LeastSquares && !options_.baselines) continue;
+      const double db = pooled.values > 0 ? psnr_db(pooled.squared_error[m] / pooled.values) : 0.0;
+      pooled_psnr[kMethodNames[m]] = std::isfinite(db) ? json(db) : json(nullptr);
+    }
     json section = {{"samples", samples_.size()},
+                    {"psnr_db", pooled_psnr},
                     {"inferred", samples_.size() - skipped},
                     {"skipped", skipped},
                     {"filter", gpu::to_string(options_.filter)},

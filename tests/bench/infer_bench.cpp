@@ -76,8 +76,15 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
                        {"baseline_samples_per_texel", infer.at("baseline_samples_per_texel")},
                        {"seconds_per_sample", {{"capture", capture}, {"solve", solve}, {"gold_render", gold}}},
                        {"fraction_of_gold_render", (capture + solve) / gold},
+                       {"psnr_db", infer.at("psnr_db")},
                        {"objects", objects}};
   write_text_file_atomic(o.out, result.dump(2) + "\n");
+  const json& pooled = infer.at("psnr_db");
+  table += fmt::format("| all | both | | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | | |\n", pooled.at("least_squares").get<double>(),
+                       pooled.at("forward_mapping").get<double>(),
+                       pooled.at("least_squares").get<double>() - pooled.at("forward_mapping").get<double>(),
+                       pooled.at("raytraced_texture").get<double>(),
+                       pooled.at("least_squares").get<double>() - pooled.at("raytraced_texture").get<double>());
   const std::string summary =
       fmt::format("{}×{}, {} filtering, samples {}: capture {:.2f} s + solve {:.2f} s per sample = {:.0f}% of the gold render "
                   "({:.1f} s at {} spp)\n\n",

@@ -21,6 +21,7 @@
 #include "engine/infer/min_area_rectangle.h"
 #include "engine/infer/visibility.h"
 #include "tests/gpu/vulkan_fixture.h"
+#include "tests/infer/test_meshes.h"
 
 namespace rayfold {
 namespace {
@@ -43,25 +44,6 @@ Mesh plane_mesh(int n) {
     for (int i = 0; i < n; ++i) {
       const uint32_t a = j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
       m.indices.insert(m.indices.end(), {a, d, b, a, c, d});
-    }
-  return m;
-}
-
-// Radius 0.5, height 1 around +Y; u = angle / 2π from +X towards +Z with the seam (u = 0 and
-// u = 1 at the same vertices) at +X, v along the height.
-Mesh cylinder_mesh(int segments, int rings) {
-  Mesh m;
-  for (int j = 0; j <= rings; ++j)
-    for (int i = 0; i <= segments; ++i) {
-      const double t = 2 * kPi * i / segments;
-      m.positions.push_back({float(0.5 * std::cos(t)), float(double(j) / rings - 0.5), float(0.5 * std::sin(t))});
-      m.normals.push_back({float(std::cos(t)), 0, float(std::sin(t))});
-      m.uvs.push_back({float(i) / segments, float(j) / rings});
-    }
-  for (int j = 0; j < rings; ++j)
-    for (int i = 0; i < segments; ++i) {
-      const uint32_t a = j * (segments + 1) + i, b = a + 1, c = a + segments + 1, d = c + 1;
-      m.indices.insert(m.indices.end(), {a, b, d, a, d, c});
     }
   return m;
 }
@@ -298,7 +280,7 @@ TEST_F(ChartTest, JacobianBoundHoldsOnASphereWithAConfigurableThreshold) {
 }
 
 TEST_F(ChartTest, JacobianBoundHoldsOnACylinderAllAround) {
-  const Scene scene = make_scene({cylinder_mesh(64, 4)}, {3.0f, 0.6f, 0.0f}, {0, 0, 0});
+  const Scene scene = make_scene({test::cylinder_mesh(64, 4)}, {3.0f, 0.6f, 0.0f}, {0, 0, 0});
   const std::vector<Scene> block = camera_block(scene, orbit(8, 3.0, 0.6, 0, 45), {0, 0, 0});
   const ChartSettings settings;
   const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight, settings);
@@ -309,7 +291,7 @@ TEST_F(ChartTest, JacobianBoundHoldsOnACylinderAllAround) {
 
 TEST_F(ChartTest, CylinderSeamMovesIntoTheGapOfTheVisibleSide) {
   // The eye looks straight at the seam (+X), so the visible half is u ∈ [0, 0.22] ∪ [0.78, 1].
-  const Scene scene = make_scene({cylinder_mesh(64, 4)}, {3.0f, 0.6f, 0.0f}, {0, 0, 0});
+  const Scene scene = make_scene({test::cylinder_mesh(64, 4)}, {3.0f, 0.6f, 0.0f}, {0, 0, 0});
   const std::vector<Scene> block = camera_block(scene, orbit(3, 3.0, 0.0, -10, 10), {0, 0, 0});
   ASSERT_TRUE(detect_texture_wrap(scene.objects[0].mesh).u);
   const ChartSettings settings;
@@ -330,7 +312,7 @@ TEST_F(ChartTest, CylinderSeamMovesIntoTheGapOfTheVisibleSide) {
 }
 
 TEST_F(ChartTest, CylinderStaysWrappedWhenTheWholeCircumferenceIsSeen) {
-  const Scene scene = make_scene({cylinder_mesh(64, 4)}, {3.0f, 0.6f, 0.0f}, {0, 0, 0});
+  const Scene scene = make_scene({test::cylinder_mesh(64, 4)}, {3.0f, 0.6f, 0.0f}, {0, 0, 0});
   const std::vector<Scene> block = camera_block(scene, orbit(8, 3.0, 0.6, 0, 45), {0, 0, 0});
   const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight);
   EXPECT_TRUE(chart.wraps_u);
@@ -346,7 +328,7 @@ TEST_F(ChartTest, CylinderStaysWrappedWhenTheWholeCircumferenceIsSeen) {
 }
 
 TEST(TextureWrap, DetectedFromDuplicatedSeams) {
-  const TextureWrap cylinder = detect_texture_wrap(cylinder_mesh(32, 3));
+  const TextureWrap cylinder = detect_texture_wrap(test::cylinder_mesh(32, 3));
   EXPECT_TRUE(cylinder.u);
   EXPECT_FALSE(cylinder.v);
   const TextureWrap sphere = detect_texture_wrap(sphere_mesh(32, 16));

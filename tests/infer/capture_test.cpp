@@ -2,6 +2,7 @@
 // captured by texel identifiers predicts what the real pipeline renders for any texture x.
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include <fmt/format.h>
@@ -10,6 +11,7 @@
 #include "engine/infer/display_filter.h"
 #include "engine/infer/texel_id_capture.h"
 #include "tests/gpu/vulkan_fixture.h"
+#include "tests/infer/capture_check.h"
 
 namespace rayfold {
 namespace {
@@ -84,48 +86,16 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
     EXPECT_EQ(stats.renderings, 9u);
   }
 
-  // Rows are convex combinations: the sampler's weights are non-negative and sum to one.
-  double worst_sum = 0;
-  for (size_t r = 0; r < A.rows(); ++r) {
-    double sum = 0;
-    for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) {
-      EXPECT_GT(A.weight[e], 0.0f);
-      sum += A.weight[e];
-    }
-    worst_sum = std::max(worst_sum, std::abs(sum - 1.0));
-  }
-  EXPECT_LT(worst_sum, 1e-5);
-
-  // A fresh random texture every run (seeded from the clock, printed for reproduction).
-  const auto seed = static_cast<uint32_t>(std::random_device{}());
-  SCOPED_TRACE("texture seed " + std::to_string(seed));
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
-  std::vector<glm::vec4> x(A.texels.texel_count());
-  for (auto& t : x) t = {uniform(rng), uniform(rng), uniform(rng), uniform(rng)};
-  const Image rendered = capture.render_textured(scene, scene.cameras[0], request, x);
-
-  double worst = 0;
-  std::vector<bool> is_row(size_t{request.image_width} * request.image_height, false);
-  for (int channel = 0; channel < 4; ++channel) {
-    std::vector<float> xc(x.size());
-    for (size_t i = 0; i < x.size(); ++i) xc[i] = x[i][channel];
-    const std::vector<float> b = A.multiply(xc);
-    for (size_t r = 0; r < A.rows(); ++r) {
-      is_row[A.row_pixel[r]] = true;
-      const uint32_t px = A.row_pixel[r] % request.image_width, py = A.row_pixel[r] / request.image_width;
-      worst = std::max(worst, std::abs(double(rendered.at(int(px), int(py))[channel]) - b[r]));
-    }
-  }
-  RecordProperty("max_abs_error", fmt::format("{:.3g}", worst));
-  EXPECT_LE(worst, 1e-4);
+  // Rows are convex combinations, and a fresh random texture renders as A·x.
+  const test::CaptureCheck check = test::check_capture(capture, scene, request, A);
+  SCOPED_TRACE("texture seed " + std::to_string(check.seed));
+  std::printf("texture seed %u\n", check.seed);
+  EXPECT_GT(check.smallest_weight, 0.0f);
+  EXPECT_LT(check.worst_weight_sum_error, 1e-5);
+  RecordProperty("max_abs_error", fmt::format("{:.3g}", check.worst_abs_error));
+  EXPECT_LE(check.worst_abs_error, 1e-4);
   // Every pixel the object covers is a row, and no other pixel is.
-  int stray = 0;
-  for (size_t p = 0; p < is_row.size(); ++p) {
-    const glm::vec4 v = rendered.pixels()[p];
-    if (!is_row[p] && (v.x != 0 || v.y != 0 || v.z != 0 || v.w != 0)) ++stray;
-  }
-  EXPECT_EQ(stray, 0);
+  EXPECT_EQ(check.stray_pixels, 0);
 }
 
 // Captured at 2× and filtered to display pixels, A still predicts the render — now the render

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 
@@ -12,28 +13,11 @@
 
 #include "engine/infer/texel_id_capture.h"
 #include "tests/gpu/vulkan_fixture.h"
+#include "tests/infer/capture_check.h"
+#include "tests/infer/test_meshes.h"
 
 namespace rayfold {
 namespace {
-
-// Radius 0.5, height 1 around +Y; u = angle / 2π from +X towards +Z with the seam (u = 0 and
-// u = 1 at the same, duplicated vertices) at +X, v along the height. (As in chart_test.cpp.)
-Mesh cylinder_mesh(int segments, int rings) {
-  Mesh m;
-  for (int j = 0; j <= rings; ++j)
-    for (int i = 0; i <= segments; ++i) {
-      const double t = 2 * std::numbers::pi * i / segments;
-      m.positions.push_back({float(0.5 * std::cos(t)), float(double(j) / rings - 0.5), float(0.5 * std::sin(t))});
-      m.normals.push_back({float(std::cos(t)), 0, float(std::sin(t))});
-      m.uvs.push_back({float(i) / segments, float(j) / rings});
-    }
-  for (int j = 0; j < rings; ++j)
-    for (int i = 0; i < segments; ++i) {
-      const uint32_t a = j * (segments + 1) + i, b = a + 1, c = a + segments + 1, d = c + 1;
-      m.indices.insert(m.indices.end(), {a, b, d, a, d, c});
-    }
-  return m;
-}
 
 // The cylinder at the origin and an eye on +X looking at it: the seam runs down the middle of
 // the image, and the silhouettes on either side give grazing, anisotropic footprints along u.
@@ -45,7 +29,7 @@ Scene cylinder_scene() {
   const glm::vec3 eye(3.0f, 0.6f, 0.0f);
   scene.nodes[1].translation = eye;
   scene.nodes[1].rotation = glm::quatLookAt(glm::normalize(-eye), glm::vec3(0, 1, 0));
-  scene.objects.push_back({.name = "cylinder", .node = 0, .material = -1, .mesh = cylinder_mesh(64, 4)});
+  scene.objects.push_back({.name = "cylinder", .node = 0, .material = -1, .mesh = test::cylinder_mesh(64, 4)});
   scene.cameras.push_back({.name = "camera", .node = 1, .yfov = 0.5f, .znear = 0.05f});
   scene.update_world_transforms();
   return scene;
@@ -121,47 +105,16 @@ TEST_P(WrappingCapture, RenderEqualsAxAcrossTheSeam) {
   RecordProperty("seam_rows", std::to_string(seam_rows));
   EXPECT_GT(seam_rows, 20u) << "the view must put footprints across the seam";
 
-  double worst_sum = 0;
-  for (size_t r = 0; r < A.rows(); ++r) {
-    double sum = 0;
-    for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) {
-      EXPECT_GT(A.weight[e], 0.0f);
-      sum += A.weight[e];
-    }
-    worst_sum = std::max(worst_sum, std::abs(sum - 1.0));
-  }
-  EXPECT_LT(worst_sum, 1e-5);
-
-  // A fresh random texture every run (seeded from the device, printed for reproduction).
-  const auto seed = static_cast<uint32_t>(std::random_device{}());
-  SCOPED_TRACE("texture seed " + std::to_string(seed));
-  std::printf("texture seed %u\n", seed);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
-  std::vector<glm::vec4> x(A.texels.texel_count());
-  for (auto& t : x) t = {uniform(rng), uniform(rng), uniform(rng), uniform(rng)};
-  const Image rendered = capture.render_textured(scene, scene.cameras[0], request, x);
-
-  double worst = 0;
-  std::vector<bool> is_row(size_t{request.image_width} * request.image_height, false);
-  for (int channel = 0; channel < 4; ++channel) {
-    std::vector<float> xc(x.size());
-    for (size_t i = 0; i < x.size(); ++i) xc[i] = x[i][channel];
-    const std::vector<float> b = A.multiply(xc);
-    for (size_t r = 0; r < A.rows(); ++r) {
-      is_row[A.row_pixel[r]] = true;
-      const uint32_t px = A.row_pixel[r] % request.image_width, py = A.row_pixel[r] / request.image_width;
-      worst = std::max(worst, std::abs(double(rendered.at(int(px), int(py))[channel]) - b[r]));
-    }
-  }
-  RecordProperty("max_abs_error", fmt::format("{:.3g}", worst));
-  EXPECT_LE(worst, 1e-4);
-  int stray = 0;
-  for (size_t p = 0; p < is_row.size(); ++p) {
-    const glm::vec4 v = rendered.pixels()[p];
-    if (!is_row[p] && (v.x != 0 || v.y != 0 || v.z != 0 || v.w != 0)) ++stray;
-  }
-  EXPECT_EQ(stray, 0);
+  // Rows are convex combinations, and a fresh random texture renders as A·x.
+  const test::CaptureCheck check = test::check_capture(capture, scene, request, A);
+  SCOPED_TRACE("texture seed " + std::to_string(check.seed));
+  std::printf("texture seed %u\n", check.seed);
+  EXPECT_GT(check.smallest_weight, 0.0f);
+  EXPECT_LT(check.worst_weight_sum_error, 1e-5);
+  RecordProperty("max_abs_error", fmt::format("{:.3g}", check.worst_abs_error));
+  EXPECT_LE(check.worst_abs_error, 1e-4);
+  // Every pixel the object covers is a row, and no other pixel is.
+  EXPECT_EQ(check.stray_pixels, 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Filters, WrappingCapture,

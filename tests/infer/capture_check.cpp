@@ -1,0 +1,44 @@
+#include "tests/infer/capture_check.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace rayfold::test {
+
+CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
+                           const RenderingMatrix& A) {
+  CaptureCheck check;
+  check.smallest_weight = A.weight.empty() ? 0.0f : *std::min_element(A.weight.begin(), A.weight.end());
+  for (size_t r = 0; r < A.rows(); ++r) {
+    double sum = 0;
+    for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) sum += A.weight[e];
+    check.worst_weight_sum_error = std::max(check.worst_weight_sum_error, std::abs(sum - 1.0));
+  }
+
+  check.seed = static_cast<uint32_t>(std::random_device{}());
+  std::mt19937 rng(check.seed);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  std::vector<glm::vec4> x(A.texels.texel_count());
+  for (auto& t : x) t = {uniform(rng), uniform(rng), uniform(rng), uniform(rng)};
+  const Image rendered = capture.render_textured(scene, scene.cameras[0], request, x);
+
+  std::vector<bool> is_row(size_t{request.image_width} * request.image_height, false);
+  for (int channel = 0; channel < 4; ++channel) {
+    std::vector<float> xc(x.size());
+    for (size_t i = 0; i < x.size(); ++i) xc[i] = x[i][channel];
+    const std::vector<float> b = A.multiply(xc);
+    for (size_t r = 0; r < A.rows(); ++r) {
+      is_row[A.row_pixel[r]] = true;
+      check.worst_abs_error =
+          std::max(check.worst_abs_error, std::abs(double(rendered.pixels()[A.row_pixel[r]][channel]) - b[r]));
+    }
+  }
+  for (size_t p = 0; p < is_row.size(); ++p) {
+    const glm::vec4 v = rendered.pixels()[p];
+    if (!is_row[p] && (v.x != 0 || v.y != 0 || v.z != 0 || v.w != 0)) ++check.stray_pixels;
+  }
+  return check;
+}
+
+}  // namespace rayfold::test

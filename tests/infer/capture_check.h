@@ -1,0 +1,24 @@
+#pragma once
+// The conformance check every capture test makes (DESIGN.md section 6): a captured A's rows are
+// convex combinations, and rendering a fresh random texture through the real pipeline gives A·x,
+// with no lit pixel that is not a row.
+
+#include <cstdint>
+
+#include "engine/infer/texel_id_capture.h"
+
+namespace rayfold::test {
+
+struct CaptureCheck {
+  double worst_weight_sum_error = 0;  // max over rows of |Σ weights − 1|
+  float smallest_weight = 0;          // min over entries
+  double worst_abs_error = 0;         // max over rows and channels of |render − A·x|
+  int stray_pixels = 0;               // lit pixels of the render that are not rows of A
+  uint32_t seed = 0;                  // of the random texture, for reproduction
+};
+
+// The texture is seeded from std::random_device, so each run tries a new one.
+CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
+                           const RenderingMatrix& A);
+
+}  // namespace rayfold::test
