@@ -6,13 +6,14 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(binding = 0, rgba32f) uniform readonly image2D capture_image;
 layout(std430, binding = 1) buffer Entries { uvec4 entries[]; };
 layout(std430, binding = 2) buffer Counters { uint entry_count; uint conflicts; };
-layout(push_constant) uniform Params { uint width; uint height; } params;
+// width: the whole target's (pixel indices are y·width + x); (x0, y0, w, h): the rectangle to scan.
+layout(push_constant) uniform Params { uint width; uint x0; uint y0; uint w; uint h; } params;
 
 uint check_code(uint id) { return ((id * 2654435761u) >> 16) & 0xFFFFu; }
 
 void main() {
-  uvec2 p = gl_GlobalInvocationID.xy;
-  if (p.x >= params.width || p.y >= params.height) return;
+  if (gl_GlobalInvocationID.x >= params.w || gl_GlobalInvocationID.y >= params.h) return;
+  uvec2 p = gl_GlobalInvocationID.xy + uvec2(params.x0, params.y0);
   vec4 v = imageLoad(capture_image, ivec2(p));
   if (!(v.r > 0.0)) return;
   // Identifiers are interpolated constants: they come back near-integral unless two probed

@@ -28,12 +28,13 @@ void RenderTarget::begin(const vk::raii::CommandBuffer& cmd, std::array<float, 4
 
 void RenderTarget::resume(const vk::raii::CommandBuffer& cmd) { begin_rendering(cmd, false, false, {}); }
 
-void RenderTarget::begin_over_depth(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear) {
-  begin_rendering(cmd, true, false, clear);
+void RenderTarget::begin_over_depth(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear,
+                                    std::optional<vk::Rect2D> area) {
+  begin_rendering(cmd, true, false, clear, area);
 }
 
 void RenderTarget::begin_rendering(const vk::raii::CommandBuffer& cmd, bool clear_colors, bool clear_depth,
-                                   std::array<float, 4> clear_color) {
+                                   std::array<float, 4> clear_color, std::optional<vk::Rect2D> area) {
   std::vector<vk::RenderingAttachmentInfo> attachments;
   for (size_t i = 0; i < colors_.size(); ++i) {
     colors_[i].transition(cmd, vk::ImageLayout::eColorAttachmentOptimal);
@@ -57,7 +58,7 @@ void RenderTarget::begin_rendering(const vk::raii::CommandBuffer& cmd, bool clea
                         .storeOp = vk::AttachmentStoreOp::eStore,
                         .clearValue = vk::ClearValue(vk::ClearDepthStencilValue{1.0f, 0})};
   }
-  cmd.beginRendering(vk::RenderingInfo{.renderArea = {{0, 0}, {width_, height_}},
+  cmd.beginRendering(vk::RenderingInfo{.renderArea = area.value_or(vk::Rect2D{{0, 0}, {width_, height_}}),
                                        .layerCount = 1,
                                        .colorAttachmentCount = static_cast<uint32_t>(attachments.size()),
                                        .pColorAttachments = attachments.data(),

@@ -27,15 +27,18 @@ class RenderTarget {
   void end(const vk::raii::CommandBuffer& cmd);
   // Begin a pass that keeps the current contents.
   void resume(const vk::raii::CommandBuffer& cmd);
-  // Clears the colours but keeps depth: passes drawn against a depth pre-pass.
-  void begin_over_depth(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear = {0, 0, 0, 0});
+  // Clears the colours but keeps depth: passes drawn against a depth pre-pass. With `area`, only
+  // that rectangle is cleared and drawn; the rest keeps what it held.
+  void begin_over_depth(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear = {0, 0, 0, 0},
+                        std::optional<vk::Rect2D> area = std::nullopt);
 
   Image read_rgba(Context& context, size_t index);
   std::vector<uint32_t> read_uint(Context& context, size_t index);
   std::vector<float> read_depth(Context& context);
 
  private:
-  void begin_rendering(const vk::raii::CommandBuffer& cmd, bool clear_colors, bool clear_depth, std::array<float, 4> clear_color);
+  void begin_rendering(const vk::raii::CommandBuffer& cmd, bool clear_colors, bool clear_depth, std::array<float, 4> clear_color,
+                       std::optional<vk::Rect2D> area = std::nullopt);
 
   uint32_t width_;
   uint32_t height_;

@@ -24,8 +24,32 @@ struct ObjectPushConstants {
 };
 
 struct CompactParams {
-  uint32_t width, height;
+  uint32_t width;             // of the whole target: pixel indices are y·width + x
+  uint32_t x0, y0, w, h;      // the rectangle to scan
 };
+
+// The pixels the object can cover: its vertices' projections, widened by two pixels for the
+// rasterizer's and the filter's reach, clamped to the target. The whole target when a vertex
+// lies at or behind the eye plane, where projection no longer bounds it.
+vk::Rect2D screen_rectangle(const Mesh& mesh, const glm::mat4& clip_from_object, uint32_t width, uint32_t height) {
+  const vk::Rect2D whole{{0, 0}, {width, height}};
+  if (mesh.positions.empty()) return whole;
+  glm::vec2 lo(INFINITY), hi(-INFINITY);
+  for (const glm::vec3& p : mesh.positions) {
+    const glm::vec4 c = clip_from_object * glm::vec4(p, 1.0f);
+    if (!(c.w > 1e-6f)) return whole;
+    const glm::vec2 pixel = (glm::vec2(c) / c.w * 0.5f + 0.5f) * glm::vec2(width, height);
+    lo = glm::min(lo, pixel);
+    hi = glm::max(hi, pixel);
+  }
+  const auto x0 = static_cast<int64_t>(std::floor(std::clamp(lo.x - 2.0f, 0.0f, float(width))));
+  const auto y0 = static_cast<int64_t>(std::floor(std::clamp(lo.y - 2.0f, 0.0f, float(height))));
+  const auto x1 = static_cast<int64_t>(std::ceil(std::clamp(hi.x + 2.0f, 0.0f, float(width))));
+  const auto y1 = static_cast<int64_t>(std::ceil(std::clamp(hi.y + 2.0f, 0.0f, float(height))));
+  // Off screen: one pixel, which the object cannot cover, keeps the pass well formed.
+  if (x1 <= x0 || y1 <= y0) return {{0, 0}, {1, 1}};
+  return {{int32_t(x0), int32_t(y0)}, {uint32_t(x1 - x0), uint32_t(y1 - y0)}};
+}
 
 uint32_t check_code(uint32_t id) { return ((id * 2654435761u) >> 16) & 0xFFFFu; }
 
@@ -182,19 +206,18 @@ void TexelIdCapture::render_depth(const Scene& scene, const glm::mat4& clip_from
   });
 }
 
-void TexelIdCapture::render_object(const Scene& scene, const glm::mat4& clip_from_world, const CaptureRequest& request,
-                                   const gpu::GpuImage& texture, gpu::RenderTarget& target) {
-  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
+void TexelIdCapture::record_object(const vk::raii::CommandBuffer& cmd, const Scene& scene, const glm::mat4& clip_from_world,
+                                   const CaptureRequest& request, const gpu::GpuImage& texture, const vk::raii::Sampler& sampler,
+                                   gpu::RenderTarget& target, std::optional<vk::Rect2D> area) {
   const glm::mat3x2& m = request.uv_transform;
   const ObjectPushConstants push{clip_from_world * scene.object_to_world(scene.objects[request.object]),
                                  glm::vec4(m[0][0], m[1][0], m[2][0], 0), glm::vec4(m[0][1], m[1][1], m[2][1], 0)};
-  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-    target.begin_over_depth(cmd);
-    capture_pipeline_.bind(cmd, gpu::DescriptorWrites().sampled_image(0, texture, *sampler), target.width(), target.height());
-    capture_pipeline_.push_constants(cmd, push);
-    geometry_.draw(cmd, request.object);
-    target.end(cmd);
-  });
+  target.begin_over_depth(cmd, {0, 0, 0, 0}, area);
+  capture_pipeline_.bind(cmd, gpu::DescriptorWrites().sampled_image(0, texture, *sampler), target.width(), target.height());
+  if (area) cmd.setScissor(0, *area);
+  capture_pipeline_.push_constants(cmd, push);
+  geometry_.draw(cmd, request.object);
+  target.end(cmd);
 }
 
 Image TexelIdCapture::render_textured(const Scene& scene, const Camera& camera, const CaptureRequest& request,
@@ -206,7 +229,10 @@ Image TexelIdCapture::render_textured(const Scene& scene, const Camera& camera, 
   gpu::RenderTarget target(context_, request.image_width, request.image_height, {kColorFormat}, true);
   render_depth(scene, clip_from_world, target);
   const gpu::GpuImage texture = upload_texture(layout, texels);
-  render_object(scene, clip_from_world, request, texture, target);
+  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
+  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+    record_object(cmd, scene, clip_from_world, request, texture, sampler, target, std::nullopt);
+  });
   return target.read_rgba(context_, 0);
 }
 
@@ -232,16 +258,22 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
   uint32_t renderings = 0;
 
   // Runs one probe pass; returns false if two neighbourhoods collided in some footprint.
+  // Passes draw and scan only the object's rectangle on screen: a small object's thousands of
+  // anisotropic passes would otherwise clear and compact the whole target each time.
+  const vk::Rect2D area =
+      screen_rectangle(scene.objects[request.object].mesh, clip_from_world * scene.object_to_world(scene.objects[request.object]), W, H);
+  const CompactParams compact{W, uint32_t(area.offset.x), uint32_t(area.offset.y), area.extent.width, area.extent.height};
+  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
   auto run_pass = [&](const ProbeGrid& grid) {
     const gpu::GpuImage texture = upload_texture(layout, probe_texels(layout, grid));
-    render_object(scene, clip_from_world, request, texture, target);
     const uint32_t zero[2] = {0, 0};
     counters.upload(context_, std::as_bytes(std::span(zero)));
     context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+      record_object(cmd, scene, clip_from_world, request, texture, sampler, target, area);
       target.color(0).transition(cmd, vk::ImageLayout::eGeneral);
       compact_pipeline_.bind(cmd, gpu::DescriptorWrites().storage_image(0, target.color(0)).storage_buffer(1, entries).storage_buffer(2, counters));
-      compact_pipeline_.push_constants(cmd, CompactParams{W, H});
-      cmd.dispatch((W + 7) / 8, (H + 7) / 8, 1);
+      compact_pipeline_.push_constants(cmd, compact);
+      cmd.dispatch((compact.w + 7) / 8, (compact.h + 7) / 8, 1);
       gpu::barrier_to_host(cmd);
     });
     ++renderings;

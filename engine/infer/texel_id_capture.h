@@ -68,11 +68,13 @@ class TexelIdCapture {
                         const std::vector<glm::vec4>& texels);
 
  private:
-  struct Pass;
   TexelLayout layout_for(const CaptureRequest& request) const;
   void render_depth(const Scene& scene, const glm::mat4& clip_from_world, gpu::RenderTarget& target);
-  void render_object(const Scene& scene, const glm::mat4& clip_from_world, const CaptureRequest& request,
-                     const gpu::GpuImage& texture, gpu::RenderTarget& target);
+  // Records one rendering of the object with `texture` over the depth pre-pass; `area` limits
+  // the pass to a rectangle.
+  void record_object(const vk::raii::CommandBuffer& cmd, const Scene& scene, const glm::mat4& clip_from_world,
+                     const CaptureRequest& request, const gpu::GpuImage& texture, const vk::raii::Sampler& sampler,
+                     gpu::RenderTarget& target, std::optional<vk::Rect2D> area);
   gpu::GpuImage upload_texture(const TexelLayout& layout, const std::vector<glm::vec4>& texels);
 
   gpu::Context& context_;
