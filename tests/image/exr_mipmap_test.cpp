@@ -19,6 +19,7 @@
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
 #include "engine/image/exr.h"
+#include "tests/support/expect_error.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {
@@ -57,16 +58,7 @@ void expect_bit_exact(const MipmapExr& expected, const MipmapExr& actual) {
   EXPECT_EQ(actual.attributes, expected.attributes);
 }
 
-template <typename F>
-Error expect_error(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected a rayfold::Error";
-  return internal_error("no error");
-}
+using test::expect_error;
 
 void expect_bad_input_naming(const Error& e, const fs::path& file) {
   EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();

@@ -17,6 +17,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
+#include "tests/support/expect_error.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {
@@ -76,16 +77,7 @@ ExrPart object_part(const std::string& name, int width, int height, uint32_t see
   return part;
 }
 
-template <typename F>
-Error expect_error(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e;
-  }
-  ADD_FAILURE() << "expected a rayfold::Error";
-  return internal_error("no error");
-}
+using test::expect_error;
 
 void expect_one_line_bad_input(const Error& e, const fs::path& file) {
   EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
