@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
 
 namespace rayfold::test {
 
@@ -39,6 +43,19 @@ CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const Ca
     if (!is_row[p] && (v.x != 0 || v.y != 0 || v.z != 0 || v.w != 0)) ++check.stray_pixels;
   }
   return check;
+}
+
+void expect_conformant_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
+                               const RenderingMatrix& A) {
+  const CaptureCheck check = check_capture(capture, scene, request, A);
+  SCOPED_TRACE("texture seed " + std::to_string(check.seed));
+  std::printf("texture seed %u\n", check.seed);
+  EXPECT_GT(check.smallest_weight, 0.0f);
+  EXPECT_LT(check.worst_weight_sum_error, 1e-5);
+  testing::Test::RecordProperty("max_abs_error", fmt::format("{:.3g}", check.worst_abs_error));
+  EXPECT_LE(check.worst_abs_error, 1e-4);
+  // Every pixel the object covers is a row, and no other pixel is.
+  EXPECT_EQ(check.stray_pixels, 0);
 }
 
 }  // namespace rayfold::test

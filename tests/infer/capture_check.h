@@ -21,4 +21,10 @@ struct CaptureCheck {
 CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
                            const RenderingMatrix& A);
 
+// check_capture with the suite's tolerances: weights > 0 summing to 1 within 1e-5, the render
+// equal to A·x within 1e-4 absolute (both sides use the sampler's same weights, so what is left
+// is float rounding), no stray pixel. Records max_abs_error and prints the seed.
+void expect_conformant_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
+                               const RenderingMatrix& A);
+
 }  // namespace rayfold::test

@@ -86,16 +86,7 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
     EXPECT_EQ(stats.renderings, 9u);
   }
 
-  // Rows are convex combinations, and a fresh random texture renders as A·x.
-  const test::CaptureCheck check = test::check_capture(capture, scene, request, A);
-  SCOPED_TRACE("texture seed " + std::to_string(check.seed));
-  std::printf("texture seed %u\n", check.seed);
-  EXPECT_GT(check.smallest_weight, 0.0f);
-  EXPECT_LT(check.worst_weight_sum_error, 1e-5);
-  RecordProperty("max_abs_error", fmt::format("{:.3g}", check.worst_abs_error));
-  EXPECT_LE(check.worst_abs_error, 1e-4);
-  // Every pixel the object covers is a row, and no other pixel is.
-  EXPECT_EQ(check.stray_pixels, 0);
+  test::expect_conformant_capture(capture, scene, request, A);
 }
 
 // Captured at 2× and filtered to display pixels, A still predicts the render — now the render
