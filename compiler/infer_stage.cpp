@@ -54,12 +54,6 @@ const char* const kMethodNames[] = {"least_squares", "forward_mapping", "raytrac
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-std::string read_key(const fs::path& key_file) {
-  std::string text = read_text_file(key_file);
-  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
-  return text;
-}
-
 // Sums over samples of one object's layer; groups add up into the report.
 struct LayerStats {
   double squared_error[kMethods] = {};  // over every row and colour channel
@@ -239,7 +233,7 @@ class InferStage {
       if (!fs::exists(paths.gold) || !fs::exists(paths.gold_key))
         throw bad_input("sample {} has no gold layers in {}: run `rayfold-compile render` or `import` first", s,
                         paths.dir.string());
-      gold_keys_[s] = read_key(paths.gold_key);
+      gold_keys_[s] = read_key_file(paths.gold_key);
     }
     scene_hash_ = hash_bytes(read_file(space_.scene_path())).hex();
   }

@@ -12,11 +12,14 @@ SamplePaths sample_paths(const fs::path& work_dir, size_t sample) {
   return {dir, dir / "gold.exr", dir / "gold.key"};
 }
 
-bool is_up_to_date(const fs::path& product, const fs::path& key_file, const Hash128& key) {
-  if (!fs::exists(product) || !fs::exists(key_file)) return false;
+std::string read_key_file(const fs::path& key_file) {
   std::string text = read_text_file(key_file);
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
-  return text == key.hex();
+  return text;
+}
+
+bool is_up_to_date(const fs::path& product, const fs::path& key_file, const Hash128& key) {
+  return fs::exists(product) && fs::exists(key_file) && read_key_file(key_file) == key.hex();
 }
 
 }  // namespace rayfold::compiler

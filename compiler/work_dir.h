@@ -3,6 +3,7 @@
 // product beside a key file holding the hash of the inputs and settings that made it.
 
 #include <filesystem>
+#include <string>
 
 #include "engine/core/hash.h"
 
@@ -14,6 +15,9 @@ struct SamplePaths {
   std::filesystem::path gold_key;  // gold.key
 };
 SamplePaths sample_paths(const std::filesystem::path& work_dir, size_t sample);
+
+// The key a key file holds (its text without the trailing newline).
+std::string read_key_file(const std::filesystem::path& key_file);
 
 // True when `product` exists and `key_file` holds `key`: the work can be skipped.
 bool is_up_to_date(const std::filesystem::path& product, const std::filesystem::path& key_file, const Hash128& key);
