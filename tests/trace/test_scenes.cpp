@@ -138,6 +138,22 @@ int add_camera(Scene& scene, glm::vec3 eye, glm::vec3 target, float yfov) {
   return static_cast<int>(scene.cameras.size()) - 1;
 }
 
+void add_directional_light(Scene& scene, glm::vec3 towards_light, float lux) {
+  Node node;
+  node.name = "sun";
+  // A node at the light's side looking at the origin: its −Z, the light's direction, points away from it.
+  node.matrix = glm::inverse(glm::lookAt(towards_light, glm::vec3(0.0f), glm::vec3(0.0f, 1.0f, 0.0f)));
+  scene.nodes.push_back(node);
+  Light light;
+  light.name = "sun";
+  light.node = static_cast<int>(scene.nodes.size()) - 1;
+  light.type = LightType::Directional;
+  light.intensity = lux;
+  scene.lights.push_back(light);
+  scene.update_world_transforms();
+}
+
+
 int add_point_light(Scene& scene, glm::vec3 position, glm::vec3 intensity, float sphere_radius) {
   Node node;
   node.name = "light";

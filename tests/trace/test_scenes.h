@@ -31,5 +31,7 @@ int add_object(Scene& scene, const std::string& name, Mesh mesh, Material materi
 int add_camera(Scene& scene, glm::vec3 eye, glm::vec3 target, float yfov);
 // Adds a point light (sphere_radius > 0: spherical); returns the light index.
 int add_point_light(Scene& scene, glm::vec3 position, glm::vec3 intensity, float sphere_radius = 0.0f);
+// A directional light of illuminance `lux` arriving from direction `towards_light`.
+void add_directional_light(Scene& scene, glm::vec3 towards_light, float lux);
 
 }  // namespace rayfold::test

@@ -12,7 +12,6 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
-#include <glm/gtc/matrix_transform.hpp>
 
 #include "engine/core/error.h"
 #include "engine/trace/gold_renderer.h"
@@ -22,25 +21,10 @@
 namespace rayfold {
 namespace {
 
+using test::add_directional_light;
 using test::add_object;
 
 constexpr float kPi = std::numbers::pi_v<float>;
-
-// Adds a directional light of illuminance `lux` arriving from direction `towards_light`.
-void add_directional_light(Scene& scene, glm::vec3 towards_light, float lux) {
-  Node node;
-  node.name = "sun";
-  // A node at the light's side looking at the origin: its −Z, the light's direction, points away from it.
-  node.matrix = glm::inverse(glm::lookAt(towards_light, glm::vec3(0.0f), glm::vec3(0.0f, 1.0f, 0.0f)));
-  scene.nodes.push_back(node);
-  Light light;
-  light.name = "sun";
-  light.node = static_cast<int>(scene.nodes.size()) - 1;
-  light.type = LightType::Directional;
-  light.intensity = lux;
-  scene.lights.push_back(light);
-  scene.update_world_transforms();
-}
 
 TextureTraceRequest request_for(const Scene& scene, int object, uint32_t width, uint32_t height) {
   TextureTraceRequest r;
