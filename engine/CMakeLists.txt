@@ -6,7 +6,8 @@ add_subdirectory(scene)
 add_subdirectory(gpu)
 add_subdirectory(trace)
 add_subdirectory(infer)
+add_subdirectory(codec)
 
 # The umbrella that programs and tests link.
 add_library(rayfold_engine INTERFACE)
-target_link_libraries(rayfold_engine INTERFACE rayfold_core rayfold_image rayfold_scene rayfold_gpu rayfold_trace rayfold_infer)
+target_link_libraries(rayfold_engine INTERFACE rayfold_core rayfold_image rayfold_scene rayfold_gpu rayfold_trace rayfold_infer rayfold_codec)

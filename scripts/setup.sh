@@ -8,7 +8,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools
   libembree-dev libglm-dev libopenexr-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev
   libstb-dev libgtest-dev libglfw3-dev libcli11-dev libspdlog-dev libzstd-dev libxxhash-dev
-  libtbb-dev libeigen3-dev libfmt-dev
+  libtbb-dev libeigen3-dev libfmt-dev libopenjp2-7-dev
 )
 
 missing=()

@@ -1,0 +1,73 @@
+#pragma once
+// Compiled content: everything the player needs besides the coded level images themselves
+// (DESIGN.md section 8). The encoder fills it, `.rfpack` stores it (docs/rfpack.md), the
+// decoders read it. Images are referenced by index into ContentInfo::images; their bytes are
+// self-describing codec streams (level_codec.h).
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/codec/level_image.h"
+#include "engine/gpu/sampler.h"
+
+namespace rayfold::codec {
+
+enum class Layer : uint8_t { Diffuse = 0, Specular = 1 };
+constexpr int kLayerCount = 2;
+const char* to_string(Layer layer);
+
+// An object's texture domain within one block: the chart the textures were inferred in.
+struct BlockChart {
+  uint32_t width = 0, height = 0;            // power-of-two texture (MIP level 0)
+  uint32_t used_width = 0, used_height = 0;  // used region from texel 0
+  std::array<float, 6> uv_to_texture{1, 0, 0, 0, 1, 0};  // row-major 2×3: (s, t) = M·(u, v, 1) after the cut
+  bool cut_u = false, cut_v = false;  // branch cut: a coordinate below cut moves up one period
+  std::array<float, 2> cut{0, 0};
+  bool wraps_u = false, wraps_v = false;  // repeat addressing along the axis
+};
+
+// One level of a Laplacian pyramid over a block's parameter samples. Level k holds one image
+// per cell of its grid; shift[d] is how many times the leaves were halved along dimension d to
+// reach it, so leaf i (block-local index per dimension) reads cell i[d] >> shift[d], and the grid
+// is ⌈count[d] / 2^shift[d]⌉ cells. Images are numbered first_image + row-major cell index
+// (dimension 0 fastest).
+struct PyramidLevel {
+  std::vector<uint8_t> shift;
+  uint32_t first_image = 0;
+};
+
+// Levels top (one image, the block's average) first; the last level has every shift 0.
+struct LayerPyramid {
+  std::vector<PyramidLevel> levels;
+};
+
+// One object over one of its parameter blocks.
+struct ObjectBlock {
+  uint32_t object = 0;                 // index into ContentInfo::objects
+  std::vector<uint32_t> first, count;  // the block's samples: [first, first + count) per dimension
+  BlockChart chart;
+  std::array<LayerPyramid, kLayerCount> layers;  // diffuse, specular
+};
+
+// What one coded image is, for inspection and for decoders that check what they read.
+struct ImageEntry {
+  LevelCodec codec = LevelCodec::Dct;
+  uint32_t width = 0, height = 0;
+  uint32_t block = 0;  // index into ContentInfo::blocks
+  Layer layer = Layer::Diffuse;
+  uint32_t level = 0;  // index into the layer pyramid's levels
+};
+
+struct ContentInfo {
+  uint32_t frame_width = 0, frame_height = 0;  // the space's image size
+  std::vector<uint32_t> samples;               // parameter samples per dimension
+  float gamma = 2.2f;                          // images code x^(1/gamma); decoders raise to gamma
+  gpu::FilterMode filter = gpu::FilterMode::Anisotropic;  // the sampler the textures were inferred for
+  std::vector<std::string> objects;            // scene object names, in scene order
+  std::vector<ObjectBlock> blocks;
+  std::vector<ImageEntry> images;
+};
+
+}  // namespace rayfold::codec

@@ -1,0 +1,1 @@
+# Codec tests: level codecs, Laplacian pyramid, storage allocation, .rfpack.
