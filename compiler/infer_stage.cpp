@@ -44,7 +44,7 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 // Bumped when inference changes, so earlier results are redone rather than skipped.
-constexpr int64_t kInferVersion = 2;
+constexpr int64_t kInferVersion = 3;
 // Largest texture side: a chart's texels with their MIP chain must fit one storage binding.
 constexpr uint32_t kMaxTextureSize = 2048;
 
@@ -53,6 +53,12 @@ enum Method { LeastSquares, ForwardMapping, RaytracedTexture, kMethods };
 const char* const kMethodNames[] = {"least_squares", "forward_mapping", "raytraced_texture"};
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// A parameter block of one of the staggered block grids.
+struct BlockId {
+  int stagger = 0;
+  size_t index = 0;
+};
 
 // Sums over samples of one object's layer; groups add up into the report.
 struct LayerStats {
@@ -239,17 +245,23 @@ class InferStage {
   }
 
   int run() {
-    std::map<size_t, std::vector<size_t>> blocks;
-    for (size_t s : samples_) blocks[space_.block_of(s)].push_back(s);
-    progress_.emplace("infer", samples_.size(), "samples");
+    // Each object belongs to one of the staggered block grids; a sample is visited once per grid,
+    // for the objects of that grid.
+    const size_t grids = std::min<size_t>(ParameterSpace::kBlockStaggers, scene_.objects.size());
+    progress_.emplace("infer", samples_.size() * grids, "samples");
     GroupStats total;
     size_t skipped = 0;
-    for (const auto& [block, samples] : blocks) {
-      const auto [stats, skipped_samples] = run_block(block, samples);
-      total.merge(stats);
-      skipped += skipped_samples;
+    for (int stagger = 0; stagger < int(grids); ++stagger) {
+      std::map<size_t, std::vector<size_t>> blocks;
+      for (size_t s : samples_) blocks[space_.block_of(s, stagger)].push_back(s);
+      for (const auto& [block, samples] : blocks) {
+        const auto [stats, skipped_samples] = run_block(BlockId{stagger, block}, samples);
+        total.merge(stats);
+        skipped += skipped_samples;
+      }
     }
     progress_->finish();
+    skipped /= grids;
     if (skipped) log::info("infer: {} sample{} already up to date, skipped", skipped, skipped == 1 ? "" : "s");
     for (const std::string& note : total.notes) log::warn("infer: {}", note);
     update_report(options_.work_dir, "infer", report_section(total, skipped));
@@ -276,11 +288,12 @@ class InferStage {
     h.add(double{options_.max_texels_per_pixel}).add(double{options_.tolerance});
   }
 
-  std::pair<GroupStats, size_t> run_block(size_t block, const std::vector<size_t>& samples) {
-    const fs::path dir = options_.work_dir / "blocks" / std::to_string(block);
+  std::pair<GroupStats, size_t> run_block(BlockId block, const std::vector<size_t>& samples) {
+    const fs::path dir = block_dir(options_.work_dir, block.stagger, block.index);
     // Charts depend on every selected sample of the block, so each group's key includes them.
     Hasher block_hasher;
     add_settings(block_hasher);
+    block_hasher.add(int64_t{block.stagger});
     for (size_t s : samples) block_hasher.add(static_cast<int64_t>(s)).add(gold_keys_.at(s));
     const std::string block_key = block_hasher.finish().hex();
 
@@ -329,7 +342,7 @@ class InferStage {
   // What all groups of a block share: its charts, the scene with their branch cuts, the capture
   // built on it, and the warm starts carried from one solve to the next.
   struct BlockWork {
-    size_t block = 0;
+    BlockId block;
     std::vector<std::optional<Chart>> charts;  // none: no selected sample of the block sees it
     Scene cut_scene;
     std::unique_ptr<TexelIdCapture> capture;
@@ -337,7 +350,7 @@ class InferStage {
     std::vector<std::string> notes;
   };
 
-  BlockWork prepare_block(size_t block, const std::vector<size_t>& samples, const fs::path& dir) {
+  BlockWork prepare_block(BlockId block, const std::vector<size_t>& samples, const fs::path& dir) {
     BlockWork work;
     work.block = block;
     ChartBuilder builder(context_, scene_, width_, height_);
@@ -351,6 +364,10 @@ class InferStage {
     work.cut_scene = scene_;
     json charts = json::array();
     for (size_t o = 0; o < scene_.objects.size(); ++o) {
+      if (ParameterSpace::stagger_of_object(o) != block.stagger) {  // another grid's object
+        work.charts.emplace_back();
+        continue;
+      }
       Chart chart = builder.chart(o, settings);
       const std::string& name = scene_.objects[o].name;
       // The stretch bound sets the resolution by the nearest part of the object, so a floor
@@ -366,7 +383,7 @@ class InferStage {
         chart = builder.chart(o, reduced);
       }
       if (chart.visible_triangles == 0) {
-        work.notes.push_back(fmt::format("object '{}' is seen by no sample of block {}: it has no texture there", name, block));
+        work.notes.push_back(fmt::format("object '{}' is seen by no sample of block {}: it has no texture there", name, block.index));
         work.charts.emplace_back();
         continue;
       }
@@ -374,7 +391,13 @@ class InferStage {
       work.cut_scene.objects[o].mesh = with_branch_cut(scene_.objects[o].mesh, chart);
       work.charts.emplace_back(chart);
     }
-    write_text_file_atomic(dir / "charts.json", json{{"version", 1}, {"block", block}, {"charts", charts}}.dump(1) + "\n");
+    const ParameterSpace::BlockRange range = space_.block_range(block.index, block.stagger);
+    write_text_file_atomic(dir / "charts.json", json{{"version", 2},
+                                                     {"stagger", block.stagger},
+                                                     {"block", block.index},
+                                                     {"first", range.first},
+                                                     {"count", range.count},
+                                                     {"charts", charts}}.dump(1) + "\n");
     work.capture = std::make_unique<TexelIdCapture>(context_, work.cut_scene);
     for (auto& w : work.warm) w.resize(scene_.objects.size());
     return work;
@@ -395,11 +418,11 @@ class InferStage {
   }
 
   void write_texture(size_t sample, const std::string& object, const char* layer, const TexelLayout& layout,
-                     std::span<const glm::vec3> texels, size_t block) {
+                     std::span<const glm::vec3> texels, BlockId block) {
     MipmapExr file;
     file.levels = texture_levels(layout, texels);
     file.attributes = {{"object", object}, {"layer", layer}, {"sample", std::to_string(sample)},
-                       {"block", std::to_string(block)}, {"filter", gpu::to_string(options_.filter)}};
+                       {"stagger", std::to_string(block.stagger)}, {"block", std::to_string(block.index)}, {"filter", gpu::to_string(options_.filter)}};
     write_mipmap_exr(sample_paths(options_.work_dir, sample).dir / "textures" / fmt::format("{}.{}.exr", object, layer), file);
   }
 

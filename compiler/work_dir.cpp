@@ -12,6 +12,10 @@ SamplePaths sample_paths(const fs::path& work_dir, size_t sample) {
   return {dir, dir / "gold.exr", dir / "gold.key"};
 }
 
+fs::path block_dir(const fs::path& work_dir, int stagger, size_t block) {
+  return work_dir / "blocks" / std::to_string(stagger) / std::to_string(block);
+}
+
 std::string read_key_file(const fs::path& key_file) {
   std::string text = read_text_file(key_file);
   while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();

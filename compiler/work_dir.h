@@ -16,6 +16,10 @@ struct SamplePaths {
 };
 SamplePaths sample_paths(const std::filesystem::path& work_dir, size_t sample);
 
+// DIR/blocks/<stagger>/<block>: the charts and diffuse groups of one block of one of the
+// staggered block grids.
+std::filesystem::path block_dir(const std::filesystem::path& work_dir, int stagger, size_t block);
+
 // The key a key file holds (its text without the trailing newline).
 std::string read_key_file(const std::filesystem::path& key_file);
 

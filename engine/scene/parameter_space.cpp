@@ -316,44 +316,64 @@ std::vector<double> ParameterSpace::parameter_values(size_t linear) const {
   return values;
 }
 
-std::vector<int> ParameterSpace::block_grid() const {
+std::vector<int> ParameterSpace::block_origin(int stagger) const {
+  if (stagger < 0 || stagger >= kBlockStaggers) throw internal_error("block stagger {} is out of range", stagger);
+  std::vector<int> origin(dimensions_.size(), 0);
+  for (size_t d = 0; d < dimensions_.size(); ++d)
+    if (dimensions_[d].samples > block_size_[d]) origin[d] = block_size_[d] * stagger / kBlockStaggers;
+  return origin;
+}
+
+// Along one dimension a staggered grid is the aligned one moved back by `lead` samples, so
+// sample i lies in block (i + lead) / size.
+static int stagger_lead(int size, int origin) { return (size - origin) % size; }
+
+std::vector<int> ParameterSpace::block_grid(int stagger) const {
+  const std::vector<int> origin = block_origin(stagger);
   std::vector<int> grid(dimensions_.size());
   for (size_t d = 0; d < dimensions_.size(); ++d)
-    grid[d] = (dimensions_[d].samples + block_size_[d] - 1) / block_size_[d];
+    grid[d] = (dimensions_[d].samples - 1 + stagger_lead(block_size_[d], origin[d])) / block_size_[d] + 1;
   return grid;
 }
 
-size_t ParameterSpace::block_count() const {
+size_t ParameterSpace::block_count(int stagger) const {
   size_t count = 1;
-  for (int g : block_grid()) count *= static_cast<size_t>(g);
+  for (int g : block_grid(stagger)) count *= static_cast<size_t>(g);
   return count;
 }
 
-size_t ParameterSpace::block_of(size_t linear) const {
+size_t ParameterSpace::block_of(size_t linear, int stagger) const {
   const std::vector<int> index = multi_index(linear);
-  const std::vector<int> grid = block_grid();
+  const std::vector<int> grid = block_grid(stagger);
+  const std::vector<int> origin = block_origin(stagger);
   size_t block = 0;
-  for (size_t d = dimensions_.size(); d-- > 0;)
-    block = block * static_cast<size_t>(grid[d]) + static_cast<size_t>(index[d] / block_size_[d]);
+  for (size_t d = dimensions_.size(); d-- > 0;) {
+    const int b = (index[d] + stagger_lead(block_size_[d], origin[d])) / block_size_[d];
+    block = block * static_cast<size_t>(grid[d]) + static_cast<size_t>(b);
+  }
   return block;
 }
 
-ParameterSpace::BlockRange ParameterSpace::block_range(size_t block) const {
-  if (block >= block_count())
-    throw internal_error("block {} is out of range (the space has {})", block, block_count()).in_file(source_);
-  const std::vector<int> grid = block_grid();
+ParameterSpace::BlockRange ParameterSpace::block_range(size_t block, int stagger) const {
+  if (block >= block_count(stagger))
+    throw internal_error("block {} is out of range (the space has {})", block, block_count(stagger)).in_file(source_);
+  const std::vector<int> grid = block_grid(stagger);
+  const std::vector<int> origin = block_origin(stagger);
   BlockRange range;
   for (size_t d = 0; d < dimensions_.size(); ++d) {
     const int b = static_cast<int>(block % static_cast<size_t>(grid[d]));
     block /= static_cast<size_t>(grid[d]);
-    range.first.push_back(b * block_size_[d]);
-    range.count.push_back(std::min(block_size_[d], dimensions_[d].samples - b * block_size_[d]));
+    const int lead = stagger_lead(block_size_[d], origin[d]);
+    const int first = std::max(0, b * block_size_[d] - lead);
+    const int end = std::min(dimensions_[d].samples, (b + 1) * block_size_[d] - lead);
+    range.first.push_back(first);
+    range.count.push_back(end - first);
   }
   return range;
 }
 
-std::vector<size_t> ParameterSpace::block_samples(size_t block) const {
-  const BlockRange range = block_range(block);
+std::vector<size_t> ParameterSpace::block_samples(size_t block, int stagger) const {
+  const BlockRange range = block_range(block, stagger);
   size_t total = 1;
   for (int c : range.count) total *= static_cast<size_t>(c);
   std::vector<size_t> samples;

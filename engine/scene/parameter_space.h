@@ -69,16 +69,23 @@ class ParameterSpace {
   std::vector<double> parameter_values(size_t linear) const;  // Dimension::value per dimension
 
   // Blocks: block_size() per dimension, already clamped to the dimension's sample count.
+  // Objects use staggered block origins (thesis 4.7) so that a path through parameter space
+  // does not cross every object's block boundary at the same sample: grid `stagger` s of
+  // kBlockStaggers starts its blocks s/kBlockStaggers of a block later along every dimension
+  // that has more than one block (its first block is then a partial one).
+  static constexpr int kBlockStaggers = 2;
+  static int stagger_of_object(size_t object) { return static_cast<int>(object % kBlockStaggers); }
   const std::vector<int>& block_size() const { return block_size_; }
-  std::vector<int> block_grid() const;  // blocks per dimension, ⌈samples / block size⌉
-  size_t block_count() const;
-  size_t block_of(size_t linear) const;
+  std::vector<int> block_origin(int stagger = 0) const;  // where block 1 starts, modulo the size
+  std::vector<int> block_grid(int stagger = 0) const;    // blocks per dimension
+  size_t block_count(int stagger = 0) const;
+  size_t block_of(size_t linear, int stagger = 0) const;
   struct BlockRange {
     std::vector<int> first;  // the block's first sample index per dimension
-    std::vector<int> count;  // its extent per dimension (smaller at the far edge)
+    std::vector<int> count;  // its extent per dimension (smaller at the edges)
   };
-  BlockRange block_range(size_t block) const;
-  std::vector<size_t> block_samples(size_t block) const;  // linear indices, ascending
+  BlockRange block_range(size_t block, int stagger = 0) const;
+  std::vector<size_t> block_samples(size_t block, int stagger = 0) const;  // linear indices, ascending
 
   // Resolves the camera and every dimension's target against the scene (bad input for unknown
   // names), fills in animation time ranges, and records the scene's as-loaded node transforms

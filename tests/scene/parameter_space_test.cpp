@@ -139,6 +139,34 @@ TEST(ParameterSpace, BlocksTileTheSamples) {
   EXPECT_EQ(space.block_samples(5).size(), 12u);
 }
 
+TEST(ParameterSpace, StaggeredBlocksStartHalfABlockLater) {
+  const ParameterSpace space = parse(demo_space());  // samples 3, 3, 5, 4; blocks 2, 3, 2, 4
+  EXPECT_EQ(space.block_origin(0), (std::vector<int>{0, 0, 0, 0}));
+  // Only dimensions with more than one block are staggered.
+  EXPECT_EQ(space.block_origin(1), (std::vector<int>{1, 0, 1, 0}));
+  EXPECT_EQ(space.block_grid(1), (std::vector<int>{2, 1, 3, 1}));
+  std::set<size_t> seen;
+  for (size_t b = 0; b < space.block_count(1); ++b)
+    for (size_t s : space.block_samples(b, 1)) {
+      EXPECT_TRUE(seen.insert(s).second) << "sample " << s << " is in two staggered blocks";
+      EXPECT_EQ(space.block_of(s, 1), b);
+    }
+  EXPECT_EQ(seen.size(), space.sample_count());
+  // Block 0 is the partial block before the staggered origin; block 1 along "t" spans [1, 3).
+  EXPECT_EQ(space.block_range(0, 1).count, (std::vector<int>{1, 3, 1, 4}));
+  const ParameterSpace::BlockRange middle = space.block_range(1 + 2 * 1, 1);  // view block 1, t block 1
+  EXPECT_EQ(middle.first, (std::vector<int>{1, 0, 1, 0}));
+  EXPECT_EQ(middle.count, (std::vector<int>{2, 3, 2, 4}));
+  // No aligned boundary along a staggered dimension is a staggered one.
+  for (int i = 1; i < 5; ++i) {
+    std::vector<int> a{0, 0, i - 1, 0}, b{0, 0, i, 0};
+    const bool aligned_cross = space.block_of(space.linear_index(a)) != space.block_of(space.linear_index(b));
+    const bool staggered_cross = space.block_of(space.linear_index(a), 1) != space.block_of(space.linear_index(b), 1);
+    EXPECT_FALSE(aligned_cross && staggered_cross) << "both grids change block between t = " << i - 1 << " and " << i;
+  }
+  EXPECT_THROW(space.block_origin(ParameterSpace::kBlockStaggers), Error);
+}
+
 TEST(ParameterSpace, ValuesAndWrapping) {
   ParameterSpace space = parse(demo_space());
   space.bind(demo_scene());
