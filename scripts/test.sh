@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Sets up, builds and runs the whole test suite (unit, lavapipe conformance, end to end).
-# Extra arguments go to ctest, e.g. `bash scripts/test.sh -L vulkan` or `-LE e2e`.
+# Sets up, builds and runs the whole test suite (unit, lavapipe conformance, end to end), then
+# the tests of the code that parses untrusted bytes (.rfpack, level codecs) under AddressSanitizer.
+# Extra arguments go to ctest, e.g. `bash scripts/test.sh -L vulkan` or `-LE e2e`;
+# RAYFOLD_SKIP_ASAN=1 skips the sanitizer configuration.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -8,3 +10,22 @@ bash scripts/build.sh
 # Every test runs on lavapipe with the validation layer on.
 export RAYFOLD_DEVICE=cpu RAYFOLD_VALIDATION=1
 ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 900 "$@"
+
+if [ "${RAYFOLD_SKIP_ASAN:-0}" != 1 ]; then
+  # Only the codec test targets and the libraries they link are built here, to keep it short.
+  generator=()
+  command -v ninja >/dev/null && generator=(-G Ninja)
+  if [ ! -f build-asan/CMakeCache.txt ]; then
+    cmake -S . -B build-asan "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DRAYFOLD_SANITIZE=address -DRAYFOLD_WERROR=ON >/dev/null
+  fi
+  targets=(test_rfpack)
+  # test_level_codec joins once it exists.
+  available=$(cmake --build build-asan --target help)
+  grep -qw test_level_codec <<<"$available" && targets+=(test_level_codec)
+  cmake --build build-asan --parallel "$(nproc)" --target "${targets[@]}"
+  for target in "${targets[@]}"; do
+    echo "AddressSanitizer: $target"
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 "build-asan/bin/$target" --gtest_brief=1
+  done
+fi

@@ -70,4 +70,11 @@ struct ContentInfo {
   std::vector<ImageEntry> images;
 };
 
+// Throws a bad-input Error naming the first inconsistency: a zero size or count, a block outside
+// the sample grid or overlapping another block of its object, a shift vector of the wrong length,
+// a pyramid whose top is not one image or whose last level is not the leaves, an image index out
+// of range or used twice or never, an image entry whose block, layer or level disagree with the
+// pyramid that references it. Readers call it so decoders can index without checking again.
+void check_consistency(const ContentInfo& info);
+
 }  // namespace rayfold::codec

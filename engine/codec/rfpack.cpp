@@ -1,0 +1,549 @@
+// The `.rfpack` writer and memory-mapped reader; the byte layout is docs/rfpack.md's.
+
+#include "engine/codec/rfpack.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <xxhash.h>
+
+#include <algorithm>
+#include <bit>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <utility>
+
+#include "engine/core/error.h"
+#include "engine/core/file_io.h"
+
+namespace rayfold::codec {
+namespace fs = std::filesystem;
+
+namespace {
+
+// 0x89 catches 7-bit transfers, CR LF catches line-ending conversion either way, ^Z stops DOS `type`.
+constexpr std::array<uint8_t, 8> kMagic{0x89, 'R', 'F', 'P', 'K', '\r', '\n', 0x1A};
+constexpr size_t kHeaderSize = 64;
+constexpr size_t kHeaderChecksumOffset = 56;
+constexpr size_t kEntrySize = 32;
+constexpr uint64_t kAlignment = 64;
+
+constexpr std::array<char, 4> kInfo{'I', 'N', 'F', 'O'};
+constexpr std::array<char, 4> kSpace{'S', 'P', 'C', 'E'};
+constexpr std::array<char, 4> kScene{'S', 'C', 'N', 'E'};
+constexpr std::array<char, 4> kImage{'I', 'M', 'G', 'E'};
+
+uint64_t align_up(uint64_t v) { return (v + kAlignment - 1) / kAlignment * kAlignment; }
+uint64_t xxh64(const uint8_t* p, size_t n) { return XXH64(p, n, 0); }
+
+uint32_t load_u32(const uint8_t* p) {
+  return uint32_t{p[0]} | uint32_t{p[1]} << 8 | uint32_t{p[2]} << 16 | uint32_t{p[3]} << 24;
+}
+uint64_t load_u64(const uint8_t* p) { return uint64_t{load_u32(p)} | uint64_t{load_u32(p + 4)} << 32; }
+void store_u32(uint8_t* p, uint32_t v) {
+  for (int i = 0; i < 4; ++i) p[i] = uint8_t(v >> (8 * i));
+}
+void store_u64(uint8_t* p, uint64_t v) {
+  store_u32(p, uint32_t(v));
+  store_u32(p + 4, uint32_t(v >> 32));
+}
+
+std::string printable(const std::array<char, 4>& type) {
+  std::string s(type.begin(), type.end());
+  for (char& c : s)
+    if (c < 0x20 || c > 0x7e) c = '?';
+  return s;
+}
+
+// ---- ContentInfo, little-endian binary (docs/rfpack.md, "INFO") ----
+
+uint8_t filter_code(gpu::FilterMode m) {
+  switch (m) {
+    case gpu::FilterMode::Nearest: return 0;
+    case gpu::FilterMode::Bilinear: return 1;
+    case gpu::FilterMode::Trilinear: return 2;
+    case gpu::FilterMode::Anisotropic: return 3;
+  }
+  throw internal_error("unknown filter mode {}", static_cast<int>(m));
+}
+
+class InfoWriter {
+ public:
+  void u8(uint8_t v) { bytes_.push_back(v); }
+  void u32(uint32_t v) {
+    uint8_t b[4];
+    store_u32(b, v);
+    bytes_.insert(bytes_.end(), b, b + 4);
+  }
+  void f32(float v) { u32(std::bit_cast<uint32_t>(v)); }  // the bits, so every float round-trips
+  void count(size_t n) {
+    if (n > UINT32_MAX) throw internal_error(".rfpack: a content list of {} entries is too long", n);
+    u32(uint32_t(n));
+  }
+  void text(const std::string& s) {
+    count(s.size());
+    bytes_.insert(bytes_.end(), s.begin(), s.end());
+  }
+  std::vector<uint8_t> take() { return std::move(bytes_); }
+
+ private:
+  std::vector<uint8_t> bytes_;
+};
+
+std::vector<uint8_t> encode_info(const ContentInfo& info) {
+  InfoWriter w;
+  w.u32(info.frame_width);
+  w.u32(info.frame_height);
+  w.count(info.samples.size());
+  for (uint32_t s : info.samples) w.u32(s);
+  w.f32(info.gamma);
+  w.u8(filter_code(info.filter));
+  w.count(info.objects.size());
+  for (const std::string& name : info.objects) w.text(name);
+  w.count(info.blocks.size());
+  for (const ObjectBlock& b : info.blocks) {
+    w.u32(b.object);
+    w.count(b.first.size());
+    for (uint32_t v : b.first) w.u32(v);
+    w.count(b.count.size());
+    for (uint32_t v : b.count) w.u32(v);
+    const BlockChart& c = b.chart;
+    w.u32(c.width);
+    w.u32(c.height);
+    w.u32(c.used_width);
+    w.u32(c.used_height);
+    for (float v : c.uv_to_texture) w.f32(v);
+    w.u8(uint8_t(c.cut_u) | uint8_t(c.cut_v) << 1 | uint8_t(c.wraps_u) << 2 | uint8_t(c.wraps_v) << 3);
+    for (float v : c.cut) w.f32(v);
+    for (const LayerPyramid& layer : b.layers) {
+      w.count(layer.levels.size());
+      for (const PyramidLevel& level : layer.levels) {
+        w.count(level.shift.size());
+        for (uint8_t s : level.shift) w.u8(s);
+        w.u32(level.first_image);
+      }
+    }
+  }
+  w.count(info.images.size());
+  for (const ImageEntry& e : info.images) {
+    w.u8(static_cast<uint8_t>(e.codec));
+    w.u32(e.width);
+    w.u32(e.height);
+    w.u32(e.block);
+    w.u8(static_cast<uint8_t>(e.layer));
+    w.u32(e.level);
+  }
+  return w.take();
+}
+
+// Every read is bounds-checked, and every list length is checked against the bytes left before
+// anything is allocated, so a corrupt length can neither overrun the chunk nor exhaust memory.
+class InfoReader {
+ public:
+  explicit InfoReader(std::span<const uint8_t> bytes) : bytes_(bytes) {}
+  uint8_t u8() { return *take(1); }
+  uint32_t u32() { return load_u32(take(4)); }
+  float f32() { return std::bit_cast<float>(u32()); }
+  // A list length whose entries, at least min_bytes each, must fit in what is left.
+  uint32_t count(size_t min_bytes, const char* what) {
+    const uint32_t n = u32();
+    if (n > (bytes_.size() - pos_) / min_bytes)
+      throw bad_input("content info: {} {} cannot fit in the {} bytes left of its chunk", n, what, bytes_.size() - pos_);
+    return n;
+  }
+  std::string text() {
+    const uint32_t n = count(1, "name bytes");
+    const uint8_t* p = take(n);
+    return std::string(reinterpret_cast<const char*>(p), n);
+  }
+  size_t left() const { return bytes_.size() - pos_; }
+
+ private:
+  const uint8_t* take(size_t n) {
+    if (n > bytes_.size() - pos_)
+      throw bad_input("content info is truncated: it needs {} more bytes at byte {} of {}", n, pos_, bytes_.size());
+    const uint8_t* p = bytes_.data() + pos_;
+    pos_ += n;
+    return p;
+  }
+  std::span<const uint8_t> bytes_;
+  size_t pos_ = 0;
+};
+
+// Smallest encodings of a list entry, for InfoReader::count.
+constexpr size_t kMinBlockBytes = 4 + 4 + 4 + 16 + 24 + 1 + 8 + 4 * kLayerCount;
+constexpr size_t kMinLevelBytes = 8;
+constexpr size_t kMinImageBytes = 18;
+
+ContentInfo decode_info(std::span<const uint8_t> bytes) {
+  InfoReader r(bytes);
+  ContentInfo info;
+  info.frame_width = r.u32();
+  info.frame_height = r.u32();
+  info.samples.resize(r.count(4, "dimensions"));
+  for (uint32_t& s : info.samples) s = r.u32();
+  info.gamma = r.f32();
+  const uint8_t filter = r.u8();
+  if (filter > 3) throw bad_input("content info: unknown filter code {}", filter);
+  constexpr gpu::FilterMode kFilters[] = {gpu::FilterMode::Nearest, gpu::FilterMode::Bilinear,
+                                          gpu::FilterMode::Trilinear, gpu::FilterMode::Anisotropic};
+  info.filter = kFilters[filter];
+  info.objects.resize(r.count(4, "objects"));
+  for (std::string& name : info.objects) name = r.text();
+  info.blocks.resize(r.count(kMinBlockBytes, "blocks"));
+  for (ObjectBlock& b : info.blocks) {
+    b.object = r.u32();
+    b.first.resize(r.count(4, "block coordinates"));
+    for (uint32_t& v : b.first) v = r.u32();
+    b.count.resize(r.count(4, "block counts"));
+    for (uint32_t& v : b.count) v = r.u32();
+    BlockChart& c = b.chart;
+    c.width = r.u32();
+    c.height = r.u32();
+    c.used_width = r.u32();
+    c.used_height = r.u32();
+    for (float& v : c.uv_to_texture) v = r.f32();
+    const uint8_t flags = r.u8();
+    if (flags > 15) throw bad_input("content info: unknown chart flags {:#x}", flags);
+    c.cut_u = flags & 1;
+    c.cut_v = flags & 2;
+    c.wraps_u = flags & 4;
+    c.wraps_v = flags & 8;
+    for (float& v : c.cut) v = r.f32();
+    for (LayerPyramid& layer : b.layers) {
+      layer.levels.resize(r.count(kMinLevelBytes, "pyramid levels"));
+      for (PyramidLevel& level : layer.levels) {
+        level.shift.resize(r.count(1, "shifts"));
+        for (uint8_t& s : level.shift) s = r.u8();
+        level.first_image = r.u32();
+      }
+    }
+  }
+  info.images.resize(r.count(kMinImageBytes, "images"));
+  for (ImageEntry& e : info.images) {
+    const uint8_t codec = r.u8();
+    if (codec != uint8_t(LevelCodec::Dct) && codec != uint8_t(LevelCodec::Wavelet))
+      throw bad_input("content info: unknown level codec {}", codec);
+    e.codec = LevelCodec(codec);
+    e.width = r.u32();
+    e.height = r.u32();
+    e.block = r.u32();
+    const uint8_t layer = r.u8();
+    if (layer >= kLayerCount) throw bad_input("content info: unknown layer {}", layer);
+    e.layer = Layer(layer);
+    e.level = r.u32();
+  }
+  if (r.left() != 0) throw bad_input("content info has {} bytes after its end", r.left());
+  return info;
+}
+
+// The scene chunk must at least be a glTF binary whose header length is the chunk's.
+bool is_glb(std::span<const uint8_t> b) {
+  return b.size() >= 12 && std::memcmp(b.data(), "glTF", 4) == 0 && load_u32(b.data() + 4) == 2 &&
+         load_u32(b.data() + 8) == b.size();
+}
+
+struct FileCloser {
+  int fd;
+  ~FileCloser() { ::close(fd); }
+};
+
+}  // namespace
+
+// ---- writer ----
+
+void write_rfpack(const fs::path& path, const ContentPack& pack) {
+  check_consistency(pack.info);
+  if (pack.images.size() != pack.info.images.size())
+    throw internal_error(".rfpack: {} coded images for the {} the content info lists", pack.images.size(),
+                         pack.info.images.size());
+  if (!is_glb(pack.scene_glb)) throw internal_error(".rfpack: the scene is not a glTF binary (.glb)");
+  const std::vector<uint8_t> info = encode_info(pack.info);
+
+  struct Piece {
+    std::array<char, 4> type;
+    uint32_t index;
+    std::span<const uint8_t> bytes;
+  };
+  std::vector<Piece> pieces;
+  pieces.push_back({kInfo, 0, info});
+  pieces.push_back({kSpace, 0, {reinterpret_cast<const uint8_t*>(pack.space_json.data()), pack.space_json.size()}});
+  pieces.push_back({kScene, 0, pack.scene_glb});
+  for (size_t i = 0; i < pack.images.size(); ++i) pieces.push_back({kImage, uint32_t(i), pack.images[i]});
+
+  // Header, then the table, then the chunks in table order, each at the next aligned offset.
+  std::vector<uint8_t> head(kHeaderSize + kEntrySize * pieces.size(), 0);
+  std::vector<uint64_t> offsets(pieces.size());
+  uint64_t end = head.size();
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    offsets[i] = align_up(end);
+    end = offsets[i] + pieces[i].bytes.size();
+    uint8_t* e = head.data() + kHeaderSize + kEntrySize * i;
+    std::memcpy(e, pieces[i].type.data(), 4);
+    store_u32(e + 4, pieces[i].index);
+    store_u64(e + 8, offsets[i]);
+    store_u64(e + 16, pieces[i].bytes.size());
+    store_u64(e + 24, xxh64(pieces[i].bytes.data(), pieces[i].bytes.size()));
+  }
+  std::memcpy(head.data(), kMagic.data(), kMagic.size());
+  store_u32(head.data() + 8, kRfpackVersion);
+  store_u32(head.data() + 12, kHeaderSize);
+  store_u64(head.data() + 16, end);
+  store_u64(head.data() + 24, kHeaderSize);
+  store_u32(head.data() + 32, uint32_t(pieces.size()));
+  store_u64(head.data() + 40, xxh64(head.data() + kHeaderSize, kEntrySize * pieces.size()));
+  store_u64(head.data() + kHeaderChecksumOffset, xxh64(head.data(), kHeaderChecksumOffset));
+
+  AtomicOutput out(path);
+  {
+    std::ofstream file(out.temp_path(), std::ios::binary | std::ios::trunc);
+    if (!file) throw internal_error("cannot open for writing: {}", std::strerror(errno)).in_file(path.string());
+    file.write(reinterpret_cast<const char*>(head.data()), std::streamsize(head.size()));
+    uint64_t at = head.size();
+    static constexpr char kZeros[kAlignment] = {};
+    for (size_t i = 0; i < pieces.size(); ++i) {
+      file.write(kZeros, std::streamsize(offsets[i] - at));
+      file.write(reinterpret_cast<const char*>(pieces[i].bytes.data()), std::streamsize(pieces[i].bytes.size()));
+      at = offsets[i] + pieces[i].bytes.size();
+    }
+    file.flush();
+    if (!file) throw internal_error("write failed: {}", std::strerror(errno)).in_file(path.string());
+  }
+  out.commit();
+}
+
+// ---- reader ----
+
+Rfpack Rfpack::open(const fs::path& path) {
+  Rfpack pack;
+  pack.path_ = path;
+  try {
+    pack.load();
+  } catch (Error& e) {
+    e.in_file(path.string());
+    throw;
+  }
+  return pack;
+}
+
+void Rfpack::load() {
+  {
+    const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw bad_input("cannot open .rfpack: {}", std::strerror(errno));
+    FileCloser closer{fd};
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) throw bad_input("cannot stat .rfpack: {}", std::strerror(errno));
+    if (!S_ISREG(st.st_mode)) throw bad_input("not a regular file");
+    if (st.st_size > 0) {
+      void* m = ::mmap(nullptr, size_t(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+      if (m == MAP_FAILED) throw bad_input("cannot map .rfpack: {}", std::strerror(errno));
+      map_ = static_cast<const uint8_t*>(m);
+      size_ = size_t(st.st_size);
+    }
+  }
+  const uint8_t* h = map_;
+
+  // Header: magic first (is it ours at all?), then the version (a newer layout may differ).
+  const size_t magic_bytes = std::min(size_, kMagic.size());
+  if (magic_bytes > 0 && std::memcmp(h, kMagic.data(), magic_bytes) != 0)
+    throw bad_input("not an .rfpack file (bad magic bytes; a text-mode transfer also causes this)");
+  if (size_ < kHeaderSize) throw bad_input("truncated: {} bytes, shorter than the {}-byte header", size_, kHeaderSize);
+  const uint32_t version = load_u32(h + 8);
+  if (version > kRfpackVersion)
+    throw bad_input(".rfpack version {} is newer than this build reads ({})", version, kRfpackVersion);
+  if (version != kRfpackVersion)
+    throw bad_input(".rfpack version {} is not one this build reads ({})", version, kRfpackVersion);
+  if (xxh64(h, kHeaderChecksumOffset) != load_u64(h + kHeaderChecksumOffset))
+    throw bad_input("the .rfpack header fails its checksum");
+  if (load_u32(h + 12) != kHeaderSize || load_u32(h + 36) != 0 || load_u64(h + 48) != 0)
+    throw bad_input("the .rfpack header has a wrong size or nonzero reserved fields");
+  const uint64_t declared = load_u64(h + 16);
+  if (declared > size_) throw bad_input("truncated: {} bytes, the header says {}", size_, declared);
+  if (declared < size_)
+    throw bad_input("{} bytes after the end the header states ({} bytes)", size_ - declared, declared);
+
+  // Chunk table: bounds before allocation, then its checksum, then the entries.
+  const uint64_t table_offset = load_u64(h + 24);
+  const uint32_t count = load_u32(h + 32);
+  if (table_offset > size_ || count > (size_ - table_offset) / kEntrySize)
+    throw bad_input("the chunk table ({} entries at byte {}) ends past the file's {} bytes", count, table_offset,
+                    size_);
+  const uint8_t* table = map_ + table_offset;
+  if (xxh64(table, size_t{count} * kEntrySize) != load_u64(h + 40))
+    throw bad_input("the chunk table fails its checksum");
+  chunks_.resize(count);
+  for (uint32_t i = 0; i < count; ++i) {
+    const uint8_t* e = table + size_t{i} * kEntrySize;
+    RfpackChunk& c = chunks_[i];
+    std::memcpy(c.type.data(), e, 4);
+    c.index = load_u32(e + 4);
+    c.offset = load_u64(e + 8);
+    c.size = load_u64(e + 16);
+    c.checksum = load_u64(e + 24);
+    if (c.offset > size_ || c.size > size_ - c.offset)
+      throw bad_input("chunk {} ({}) at byte {}, {} bytes long, ends past the file's {} bytes", i, printable(c.type),
+                      c.offset, c.size, size_);
+    if (c.offset % kAlignment != 0)
+      throw bad_input("chunk {} ({}) at byte {} is not {}-byte aligned", i, printable(c.type), c.offset, kAlignment);
+  }
+
+  // Every byte belongs to the header, the table or one chunk, or is zero padding, so no
+  // corruption goes unseen by a checksum or this check.
+  struct Region {
+    uint64_t begin, end;
+    int64_t chunk;  // -1 header, -2 table
+  };
+  std::vector<Region> regions{{0, kHeaderSize, -1}, {table_offset, table_offset + uint64_t{count} * kEntrySize, -2}};
+  for (uint32_t i = 0; i < count; ++i) regions.push_back({chunks_[i].offset, chunks_[i].offset + chunks_[i].size, i});
+  std::sort(regions.begin(), regions.end(), [](const Region& a, const Region& b) {
+    return a.begin != b.begin ? a.begin < b.begin : a.end < b.end;
+  });
+  auto name = [&](int64_t r) {
+    return r == -1 ? std::string("the header")
+                   : r == -2 ? std::string("the chunk table") : fmt::format("chunk {} ({})", r, printable(chunks_[r].type));
+  };
+  uint64_t at = 0;
+  int64_t previous = -1;
+  for (const Region& r : regions) {
+    if (r.begin < at) throw bad_input("{} overlaps {}", name(r.chunk), name(previous));
+    for (uint64_t p = at; p < r.begin; ++p)
+      if (map_[p] != 0) throw bad_input("padding byte {} is not zero", p);
+    at = r.end;
+    previous = r.chunk;
+  }
+  for (uint64_t p = at; p < size_; ++p)
+    if (map_[p] != 0) throw bad_input("padding byte {} is not zero", p);
+
+  for (uint32_t i = 0; i < count; ++i)
+    if (xxh64(map_ + chunks_[i].offset, chunks_[i].size) != chunks_[i].checksum)
+      throw bad_input("chunk {} ({}) fails its checksum", i, printable(chunks_[i].type));
+
+  // Required chunks: INFO, SPCE and SCNE once each, IMGE numbered 0 … n−1 once each.
+  constexpr size_t kNone = SIZE_MAX;
+  size_t info = kNone;
+  space_ = scene_ = kNone;
+  size_t image_chunks = 0;
+  for (const RfpackChunk& c : chunks_) image_chunks += c.type == kImage;
+  images_.assign(image_chunks, kNone);
+  for (uint32_t i = 0; i < count; ++i) {
+    const RfpackChunk& c = chunks_[i];
+    size_t* slot = nullptr;
+    if (c.type == kImage) {
+      if (c.index >= image_chunks)
+        throw bad_input("chunk {} (IMGE) is image {}, but the file holds {} images", i, c.index, image_chunks);
+      slot = &images_[c.index];
+    } else {
+      slot = c.type == kInfo ? &info : c.type == kSpace ? &space_ : c.type == kScene ? &scene_ : nullptr;
+      if (!slot) throw bad_input("chunk {} has unknown type '{}'", i, printable(c.type));
+      if (c.index != 0) throw bad_input("chunk {} ({}) has index {}, not 0", i, printable(c.type), c.index);
+    }
+    if (*slot != kNone) throw bad_input("chunk {} ({}) repeats chunk {}", i, printable(c.type), *slot);
+    *slot = i;
+  }
+  if (info == kNone) throw bad_input("no content info chunk (INFO)");
+  if (space_ == kNone) throw bad_input("no parameter space chunk (SPCE)");
+  if (scene_ == kNone) throw bad_input("no scene chunk (SCNE)");
+
+  info_ = decode_info(bytes(chunks_[info]));
+  check_consistency(info_);
+  if (info_.images.size() != images_.size())
+    throw bad_input("the content info lists {} images, the file holds {}", info_.images.size(), images_.size());
+  if (!is_glb(scene_glb())) throw bad_input("the scene chunk (SCNE) is not a glTF binary (.glb)");
+}
+
+Rfpack::Rfpack(Rfpack&& other) noexcept
+    : path_(std::move(other.path_)),
+      map_(std::exchange(other.map_, nullptr)),
+      size_(std::exchange(other.size_, 0)),
+      info_(std::move(other.info_)),
+      chunks_(std::move(other.chunks_)),
+      space_(other.space_),
+      scene_(other.scene_),
+      images_(std::move(other.images_)) {}
+
+Rfpack& Rfpack::operator=(Rfpack&& other) noexcept {
+  if (this != &other) {
+    unmap();
+    path_ = std::move(other.path_);
+    map_ = std::exchange(other.map_, nullptr);
+    size_ = std::exchange(other.size_, 0);
+    info_ = std::move(other.info_);
+    chunks_ = std::move(other.chunks_);
+    space_ = other.space_;
+    scene_ = other.scene_;
+    images_ = std::move(other.images_);
+  }
+  return *this;
+}
+
+Rfpack::~Rfpack() { unmap(); }
+
+void Rfpack::unmap() {
+  if (map_) ::munmap(const_cast<uint8_t*>(map_), size_);
+  map_ = nullptr;
+  size_ = 0;
+}
+
+std::string_view Rfpack::space_json() const {
+  const auto b = bytes(chunks_.at(space_));
+  return {reinterpret_cast<const char*>(b.data()), b.size()};
+}
+
+std::span<const uint8_t> Rfpack::scene_glb() const { return bytes(chunks_.at(scene_)); }
+
+std::span<const uint8_t> Rfpack::image(size_t i) const {
+  if (i >= images_.size()) throw internal_error("image {} of an .rfpack holding {}", i, images_.size());
+  return bytes(chunks_[images_[i]]);
+}
+
+// ---- inspection ----
+
+PackSizes pack_sizes(const Rfpack& pack) {
+  const ContentInfo& info = pack.info();
+  PackSizes s;
+  s.file = pack.file_size();
+  for (const RfpackChunk& c : pack.chunks()) {
+    if (c.type == kInfo) s.info += c.size;
+    if (c.type == kSpace) s.space += c.size;
+    if (c.type == kScene) s.scene += c.size;
+    if (c.type == kImage) s.images += c.size;
+  }
+  s.overhead = s.file - s.info - s.space - s.scene - s.images;
+  s.per_object.assign(info.objects.size(), 0);
+  for (size_t i = 0; i < info.images.size(); ++i) {
+    const ImageEntry& e = info.images[i];
+    const uint64_t n = pack.image_bytes(i);
+    s.per_object[info.blocks[e.block].object] += n;
+    s.per_layer[static_cast<size_t>(e.layer)] += n;
+    if (s.per_level.size() <= e.level) s.per_level.resize(e.level + 1, 0);
+    s.per_level[e.level] += n;
+    s.per_codec[static_cast<size_t>(e.codec)] += n;
+  }
+  return s;
+}
+
+std::string describe(const Rfpack& pack) {
+  const PackSizes s = pack_sizes(pack);
+  const ContentInfo& info = pack.info();
+  std::string out = fmt::format(
+      ".rfpack version {}: {} bytes, {} chunks; images {} ({} images), scene {}, space {}, info {}, overhead {}\n",
+      kRfpackVersion, s.file, pack.chunks().size(), s.images, info.images.size(), s.scene, s.space, s.info,
+      s.overhead);
+  out += fmt::format("content: {}x{} frames, samples", info.frame_width, info.frame_height);
+  for (uint32_t n : info.samples) out += fmt::format(" {}", n);
+  out += fmt::format(", gamma {}, filter {}, {} objects, {} blocks\n", info.gamma, gpu::to_string(info.filter),
+                     info.objects.size(), info.blocks.size());
+  out += fmt::format("layers: diffuse {}, specular {}\n", s.per_layer[0], s.per_layer[1]);
+  out += fmt::format("codecs: dct {}, wavelet {}\n", s.per_codec[size_t(LevelCodec::Dct)],
+                     s.per_codec[size_t(LevelCodec::Wavelet)]);
+  out += "levels (from the top):";
+  for (size_t k = 0; k < s.per_level.size(); ++k) out += fmt::format(" {}: {}", k, s.per_level[k]);
+  out += "\nobjects:";
+  for (size_t o = 0; o < s.per_object.size(); ++o) out += fmt::format(" {} {}", info.objects[o], s.per_object[o]);
+  out += "\n";
+  return out;
+}
+
+}  // namespace rayfold::codec
