@@ -20,3 +20,10 @@ target_link_libraries(rayfold-bench-infer PRIVATE rayfold_core nlohmann_json::nl
 add_dependencies(rayfold-bench-infer rayfold-compile)
 rayfold_add_test(test_bench_infer SOURCES infer_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_bench_infer rayfold-bench-infer)
+
+# rayfold-bench-codec: rate–distortion curves of the level codecs and their single-thread encode,
+# entropy decode and dequantize + inverse DCT throughput. Its smoke run (tiny images) is a test.
+add_executable(rayfold-bench-codec codec_bench.cpp)
+target_link_libraries(rayfold-bench-codec PRIVATE rayfold_codec rayfold_core nlohmann_json::nlohmann_json)
+rayfold_add_test(test_bench_codec SOURCES codec_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_bench_codec rayfold-bench-codec)

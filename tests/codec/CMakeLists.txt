@@ -1,2 +1,3 @@
 # Codec tests: level codecs, Laplacian pyramid, storage allocation, .rfpack.
 rayfold_add_test(test_rfpack SOURCES rfpack_test.cpp)
+rayfold_add_test(test_level_codec SOURCES level_codec_test.cpp)
