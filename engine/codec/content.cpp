@@ -145,6 +145,10 @@ void check_consistency(const ContentInfo& info) {
             throw bad_input("{}: level {} uses image {}, whose entry says block {}, {} level {}", layer_where, k, i,
                             e.block, static_cast<unsigned>(e.layer) < kLayerCount ? to_string(e.layer) : "?",
                             e.level);
+          // Level images code the whole texture (the unused part is what regularization made it).
+          if (e.width != block.chart.width || e.height != block.chart.height)
+            throw bad_input("{}: image {} is {}x{}, the chart {}x{}", layer_where, i, e.width, e.height, block.chart.width,
+                            block.chart.height);
         }
       }
     }

@@ -33,7 +33,7 @@ constexpr uint64_t kAlignment = 64;
 constexpr std::array<char, 4> kInfo{'I', 'N', 'F', 'O'};
 constexpr std::array<char, 4> kSpace{'S', 'P', 'C', 'E'};
 constexpr std::array<char, 4> kScene{'S', 'C', 'N', 'E'};
-constexpr std::array<char, 4> kImage{'I', 'M', 'G', 'E'};
+constexpr std::array<char, 4> kImage{'P', 'Y', 'R', 'M'};  // one per block and layer: its coded images
 
 uint64_t align_up(uint64_t v) { return (v + kAlignment - 1) / kAlignment * kAlignment; }
 uint64_t xxh64(const uint8_t* p, size_t n) { return XXH64(p, n, 0); }
@@ -78,6 +78,12 @@ class InfoWriter {
     bytes_.insert(bytes_.end(), b, b + 4);
   }
   void f32(float v) { u32(std::bit_cast<uint32_t>(v)); }  // the bits, so every float round-trips
+  void varint(uint64_t v) {  // LEB128: image sizes, most of them a byte or two
+    do {
+      bytes_.push_back(uint8_t((v & 0x7f) | (v >= 0x80 ? 0x80 : 0)));
+      v >>= 7;
+    } while (v);
+  }
   void count(size_t n) {
     if (n > UINT32_MAX) throw internal_error(".rfpack: a content list of {} entries is too long", n);
     u32(uint32_t(n));
@@ -92,7 +98,7 @@ class InfoWriter {
   std::vector<uint8_t> bytes_;
 };
 
-std::vector<uint8_t> encode_info(const ContentInfo& info) {
+std::vector<uint8_t> encode_info(const ContentInfo& info, std::span<const std::vector<uint8_t>> images) {
   InfoWriter w;
   w.u32(info.frame_width);
   w.u32(info.frame_height);
@@ -126,14 +132,11 @@ std::vector<uint8_t> encode_info(const ContentInfo& info) {
       }
     }
   }
+  // Per image only its codec and size: size, block, layer and level follow from the pyramids.
   w.count(info.images.size());
-  for (const ImageEntry& e : info.images) {
-    w.u8(static_cast<uint8_t>(e.codec));
-    w.u32(e.width);
-    w.u32(e.height);
-    w.u32(e.block);
-    w.u8(static_cast<uint8_t>(e.layer));
-    w.u32(e.level);
+  for (size_t i = 0; i < info.images.size(); ++i) {
+    w.u8(static_cast<uint8_t>(info.images[i].codec));
+    w.varint(images[i].size());
   }
   return w.take();
 }
@@ -146,6 +149,15 @@ class InfoReader {
   uint8_t u8() { return *take(1); }
   uint32_t u32() { return load_u32(take(4)); }
   float f32() { return std::bit_cast<float>(u32()); }
+  uint64_t varint() {
+    uint64_t v = 0;
+    for (int shift = 0; shift < 64; shift += 7) {
+      const uint8_t b = u8();
+      v |= uint64_t{b & 0x7fu} << shift;
+      if (!(b & 0x80)) return v;
+    }
+    throw bad_input("content info: an image size runs past 10 bytes");
+  }
   // A list length whose entries, at least min_bytes each, must fit in what is left.
   uint32_t count(size_t min_bytes, const char* what) {
     const uint32_t n = u32();
@@ -172,12 +184,23 @@ class InfoReader {
   size_t pos_ = 0;
 };
 
+// Cells of a pyramid level, saturating at `limit` (more is out of range anyway).
+uint64_t level_cells(const std::vector<uint32_t>& count, const std::vector<uint8_t>& shift, uint64_t limit) {
+  if (shift.size() != count.size()) throw bad_input("content info: a level has {} shifts for {} dimensions", shift.size(), count.size());
+  uint64_t cells = 1;
+  for (size_t d = 0; d < count.size(); ++d) {
+    if (shift[d] > 32) throw bad_input("content info: a level shift of {} is absurd", shift[d]);
+    cells = std::min<uint64_t>(cells * ((uint64_t{count[d]} + (uint64_t{1} << shift[d]) - 1) >> shift[d]), limit);
+  }
+  return cells;
+}
+
 // Smallest encodings of a list entry, for InfoReader::count.
 constexpr size_t kMinBlockBytes = 4 + 4 + 4 + 16 + 24 + 1 + 8 + 4 * kLayerCount;
 constexpr size_t kMinLevelBytes = 8;
-constexpr size_t kMinImageBytes = 18;
+constexpr size_t kMinImageBytes = 2;
 
-ContentInfo decode_info(std::span<const uint8_t> bytes) {
+ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& image_sizes) {
   InfoReader r(bytes);
   ContentInfo info;
   info.frame_width = r.u32();
@@ -222,20 +245,38 @@ ContentInfo decode_info(std::span<const uint8_t> bytes) {
     }
   }
   info.images.resize(r.count(kMinImageBytes, "images"));
-  for (ImageEntry& e : info.images) {
+  image_sizes.resize(info.images.size());
+  for (size_t i = 0; i < info.images.size(); ++i) {
     const uint8_t codec = r.u8();
     if (codec != uint8_t(LevelCodec::Dct) && codec != uint8_t(LevelCodec::Wavelet))
       throw bad_input("content info: unknown level codec {}", codec);
-    e.codec = LevelCodec(codec);
-    e.width = r.u32();
-    e.height = r.u32();
-    e.block = r.u32();
-    const uint8_t layer = r.u8();
-    if (layer >= kLayerCount) throw bad_input("content info: unknown layer {}", layer);
-    e.layer = Layer(layer);
-    e.level = r.u32();
+    info.images[i].codec = LevelCodec(codec);
+    image_sizes[i] = r.varint();
   }
   if (r.left() != 0) throw bad_input("content info has {} bytes after its end", r.left());
+  // What each image is follows from the one pyramid cell that names it.
+  std::vector<bool> named(info.images.size(), false);
+  for (size_t b = 0; b < info.blocks.size(); ++b)
+    for (size_t l = 0; l < kLayerCount; ++l)
+      for (size_t k = 0; k < info.blocks[b].layers[l].levels.size(); ++k) {
+        const PyramidLevel& level = info.blocks[b].layers[l].levels[k];
+        const uint64_t cells = level_cells(info.blocks[b].count, level.shift, info.images.size() + 1);
+        for (uint64_t c = 0; c < cells; ++c) {
+          const uint64_t i = uint64_t{level.first_image} + c;
+          if (i >= info.images.size())
+            throw bad_input("content info: block {} {} level {} names image {} of {}", b, to_string(Layer(l)), k, i, info.images.size());
+          if (named[i]) throw bad_input("content info: image {} belongs to two pyramid cells", i);
+          named[i] = true;
+          ImageEntry& e = info.images[i];
+          e.width = info.blocks[b].chart.width;
+          e.height = info.blocks[b].chart.height;
+          e.block = uint32_t(b);
+          e.layer = Layer(l);
+          e.level = uint32_t(k);
+        }
+      }
+  for (size_t i = 0; i < named.size(); ++i)
+    if (!named[i]) throw bad_input("content info: image {} belongs to no pyramid", i);
   return info;
 }
 
@@ -260,7 +301,20 @@ void write_rfpack(const fs::path& path, const ContentPack& pack) {
     throw internal_error(".rfpack: {} coded images for the {} the content info lists", pack.images.size(),
                          pack.info.images.size());
   if (!is_glb(pack.scene_glb)) throw internal_error(".rfpack: the scene is not a glTF binary (.glb)");
-  const std::vector<uint8_t> info = encode_info(pack.info);
+  const std::vector<uint8_t> info = encode_info(pack.info, pack.images);
+  // One chunk per block and layer: the pyramid's images back to back, top level first.
+  std::vector<std::vector<uint8_t>> pyramids;
+  for (const ObjectBlock& block : pack.info.blocks)
+    for (const LayerPyramid& layer : block.layers) {
+      std::vector<uint8_t>& chunk = pyramids.emplace_back();
+      for (const PyramidLevel& level : layer.levels) {
+        const uint64_t cells = level_cells(block.count, level.shift, pack.images.size() + 1);
+        for (uint64_t c = 0; c < cells; ++c) {
+          const std::vector<uint8_t>& image = pack.images[level.first_image + c];
+          chunk.insert(chunk.end(), image.begin(), image.end());
+        }
+      }
+    }
 
   struct Piece {
     std::array<char, 4> type;
@@ -271,7 +325,7 @@ void write_rfpack(const fs::path& path, const ContentPack& pack) {
   pieces.push_back({kInfo, 0, info});
   pieces.push_back({kSpace, 0, {reinterpret_cast<const uint8_t*>(pack.space_json.data()), pack.space_json.size()}});
   pieces.push_back({kScene, 0, pack.scene_glb});
-  for (size_t i = 0; i < pack.images.size(); ++i) pieces.push_back({kImage, uint32_t(i), pack.images[i]});
+  for (size_t i = 0; i < pyramids.size(); ++i) pieces.push_back({kImage, uint32_t(i), pyramids[i]});
 
   // Header, then the table, then the chunks in table order, each at the next aligned offset.
   std::vector<uint8_t> head(kHeaderSize + kEntrySize * pieces.size(), 0);
@@ -420,20 +474,20 @@ void Rfpack::load() {
     if (xxh64(map_ + chunks_[i].offset, chunks_[i].size) != chunks_[i].checksum)
       throw bad_input("chunk {} ({}) fails its checksum", i, printable(chunks_[i].type));
 
-  // Required chunks: INFO, SPCE and SCNE once each, IMGE numbered 0 … n−1 once each.
+  // Required chunks: INFO, SPCE and SCNE once each, PYRM numbered 0 … n−1 once each.
   constexpr size_t kNone = SIZE_MAX;
   size_t info = kNone;
   space_ = scene_ = kNone;
-  size_t image_chunks = 0;
-  for (const RfpackChunk& c : chunks_) image_chunks += c.type == kImage;
-  images_.assign(image_chunks, kNone);
+  size_t pyramid_chunks = 0;
+  for (const RfpackChunk& c : chunks_) pyramid_chunks += c.type == kImage;
+  std::vector<size_t> pyramids(pyramid_chunks, kNone);
   for (uint32_t i = 0; i < count; ++i) {
     const RfpackChunk& c = chunks_[i];
     size_t* slot = nullptr;
     if (c.type == kImage) {
-      if (c.index >= image_chunks)
-        throw bad_input("chunk {} (IMGE) is image {}, but the file holds {} images", i, c.index, image_chunks);
-      slot = &images_[c.index];
+      if (c.index >= pyramid_chunks)
+        throw bad_input("chunk {} (PYRM) is pyramid {}, but the file holds {} pyramids", i, c.index, pyramid_chunks);
+      slot = &pyramids[c.index];
     } else {
       slot = c.type == kInfo ? &info : c.type == kSpace ? &space_ : c.type == kScene ? &scene_ : nullptr;
       if (!slot) throw bad_input("chunk {} has unknown type '{}'", i, printable(c.type));
@@ -446,10 +500,33 @@ void Rfpack::load() {
   if (space_ == kNone) throw bad_input("no parameter space chunk (SPCE)");
   if (scene_ == kNone) throw bad_input("no scene chunk (SCNE)");
 
-  info_ = decode_info(bytes(chunks_[info]));
+  std::vector<uint64_t> sizes;
+  info_ = decode_info(bytes(chunks_[info]), sizes);
   check_consistency(info_);
-  if (info_.images.size() != images_.size())
-    throw bad_input("the content info lists {} images, the file holds {}", info_.images.size(), images_.size());
+  if (pyramids.size() != info_.blocks.size() * kLayerCount)
+    throw bad_input("the content info has {} blocks of {} layers, the file holds {} pyramids", info_.blocks.size(),
+                    kLayerCount, pyramids.size());
+  // Each image lies in its pyramid's chunk, where the sizes before it in the pyramid put it.
+  images_.assign(info_.images.size(), {});
+  for (size_t b = 0; b < info_.blocks.size(); ++b)
+    for (size_t l = 0; l < kLayerCount; ++l) {
+      const std::span<const uint8_t> chunk = bytes(chunks_[pyramids[b * kLayerCount + l]]);
+      uint64_t at = 0;
+      for (const PyramidLevel& level : info_.blocks[b].layers[l].levels) {
+        const uint64_t cells = level_cells(info_.blocks[b].count, level.shift, info_.images.size() + 1);
+        for (uint64_t c = 0; c < cells; ++c) {
+          const uint64_t n = sizes[level.first_image + c];
+          if (n > chunk.size() - at)
+            throw bad_input("pyramid {} (block {}, {}) holds {} bytes, its images need more", b * kLayerCount + l, b,
+                            to_string(Layer(l)), chunk.size());
+          images_[level.first_image + c] = chunk.subspan(at, n);
+          at += n;
+        }
+      }
+      if (at != chunk.size())
+        throw bad_input("pyramid {} (block {}, {}) holds {} bytes, its images {}", b * kLayerCount + l, b,
+                        to_string(Layer(l)), chunk.size(), at);
+    }
   if (!is_glb(scene_glb())) throw bad_input("the scene chunk (SCNE) is not a glTF binary (.glb)");
 }
 
@@ -495,7 +572,7 @@ std::span<const uint8_t> Rfpack::scene_glb() const { return bytes(chunks_.at(sce
 
 std::span<const uint8_t> Rfpack::image(size_t i) const {
   if (i >= images_.size()) throw internal_error("image {} of an .rfpack holding {}", i, images_.size());
-  return bytes(chunks_[images_[i]]);
+  return images_[i];
 }
 
 // ---- inspection ----

@@ -1,7 +1,8 @@
 #pragma once
 // The `.rfpack` container of compiled content (docs/rfpack.md): the content info, the parameter
-// space's JSON, the scene as glTF binary and one chunk per coded level image, each checksummed
-// and aligned so a reader can use the images in place from a read-only memory map.
+// space's JSON, the scene as glTF binary and one chunk per block and lighting layer holding its
+// pyramid's coded level images back to back, each chunk checksummed and aligned so a reader can
+// use the images in place from a read-only memory map.
 
 #include <array>
 #include <cstdint>
@@ -32,8 +33,8 @@ void write_rfpack(const std::filesystem::path& path, const ContentPack& pack);
 
 // One entry of the chunk table, as read.
 struct RfpackChunk {
-  std::array<char, 4> type{};  // "INFO", "SPCE", "SCNE", "IMGE"
-  uint32_t index = 0;          // the image index for IMGE, 0 otherwise
+  std::array<char, 4> type{};  // "INFO", "SPCE", "SCNE", "PYRM"
+  uint32_t index = 0;          // block·2 + layer for PYRM, 0 otherwise
   uint64_t offset = 0, size = 0;
   uint64_t checksum = 0;  // XXH64, seed 0, of the chunk's bytes
 };
@@ -57,7 +58,7 @@ class Rfpack {
   std::string_view space_json() const;
   std::span<const uint8_t> scene_glb() const;
   size_t image_count() const { return images_.size(); }
-  std::span<const uint8_t> image(size_t i) const;  // in place in the map, 64-byte aligned
+  std::span<const uint8_t> image(size_t i) const;  // in place in the map (empty: a zero image)
   size_t image_bytes(size_t i) const { return image(i).size(); }
   size_t file_size() const { return size_; }
   std::span<const RfpackChunk> chunks() const { return chunks_; }  // in table order
@@ -74,11 +75,11 @@ class Rfpack {
   ContentInfo info_;
   std::vector<RfpackChunk> chunks_;
   size_t space_ = 0, scene_ = 0;  // indices into chunks_
-  std::vector<size_t> images_;    // image i → index into chunks_
+  std::vector<std::span<const uint8_t>> images_;  // image i in its pyramid's chunk
 };
 
-// Coded bytes by what they code, for `rayfold-compile inspect`. Image bytes are the IMGE chunk
-// sizes; per_level is indexed by pyramid level counted from the top (0 = the block averages).
+// Coded bytes by what they code, for `rayfold-compile inspect`. Image bytes are the coded
+// streams' sizes; per_level is indexed by pyramid level counted from the top (0 = the block averages).
 struct PackSizes {
   uint64_t file = 0;
   uint64_t info = 0, space = 0, scene = 0, images = 0;  // chunk payloads

@@ -43,7 +43,7 @@ void add_level(ContentInfo& info, uint32_t block, Layer layer, std::vector<uint8
   for (size_t d = 0; d < shift.size(); ++d) cells *= (b.count[d] + (1u << shift[d]) - 1) >> shift[d];
   pyramid.levels.push_back({std::move(shift), uint32_t(info.images.size())});
   for (uint32_t c = 0; c < cells; ++c)
-    info.images.push_back({codec, b.chart.width >> (c % 2), b.chart.height, block, layer, level});
+    info.images.push_back({codec, b.chart.width, b.chart.height, block, layer, level});
 }
 
 // Two objects over a 2×2 sample grid, one block each, pyramids of one to three levels.
@@ -175,10 +175,9 @@ TEST(Rfpack, RoundTripIsExact) {
   for (size_t i = 0; i < pack.images.size(); ++i) {
     EXPECT_TRUE(std::ranges::equal(r.image(i), pack.images[i])) << "image " << i;
     EXPECT_EQ(r.image_bytes(i), pack.images[i].size());
-    EXPECT_EQ(reinterpret_cast<uintptr_t>(r.image(i).data()) % 64, 0u) << "image " << i;
   }
   EXPECT_EQ(r.file_size(), fs::file_size(dir / "content.rfpack"));
-  EXPECT_EQ(r.chunks().size(), 3 + pack.images.size());
+  EXPECT_EQ(r.chunks().size(), 3 + kLayerCount * pack.info.blocks.size());  // one chunk per pyramid
   EXPECT_EQ(pack.info.images.size(), 18u);
 
   const PackSizes s = pack_sizes(r);

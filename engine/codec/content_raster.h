@@ -1,0 +1,59 @@
+#pragma once
+// The engine's reference raster of compiled content: every object drawn with its texture at a
+// parameter sample — the block's chart (branch cut, affine map, addressing), the filter the
+// textures were inferred for, MIP levels rebuilt from level 0 — at the space's supersampled
+// resolution and filtered to display pixels with the shared pixel filter, as the gold frames
+// were. What the encode stage measures its PSNR with, and what the player is tested against.
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "engine/codec/content.h"
+#include "engine/codec/level_image.h"
+#include "engine/gpu/context.h"
+#include "engine/image/image.h"
+#include "engine/scene/parameter_space.h"
+#include "engine/scene/scene.h"
+
+namespace rayfold {
+class TexelIdCapture;
+}
+
+namespace rayfold::codec {
+
+// An object's texture at one sample: its block's chart and the linear level-0 texels (the sum
+// of the lighting layers), or the full MIP chain as inference wrote it.
+struct ObjectTexture {
+  const BlockChart* chart = nullptr;
+  size_t block = 0;                 // identifies the chart for caching the cut geometry
+  LevelImage level0;                // used when `levels` is empty: MIPs rebuilt by decimation
+  std::vector<LevelImage> levels;   // optional full chain, level 0 first
+};
+
+class ContentRaster {
+ public:
+  ContentRaster(gpu::Context& context, const Scene& scene, const ParameterSpace& space, gpu::FilterMode filter);
+  ~ContentRaster();
+
+  // The linear display-resolution frame of `sample` (objects without a texture stay black).
+  Image render(size_t sample, const std::vector<std::optional<ObjectTexture>>& textures);
+
+ private:
+  TexelIdCapture& capture_for(const std::vector<std::optional<ObjectTexture>>& textures);
+
+  gpu::Context& context_;
+  const Scene& scene_;
+  const ParameterSpace& space_;
+  gpu::FilterMode filter_;
+  // Captures by the blocks whose branch cuts their geometry carries (one per object).
+  std::map<std::vector<size_t>, std::pair<Scene, std::unique_ptr<TexelIdCapture>>> captures_;
+};
+
+// 8-bit display frames, as video codecs and viewers see them: x^(1/γ), clamped, rounded; RGB.
+std::vector<uint8_t> display_bytes(const Image& linear, float gamma);
+// PSNR (peak 255) between two 8-bit frames of one size.
+double psnr_8bit(std::span<const uint8_t> a, std::span<const uint8_t> b);
+
+}  // namespace rayfold::codec

@@ -1,0 +1,58 @@
+#pragma once
+// Compresses an object's inferred textures over parameter space (DESIGN.md section 8): per
+// object, block and lighting layer a Laplacian pyramid of the gamma-corrected level-0 textures
+// (adaptive or uniform schedule), a rate–distortion curve for every level image, one storage
+// allocation over all of them under the byte budget, then the chosen points coded.
+//
+// Textures are read twice through the loader — once to measure the curves, once to code —
+// so memory holds one block's leaves per worker rather than the whole space.
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/codec/content.h"
+#include "engine/codec/level_image.h"
+#include "engine/codec/storage_allocation.h"
+
+namespace rayfold::codec {
+
+// One object over one block, as the encoder is given it.
+struct BlockSource {
+  uint32_t object = 0;
+  std::vector<uint32_t> first, count;  // the block's samples per dimension
+  BlockChart chart;
+};
+
+struct EncodeSettings {
+  LevelCodec codec = LevelCodec::Dct;
+  size_t budget_bytes = 0;   // for the coded level images
+  double alpha = 1.25;       // the per-object MSE cap of the allocation's second pass
+  float gamma = 2.2f;        // code x^(1/gamma) (thesis 4.6)
+  bool adaptive = true;      // greedy adaptive schedules, else uniform halving
+  double search_quality = 16;  // the quantizer the adaptive search compares schedules at
+  unsigned threads = 0;      // 0: all cores
+};
+
+// The linear level-0 textures of one block and layer, one per sample in block order (row-major
+// over count, dimension 0 fastest), each chart.width × chart.height.
+using LeafLoader = std::function<std::vector<LevelImage>(size_t block, Layer layer)>;
+
+struct EncodedTextures {
+  std::vector<ObjectBlock> blocks;             // with pyramids; in the order of the sources
+  std::vector<ImageEntry> images;
+  std::vector<std::vector<uint8_t>> streams;   // per image; empty: the image is zero
+  Allocation allocation;                       // over every level image, in image order
+  std::vector<double> object_mse;              // the allocation's estimate per object (gamma domain)
+  double measure_seconds = 0, allocate_seconds = 0, code_seconds = 0;
+};
+
+// `object_area[o]`: object o's screen area (mean covered pixels per sample), the weight of
+// its error in the allocation.
+EncodedTextures encode_textures(std::span<const BlockSource> sources, std::span<const double> object_area,
+                                const LeafLoader& load, const EncodeSettings& settings);
+
+}  // namespace rayfold::codec
