@@ -101,8 +101,15 @@ std::vector<RatePoint> rate_distortion_curve(const LevelImage& image, LevelCodec
   return curve;
 }
 
-std::vector<double> quality_ladder(LevelCodec) {
+std::vector<double> quality_ladder(LevelCodec codec) {
   std::vector<double> ladder;
+  if (codec == LevelCodec::Wavelet) {
+    // OpenJPEG's fixed-quality rate control includes nothing below a target of about 20 dB, so
+    // the wavelet ladder starts at 11 and is denser at its low end instead.
+    for (int q = 11; q < 16; ++q) ladder.push_back(q);
+    for (int q = 16; q <= 30; q += 2) ladder.push_back(q);
+    return ladder;
+  }
   for (int q = 0; q <= 30; q += 2) ladder.push_back(q);
   return ladder;
 }

@@ -41,7 +41,8 @@ struct RatePoint {
   double mse = 0.0;  // per value, against the input
 };
 std::vector<RatePoint> rate_distortion_curve(const LevelImage& image, LevelCodec codec, std::span<const double> qualities);
-// 16 qualities 0, 2, …, 30: from a few bytes (DC only or nothing) to ≈ 75 dB.
+// DCT: 16 qualities 0, 2, …, 30, from a few dozen bytes (DC only or nothing) to ≈ 72 dB.
+// Wavelet: 13 qualities 11 … 15, 16, 18, …, 30, from the bare J2K headers (≈ 200 bytes) to ≈ 77 dB.
 std::vector<double> quality_ladder(LevelCodec codec);
 
 // A fast estimate of encode_level(image, Dct, quality).size(): the same transform and
