@@ -1,5 +1,7 @@
 add_executable(rayfold-compile
+  encode_stage.cpp
   import_stage.cpp
+  inspect_stage.cpp
   infer_stage.cpp
   main.cpp
   preview_stage.cpp

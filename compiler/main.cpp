@@ -67,6 +67,39 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber);
     infer->add_option("--threads", infer_options.threads, "Worker threads of the ray-traced baseline (default: all cores)");
 
+    compiler::EncodeOptions encode_options;
+    std::string encode_codec = "dct";
+    bool uniform = false, no_evaluate = false;
+    const auto add_encode_options = [&](CLI::App* sub) {
+      sub->add_option("-o,--out", encode_options.out, "The .rfpack to write")->required();
+      sub->add_option("--ratio", encode_options.ratio, "Target compression ratio against the raw gold frames (w·h·3 bytes each)")
+          ->check(CLI::PositiveNumber);
+      sub->add_option("--bytes", encode_options.bytes, "Target size in bytes instead of a ratio")->check(CLI::PositiveNumber);
+      sub->add_option("--codec", encode_codec, "Level-image codec: dct or wavelet")->capture_default_str();
+      sub->add_option("--alpha", encode_options.alpha, "No object's MSE above alpha times the mean (0: no cap)")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0, 100.0));
+      sub->add_flag("--uniform", uniform, "Halve every dimension at every pyramid level (no adaptive schedules)");
+      sub->add_flag("--no-evaluate", no_evaluate, "Skip rasterizing the decoded content against the gold frames");
+      sub->add_option("--eval-samples", encode_options.eval_samples, "Samples to evaluate (default: all)");
+      sub->add_option("--threads", encode_options.threads, "Worker threads (default: all cores)");
+    };
+    auto* encode = app.add_subcommand("encode", "Compress the inferred textures into one .rfpack");
+    encode->add_option("SPACE", encode_options.space_file, "space.json")->required();
+    encode->add_option("--work", encode_options.work_dir, "Work directory (with textures from infer)")->required();
+    add_encode_options(encode);
+
+    auto* all = app.add_subcommand("all", "render, infer and encode in one go (each stage resumes)");
+    all->add_option("SPACE", encode_options.space_file, "space.json")->required();
+    all->add_option("--work", encode_options.work_dir, "Work directory")->required();
+    all->add_option("--spp", render_options.spp, "Samples per pixel of the gold render (default: the space's)")
+        ->check(CLI::PositiveNumber);
+    add_encode_options(all);
+
+    std::filesystem::path inspect_file;
+    auto* inspect = app.add_subcommand("inspect", "Print what an .rfpack holds and its sizes per object, layer and level");
+    inspect->add_option("PACK", inspect_file, "content.rfpack")->required();
+
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);
     const compiler::GlobalOptions global{
@@ -84,6 +117,21 @@ int main(int argc, char** argv) {
       infer_options.baselines = !no_baselines;
       code = compiler::run_infer(global, infer_options);
     }
+    if (*encode || *all) {
+      encode_options.codec = codec::parse_level_codec(encode_codec.c_str());
+      encode_options.adaptive = !uniform;
+      encode_options.evaluate = !no_evaluate;
+    }
+    if (*encode) code = compiler::run_encode(global, encode_options);
+    if (*all) {
+      render_options.space_file = infer_options.space_file = encode_options.space_file;
+      render_options.work_dir = infer_options.work_dir = encode_options.work_dir;
+      render_options.threads = infer_options.threads = encode_options.threads;
+      code = compiler::run_render(render_options);
+      if (code == 0) code = compiler::run_infer(global, infer_options);
+      if (code == 0) code = compiler::run_encode(global, encode_options);
+    }
+    if (*inspect) code = compiler::run_inspect(inspect_file);
     global.device.validation_log->require_empty();
     return code;
   });

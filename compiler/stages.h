@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "engine/codec/level_image.h"
 #include "engine/gpu/context.h"
 #include "engine/gpu/sampler.h"
 
@@ -65,5 +66,26 @@ struct InferOptions {
 // textures of every layer into DIR/samples/<i>/textures/<object>.<layer>.exr (resumable per
 // diffuse group); adds the `infer` section to DIR/report.json.
 int run_infer(const GlobalOptions& global, const InferOptions& options);
+
+struct EncodeOptions {
+  std::filesystem::path space_file;
+  std::filesystem::path work_dir;
+  std::filesystem::path out;                         // the .rfpack
+  std::optional<double> ratio;                       // raw gold frames (w·h·3·samples) : counted bytes
+  std::optional<uint64_t> bytes;                     // or the counted bytes directly
+  codec::LevelCodec codec = codec::LevelCodec::Dct;  // 2D codec of the level images
+  double alpha = 1.25;                               // no object's MSE above alpha × the mean
+  bool adaptive = true;                              // adaptive pyramid schedules
+  bool evaluate = true;                              // rasterize the decoded content against gold
+  std::string eval_samples;                          // empty: every sample
+  unsigned threads = 0;
+};
+// `encode`: the inferred textures of every sample into one .rfpack (Laplacian pyramids per
+// object, block and layer; storage allocation under the target), then the decoded content
+// rasterized against the gold frames; adds the `encode` section to DIR/report.json.
+int run_encode(const GlobalOptions& global, const EncodeOptions& options);
+
+// `inspect`: what an .rfpack holds and where its bytes go.
+int run_inspect(const std::filesystem::path& pack);
 
 }  // namespace rayfold::compiler

@@ -2,9 +2,14 @@ pkg_check_modules(OPENJPEG REQUIRED IMPORTED_TARGET libopenjp2)
 
 add_library(rayfold_codec STATIC
   content.cpp
+  content_raster.cpp
   dct_codec.cpp
+  laplacian_pyramid.cpp
   level_codec.cpp
   level_image.cpp
+  storage_allocation.cpp
+  texture_decoder.cpp
+  texture_encoder.cpp
   range_coder.cpp
   rfpack.cpp
   wavelet_codec.cpp)

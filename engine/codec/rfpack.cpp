@@ -28,7 +28,7 @@ constexpr std::array<uint8_t, 8> kMagic{0x89, 'R', 'F', 'P', 'K', '\r', '\n', 0x
 constexpr size_t kHeaderSize = 64;
 constexpr size_t kHeaderChecksumOffset = 56;
 constexpr size_t kEntrySize = 32;
-constexpr uint64_t kAlignment = 64;
+constexpr uint64_t kAlignment = 8;  // chunk offsets: enough for in-place u64 reads; images are entropy-coded bytes
 
 constexpr std::array<char, 4> kInfo{'I', 'N', 'F', 'O'};
 constexpr std::array<char, 4> kSpace{'S', 'P', 'C', 'E'};
@@ -295,15 +295,32 @@ struct FileCloser {
 
 // ---- writer ----
 
-void write_rfpack(const fs::path& path, const ContentPack& pack) {
+// The bytes a pack is written as: header and table, and the chunks at their offsets.
+struct PackLayout {
+  struct Piece {
+    std::array<char, 4> type;
+    uint32_t index;
+    std::span<const uint8_t> bytes;
+  };
+  std::vector<uint8_t> info;
+  std::vector<std::vector<uint8_t>> pyramids;
+  std::vector<Piece> pieces;
+  std::vector<uint8_t> head;
+  std::vector<uint64_t> offsets;
+  uint64_t end = 0;
+
+  explicit PackLayout(const ContentPack& pack);
+  PackLayout(const PackLayout&) = delete;  // pieces point into the members
+};
+
+PackLayout::PackLayout(const ContentPack& pack) {
   check_consistency(pack.info);
   if (pack.images.size() != pack.info.images.size())
     throw internal_error(".rfpack: {} coded images for the {} the content info lists", pack.images.size(),
                          pack.info.images.size());
   if (!is_glb(pack.scene_glb)) throw internal_error(".rfpack: the scene is not a glTF binary (.glb)");
-  const std::vector<uint8_t> info = encode_info(pack.info, pack.images);
+  info = encode_info(pack.info, pack.images);
   // One chunk per block and layer: the pyramid's images back to back, top level first.
-  std::vector<std::vector<uint8_t>> pyramids;
   for (const ObjectBlock& block : pack.info.blocks)
     for (const LayerPyramid& layer : block.layers) {
       std::vector<uint8_t>& chunk = pyramids.emplace_back();
@@ -315,22 +332,15 @@ void write_rfpack(const fs::path& path, const ContentPack& pack) {
         }
       }
     }
-
-  struct Piece {
-    std::array<char, 4> type;
-    uint32_t index;
-    std::span<const uint8_t> bytes;
-  };
-  std::vector<Piece> pieces;
   pieces.push_back({kInfo, 0, info});
   pieces.push_back({kSpace, 0, {reinterpret_cast<const uint8_t*>(pack.space_json.data()), pack.space_json.size()}});
   pieces.push_back({kScene, 0, pack.scene_glb});
   for (size_t i = 0; i < pyramids.size(); ++i) pieces.push_back({kImage, uint32_t(i), pyramids[i]});
 
   // Header, then the table, then the chunks in table order, each at the next aligned offset.
-  std::vector<uint8_t> head(kHeaderSize + kEntrySize * pieces.size(), 0);
-  std::vector<uint64_t> offsets(pieces.size());
-  uint64_t end = head.size();
+  head.assign(kHeaderSize + kEntrySize * pieces.size(), 0);
+  offsets.resize(pieces.size());
+  end = head.size();
   for (size_t i = 0; i < pieces.size(); ++i) {
     offsets[i] = align_up(end);
     end = offsets[i] + pieces[i].bytes.size();
@@ -349,7 +359,15 @@ void write_rfpack(const fs::path& path, const ContentPack& pack) {
   store_u32(head.data() + 32, uint32_t(pieces.size()));
   store_u64(head.data() + 40, xxh64(head.data() + kHeaderSize, kEntrySize * pieces.size()));
   store_u64(head.data() + kHeaderChecksumOffset, xxh64(head.data(), kHeaderChecksumOffset));
+}
 
+uint64_t rfpack_size(const ContentPack& pack) { return PackLayout(pack).end; }
+
+void write_rfpack(const fs::path& path, const ContentPack& pack) {
+  const PackLayout layout(pack);
+  const auto& head = layout.head;
+  const auto& pieces = layout.pieces;
+  const auto& offsets = layout.offsets;
   AtomicOutput out(path);
   {
     std::ofstream file(out.temp_path(), std::ios::binary | std::ios::trunc);

@@ -30,6 +30,8 @@ struct ContentPack {
 // Refuses an inconsistent pack: check_consistency's bad-input error, or an internal error when
 // the image count or the scene does not fit the info.
 void write_rfpack(const std::filesystem::path& path, const ContentPack& pack);
+// The size write_rfpack would write, without writing.
+uint64_t rfpack_size(const ContentPack& pack);
 
 // One entry of the chunk table, as read.
 struct RfpackChunk {

@@ -45,42 +45,39 @@ double energy(const LevelImage& image) {
   return image.rgb.empty() ? 0.0 : sum / double(image.rgb.size());
 }
 
-struct Unit {
-  size_t block = 0;
-  Layer layer = Layer::Diffuse;
-};
-
 }  // namespace
 
-EncodedTextures encode_textures(std::span<const BlockSource> sources, std::span<const double> object_area,
-                                const LeafLoader& load, const EncodeSettings& settings) {
-  EncodedTextures out;
-  std::vector<Unit> units;
-  std::vector<size_t> object_leaves(object_area.size(), 0);
-  for (size_t b = 0; b < sources.size(); ++b) {
-    if (sources[b].object >= object_area.size()) throw internal_error("block {} of object {} with {} objects", b, sources[b].object, object_area.size());
-    object_leaves[sources[b].object] += leaf_count(sources[b]);
-    for (int l = 0; l < kLayerCount; ++l) units.push_back({b, Layer(l)});
+TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<const double> object_area, LeafLoader load,
+                               const EncodeSettings& settings)
+    : sources_(sources.begin(), sources.end()), object_area_(object_area.begin(), object_area.end()),
+      load_(std::move(load)), settings_(settings) {
+  std::vector<size_t> object_leaves(object_area_.size(), 0);
+  for (size_t b = 0; b < sources_.size(); ++b) {
+    if (sources_[b].object >= object_area_.size())
+      throw internal_error("block {} of object {} with {} objects", b, sources_[b].object, object_area_.size());
+    object_leaves[sources_[b].object] += leaf_count(sources_[b]);
+    for (int l = 0; l < kLayerCount; ++l) units_.push_back({b, Layer(l)});
   }
-  const std::vector<double> ladder = quality_ladder(settings.codec);
-  ThreadPool pool(settings.threads);
+  const std::vector<double> ladder = quality_ladder(settings_.codec);
+  ThreadPool pool(settings_.threads);
 
   // Pass 1: schedules and the rate–distortion curve of every level image.
   struct Measured {
     std::vector<Shift> schedule;
     std::vector<std::vector<AllocationItem>> items;  // per level, per cell
   };
-  std::vector<Measured> measured(units.size());
-  auto start = Clock::now();
-  pool.parallel_for(0, units.size(), [&](size_t u) {
-    const BlockSource& source = sources[units[u].block];
-    const std::vector<LevelImage> leaves = coded_leaves(load, source, units[u].block, units[u].layer, settings.gamma);
+  std::vector<Measured> measured(units_.size());
+  const auto start = Clock::now();
+  pool.parallel_for(0, units_.size(), [&](size_t u) {
+    const auto [block, layer] = units_[u];
+    const BlockSource& source = sources_[block];
+    const std::vector<LevelImage> leaves = coded_leaves(load_, source, block, layer, settings_.gamma);
     Measured& m = measured[u];
-    m.schedule = settings.adaptive ? adaptive_schedule(leaves, source.count,
-                                                       [&](const LevelImage& image) {
-                                                         return estimate_dct_bytes(image, settings.search_quality);
-                                                       })
-                                   : uniform_schedule(source.count);
+    m.schedule = settings_.adaptive ? adaptive_schedule(leaves, source.count,
+                                                        [&](const LevelImage& image) {
+                                                          return estimate_dct_bytes(image, settings_.search_quality);
+                                                        })
+                                    : uniform_schedule(source.count);
     const LaplacianPyramid pyramid = LaplacianPyramid::build(leaves, source.count, m.schedule);
     m.items.resize(pyramid.level_count());
     for (size_t k = 0; k < pyramid.level_count(); ++k)
@@ -90,56 +87,62 @@ EncodedTextures encode_textures(std::span<const BlockSource> sources, std::span<
         item.group = source.object;
         item.share = double(pyramid.leaves_of(k, c)) / double(object_leaves[source.object]);
         item.curve.push_back({-std::numeric_limits<double>::infinity(), 0, energy(image)});
-        for (const RatePoint& p : rate_distortion_curve(image, settings.codec, ladder)) item.curve.push_back(p);
+        for (const RatePoint& p : rate_distortion_curve(image, settings_.codec, ladder)) item.curve.push_back(p);
         m.items[k].push_back(std::move(item));
       }
   });
-  out.measure_seconds = seconds_since(start);
+  out_.measure_seconds = seconds_since(start);
 
   // The content's structure: blocks, pyramids and the image table, in unit order.
-  std::vector<AllocationItem> items;
-  out.blocks.resize(sources.size());
-  for (size_t b = 0; b < sources.size(); ++b) {
-    out.blocks[b].object = sources[b].object;
-    out.blocks[b].first = sources[b].first;
-    out.blocks[b].count = sources[b].count;
-    out.blocks[b].chart = sources[b].chart;
+  out_.blocks.resize(sources_.size());
+  for (size_t b = 0; b < sources_.size(); ++b) {
+    out_.blocks[b].object = sources_[b].object;
+    out_.blocks[b].first = sources_[b].first;
+    out_.blocks[b].count = sources_[b].count;
+    out_.blocks[b].chart = sources_[b].chart;
   }
-  for (size_t u = 0; u < units.size(); ++u) {
-    LayerPyramid& pyramid = out.blocks[units[u].block].layers[size_t(units[u].layer)];
+  for (size_t u = 0; u < units_.size(); ++u) {
+    const auto [block, layer] = units_[u];
+    LayerPyramid& pyramid = out_.blocks[block].layers[size_t(layer)];
+    schedules_.push_back(measured[u].schedule);
     for (size_t k = 0; k < measured[u].schedule.size(); ++k) {
-      pyramid.levels.push_back({measured[u].schedule[k], static_cast<uint32_t>(out.images.size())});
+      pyramid.levels.push_back({measured[u].schedule[k], static_cast<uint32_t>(out_.images.size())});
       for (AllocationItem& item : measured[u].items[k]) {
-        out.images.push_back({settings.codec, sources[units[u].block].chart.width, sources[units[u].block].chart.height,
-                              static_cast<uint32_t>(units[u].block), units[u].layer, static_cast<uint32_t>(k)});
-        items.push_back(std::move(item));
+        out_.images.push_back({settings_.codec, sources_[block].chart.width, sources_[block].chart.height,
+                               static_cast<uint32_t>(block), layer, static_cast<uint32_t>(k)});
+        items_.push_back(std::move(item));
       }
     }
   }
+  out_.streams.resize(out_.images.size());
+}
 
-  start = Clock::now();
+EncodedTextures TextureEncoder::code(size_t budget_bytes) {
+  EncodedTextures out = out_;
+  auto start = Clock::now();
   AllocationSettings allocation;
-  allocation.budget_bytes = settings.budget_bytes;
-  allocation.group_area.assign(object_area.begin(), object_area.end());
-  allocation.alpha = settings.alpha;
-  out.allocation = allocate_storage(items, allocation);
+  allocation.budget_bytes = budget_bytes;
+  allocation.group_area = object_area_;
+  allocation.alpha = settings_.alpha;
+  out.allocation = allocate_storage(items_, allocation);
   out.object_mse = out.allocation.group_mse;
   out.allocate_seconds = seconds_since(start);
 
   // Pass 2: the same pyramids again, each image coded at its chosen point.
   start = Clock::now();
-  out.streams.resize(out.images.size());
-  pool.parallel_for(0, units.size(), [&](size_t u) {
-    const BlockSource& source = sources[units[u].block];
-    const LayerPyramid& layer = out.blocks[units[u].block].layers[size_t(units[u].layer)];
-    const std::vector<LevelImage> leaves = coded_leaves(load, source, units[u].block, units[u].layer, settings.gamma);
-    const LaplacianPyramid pyramid = LaplacianPyramid::build(leaves, source.count, measured[u].schedule);
+  ThreadPool pool(settings_.threads);
+  pool.parallel_for(0, units_.size(), [&](size_t u) {
+    const auto [block, layer] = units_[u];
+    const BlockSource& source = sources_[block];
+    const LayerPyramid& pyramid_info = out.blocks[block].layers[size_t(layer)];
+    const std::vector<LevelImage> leaves = coded_leaves(load_, source, block, layer, settings_.gamma);
+    const LaplacianPyramid pyramid = LaplacianPyramid::build(leaves, source.count, schedules_[u]);
     for (size_t k = 0; k < pyramid.level_count(); ++k)
       for (uint32_t c = 0; c < pyramid.level(k).size(); ++c) {
-        const size_t i = layer.levels[k].first_image + c;
-        const RatePoint& point = items[i].curve[out.allocation.choice[i]];
+        const size_t i = pyramid_info.levels[k].first_image + c;
+        const RatePoint& point = items_[i].curve[out.allocation.choice[i]];
         if (point.bytes == 0) continue;  // dropped: decoders add nothing
-        out.streams[i] = encode_level(pyramid.level(k)[c], settings.codec, point.quality);
+        out.streams[i] = encode_level(pyramid.level(k)[c], settings_.codec, point.quality);
         if (out.streams[i].size() != point.bytes)
           throw internal_error("level image {} coded to {} bytes, {} when measured", i, out.streams[i].size(), point.bytes);
       }

@@ -29,7 +29,6 @@ struct BlockSource {
 
 struct EncodeSettings {
   LevelCodec codec = LevelCodec::Dct;
-  size_t budget_bytes = 0;   // for the coded level images
   double alpha = 1.25;       // the per-object MSE cap of the allocation's second pass
   float gamma = 2.2f;        // code x^(1/gamma) (thesis 4.6)
   bool adaptive = true;      // greedy adaptive schedules, else uniform halving
@@ -50,9 +49,29 @@ struct EncodedTextures {
   double measure_seconds = 0, allocate_seconds = 0, code_seconds = 0;
 };
 
-// `object_area[o]`: object o's screen area (mean covered pixels per sample), the weight of
-// its error in the allocation.
-EncodedTextures encode_textures(std::span<const BlockSource> sources, std::span<const double> object_area,
-                                const LeafLoader& load, const EncodeSettings& settings);
+class TextureEncoder {
+ public:
+  // `object_area[o]`: object o's screen area (mean covered pixels per sample), the weight of
+  // its error in the allocation. Measures every pyramid's curves (the first pass).
+  TextureEncoder(std::span<const BlockSource> sources, std::span<const double> object_area, LeafLoader load,
+                 const EncodeSettings& settings);
+
+  // The content's structure before any image is coded: blocks with pyramids, and the image
+  // table (streams still empty) — enough to size the container around the images.
+  const EncodedTextures& structure() const { return out_; }
+
+  // Allocates `budget_bytes` over the level images and codes them (the second pass).
+  EncodedTextures code(size_t budget_bytes);
+
+ private:
+  std::vector<BlockSource> sources_;
+  std::vector<double> object_area_;
+  LeafLoader load_;
+  EncodeSettings settings_;
+  std::vector<std::pair<size_t, Layer>> units_;
+  std::vector<std::vector<std::vector<uint8_t>>> schedules_;  // per unit, the pyramid's level shifts
+  std::vector<AllocationItem> items_;                          // per image
+  EncodedTextures out_;
+};
 
 }  // namespace rayfold::codec

@@ -1,0 +1,347 @@
+// `rayfold-compile encode`: the inferred textures of the whole parameter space compressed into one
+// .rfpack (DESIGN.md section 8): per object and block of its staggered grid a Laplacian pyramid
+// per lighting layer, one storage allocation for all level images under the target size, the
+// container around them. Then the written file is read back and every sample rasterized from
+// its decoded textures, so the report's PSNR is that of what a player would show.
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <optional>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "compiler/report.h"
+#include "compiler/stages.h"
+#include "compiler/work_dir.h"
+#include "engine/codec/content_raster.h"
+#include "engine/codec/rfpack.h"
+#include "engine/codec/texture_decoder.h"
+#include "engine/codec/texture_encoder.h"
+#include "engine/core/error.h"
+#include "engine/core/file_io.h"
+#include "engine/core/log.h"
+#include "engine/core/progress.h"
+#include "engine/image/exr_mipmap.h"
+#include "engine/scene/parameter_space.h"
+#include "engine/trace/gold_layers.h"
+
+namespace rayfold::compiler {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using codec::Layer;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+fs::path texture_path(const fs::path& work, size_t sample, const std::string& object, Layer layer) {
+  return sample_paths(work, sample).dir / "textures" / fmt::format("{}.{}.exr", object, codec::to_string(layer));
+}
+
+codec::LevelImage level_of(const Image& image) {
+  codec::LevelImage out(uint32_t(image.width()), uint32_t(image.height()));
+  for (int y = 0; y < image.height(); ++y)
+    for (int x = 0; x < image.width(); ++x)
+      for (int c = 0; c < 3; ++c) out.at(uint32_t(x), uint32_t(y), c) = image.at(x, y)[c];
+  return out;
+}
+
+codec::BlockChart chart_from_json(const json& j, const fs::path& file) {
+  try {
+    codec::BlockChart c;
+    c.width = j.at("width").get<uint32_t>();
+    c.height = j.at("height").get<uint32_t>();
+    c.used_width = j.at("used_width").get<uint32_t>();
+    c.used_height = j.at("used_height").get<uint32_t>();
+    for (int i = 0; i < 6; ++i) c.uv_to_texture[i] = j.at("uv_to_texture").at(i).get<float>();
+    c.cut_u = j.at("cut_u").get<bool>();
+    c.cut_v = j.at("cut_v").get<bool>();
+    c.cut = {j.at("cut").at(0).get<float>(), j.at("cut").at(1).get<float>()};
+    c.wraps_u = j.at("wraps_u").get<bool>();
+    c.wraps_v = j.at("wraps_v").get<bool>();
+    return c;
+  } catch (const json::exception& e) {
+    throw bad_input("malformed chart: {}", e.what()).in_file(file.string());
+  }
+}
+
+class EncodeStage {
+ public:
+  explicit EncodeStage(const GlobalOptions& global, const EncodeOptions& options)
+      : global_(global), options_(options), space_(ParameterSpace::load(options.space_file)), scene_(space_.load_scene()) {
+    if (options.ratio && options.bytes) throw usage_error("give --ratio or --bytes, not both");
+    if (!options.ratio && !options.bytes) throw usage_error("give a target size: --ratio R or --bytes N");
+    if (space_.scene_path().extension() != ".glb")
+      throw bad_input("encode needs the scene as a glTF binary (.glb), not {}", space_.scene_path().string());
+    const ImageSettings& image = space_.image();
+    raw_bytes_ = uint64_t(image.width) * uint64_t(image.height) * 3 * space_.sample_count();
+    target_bytes_ = options.bytes ? *options.bytes : uint64_t(std::llround(double(raw_bytes_) / *options.ratio));
+  }
+
+  int run() {
+    const auto start = Clock::now();
+    gather_blocks();
+    codec::EncodeSettings settings;
+    settings.codec = options_.codec;
+    settings.alpha = options_.alpha;
+    settings.adaptive = options_.adaptive;
+    settings.threads = options_.threads;
+    log::info("encode: {} blocks of {} objects, {} level-0 textures per layer; measuring rate-distortion curves",
+              sources_.size(), scene_.objects.size(), space_.sample_count());
+    codec::TextureEncoder encoder(sources_, areas_, [&](size_t b, Layer l) { return load_leaves(b, l); }, settings);
+
+    // Everything but the scene and the space counts against the target: the images, and the
+    // metadata and container around them (one more varint byte per image than when empty).
+    codec::ContentPack pack = make_pack(encoder.structure());
+    const uint64_t fixed = codec::rfpack_size(pack) - pack.scene_glb.size() - pack.space_json.size() + pack.images.size();
+    if (fixed >= target_bytes_)
+      throw bad_input("a target of {} bytes is smaller than the content's metadata alone ({} bytes): raise it", target_bytes_,
+                      fixed);
+    codec::EncodedTextures coded = encoder.code(target_bytes_ - fixed);
+    pack = make_pack(coded);
+    codec::write_rfpack(options_.out, pack);
+    const double encode_seconds = seconds_since(start);
+
+    const codec::Rfpack written = codec::Rfpack::open(options_.out);
+    const codec::PackSizes sizes = codec::pack_sizes(written);
+    const uint64_t counted = sizes.file - sizes.scene - sizes.space;
+    log::info("encode: {} bytes ({} of textures and metadata, {}:1 against {} raw frame bytes), scene {} bytes", sizes.file,
+              counted, double(raw_bytes_) / double(counted), raw_bytes_, sizes.scene);
+
+    json section = {{"target_ratio", double(raw_bytes_) / double(target_bytes_)},
+                    {"target_bytes", target_bytes_},
+                    {"achieved_ratio", double(raw_bytes_) / double(counted)},
+                    {"bytes", counted},
+                    {"file_bytes", sizes.file},
+                    {"file_ratio", double(raw_bytes_) / double(sizes.file)},
+                    {"scene_bytes", sizes.scene},
+                    {"raw_bytes", raw_bytes_},
+                    {"codec", codec::to_string(options_.codec)},
+                    {"adaptive", options_.adaptive},
+                    {"alpha", options_.alpha},
+                    {"gamma", pack.info.gamma},
+                    {"blocks", sources_.size()},
+                    {"images", pack.info.images.size()},
+                    {"images_dropped", dropped(coded)},
+                    {"allocation",
+                     {{"lambda", coded.allocation.lambda},
+                      {"mean_object_mse", coded.allocation.mean_group_mse},
+                      {"capped_objects", capped_names(coded)},
+                      {"cap_met", coded.allocation.cap_met}}},
+                    {"seconds",
+                     {{"measure", coded.measure_seconds},
+                      {"allocate", coded.allocate_seconds},
+                      {"code", coded.code_seconds},
+                      {"total", encode_seconds}}},
+                    {"bytes_per", bytes_per(written, sizes)}};
+    if (options_.evaluate) evaluate(written, section);
+    update_report(options_.work_dir, "encode", section);
+    return 0;
+  }
+
+ private:
+  // Every block of every object's staggered grid, as infer left it in the work directory.
+  void gather_blocks() {
+    std::map<std::string, uint32_t> index;
+    for (size_t o = 0; o < scene_.objects.size(); ++o) index[scene_.objects[o].name] = uint32_t(o);
+    std::vector<double> covered(scene_.objects.size(), 0.0);
+    const size_t grids = std::min<size_t>(ParameterSpace::kBlockStaggers, scene_.objects.size());
+    for (int stagger = 0; stagger < int(grids); ++stagger)
+      for (size_t b = 0; b < space_.block_count(stagger); ++b) {
+        const fs::path file = block_dir(options_.work_dir, stagger, b) / "charts.json";
+        if (!fs::exists(file))
+          throw bad_input("block {} of grid {} has no charts ({}): run `rayfold-compile infer` over every sample first", b,
+                          stagger, file.string());
+        json charts;
+        try {
+          charts = json::parse(read_text_file(file));
+        } catch (const json::exception& e) {
+          throw bad_input("malformed charts: {}", e.what()).in_file(file.string());
+        }
+        if (charts.value("version", 0) != 2)
+          throw bad_input("charts version {} is not 2: run `rayfold-compile infer` again", charts.value("version", 0))
+              .in_file(file.string());
+        const ParameterSpace::BlockRange range = space_.block_range(b, stagger);
+        for (const json& c : charts.at("charts")) {
+          const std::string name = c.value("object", "");
+          if (!index.count(name)) throw bad_input("chart of unknown object '{}'", name).in_file(file.string());
+          codec::BlockSource source;
+          source.object = index[name];
+          source.first.assign(range.first.begin(), range.first.end());
+          source.count.assign(range.count.begin(), range.count.end());
+          source.chart = chart_from_json(c, file);
+          covered[source.object] += c.value("covered_pixels", 0.0);
+          block_samples_.push_back(space_.block_samples(b, stagger));
+          sources_.push_back(std::move(source));
+        }
+      }
+    // Fail before any work when a texture is missing.
+    for (size_t i = 0; i < sources_.size(); ++i)
+      for (size_t s : block_samples_[i])
+        for (Layer l : {Layer::Diffuse, Layer::Specular}) {
+          const fs::path t = texture_path(options_.work_dir, s, scene_.objects[sources_[i].object].name, l);
+          if (!fs::exists(t))
+            throw bad_input("sample {} has no inferred texture {}: run `rayfold-compile infer` over every sample first", s,
+                            t.string());
+        }
+    // The sampler the textures were inferred for, which the player must use: one for all.
+    for (size_t i = 0; i < sources_.size(); ++i) {
+      const fs::path t = texture_path(options_.work_dir, block_samples_[i].front(), scene_.objects[sources_[i].object].name,
+                                      Layer::Diffuse);
+      const std::string mode = read_mipmap_exr(t).attributes["filter"];
+      const gpu::FilterMode filter = gpu::parse_filter_mode(mode);
+      if (i > 0 && filter != filter_)
+        throw bad_input("textures were inferred for {} and {} filtering: run `rayfold-compile infer` again with one --filter",
+                        gpu::to_string(filter_), mode);
+      filter_ = filter;
+    }
+    areas_.resize(scene_.objects.size());
+    for (size_t o = 0; o < areas_.size(); ++o) areas_[o] = covered[o] / double(space_.sample_count());
+  }
+
+  std::vector<codec::LevelImage> load_leaves(size_t block, Layer layer) const {
+    std::vector<codec::LevelImage> leaves;
+    const std::string& name = scene_.objects[sources_[block].object].name;
+    for (size_t s : block_samples_[block]) {
+      const fs::path file = texture_path(options_.work_dir, s, name, layer);
+      MipmapExr texture = read_mipmap_exr(file);
+      const codec::BlockChart& chart = sources_[block].chart;
+      if (texture.levels.empty() || uint32_t(texture.levels[0].width()) != chart.width ||
+          uint32_t(texture.levels[0].height()) != chart.height)
+        throw bad_input("texture is not the {}x{} of its chart: run `rayfold-compile infer` again", chart.width, chart.height)
+            .in_file(file.string());
+      for (const glm::vec4& p : texture.levels[0].pixels())
+        if (!std::isfinite(p.r) || !std::isfinite(p.g) || !std::isfinite(p.b))
+          throw bad_input("texture has non-finite texels").in_file(file.string());
+      leaves.push_back(level_of(texture.levels[0]));
+    }
+    return leaves;
+  }
+
+  codec::ContentPack make_pack(const codec::EncodedTextures& coded) const {
+    codec::ContentPack pack;
+    codec::ContentInfo& info = pack.info;
+    info.frame_width = uint32_t(space_.image().width);
+    info.frame_height = uint32_t(space_.image().height);
+    for (const Dimension& d : space_.dimensions()) info.samples.push_back(uint32_t(d.samples));
+    info.filter = filter_;
+    for (const auto& o : scene_.objects) info.objects.push_back(o.name);
+    info.blocks = coded.blocks;
+    info.images = coded.images;
+    pack.images = coded.streams;
+    pack.space_json = read_text_file(options_.space_file);
+    const std::vector<std::byte> glb = read_file(space_.scene_path());
+    pack.scene_glb.assign(reinterpret_cast<const uint8_t*>(glb.data()), reinterpret_cast<const uint8_t*>(glb.data()) + glb.size());
+    return pack;
+  }
+
+  static size_t dropped(const codec::EncodedTextures& coded) {
+    size_t n = 0;
+    for (const auto& s : coded.streams) n += s.empty();
+    return n;
+  }
+
+  std::vector<std::string> capped_names(const codec::EncodedTextures& coded) const {
+    std::vector<std::string> names;
+    for (uint32_t g : coded.allocation.capped_groups) names.push_back(scene_.objects[g].name);
+    return names;
+  }
+
+  json bytes_per(const codec::Rfpack& pack, const codec::PackSizes& sizes) const {
+    json objects = json::object();
+    const codec::ContentInfo& info = pack.info();
+    for (size_t i = 0; i < info.images.size(); ++i) {
+      const codec::ImageEntry& e = info.images[i];
+      json& layer = objects[info.objects[info.blocks[e.block].object]][codec::to_string(e.layer)];
+      if (!layer.contains("levels")) layer["levels"] = json::array();
+      while (layer["levels"].size() <= e.level) layer["levels"].push_back(0);
+      layer["levels"][e.level] = layer["levels"][e.level].get<uint64_t>() + pack.image_bytes(i);
+      layer["bytes"] = layer.value("bytes", uint64_t{0}) + pack.image_bytes(i);
+    }
+    return {{"objects", objects},
+            {"layers", {{"diffuse", sizes.per_layer[0]}, {"specular", sizes.per_layer[1]}}},
+            {"levels", sizes.per_level},
+            {"metadata", sizes.info + sizes.overhead}};
+  }
+
+  // Frames rasterized from the decoded content against the gold frames, as 8-bit display frames;
+  // and, for reference, the same raster of the uncompressed inferred textures.
+  void evaluate(const codec::Rfpack& pack, json& section) {
+    const std::vector<size_t> samples =
+        options_.eval_samples.empty() ? parse_sample_list(fmt::format("0-{}", space_.sample_count() - 1), space_.sample_count())
+                                      : parse_sample_list(options_.eval_samples, space_.sample_count());
+    gpu::Context context(global_.device);
+    const codec::ContentInfo& info = pack.info();
+    codec::ContentRaster raster(context, scene_, space_, info.filter);
+    codec::TextureDecoder decoder(info, [&](size_t i) { return pack.image(i); });
+    double sse[2] = {0, 0};
+    double values = 0;
+    json frames = json::array();
+    ProgressBar progress("evaluate", samples.size(), "frames");
+    for (size_t s : samples) {
+      const std::vector<int> index = space_.multi_index(s);
+      const std::vector<uint32_t> sample(index.begin(), index.end());
+      std::vector<std::optional<codec::ObjectTexture>> decoded(scene_.objects.size()), inferred(scene_.objects.size());
+      for (uint32_t o = 0; o < scene_.objects.size(); ++o) {
+        const std::optional<size_t> block = decoder.block_of(o, sample);
+        if (!block) continue;
+        codec::ObjectTexture t{&info.blocks[*block].chart, *block, {}, {}};
+        t.level0 = decoder.decode_linear(*block, Layer::Diffuse, sample);
+        const codec::LevelImage specular = decoder.decode_linear(*block, Layer::Specular, sample);
+        for (size_t v = 0; v < t.level0.rgb.size(); ++v) t.level0.rgb[v] += specular.rgb[v];
+        decoded[o] = std::move(t);
+        codec::ObjectTexture full{&info.blocks[*block].chart, *block, {}, {}};
+        const MipmapExr d = read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Diffuse));
+        const MipmapExr sp = read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Specular));
+        for (size_t l = 0; l < d.levels.size(); ++l) {
+          codec::LevelImage level = level_of(d.levels[l]);
+          const codec::LevelImage add = level_of(sp.levels.at(l));
+          for (size_t v = 0; v < level.rgb.size(); ++v) level.rgb[v] += add.rgb[v];
+          full.levels.push_back(std::move(level));
+        }
+        inferred[o] = std::move(full);
+      }
+      decoder.clear();
+      const GoldLayers gold = read_gold_layers(sample_paths(options_.work_dir, s).gold);
+      const std::vector<uint8_t> reference = codec::display_bytes(gold.combined, info.gamma);
+      const std::vector<uint8_t> played = codec::display_bytes(raster.render(s, decoded), info.gamma);
+      const std::vector<uint8_t> ceiling = codec::display_bytes(raster.render(s, inferred), info.gamma);
+      const double db = codec::psnr_8bit(played, reference);
+      const double inferred_db = codec::psnr_8bit(ceiling, reference);
+      for (int k = 0; k < 2; ++k) {
+        const auto& frame = k == 0 ? played : ceiling;
+        for (size_t i = 0; i < frame.size(); ++i) sse[k] += (double(frame[i]) - reference[i]) * (double(frame[i]) - reference[i]);
+      }
+      values += double(reference.size());
+      frames.push_back({{"sample", s}, {"psnr_db", db}, {"inferred_psnr_db", inferred_db}});
+      progress.advance();
+    }
+    progress.finish();
+    const auto pooled = [&](double e) { return e > 0 ? 10.0 * std::log10(255.0 * 255.0 * values / e) : INFINITY; };
+    section["psnr_db"] = pooled(sse[0]);
+    section["inferred_psnr_db"] = pooled(sse[1]);
+    section["evaluated_samples"] = samples.size();
+    section["frames"] = frames;
+    log::info("encode: PSNR of the played frames vs. gold {:.2f} dB (uncompressed inferred textures {:.2f} dB) over {} frames",
+              pooled(sse[0]), pooled(sse[1]), samples.size());
+  }
+
+  const GlobalOptions& global_;
+  const EncodeOptions& options_;
+  ParameterSpace space_;
+  Scene scene_;
+  gpu::FilterMode filter_ = gpu::FilterMode::Anisotropic;
+  uint64_t raw_bytes_ = 0, target_bytes_ = 0;
+  std::vector<codec::BlockSource> sources_;
+  std::vector<std::vector<size_t>> block_samples_;  // per source, its samples in block order
+  std::vector<double> areas_;
+};
+
+}  // namespace
+
+int run_encode(const GlobalOptions& global, const EncodeOptions& options) { return EncodeStage(global, options).run(); }
+
+}  // namespace rayfold::compiler
