@@ -10,4 +10,4 @@ add_subdirectory(codec)
 
 # The umbrella that programs and tests link.
 add_library(rayfold_engine INTERFACE)
-target_link_libraries(rayfold_engine INTERFACE rayfold_core rayfold_image rayfold_scene rayfold_gpu rayfold_trace rayfold_infer rayfold_codec)
+target_link_libraries(rayfold_engine INTERFACE rayfold_core rayfold_image rayfold_scene rayfold_gpu rayfold_trace rayfold_infer rayfold_codec rayfold_codec_raster)

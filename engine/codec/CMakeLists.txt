@@ -1,17 +1,22 @@
+# The codec proper needs only core and image, so the sanitizer build of the tests of what parses
+# untrusted bytes (.rfpack, level streams) stays small; the reference raster renders with infer's
+# capture pipeline and is a library of its own.
 pkg_check_modules(OPENJPEG REQUIRED IMPORTED_TARGET libopenjp2)
 
 add_library(rayfold_codec STATIC
   content.cpp
-  content_raster.cpp
   dct_codec.cpp
   laplacian_pyramid.cpp
   level_codec.cpp
   level_image.cpp
+  range_coder.cpp
+  rfpack.cpp
   storage_allocation.cpp
   texture_decoder.cpp
   texture_encoder.cpp
-  range_coder.cpp
-  rfpack.cpp
   wavelet_codec.cpp)
-target_link_libraries(rayfold_codec PUBLIC rayfold_infer rayfold_gpu rayfold_scene rayfold_image rayfold_core
+target_link_libraries(rayfold_codec PUBLIC rayfold_image rayfold_core
                       PRIVATE PkgConfig::OPENJPEG PkgConfig::XXHASH)
+
+add_library(rayfold_codec_raster STATIC content_raster.cpp)
+target_link_libraries(rayfold_codec_raster PUBLIC rayfold_codec rayfold_infer rayfold_gpu)

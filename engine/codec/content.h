@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "engine/codec/level_image.h"
-#include "engine/gpu/sampler.h"
+#include "engine/gpu/filter_mode.h"
 
 namespace rayfold::codec {
 

@@ -3,6 +3,7 @@
 // Values are signed — a Laplacian level holds the detail to add to the levels above it — and in
 // the gamma-corrected domain the storage allocation measures error in.
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

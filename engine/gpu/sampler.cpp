@@ -6,24 +6,6 @@
 
 namespace rayfold::gpu {
 
-FilterMode parse_filter_mode(std::string_view name) {
-  if (name == "nearest") return FilterMode::Nearest;
-  if (name == "bilinear") return FilterMode::Bilinear;
-  if (name == "trilinear") return FilterMode::Trilinear;
-  if (name == "anisotropic") return FilterMode::Anisotropic;
-  throw usage_error("unknown filter '{}' (expected nearest, bilinear, trilinear or anisotropic)", name);
-}
-
-const char* to_string(FilterMode mode) {
-  switch (mode) {
-    case FilterMode::Nearest: return "nearest";
-    case FilterMode::Bilinear: return "bilinear";
-    case FilterMode::Trilinear: return "trilinear";
-    case FilterMode::Anisotropic: return "anisotropic";
-  }
-  return "?";
-}
-
 namespace {
 
 vk::SamplerAddressMode vk_address(AddressMode mode) {

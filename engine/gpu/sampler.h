@@ -1,20 +1,14 @@
 #pragma once
-// The texture filters Rayfold captures and replays (DESIGN.md section 6).
+// Vulkan samplers for the texture filters Rayfold captures and replays (DESIGN.md section 6).
 
 #include <string_view>
 
 #include "engine/gpu/context.h"
+#include "engine/gpu/filter_mode.h"
 
 namespace rayfold::gpu {
 
-enum class FilterMode {
-  Nearest,      // one texel, finest level
-  Bilinear,     // 2×2 texels, finest level only
-  Trilinear,    // 2×2 texels on each of the two levels around the LOD
-  Anisotropic,  // the device's anisotropic filter (an EWA ellipse on one level on lavapipe)
-};
-FilterMode parse_filter_mode(std::string_view name);  // throws a usage Error
-const char* to_string(FilterMode mode);
+
 
 enum class AddressMode { Clamp, Repeat };
 

@@ -1,5 +1,6 @@
-# Codec tests: level codecs, Laplacian pyramid, storage allocation, .rfpack.
-rayfold_add_test(test_rfpack SOURCES rfpack_test.cpp)
-rayfold_add_test(test_pyramid SOURCES pyramid_test.cpp)
-rayfold_add_test(test_level_codec SOURCES level_codec_test.cpp)
-rayfold_add_test(test_allocation SOURCES allocation_test.cpp)
+# Codec tests: level codecs, Laplacian pyramid, storage allocation, .rfpack. They need no device
+# and link only the codec, so scripts/test.sh also runs them under AddressSanitizer.
+rayfold_add_test(test_rfpack SOURCES rfpack_test.cpp LIBS rayfold_codec BARE)
+rayfold_add_test(test_pyramid SOURCES pyramid_test.cpp LIBS rayfold_codec BARE)
+rayfold_add_test(test_level_codec SOURCES level_codec_test.cpp LIBS rayfold_codec BARE)
+rayfold_add_test(test_allocation SOURCES allocation_test.cpp LIBS rayfold_codec BARE)
