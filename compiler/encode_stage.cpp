@@ -121,6 +121,7 @@ class EncodeStage {
                     {"raw_bytes", raw_bytes_},
                     {"codec", codec::to_string(options_.codec)},
                     {"adaptive", options_.adaptive},
+                    {"combined_layers", options_.combine_layers},
                     {"alpha", options_.alpha},
                     {"gamma", pack.info.gamma},
                     {"blocks", sources_.size()},
@@ -203,6 +204,21 @@ class EncodeStage {
   }
 
   std::vector<codec::LevelImage> load_leaves(size_t block, Layer layer) const {
+    if (!options_.combine_layers) return read_leaves(block, layer);
+    // One layer holding the sum (the comparison of thesis figure 4.13): the specular pyramid
+    // is all zeros and costs nothing.
+    std::vector<codec::LevelImage> sum = read_leaves(block, Layer::Diffuse);
+    if (layer == Layer::Specular) {
+      for (codec::LevelImage& leaf : sum) std::fill(leaf.rgb.begin(), leaf.rgb.end(), 0.0f);
+      return sum;
+    }
+    const std::vector<codec::LevelImage> specular = read_leaves(block, Layer::Specular);
+    for (size_t i = 0; i < sum.size(); ++i)
+      for (size_t v = 0; v < sum[i].rgb.size(); ++v) sum[i].rgb[v] += specular[i].rgb[v];
+    return sum;
+  }
+
+  std::vector<codec::LevelImage> read_leaves(size_t block, Layer layer) const {
     std::vector<codec::LevelImage> leaves;
     const std::string& name = scene_.objects[sources_[block].object].name;
     for (size_t s : block_samples_[block]) {

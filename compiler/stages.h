@@ -76,6 +76,7 @@ struct EncodeOptions {
   codec::LevelCodec codec = codec::LevelCodec::Dct;  // 2D codec of the level images
   double alpha = 1.25;                               // no object's MSE above alpha × the mean
   bool adaptive = true;                              // adaptive pyramid schedules
+  bool combine_layers = false;                       // code diffuse + specular as one layer (for comparison)
   bool evaluate = true;                              // rasterize the decoded content against gold
   std::string eval_samples;                          // empty: every sample
   unsigned threads = 0;

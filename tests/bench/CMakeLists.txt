@@ -27,3 +27,12 @@ add_executable(rayfold-bench-codec codec_bench.cpp)
 target_link_libraries(rayfold-bench-codec PRIVATE rayfold_codec rayfold_core nlohmann_json::nlohmann_json)
 rayfold_add_test(test_bench_codec SOURCES codec_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_bench_codec rayfold-bench-codec)
+
+# rayfold-bench-encode: PSNR of frames played from the .rfpack vs. gold at target ratios, for both
+# level codecs, uniform vs. adaptive pyramids, combined vs. separate layers, and the same gold
+# frames coded as video (x265, SVT-AV1 via ffmpeg) at equal bytes. Its smoke run is a test.
+add_executable(rayfold-bench-encode encode_bench.cpp)
+target_link_libraries(rayfold-bench-encode PRIVATE rayfold_engine nlohmann_json::nlohmann_json)
+add_dependencies(rayfold-bench-encode rayfold-compile)
+rayfold_add_test(test_bench_encode SOURCES encode_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_bench_encode rayfold-bench-encode)
