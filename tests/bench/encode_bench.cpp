@@ -254,7 +254,12 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
         json best_order;
         for (size_t fast = 0; fast < 2; ++fast) {
           if (!video[fast]) continue;
-          json p = video[fast]->at_bytes(c, bytes);
+          json p;
+          try {
+            p = video[fast]->at_bytes(c, bytes);
+          } catch (const Error& e) {  // e.g. SVT-AV1 refuses frames under 64 pixels high
+            p = {{"codec", c.name}, {"reachable", false}, {"error", e.what()}, {"smallest_bytes", 0}};
+          }
           p["fast_dimension"] = fast;
           if (best_order.is_null() || (p["reachable"] && (!best_order["reachable"] || p["psnr_db"] > best_order["psnr_db"])))
             best_order = p;
@@ -264,7 +269,7 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
           best = std::max(best, best_order["psnr_db"].get<double>());
           row += fmt::format(" {:.2f} dB |", best_order["psnr_db"].get<double>());
         } else {
-          row += fmt::format(" ≥ {} B |", best_order["smallest_bytes"].get<size_t>());
+          row += best_order.contains("error") ? " failed |" : fmt::format(" ≥ {} B |", best_order["smallest_bytes"].get<size_t>());
         }
       }
       entry["video"] = videos;
