@@ -293,14 +293,15 @@ class EncodeStage {
     const codec::ContentInfo& info = pack.info();
     codec::ContentRaster raster(context, scene_, space_, info.filter);
     codec::TextureDecoder decoder(info, [&](size_t i) { return pack.image(i); });
-    double sse[2] = {0, 0};
+    double sse[3] = {0, 0, 0};
     double values = 0;
     json frames = json::array();
     ProgressBar progress("evaluate", samples.size(), "frames");
     for (size_t s : samples) {
       const std::vector<int> index = space_.multi_index(s);
       const std::vector<uint32_t> sample(index.begin(), index.end());
-      std::vector<std::optional<codec::ObjectTexture>> decoded(scene_.objects.size()), inferred(scene_.objects.size());
+      std::vector<std::optional<codec::ObjectTexture>> decoded(scene_.objects.size()), inferred(scene_.objects.size()),
+          rebuilt(scene_.objects.size());
       for (uint32_t o = 0; o < scene_.objects.size(); ++o) {
         const std::optional<size_t> block = decoder.block_of(o, sample);
         if (!block) continue;
@@ -318,6 +319,9 @@ class EncodeStage {
           for (size_t v = 0; v < level.rgb.size(); ++v) level.rgb[v] += add.rgb[v];
           full.levels.push_back(std::move(level));
         }
+        // Level 0 as inferred with the MIP levels rebuilt as the decoder does: what coding only
+        // level 0 costs, apart from compression.
+        rebuilt[o] = codec::ObjectTexture{&info.blocks[*block].chart, *block, full.levels.front(), {}};
         inferred[o] = std::move(full);
       }
       decoder.clear();
@@ -325,10 +329,11 @@ class EncodeStage {
       const std::vector<uint8_t> reference = codec::display_bytes(gold.combined, info.gamma);
       const std::vector<uint8_t> played = codec::display_bytes(raster.render(s, decoded), info.gamma);
       const std::vector<uint8_t> ceiling = codec::display_bytes(raster.render(s, inferred), info.gamma);
+      const std::vector<uint8_t> level0 = codec::display_bytes(raster.render(s, rebuilt), info.gamma);
       const double db = codec::psnr_8bit(played, reference);
       const double inferred_db = codec::psnr_8bit(ceiling, reference);
-      for (int k = 0; k < 2; ++k) {
-        const auto& frame = k == 0 ? played : ceiling;
+      for (int k = 0; k < 3; ++k) {
+        const auto& frame = k == 0 ? played : k == 1 ? ceiling : level0;
         for (size_t i = 0; i < frame.size(); ++i) sse[k] += (double(frame[i]) - reference[i]) * (double(frame[i]) - reference[i]);
       }
       values += double(reference.size());
@@ -339,10 +344,12 @@ class EncodeStage {
     const auto pooled = [&](double e) { return e > 0 ? 10.0 * std::log10(255.0 * 255.0 * values / e) : INFINITY; };
     section["psnr_db"] = pooled(sse[0]);
     section["inferred_psnr_db"] = pooled(sse[1]);
+    section["inferred_rebuilt_mips_psnr_db"] = pooled(sse[2]);
     section["evaluated_samples"] = samples.size();
     section["frames"] = frames;
-    log::info("encode: PSNR of the played frames vs. gold {:.2f} dB (uncompressed inferred textures {:.2f} dB) over {} frames",
-              pooled(sse[0]), pooled(sse[1]), samples.size());
+    log::info("encode: PSNR of the played frames vs. gold {:.2f} dB over {} frames (uncompressed inferred textures {:.2f} dB, "
+              "with MIP levels rebuilt from level 0 {:.2f} dB)",
+              pooled(sse[0]), samples.size(), pooled(sse[1]), pooled(sse[2]));
   }
 
   const GlobalOptions& global_;

@@ -228,6 +228,7 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
       const json encode = json::parse(read_text_file(o.work / "report.json")).at("encode");
       entry[v.name] = {{"psnr_db", encode.at("psnr_db")},
                        {"inferred_psnr_db", encode.at("inferred_psnr_db")},
+                       {"inferred_rebuilt_mips_psnr_db", encode.at("inferred_rebuilt_mips_psnr_db")},
                        {"bytes", encode.at("bytes")},
                        {"achieved_ratio", encode.at("achieved_ratio")},
                        {"file_bytes", encode.at("file_bytes")},
