@@ -2,6 +2,7 @@
 # untrusted bytes (.rfpack, level streams) stays small; the reference raster renders with infer's
 # capture pipeline and is a library of its own.
 pkg_check_modules(OPENJPEG REQUIRED IMPORTED_TARGET libopenjp2)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 add_library(rayfold_codec STATIC
   content.cpp
@@ -16,7 +17,7 @@ add_library(rayfold_codec STATIC
   texture_encoder.cpp
   wavelet_codec.cpp)
 target_link_libraries(rayfold_codec PUBLIC rayfold_image rayfold_core
-                      PRIVATE PkgConfig::OPENJPEG PkgConfig::XXHASH)
+                      PRIVATE PkgConfig::OPENJPEG PkgConfig::XXHASH PkgConfig::ZSTD)
 
 add_library(rayfold_codec_raster STATIC content_raster.cpp)
 target_link_libraries(rayfold_codec_raster PUBLIC rayfold_codec rayfold_infer rayfold_gpu)

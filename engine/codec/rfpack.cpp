@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include <xxhash.h>
+#include <zstd.h>
 
 #include <algorithm>
 #include <bit>
@@ -33,7 +34,7 @@ constexpr uint64_t kAlignment = 8;  // chunk offsets: enough for in-place u64 re
 constexpr std::array<char, 4> kInfo{'I', 'N', 'F', 'O'};
 constexpr std::array<char, 4> kSpace{'S', 'P', 'C', 'E'};
 constexpr std::array<char, 4> kScene{'S', 'C', 'N', 'E'};
-constexpr std::array<char, 4> kImage{'P', 'Y', 'R', 'M'};  // one per block and layer: its coded images
+constexpr std::array<char, 4> kImage{'I', 'M', 'G', 'S'};  // every coded level image, back to back
 
 uint64_t align_up(uint64_t v) { return (v + kAlignment - 1) / kAlignment * kAlignment; }
 uint64_t xxh64(const uint8_t* p, size_t n) { return XXH64(p, n, 0); }
@@ -138,7 +139,14 @@ std::vector<uint8_t> encode_info(const ContentInfo& info, std::span<const std::v
     w.u8(static_cast<uint8_t>(info.images[i].codec));
     w.varint(images[i].size());
   }
-  return w.take();
+  // Compressed: at hundreds to one a space's images are tens of kilobytes, and the image table
+  // (mostly zero sizes of dropped detail images) and the block list are repetitive.
+  const std::vector<uint8_t> raw = w.take();
+  std::vector<uint8_t> packed(ZSTD_compressBound(raw.size()));
+  const size_t n = ZSTD_compress(packed.data(), packed.size(), raw.data(), raw.size(), 19);
+  if (ZSTD_isError(n)) throw internal_error(".rfpack: compressing the content info failed: {}", ZSTD_getErrorName(n));
+  packed.resize(n);
+  return packed;
 }
 
 // Every read is bounds-checked, and every list length is checked against the bytes left before
@@ -201,7 +209,18 @@ constexpr size_t kMinLevelBytes = 8;
 constexpr size_t kMinImageBytes = 2;
 
 ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& image_sizes) {
-  InfoReader r(bytes);
+  // The chunk is one zstd frame whose header states the decoded size; a size past what so
+  // small an input can expand to (or past 1 GiB) is refused before anything is allocated.
+  const unsigned long long decoded = ZSTD_getFrameContentSize(bytes.data(), bytes.size());
+  if (decoded == ZSTD_CONTENTSIZE_ERROR || decoded == ZSTD_CONTENTSIZE_UNKNOWN)
+    throw bad_input("content info is not a zstd frame with its size");
+  if (decoded > (uint64_t{1} << 30) || decoded > 4096 * uint64_t(bytes.size()) + 4096)
+    throw bad_input("content info claims {} bytes from a {}-byte frame", decoded, bytes.size());
+  std::vector<uint8_t> raw(decoded);
+  const size_t got = ZSTD_decompress(raw.data(), raw.size(), bytes.data(), bytes.size());
+  if (ZSTD_isError(got) || got != decoded)
+    throw bad_input("content info does not decompress: {}", ZSTD_isError(got) ? ZSTD_getErrorName(got) : "short frame");
+  InfoReader r(raw);
   ContentInfo info;
   info.frame_width = r.u32();
   info.frame_height = r.u32();
@@ -303,7 +322,7 @@ struct PackLayout {
     std::span<const uint8_t> bytes;
   };
   std::vector<uint8_t> info;
-  std::vector<std::vector<uint8_t>> pyramids;
+  std::vector<uint8_t> images;
   std::vector<Piece> pieces;
   std::vector<uint8_t> head;
   std::vector<uint64_t> offsets;
@@ -320,22 +339,12 @@ PackLayout::PackLayout(const ContentPack& pack) {
                          pack.info.images.size());
   if (!is_glb(pack.scene_glb)) throw internal_error(".rfpack: the scene is not a glTF binary (.glb)");
   info = encode_info(pack.info, pack.images);
-  // One chunk per block and layer: the pyramid's images back to back, top level first.
-  for (const ObjectBlock& block : pack.info.blocks)
-    for (const LayerPyramid& layer : block.layers) {
-      std::vector<uint8_t>& chunk = pyramids.emplace_back();
-      for (const PyramidLevel& level : layer.levels) {
-        const uint64_t cells = level_cells(block.count, level.shift, pack.images.size() + 1);
-        for (uint64_t c = 0; c < cells; ++c) {
-          const std::vector<uint8_t>& image = pack.images[level.first_image + c];
-          chunk.insert(chunk.end(), image.begin(), image.end());
-        }
-      }
-    }
+  // The images in index order, each where the sizes before it in INFO put it.
+  for (const std::vector<uint8_t>& image : pack.images) images.insert(images.end(), image.begin(), image.end());
   pieces.push_back({kInfo, 0, info});
   pieces.push_back({kSpace, 0, {reinterpret_cast<const uint8_t*>(pack.space_json.data()), pack.space_json.size()}});
   pieces.push_back({kScene, 0, pack.scene_glb});
-  for (size_t i = 0; i < pyramids.size(); ++i) pieces.push_back({kImage, uint32_t(i), pyramids[i]});
+  pieces.push_back({kImage, 0, images});
 
   // Header, then the table, then the chunks in table order, each at the next aligned offset.
   head.assign(kHeaderSize + kEntrySize * pieces.size(), 0);
@@ -492,59 +501,38 @@ void Rfpack::load() {
     if (xxh64(map_ + chunks_[i].offset, chunks_[i].size) != chunks_[i].checksum)
       throw bad_input("chunk {} ({}) fails its checksum", i, printable(chunks_[i].type));
 
-  // Required chunks: INFO, SPCE and SCNE once each, PYRM numbered 0 … n−1 once each.
+  // Required chunks: INFO, SPCE, SCNE and IMGS once each.
   constexpr size_t kNone = SIZE_MAX;
-  size_t info = kNone;
+  size_t info = kNone, images = kNone;
   space_ = scene_ = kNone;
-  size_t pyramid_chunks = 0;
-  for (const RfpackChunk& c : chunks_) pyramid_chunks += c.type == kImage;
-  std::vector<size_t> pyramids(pyramid_chunks, kNone);
   for (uint32_t i = 0; i < count; ++i) {
     const RfpackChunk& c = chunks_[i];
-    size_t* slot = nullptr;
-    if (c.type == kImage) {
-      if (c.index >= pyramid_chunks)
-        throw bad_input("chunk {} (PYRM) is pyramid {}, but the file holds {} pyramids", i, c.index, pyramid_chunks);
-      slot = &pyramids[c.index];
-    } else {
-      slot = c.type == kInfo ? &info : c.type == kSpace ? &space_ : c.type == kScene ? &scene_ : nullptr;
-      if (!slot) throw bad_input("chunk {} has unknown type '{}'", i, printable(c.type));
-      if (c.index != 0) throw bad_input("chunk {} ({}) has index {}, not 0", i, printable(c.type), c.index);
-    }
+    size_t* slot = c.type == kInfo ? &info : c.type == kSpace ? &space_ : c.type == kScene ? &scene_ : c.type == kImage ? &images : nullptr;
+    if (!slot) throw bad_input("chunk {} has unknown type '{}'", i, printable(c.type));
+    if (c.index != 0) throw bad_input("chunk {} ({}) has index {}, not 0", i, printable(c.type), c.index);
     if (*slot != kNone) throw bad_input("chunk {} ({}) repeats chunk {}", i, printable(c.type), *slot);
     *slot = i;
   }
   if (info == kNone) throw bad_input("no content info chunk (INFO)");
   if (space_ == kNone) throw bad_input("no parameter space chunk (SPCE)");
   if (scene_ == kNone) throw bad_input("no scene chunk (SCNE)");
+  if (images == kNone) throw bad_input("no image chunk (IMGS)");
 
   std::vector<uint64_t> sizes;
   info_ = decode_info(bytes(chunks_[info]), sizes);
   check_consistency(info_);
-  if (pyramids.size() != info_.blocks.size() * kLayerCount)
-    throw bad_input("the content info has {} blocks of {} layers, the file holds {} pyramids", info_.blocks.size(),
-                    kLayerCount, pyramids.size());
-  // Each image lies in its pyramid's chunk, where the sizes before it in the pyramid put it.
+  // Each image lies where the sizes before it put it; together they fill the chunk exactly.
+  const std::span<const uint8_t> chunk = bytes(chunks_[images]);
   images_.assign(info_.images.size(), {});
-  for (size_t b = 0; b < info_.blocks.size(); ++b)
-    for (size_t l = 0; l < kLayerCount; ++l) {
-      const std::span<const uint8_t> chunk = bytes(chunks_[pyramids[b * kLayerCount + l]]);
-      uint64_t at = 0;
-      for (const PyramidLevel& level : info_.blocks[b].layers[l].levels) {
-        const uint64_t cells = level_cells(info_.blocks[b].count, level.shift, info_.images.size() + 1);
-        for (uint64_t c = 0; c < cells; ++c) {
-          const uint64_t n = sizes[level.first_image + c];
-          if (n > chunk.size() - at)
-            throw bad_input("pyramid {} (block {}, {}) holds {} bytes, its images need more", b * kLayerCount + l, b,
-                            to_string(Layer(l)), chunk.size());
-          images_[level.first_image + c] = chunk.subspan(at, n);
-          at += n;
-        }
-      }
-      if (at != chunk.size())
-        throw bad_input("pyramid {} (block {}, {}) holds {} bytes, its images {}", b * kLayerCount + l, b,
-                        to_string(Layer(l)), chunk.size(), at);
-    }
+  uint64_t offset = 0;
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    if (sizes[i] > chunk.size() - offset)
+      throw bad_input("the image chunk (IMGS) holds {} bytes, its {} images need more", chunk.size(), sizes.size());
+    images_[i] = chunk.subspan(offset, sizes[i]);
+    offset += sizes[i];
+  }
+  if (offset != chunk.size())
+    throw bad_input("the image chunk (IMGS) holds {} bytes, its {} images {}", chunk.size(), sizes.size(), offset);
   if (!is_glb(scene_glb())) throw bad_input("the scene chunk (SCNE) is not a glTF binary (.glb)");
 }
 

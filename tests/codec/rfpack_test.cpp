@@ -177,7 +177,7 @@ TEST(Rfpack, RoundTripIsExact) {
     EXPECT_EQ(r.image_bytes(i), pack.images[i].size());
   }
   EXPECT_EQ(r.file_size(), fs::file_size(dir / "content.rfpack"));
-  EXPECT_EQ(r.chunks().size(), 3 + kLayerCount * pack.info.blocks.size());  // one chunk per pyramid
+  EXPECT_EQ(r.chunks().size(), 4u);  // INFO, SPCE, SCNE, IMGS
   EXPECT_EQ(pack.info.images.size(), 18u);
 
   const PackSizes s = pack_sizes(r);
@@ -262,7 +262,7 @@ TEST(Rfpack, RefusesEveryTruncationAndTrailingData) {
     for (const uint64_t at : {c.offset, c.offset + c.size})
       for (const uint64_t n : {at - 1, at, at + 1})
         if (n < good.size()) lengths.insert(n);
-  EXPECT_GT(lengths.size(), 450u);
+  EXPECT_GT(lengths.size(), 430u);
   for (const size_t n : lengths) {
     write_bytes(path, std::span(good).first(n));
     const Error e = expect_error([&] { Rfpack::open(path); });
