@@ -1,8 +1,8 @@
 #pragma once
-// The `.rfpack` container of compiled content (docs/rfpack.md): the content info, the parameter
-// space's JSON, the scene as glTF binary and one chunk per block and lighting layer holding its
-// pyramid's coded level images back to back, each chunk checksummed and aligned so a reader can
-// use the images in place from a read-only memory map.
+// The `.rfpack` container of compiled content (docs/rfpack.md): the content info (compressed),
+// the parameter space's JSON, the scene as glTF binary and one chunk of every coded level image
+// back to back, each chunk checksummed and aligned so a reader can use the images in place from
+// a read-only memory map.
 
 #include <array>
 #include <cstdint>
@@ -35,8 +35,8 @@ uint64_t rfpack_size(const ContentPack& pack);
 
 // One entry of the chunk table, as read.
 struct RfpackChunk {
-  std::array<char, 4> type{};  // "INFO", "SPCE", "SCNE", "PYRM"
-  uint32_t index = 0;          // block·2 + layer for PYRM, 0 otherwise
+  std::array<char, 4> type{};  // "INFO", "SPCE", "SCNE", "IMGS"
+  uint32_t index = 0;          // 0 (reserved for chunk kinds that repeat)
   uint64_t offset = 0, size = 0;
   uint64_t checksum = 0;  // XXH64, seed 0, of the chunk's bytes
 };
