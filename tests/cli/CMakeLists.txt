@@ -8,3 +8,5 @@ add_dependencies(test_render rayfold-compile)
 rayfold_add_test(test_infer SOURCES infer_test.cpp ../scene/gltf_writer.cpp LABELS e2e
   LIBS draco::draco nlohmann_json::nlohmann_json)
 add_dependencies(test_infer rayfold-compile)
+rayfold_add_test(test_encode SOURCES encode_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_encode rayfold-compile)
