@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -155,7 +156,8 @@ TEST_F(Encode, RatioTargetIsMetAndTheReportAddsUp) {
   const json e = encode_section(work);
   for (const char* key : {"target_ratio", "target_bytes", "achieved_ratio", "bytes", "file_bytes", "file_ratio", "scene_bytes",
                           "raw_bytes", "codec", "adaptive", "alpha", "gamma", "blocks", "images", "images_dropped",
-                          "allocation", "seconds", "bytes_per", "psnr_db", "inferred_psnr_db", "evaluated_samples", "frames"})
+                          "allocation", "seconds", "bytes_per", "psnr_db", "inferred_psnr_db", "inferred_rebuilt_mips_psnr_db",
+                          "evaluated_samples", "frames"})
     EXPECT_TRUE(e.contains(key)) << key;
   EXPECT_EQ(e.at("raw_bytes").get<uint64_t>(), kRawBytes);
   EXPECT_EQ(e.at("target_bytes").get<uint64_t>(), uint64_t(std::llround(double(kRawBytes) / 10)));
@@ -211,6 +213,9 @@ TEST_F(Encode, RatioTargetIsMetAndTheReportAddsUp) {
   EXPECT_TRUE(std::isfinite(psnr));
   EXPECT_GT(psnr, 10.0);
   EXPECT_LE(psnr, inferred + 0.5);
+  const double rebuilt = e.at("inferred_rebuilt_mips_psnr_db").get<double>();
+  EXPECT_TRUE(std::isfinite(rebuilt));
+  EXPECT_LE(psnr, rebuilt + 0.5);
   EXPECT_EQ(e.at("evaluated_samples").get<int>(), kSamples);
   ASSERT_EQ(e.at("frames").size(), size_t(kSamples));
   // Every frame has as many values, so the pooled PSNR is that of the frames' mean squared error.
@@ -248,8 +253,8 @@ TEST_F(Encode, ByteTargetIsMetAndNoEvaluateSkipsThePsnr) {
   EXPECT_NEAR(e.at("target_ratio").get<double>(), double(kRawBytes) / 9000, 1e-9);
   EXPECT_LE(e.at("bytes").get<uint64_t>(), 9000u);
   EXPECT_GE(e.at("bytes").get<double>(), 9000 * 0.97) << e.dump();
-  EXPECT_FALSE(e.contains("psnr_db"));
-  EXPECT_FALSE(e.contains("frames"));
+  for (const char* key : {"psnr_db", "inferred_psnr_db", "inferred_rebuilt_mips_psnr_db", "evaluated_samples", "frames"})
+    EXPECT_FALSE(e.contains(key)) << key;
 }
 
 TEST_F(Encode, SamePackWhateverTheThreadCount) {
@@ -331,8 +336,33 @@ TEST_F(Encode, InspectRefusesTruncatedAndFlippedCopies) {
     write_bytes(damaged, std::vector<std::byte>(good.begin(), good.begin() + std::ptrdiff_t(size)));
     expect_refused("truncated to " + std::to_string(size));
   }
-  // The header, the chunk table, the content info, the scene in the middle, the last image chunk.
-  for (size_t at : {size_t{0}, size_t{20}, size_t{100}, size_t{1200}, n / 2, n - 1}) {
+  // The header, the chunk table, the middle of every chunk (docs/rfpack.md's table), the last
+  // byte, and the first padding byte if there is one: every byte is checksummed or must be zero.
+  std::vector<size_t> flips = {0, 20, 64, n - 1};
+  const auto u64_at = [&](size_t at) {
+    uint64_t v = 0;
+    std::memcpy(&v, good.data() + at, sizeof v);
+    return size_t(v);
+  };
+  const size_t table = u64_at(24), chunks = u64_at(32) & 0xffffffffu;
+  ASSERT_LE(table + 32 * chunks, n);
+  size_t end = table + 32 * chunks, nonempty = 0;
+  bool padding = false;
+  for (size_t c = 0; c < chunks; ++c) {
+    const size_t offset = u64_at(table + 32 * c + 8), size = u64_at(table + 32 * c + 16);
+    if (offset > end && !padding) {
+      flips.push_back(end);
+      padding = true;
+    }
+    if (size > 0) {
+      flips.push_back(offset + size / 2);
+      ++nonempty;
+    }
+    end = offset + size;
+  }
+  EXPECT_EQ(nonempty, chunks) << "no chunk of this pack is empty";
+  for (size_t at : flips) {
+    ASSERT_LT(at, n);
     std::vector<std::byte> bytes = good;
     bytes[at] ^= std::byte{0x10};
     write_bytes(damaged, bytes);
