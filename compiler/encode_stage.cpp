@@ -94,14 +94,31 @@ class EncodeStage {
     codec::TextureEncoder encoder(sources_, areas_, [&](size_t b, Layer l) { return load_leaves(b, l); }, settings);
 
     // Everything but the scene and the space counts against the target: the images, and the
-    // metadata and container around them (one more varint byte per image than when empty).
+    // metadata and container around them. The (compressed) metadata's size depends on which
+    // images are kept, so the image budget is corrected by what the first tries miss by.
     codec::ContentPack pack = make_pack(encoder.structure());
-    const uint64_t fixed = codec::rfpack_size(pack) - pack.scene_glb.size() - pack.space_json.size() + pack.images.size();
+    const uint64_t fixed = counted_bytes(pack);
     if (fixed >= target_bytes_)
       throw bad_input("a target of {} bytes is smaller than the content's metadata alone ({} bytes): raise it", target_bytes_,
                       fixed);
-    codec::EncodedTextures coded = encoder.code(target_bytes_ - fixed);
-    pack = make_pack(coded);
+    int64_t budget = int64_t(target_bytes_ - fixed);
+    std::optional<std::pair<codec::EncodedTextures, codec::ContentPack>> best;
+    uint64_t best_bytes = 0;
+    for (int attempt = 0; attempt < 4 && budget > 0; ++attempt) {
+      codec::EncodedTextures tried = encoder.code(size_t(budget));
+      codec::ContentPack tried_pack = make_pack(tried);
+      const uint64_t bytes = counted_bytes(tried_pack);
+      log::debug("encode: image budget {} gives {} bytes for a target of {}", budget, bytes, target_bytes_);
+      if (bytes <= target_bytes_ && (!best || bytes > best_bytes)) {
+        best_bytes = bytes;
+        best.emplace(std::move(tried), std::move(tried_pack));
+      }
+      if (bytes <= target_bytes_ && double(bytes) >= 0.995 * double(target_bytes_)) break;
+      budget += int64_t(target_bytes_) - int64_t(bytes);
+    }
+    if (!best) throw internal_error("no image budget kept the content under {} bytes", target_bytes_);
+    codec::EncodedTextures coded = std::move(best->first);
+    pack = std::move(best->second);
     codec::write_rfpack(options_.out, pack);
     const double encode_seconds = seconds_since(start);
 
@@ -252,6 +269,11 @@ class EncodeStage {
     const std::vector<std::byte> glb = read_file(space_.scene_path());
     pack.scene_glb.assign(reinterpret_cast<const uint8_t*>(glb.data()), reinterpret_cast<const uint8_t*>(glb.data()) + glb.size());
     return pack;
+  }
+
+  // What the target counts of a pack: all but the scene and the space's text.
+  static uint64_t counted_bytes(const codec::ContentPack& pack) {
+    return codec::rfpack_size(pack) - pack.scene_glb.size() - pack.space_json.size();
   }
 
   static size_t dropped(const codec::EncodedTextures& coded) {
