@@ -251,7 +251,13 @@ void check_finite(const LevelImage& image) {
 
 }  // namespace
 
-double dct_base_step(double quality) { return std::exp2(4.0 - std::clamp(quality, kMinQuality, kMaxQuality) / 2.0); }
+// Streams store the quality in quarter steps, one byte: at the rates content is coded at a level
+// image is tens of bytes, and a float step would be a tenth of it.
+uint8_t dct_quality_code(double quality) {
+  return static_cast<uint8_t>(std::lround(std::clamp(quality, kMinQuality, kMaxQuality) * 4.0));
+}
+double dct_step_of_code(uint8_t code) { return std::exp2(4.0 - double(code) / 8.0); }
+double dct_base_step(double quality) { return dct_step_of_code(dct_quality_code(quality)); }
 
 std::array<float, 3 * 64> dct_step_table(float base_step) {
   std::array<float, 3 * 64> steps{};
@@ -318,7 +324,7 @@ std::vector<uint8_t> encode_dct(const LevelImage& image, double quality) {
   const DctCoefficients k = quantize_dct(image, quality);
   std::vector<uint8_t> out;
   write_level_header(out, {.codec = LevelCodec::Dct, .version = kVersion, .width = k.width, .height = k.height});
-  write_f32(out, k.steps[0]);
+  out.push_back(dct_quality_code(quality));
   EncodeSink sink;
   auto ctx = std::make_unique<Contexts<BitModel, IntModel>>();
   code_blocks(k, sink, *ctx);
@@ -357,9 +363,10 @@ DctCoefficients entropy_decode_dct(std::span<const uint8_t> stream) {
   size_t offset = read_level_header(stream, header);
   if (header.codec != LevelCodec::Dct) throw bad_input("not a DCT level stream (codec {})", int(header.codec));
   if (header.version != kVersion) throw bad_input("DCT level stream version {} is not supported", header.version);
-  const float step = read_f32(stream, offset);
-  if (!std::isfinite(step) || step < std::exp2(-24.0f) || step > std::exp2(16.0f))
-    throw bad_input("DCT level stream has an invalid quantization step {}", step);
+  if (offset >= stream.size()) throw bad_input("DCT level stream is truncated before its quality");
+  const uint8_t code = stream[offset++];
+  if (code > dct_quality_code(kMaxQuality)) throw bad_input("DCT level stream has an invalid quality code {}", code);
+  const float step = float(dct_step_of_code(code));
   const std::span<const uint8_t> payload = stream.subspan(offset);
 
   DctCoefficients k;

@@ -6,7 +6,8 @@
 // dequantize_inverse_dct is the CPU reference of dequantization + inverse DCT + inverse colour
 // transform.
 //
-// Quantization: the base step is s = 2^(4 − quality/2), quality clamped to [0, 40]. The step of
+// Quantization: the base step is s = 2^(4 − q/2), q the quality clamped to [0, 40] and rounded to
+// a quarter. The step of
 // a coefficient is s·w(c), w = 1 for Y and Cg and √(3/2) for Co, the same for all 64 frequencies:
 // with the inverse transform below an error e in (Y, Co, Cg) costs 3e², 2e², 3e² of RGB squared
 // error, so these weights equalize the rate–distortion slopes; the DCT being orthonormal, one step
@@ -15,7 +16,7 @@
 // prediction, zeroing residuals below 0.6 steps. The decoder reconstructs q·step.
 //
 // Stream (after the level header of level_codec.h):
-//   f32   base step s (little-endian; finite, 2^-24 … 2^16)
+//   u8    quality code 4·q (0 … 160); the base step is s = 2^(4 − code/8)
 //   bytes range-coded coefficients to the end of the stream, block by block in raster order,
 //         channels Y, Co, Cg per block: the DC as a residual from the MED prediction of the left,
 //         upper and upper-left blocks' DCs; a coded-block flag; then AC coefficients in zig-zag
