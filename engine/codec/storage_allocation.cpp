@@ -152,19 +152,17 @@ Allocation allocate_storage(std::span<const AllocationItem> items_in, const Allo
   for (size_t g = 0; g < groups; ++g)
     if (has_items[g]) result.mean_group_mse += mse[g] / double(used_groups);
 
-  // Second pass: every group above α × the mean gets the slope that just brings it under,
-  // the others share what is left at a common slope. That changes the mean (usually lowering
-  // it, as the worst group improves most), so repeat against the new mean until no group is
-  // above the cap of the allocation that is returned.
+  // Second pass (thesis 4.5): against the first pass's mean M, every group above α·M gets the
+  // slope that just brings it under, the others share what is left at a common slope; repeat
+  // while that pushes another group above the same cap. The cap stays α·M: the mean of the
+  // result is lower (the worst group improved most), and chasing it would pour the budget into
+  // whichever object is hardest to code.
   if (settings.alpha > 0 && used_groups > 1) {
     const std::vector<Item> first_pass = items;
     const size_t first_pass_upgrades = result.upgrades_after_search;
     std::vector<bool> capped(groups, false);
-    for (int round = 0; round < 50; ++round) {
-      double mean = 0;
-      for (size_t g = 0; g < groups; ++g)
-        if (has_items[g]) mean += mse[g] / double(used_groups);
-      const double cap = settings.alpha * mean;
+    const double cap = settings.alpha * result.mean_group_mse;
+    for (size_t round = 0; round < groups; ++round) {
       bool over = false;
       for (size_t g = 0; g < groups; ++g)
         if (has_items[g] && mse[g] > cap * (1.0 + 1e-6)) capped[g] = over = true;

@@ -5,7 +5,7 @@
 // slope on every curve, found by a 1D search on the slope λ. The weight of an image is its
 // object's screen area times the share of the object's leaves it is added to, which makes the
 // sum the expected squared error on the screen. A second pass then gives more bytes to any
-// object whose MSE exceeds α times the mean over objects, taken from the others.
+// object whose MSE exceeds α times the first pass's mean over objects, taken from the others.
 
 #include <cstddef>
 #include <cstdint>

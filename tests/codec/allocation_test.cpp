@@ -104,10 +104,9 @@ TEST(StorageAllocation, AlphaCapHoldsAfterTheSecondPass) {
   EXPECT_TRUE(a.cap_met);
   EXPECT_EQ(a.capped_groups, (std::vector<uint32_t>{0}));
   EXPECT_LE(a.bytes, settings.budget_bytes);
-  // Against the mean of the allocation returned (the budget's remainder only lowers errors).
-  double mean = 0;
-  for (double m : a.group_mse) mean += m / 4;
-  for (size_t g = 0; g < 4; ++g) EXPECT_LE(a.group_mse[g], 1.25 * mean * (1 + 1e-5)) << "group " << g;
+  // The cap is α × the first pass's mean (thesis 4.5), which the result reports.
+  EXPECT_DOUBLE_EQ(a.mean_group_mse, uncapped.mean_group_mse);
+  for (size_t g = 0; g < 4; ++g) EXPECT_LE(a.group_mse[g], 1.25 * a.mean_group_mse * (1 + 1e-6)) << "group " << g;
   // The bytes came from the other groups, whose error rose.
   EXPECT_GT(a.group_mse[1], uncapped.group_mse[1]);
 }
