@@ -44,6 +44,19 @@ float read_f32(std::span<const uint8_t> stream, size_t& offset) {
   return std::bit_cast<float>(bits);
 }
 
+std::span<const uint8_t> level_stream_body(std::span<const uint8_t> stream) {
+  LevelHeader header;
+  return stream.subspan(read_level_header(stream, header));
+}
+
+LevelImage decode_level_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height) {
+  std::vector<uint8_t> stream;
+  stream.reserve(body.size() + 8);
+  write_level_header(stream, {.codec = codec, .version = 1, .width = width, .height = height});
+  stream.insert(stream.end(), body.begin(), body.end());
+  return decode_level(stream);
+}
+
 void write_level_header(std::vector<uint8_t>& out, const LevelHeader& header) {
   out.push_back(uint8_t(header.codec));
   out.push_back(header.version);

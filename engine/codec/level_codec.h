@@ -50,6 +50,13 @@ std::vector<double> quality_ladder(LevelCodec codec);
 // coding. Monotone in quality in practice; within a factor 0.5–2 of the real size (tested).
 size_t estimate_dct_bytes(const LevelImage& image, double quality);
 
+// Inside an .rfpack a level stream is stored without its header — the content info names each
+// image's codec and size — since at the rates content is coded at the header would be a tenth
+// of a typical stream. `level_stream_body` is the stream after its header; `decode_level_body`
+// decodes such a body as the current version of `codec` for a width × height image.
+std::span<const uint8_t> level_stream_body(std::span<const uint8_t> stream);
+LevelImage decode_level_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height);
+
 // PSNR with peak 1: 10·log10(1/mse); +infinity for mse 0.
 double psnr_from_mse(double mse);
 

@@ -35,6 +35,17 @@ void RangeEncoder::encode_direct(uint32_t value, int bits) {
 }
 
 std::vector<uint8_t> RangeEncoder::finish() {
+  // Any value in [low, low + range) decodes the same, so flush the one with the most trailing
+  // zero bits: its last bytes are zeros the decoder supplies itself (a few bytes of a stream of
+  // tens).
+  for (int bits = 32; bits > 0; --bits) {
+    const uint64_t mask = (uint64_t{1} << bits) - 1;
+    const uint64_t v = (low_ + mask) & ~mask;
+    if (v < low_ + range_) {
+      low_ = v;
+      break;
+    }
+  }
   for (int i = 0; i < 5; ++i) shift_low();
   // The decoder reads zeros past the end, so trailing zeros of the flush need not be stored; at
   // most four go, which keeps the decoder's overrun bound of a valid stream at four.

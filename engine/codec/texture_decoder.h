@@ -18,7 +18,8 @@ namespace rayfold::codec {
 
 class TextureDecoder {
  public:
-  // `stream(i)` gives the coded bytes of image i (empty: a zero image); they must outlive
+  // `stream(i)` gives the stored bytes of image i (a level stream without its header, as the
+  // .rfpack holds them; empty: a zero image); they must outlive
   // the decoder's calls.
   TextureDecoder(const ContentInfo& info, std::function<std::span<const uint8_t>(size_t)> stream);
 

@@ -87,7 +87,13 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
         item.group = source.object;
         item.share = double(pyramid.leaves_of(k, c)) / double(object_leaves[source.object]);
         item.curve.push_back({-std::numeric_limits<double>::infinity(), 0, energy(image)});
-        for (const RatePoint& p : rate_distortion_curve(image, settings_.codec, ladder)) item.curve.push_back(p);
+        // The pack stores streams without their level header (level_codec.h): count what it stores.
+        std::vector<uint8_t> header;
+        write_level_header(header, {.codec = settings_.codec, .version = 1, .width = image.width, .height = image.height});
+        for (RatePoint p : rate_distortion_curve(image, settings_.codec, ladder)) {
+          p.bytes -= header.size();
+          item.curve.push_back(p);
+        }
         m.items[k].push_back(std::move(item));
       }
   });
@@ -142,7 +148,9 @@ EncodedTextures TextureEncoder::code(size_t budget_bytes) {
         const size_t i = pyramid_info.levels[k].first_image + c;
         const RatePoint& point = items_[i].curve[out.allocation.choice[i]];
         if (point.bytes == 0) continue;  // dropped: decoders add nothing
-        out.streams[i] = encode_level(pyramid.level(k)[c], settings_.codec, point.quality);
+        const std::vector<uint8_t> stream = encode_level(pyramid.level(k)[c], settings_.codec, point.quality);
+        const std::span<const uint8_t> body = level_stream_body(stream);
+        out.streams[i].assign(body.begin(), body.end());
         if (out.streams[i].size() != point.bytes)
           throw internal_error("level image {} coded to {} bytes, {} when measured", i, out.streams[i].size(), point.bytes);
       }
