@@ -24,6 +24,7 @@
 #include "engine/core/file_io.h"
 #include "engine/core/log.h"
 #include "engine/core/program.h"
+#include "tests/bench/bench_commands.h"
 #include "engine/scene/parameter_space.h"
 #include "engine/trace/gold_layers.h"
 
@@ -43,12 +44,8 @@ struct BenchOptions {
   fs::path out = "bench-results/encode.json";
 };
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
-
-void run(const std::string& command) {
-  log::info("bench: {}", command);
-  if (const int code = std::system(command.c_str()); code != 0) throw internal_error("`{}` failed ({})", command, code);
-}
+using shell::quoted;
+using shell::run;
 
 // --- video baselines ---
 

@@ -15,6 +15,7 @@
 #include "engine/core/file_io.h"
 #include "engine/core/log.h"
 #include "engine/core/program.h"
+#include "tests/bench/bench_commands.h"
 
 namespace rayfold {
 namespace {
@@ -33,12 +34,8 @@ struct BenchOptions {
   fs::path out = "bench-results/infer.json";
 };
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
-
-void run(const std::string& command) {
-  log::info("bench: {}", command);
-  if (const int code = std::system(command.c_str()); code != 0) throw internal_error("`{}` failed ({})", command, code);
-}
+using shell::quoted;
+using shell::run;
 
 int bench(const BenchOptions& o, const cli::CommonOptions& common) {
   const fs::path compile = executable_directory() / "rayfold-compile";
