@@ -44,7 +44,7 @@ ContentRaster::ContentRaster(gpu::Context& context, const Scene& scene, const Pa
 
 ContentRaster::~ContentRaster() = default;
 
-TexelIdCapture& ContentRaster::capture_for(const std::vector<std::optional<ObjectTexture>>& textures) {
+ContentRaster::CutGeometry& ContentRaster::geometry_for(const std::vector<std::optional<ObjectTexture>>& textures) {
   std::vector<size_t> key;
   for (const auto& t : textures) key.push_back(t ? t->block : SIZE_MAX);
   auto it = captures_.find(key);
@@ -55,18 +55,15 @@ TexelIdCapture& ContentRaster::capture_for(const std::vector<std::optional<Objec
     auto capture = std::make_unique<TexelIdCapture>(context_, cut);
     it = captures_.emplace(key, std::make_pair(std::move(cut), std::move(capture))).first;
   }
-  return *it->second.second;
+  return it->second;
 }
 
 Image ContentRaster::render(size_t sample, const std::vector<std::optional<ObjectTexture>>& textures) {
   if (textures.size() != scene_.objects.size())
     throw internal_error("{} object textures for a scene of {} objects", textures.size(), scene_.objects.size());
-  TexelIdCapture& capture = capture_for(textures);
-  Scene posed = captures_.at([&] {
-                   std::vector<size_t> key;
-                   for (const auto& t : textures) key.push_back(t ? t->block : SIZE_MAX);
-                   return key;
-                 }()).first;
+  auto& [cut_scene, capture_ptr] = geometry_for(textures);
+  TexelIdCapture& capture = *capture_ptr;
+  Scene posed = cut_scene;
   space_.apply(posed, sample);
   const Camera& camera = posed.cameras[size_t(space_.camera_index())];
   const int s = std::max(1, space_.image().supersampling);

@@ -41,14 +41,16 @@ class ContentRaster {
   Image render(size_t sample, const std::vector<std::optional<ObjectTexture>>& textures);
 
  private:
-  TexelIdCapture& capture_for(const std::vector<std::optional<ObjectTexture>>& textures);
+  // The scene with each object's branch cut for its block, and a capture built on it.
+  using CutGeometry = std::pair<Scene, std::unique_ptr<TexelIdCapture>>;
+  CutGeometry& geometry_for(const std::vector<std::optional<ObjectTexture>>& textures);
 
   gpu::Context& context_;
   const Scene& scene_;
   const ParameterSpace& space_;
   gpu::FilterMode filter_;
   // Captures by the blocks whose branch cuts their geometry carries (one per object).
-  std::map<std::vector<size_t>, std::pair<Scene, std::unique_ptr<TexelIdCapture>>> captures_;
+  std::map<std::vector<size_t>, CutGeometry> captures_;
 };
 
 // 8-bit display frames, as video codecs and viewers see them: x^(1/γ), clamped, rounded; RGB.

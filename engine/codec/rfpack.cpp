@@ -314,6 +314,8 @@ struct FileCloser {
 
 // ---- writer ----
 
+namespace {
+
 // The bytes a pack is written as: header and table, and the chunks at their offsets.
 struct PackLayout {
   struct Piece {
@@ -369,6 +371,8 @@ PackLayout::PackLayout(const ContentPack& pack) {
   store_u64(head.data() + 40, xxh64(head.data() + kHeaderSize, kEntrySize * pieces.size()));
   store_u64(head.data() + kHeaderChecksumOffset, xxh64(head.data(), kHeaderChecksumOffset));
 }
+
+}  // namespace
 
 uint64_t rfpack_size(const ContentPack& pack) { return PackLayout(pack).end; }
 
