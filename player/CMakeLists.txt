@@ -1,4 +1,20 @@
+# The player as a library (cache, decoding, texture building, frame drawing, headless and window
+# front ends) so the tests drive it directly; rayfold-play is a thin main over it.
+find_package(glfw3 REQUIRED)
+add_library(rayfold_player STATIC
+  frame_renderer.cpp
+  headless.cpp
+  level_cache.cpp
+  level_decoder.cpp
+  overlay.cpp
+  playback_content.cpp
+  player.cpp
+  texture_builder.cpp
+  trajectory.cpp
+  window.cpp)
+target_include_directories(rayfold_player PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rayfold_player PUBLIC rayfold_engine nlohmann_json::nlohmann_json PRIVATE glfw)
+add_dependencies(rayfold_player rayfold_shaders)
+
 add_executable(rayfold-play main.cpp)
-target_include_directories(rayfold-play PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(rayfold-play PRIVATE rayfold_engine)
-add_dependencies(rayfold-play rayfold_shaders)
+target_link_libraries(rayfold-play PRIVATE rayfold_player)

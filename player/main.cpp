@@ -1,18 +1,26 @@
-// rayfold-play: plays compiled content. Thin by design: parse the command line, call the player.
+// rayfold-play: plays compiled content, in a window or headless. Thin by design: parse the
+// command line, open the content (which refuses a damaged pack before any window opens), and
+// hand over to the front end.
 
 #include <memory>
+#include <sstream>
 
 #include <fmt/format.h>
 
 #include "engine/core/command_line.h"
+#include "engine/core/error.h"
 #include "engine/core/program.h"
 #include "engine/gpu/context.h"
+#include "player/headless.h"
+#include "player/window.h"
 
 namespace {
 
+using namespace rayfold;
+
 // `devices`: what Vulkan sees here, and which device --device would pick.
-int list_devices(const rayfold::gpu::ContextOptions& options) {
-  const rayfold::gpu::Context context(options);
+int list_devices(const gpu::ContextOptions& options) {
+  const gpu::Context context(options);
   for (const auto& d : context.available_devices()) {
     const bool chosen = d.name == context.info().name;
     fmt::print("{} {} ({}), Vulkan {}.{}, {}anisotropic filtering, storage binding {} MiB\n", chosen ? "*" : " ", d.name,
@@ -22,25 +30,93 @@ int list_devices(const rayfold::gpu::ContextOptions& options) {
   return 0;
 }
 
+// "640x480" → (640, 480).
+std::pair<uint32_t, uint32_t> parse_size(const std::string& text) {
+  unsigned w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%u%c%u%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w == 0 || h == 0 ||
+      w > 16384 || h > 16384)
+    throw usage_error("--size {}: expected WIDTHxHEIGHT, e.g. 640x480", text);
+  return {w, h};
+}
+
+player::ParameterPoint parse_point(const std::string& text) {
+  player::ParameterPoint point;
+  std::stringstream in(text);
+  for (std::string field; std::getline(in, field, ',');) {
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(field, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != field.size()) throw usage_error("--start {}: expected sample indices such as 3,1.5", text);
+    point.push_back(v);
+  }
+  return point;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  using namespace rayfold;
   return run_program("rayfold-play", [&] {
     CLI::App app{"Plays content compiled by rayfold-compile, in a window or headless.", "rayfold-play"};
     cli::CommonOptions common;
     cli::add_common_options(app, common);
-    app.require_subcommand(1);
+    app.require_subcommand(0, 1);
     auto* devices = app.add_subcommand("devices", "List Vulkan devices; * marks the one --device selects");
+
+    std::string pack, size, start;
+    bool headless = false, exr = false, predecoded = false;
+    player::PlayerSettings settings;
+    player::HeadlessOptions replay;
+    player::WindowOptions window;
+    size_t cache_mib = settings.cache.memory_bound >> 20;
+    app.add_option("pack", pack, "Compiled content (.rfpack)");
+    app.add_flag("--headless", headless, "Render without a display: frames and timing.json into --out");
+    app.add_option("--trajectory", replay.trajectory, "diagonal, or a file of points (one sample index per dimension per line)");
+    app.add_option("--frames", replay.frames, "Frames to play (headless: 0 = one per sample of the longest dimension; window: 0 = until closed)");
+    app.add_option("--out", replay.out, "Headless: the directory for frame-NNNN.png and timing.json");
+    app.add_flag("--exr", exr, "Headless: also write linear frame-NNNN.exr");
+    app.add_flag("--predecoded", predecoded, "Headless: decode every texture first and time drawing only (benchmark baseline)");
+    app.add_option("--size", size, "Display size WIDTHxHEIGHT (default: the content's frame size)");
+    app.add_flag("--blend", settings.blend, "Blend the samples around the point instead of showing the nearest");
+    app.add_option("--start", start, "Window: the first point, sample indices per dimension (e.g. 2,0.5)");
+    app.add_option("--capture", window.capture, "Window: write the last presented frame to this PNG");
+    app.add_option("--lifetime", settings.cache.lifetime_frames, "Cache: frames a leaf-level image lives after its last use (L)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--lifetime-growth", settings.cache.lifetime_growth, "Cache: lifetime factor per pyramid level (F)")
+        ->check(CLI::Range(1.0, 1e6));
+    app.add_option("--cache-mib", cache_mib, "Cache: memory bound of decoded level images, MiB");
+    app.add_option("--threads", settings.decode_threads, "Entropy-decoding threads (0: one per core)");
 
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);
-    const gpu::ContextOptions device{.device = gpu::parse_device_preference(common.device),
-                                     .validation = common.validation,
-                                     .validation_log = std::make_shared<gpu::ValidationLog>()};
-    int code = 0;
-    if (*devices) code = list_devices(device);
-    device.validation_log->require_empty();
-    return code;
+    gpu::ContextOptions device;
+    device.device = gpu::parse_device_preference(common.device);
+    device.validation = common.validation;
+    device.validation_log = std::make_shared<gpu::ValidationLog>();
+    if (*devices) {
+      const int code = list_devices(device);
+      device.validation_log->require_empty();
+      return code;
+    }
+    if (pack.empty()) throw usage_error("no content: give a .rfpack (or the devices subcommand)");
+    if (headless && replay.out.empty()) throw usage_error("--headless needs --out DIR");
+    settings.cache.memory_bound = cache_mib << 20;
+    if (!size.empty()) std::tie(settings.width, settings.height) = parse_size(size);
+    // Opening checks the whole pack, so a damaged one fails here, before any window exists.
+    const player::PlaybackContent content = player::PlaybackContent::open(pack);
+    if (headless) {
+      replay.exr = exr;
+      replay.predecoded = predecoded;
+      return player::play_headless(content, device, settings, replay);
+    }
+    window.frames = replay.frames;
+    window.width = settings.width;
+    window.height = settings.height;
+    if (!start.empty()) window.start = parse_point(start);
+    return player::play_in_window(content, device, settings, window);
   });
 }

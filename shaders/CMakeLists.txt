@@ -2,6 +2,11 @@ rayfold_add_shaders(TARGET rayfold_shaders SOURCES
   capture.frag
   capture.vert
   capture_compact.comp
+  dct_inverse.comp
+  display_filter.comp
+  level_add.comp
+  mip_decimate.comp
+  texture_compose.comp
   depth_only.frag
   lod_query.frag
   object_id.frag

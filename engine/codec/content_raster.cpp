@@ -11,8 +11,6 @@
 #include "engine/infer/texel_id_capture.h"
 
 namespace rayfold::codec {
-namespace {
-
 Chart to_chart(const BlockChart& c) {
   Chart chart;
   chart.cut_u = c.cut_u;
@@ -28,6 +26,8 @@ Chart to_chart(const BlockChart& c) {
   chart.wraps_v = c.wraps_v;
   return chart;
 }
+
+namespace {
 
 Image to_image(const LevelImage& level) {
   Image image(int(level.width), int(level.height));

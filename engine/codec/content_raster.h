@@ -19,6 +19,7 @@
 
 namespace rayfold {
 class TexelIdCapture;
+struct Chart;
 }
 
 namespace rayfold::codec {
@@ -52,6 +53,9 @@ class ContentRaster {
   // Captures by the blocks whose branch cuts their geometry carries (one per object).
   std::map<std::vector<size_t>, CutGeometry> captures_;
 };
+
+// The block chart as infer's Chart, for the branch cut of the mesh (with_branch_cut).
+Chart to_chart(const BlockChart& chart);
 
 // 8-bit display frames, as video codecs and viewers see them: x^(1/γ), clamped, rounded; RGB.
 std::vector<uint8_t> display_bytes(const Image& linear, float gamma);

@@ -49,12 +49,16 @@ std::span<const uint8_t> level_stream_body(std::span<const uint8_t> stream) {
   return stream.subspan(read_level_header(stream, header));
 }
 
-LevelImage decode_level_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height) {
+std::vector<uint8_t> level_stream_of_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height) {
   std::vector<uint8_t> stream;
   stream.reserve(body.size() + 8);
   write_level_header(stream, {.codec = codec, .version = 1, .width = width, .height = height});
   stream.insert(stream.end(), body.begin(), body.end());
-  return decode_level(stream);
+  return stream;
+}
+
+LevelImage decode_level_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height) {
+  return decode_level(level_stream_of_body(body, codec, width, height));
 }
 
 void write_level_header(std::vector<uint8_t>& out, const LevelHeader& header) {

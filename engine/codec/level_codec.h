@@ -56,6 +56,8 @@ size_t estimate_dct_bytes(const LevelImage& image, double quality);
 // decodes such a body as the current version of `codec` for a width × height image.
 std::span<const uint8_t> level_stream_body(std::span<const uint8_t> stream);
 LevelImage decode_level_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height);
+// The whole stream of such a body: its header put back, for decoders that take streams.
+std::vector<uint8_t> level_stream_of_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height);
 
 // PSNR with peak 1: 10·log10(1/mse); +infinity for mse 0.
 double psnr_from_mse(double mse);

@@ -713,12 +713,18 @@ class Converter {
 
 Scene load_gltf(const std::string& path, const SceneLoadOptions& options) {
   try {
-    const std::vector<std::byte> bytes = read_file(path);
+    return load_gltf_bytes(read_file(path), fs::path(path).parent_path().string(), options);
+  } catch (Error& e) {
+    throw e.in_file(path);
+  }
+}
+
+Scene load_gltf_bytes(std::span<const std::byte> bytes, const std::string& base_dir, const SceneLoadOptions& options) {
+  {
     // The container is told by its magic number, not by the file name.
     const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
     bool draco = false;
     draco_check::Files checked_files;
-    const std::string base_dir = fs::path(path).parent_path().string();
     // Also refuses a BIN chunk that overruns the file, which tinygltf would read past the end of.
     const std::span<const std::byte> bin = binary ? draco_check::glb_bin_chunk(bytes) : std::span<const std::byte>();
     if (const auto text = json_text(bytes, binary)) {
@@ -753,11 +759,9 @@ Scene load_gltf(const std::string& path, const SceneLoadOptions& options) {
                       undecoded ? " (the Draco data could not be decoded)" : "");
     }
     // tinygltf also records recoverable problems in err while succeeding; they are warnings.
-    if (!err.empty()) log::warn("{}: {}", path, one_line(err));
-    if (!warn.empty()) log::warn("{}: {}", path, one_line(warn));
+    if (!err.empty()) log::warn("glTF: {}", one_line(err));
+    if (!warn.empty()) log::warn("glTF: {}", one_line(warn));
     return Converter(model, options).convert();
-  } catch (Error& e) {
-    throw e.in_file(path);
   }
 }
 

@@ -207,7 +207,9 @@ bool Dimension::wraps() const {
          std::abs(std::abs(end - start) - 360.0) < 1e-9;
 }
 
-double Dimension::value(int i) const {
+double Dimension::value(int i) const { return value_at(double(i)); }
+
+double Dimension::value_at(double i) const {
   // One sample: the start of the range, except the pendulum, which then hangs at rest.
   if (samples == 1) return kind == DimensionKind::LightPendulum ? 0.5 * (start + end) : start;
   if (wraps()) return start + (end - start) * i / samples;
@@ -452,10 +454,20 @@ Scene ParameterSpace::load_scene() {
 }
 
 void ParameterSpace::apply(Scene& scene, size_t linear) const {
+  const std::vector<int> index = multi_index(linear);
+  try {
+    apply_at(scene, std::vector<double>(index.begin(), index.end()));
+  } catch (Error& e) {
+    throw e.at_sample(static_cast<int64_t>(linear));
+  }
+}
+
+void ParameterSpace::apply_at(Scene& scene, std::span<const double> index) const {
   if (!bound_) throw internal_error("ParameterSpace::apply before bind").in_file(source_);
   if (scene.nodes.size() != base_nodes_.size())
     throw internal_error("the scene is not the one the parameter space was bound to").in_file(source_);
-  const std::vector<int> index = multi_index(linear);
+  if (index.size() != dimensions_.size())
+    throw internal_error("{} parameter indices for {} dimensions", index.size(), dimensions_.size()).in_file(source_);
   for (size_t i = 0; i < base_nodes_.size(); ++i) {
     Node& node = scene.nodes[i];
     node.translation = base_nodes_[i].translation;
@@ -467,7 +479,7 @@ void ParameterSpace::apply(Scene& scene, size_t linear) const {
   try {
     for (size_t d = 0; d < dimensions_.size(); ++d) {
       const Dimension& dim = dimensions_[d];
-      const double v = dim.value(index[d]);
+      const double v = dim.value_at(index[d]);
       const int target = target_index_[d];
       switch (dim.kind) {
         case DimensionKind::Animation:
@@ -487,7 +499,7 @@ void ParameterSpace::apply(Scene& scene, size_t linear) const {
       }
     }
   } catch (Error& e) {
-    throw e.in_file(source_).at_sample(static_cast<int64_t>(linear));
+    throw e.in_file(source_);
   }
 }
 

@@ -40,6 +40,8 @@ struct Dimension {
   bool wraps() const;
   // The parameter at index i along this dimension (degrees or seconds).
   double value(int i) const;
+  // The same between samples: a continuous index in [0, samples − 1] (the player's --blend).
+  double value_at(double i) const;
 };
 
 struct ImageSettings {
@@ -99,6 +101,8 @@ class ParameterSpace {
   // order, each acting on the placement the ones before it left, then world transforms. `scene`
   // is the one bound or a copy of it (or of another load of the same file).
   void apply(Scene& scene, size_t linear) const;
+  // The same at a continuous sample index per dimension, between the samples.
+  void apply_at(Scene& scene, std::span<const double> index) const;
 
  private:
   std::string source_;

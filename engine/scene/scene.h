@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -159,5 +160,8 @@ struct SceneLoadOptions {
 // Loads .gltf or .glb, including KHR_draco_mesh_compression meshes. Throws a bad-input
 // Error (with the file and, where known, the object) for anything malformed or unsupported.
 Scene load_gltf(const std::string& path, const SceneLoadOptions& options = {});
+// The same from bytes in memory (a .glb or .gltf); `base_dir` resolves external buffers. Errors
+// carry no file: the caller names where the bytes came from.
+Scene load_gltf_bytes(std::span<const std::byte> bytes, const std::string& base_dir, const SceneLoadOptions& options = {});
 
 }  // namespace rayfold

@@ -1,0 +1,126 @@
+#include "player/frame_renderer.h"
+
+#include <cmath>
+
+#include "engine/gpu/sampler.h"
+#include "engine/image/pixel_filter.h"
+
+namespace rayfold::player {
+namespace {
+
+constexpr vk::Format kFrameFormat = vk::Format::eR32G32B32A32Sfloat;
+
+// The push constants of capture.vert.
+struct ObjectPushConstants {
+  glm::mat4 clip_from_object;
+  glm::vec4 uv_row0;
+  glm::vec4 uv_row1;
+};
+
+struct DisplayFilterParams {
+  uint32_t width, height;
+  int32_t supersampling, first, size;
+  float inverse_gamma;
+};
+
+gpu::GraphicsPipelineDesc object_pipeline(const std::string& fragment, bool depth_write, std::vector<vk::DescriptorType> bindings) {
+  return gpu::GraphicsPipelineDesc{.vertex_shader = "capture.vert",
+                                   .fragment_shader = fragment,
+                                   .color_formats = {kFrameFormat},
+                                   .depth_format = vk::Format::eD32Sfloat,
+                                   .vertex_stride = gpu::SceneGeometry::vertex_stride(),
+                                   .attributes = gpu::SceneGeometry::vertex_attributes(),
+                                   .bindings = std::move(bindings),
+                                   .push_constant_bytes = sizeof(ObjectPushConstants),
+                                   .cull = vk::CullModeFlagBits::eNone,
+                                   .depth_test = true,
+                                   .depth_write = depth_write,
+                                   .depth_compare = depth_write ? vk::CompareOp::eLess : vk::CompareOp::eLessOrEqual};
+}
+
+}  // namespace
+
+FrameRenderer::FrameRenderer(gpu::Context& context, gpu::FilterMode filter, int supersampling, float gamma)
+    : context_(context),
+      filter_(filter),
+      supersampling_(std::max(1, supersampling)),
+      gamma_(gamma),
+      depth_pipeline_(context, object_pipeline("depth_only.frag", true, {})),
+      color_pipeline_(context, object_pipeline("capture.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
+      display_filter_(context, "display_filter.comp",
+                      {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer,
+                       vk::DescriptorType::eStorageBuffer},
+                      sizeof(DisplayFilterParams)) {
+  for (int v = 0; v < 2; ++v)
+    for (int u = 0; u < 2; ++u)
+      samplers_.push_back(gpu::make_sampler(context, filter, u ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp,
+                                            v ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp));
+  // The pixel filter's taps around a display pixel, as infer's filter_image_to_display weighs
+  // them: the same for every pixel, so computed once.
+  const PixelFilter pixel_filter;
+  const int s = supersampling_;
+  const int reach = static_cast<int>(std::ceil(pixel_filter.radius() * s));
+  footprint_first_ = s / 2 - reach;
+  footprint_size_ = 2 * reach + 1;
+  std::vector<float> w(size_t(footprint_size_) * footprint_size_);
+  for (int j = 0; j < footprint_size_; ++j)
+    for (int i = 0; i < footprint_size_; ++i) {
+      const float dx = (footprint_first_ + i + 0.5f) / s - 0.5f, dy = (footprint_first_ + j + 0.5f) / s - 0.5f;
+      w[size_t(j) * footprint_size_ + i] = pixel_filter.weight({dx, dy});
+    }
+  weights_ = gpu::Buffer(context, w.size() * sizeof(float), vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth,
+                         gpu::MemoryUse::DeviceLocal);
+  weights_.upload(context, std::span<const float>(w));
+}
+
+void FrameRenderer::resize(uint32_t width, uint32_t height) {
+  if (width == width_ && height == height_) return;
+  width_ = width;
+  height_ = height;
+  const uint32_t s = uint32_t(supersampling_);
+  target_.emplace(context_, width * s, height * s, std::vector<vk::Format>{kFrameFormat}, true);
+  display_ = gpu::GpuImage(context_, gpu::ImageDesc{.format = vk::Format::eR8G8B8A8Unorm, .width = width, .height = height,
+                                                    .usage = vk::ImageUsageFlagBits::eStorage | vk::ImageUsageFlagBits::eSampled |
+                                                             vk::ImageUsageFlagBits::eTransferSrc});
+  linear_ = gpu::Buffer(context_, size_t{width} * height * 16, vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth,
+                        gpu::MemoryUse::DeviceLocal);
+}
+
+void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& clip_from_world, const std::vector<DrawItem>& items) {
+  gpu::RenderTarget& target = *target_;
+  // Depth of the whole scene first, so each object colours only the pixels where it is visible.
+  target.begin(cmd);
+  depth_pipeline_.bind(cmd, gpu::DescriptorWrites(), target.width(), target.height());
+  for (const DrawItem& item : items) {
+    depth_pipeline_.push_constants(cmd, ObjectPushConstants{clip_from_world * item.object_to_world, glm::vec4(1, 0, 0, 0),
+                                                            glm::vec4(0, 1, 0, 0)});
+    item.geometry->draw(cmd, 0);
+  }
+  target.end(cmd);
+
+  target.begin_over_depth(cmd);
+  for (const DrawItem& item : items) {
+    if (!item.texture) continue;
+    const auto& m = item.chart->uv_to_texture;  // row-major 2×3
+    const vk::raii::Sampler& sampler = samplers_[size_t(item.chart->wraps_u) + 2 * size_t(item.chart->wraps_v)];
+    color_pipeline_.bind(cmd, gpu::DescriptorWrites().sampled_image(0, *item.texture, *sampler), target.width(), target.height());
+    color_pipeline_.push_constants(cmd, ObjectPushConstants{clip_from_world * item.object_to_world, glm::vec4(m[0], m[1], m[2], 0),
+                                                            glm::vec4(m[3], m[4], m[5], 0)});
+    item.geometry->draw(cmd, 0);
+  }
+  target.end(cmd);
+
+  target.color(0).transition(cmd, vk::ImageLayout::eGeneral);
+  display_.transition(cmd, vk::ImageLayout::eGeneral);
+  display_filter_.bind(cmd, gpu::DescriptorWrites()
+                                .storage_image(0, target.color(0))
+                                .storage_image(1, display_)
+                                .storage_buffer(2, weights_)
+                                .storage_buffer(3, linear_));
+  display_filter_.push_constants(cmd, DisplayFilterParams{width_, height_, supersampling_, footprint_first_, footprint_size_,
+                                                          1.0f / gamma_});
+  cmd.dispatch((width_ + 15) / 16, (height_ + 15) / 16, 1);
+  display_.transition(cmd, vk::ImageLayout::eTransferSrcOptimal);
+}
+
+}  // namespace rayfold::player

@@ -1,0 +1,127 @@
+#include "player/texture_builder.h"
+
+#include "engine/core/error.h"
+
+namespace rayfold::player {
+namespace {
+
+struct AddParams {
+  uint32_t count, first;
+};
+struct ComposeParams {
+  uint32_t width, height, used_width, used_height;
+  float gamma, weight;
+  uint32_t layers, accumulate;
+};
+struct DecimateParams {
+  uint32_t fine_offset, fine_width, fine_used_w, fine_used_h;
+  uint32_t coarse_offset, coarse_width, coarse_height, used_w, used_h;
+};
+
+constexpr vk::BufferUsageFlags kStorage = vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth;
+
+uint32_t used_size(uint32_t used, uint32_t level) {
+  const uint64_t step = uint64_t{1} << level;
+  return uint32_t(std::max<uint64_t>(1, (uint64_t{used} + step - 1) / step));
+}
+
+uint32_t groups(uint32_t n, uint32_t size) { return (n + size - 1) / size; }
+
+}  // namespace
+
+void full_barrier(const vk::raii::CommandBuffer& cmd) {
+  const vk::MemoryBarrier2 barrier{.srcStageMask = vk::PipelineStageFlagBits2::eAllCommands,
+                                   .srcAccessMask = vk::AccessFlagBits2::eMemoryWrite,
+                                   .dstStageMask = vk::PipelineStageFlagBits2::eAllCommands,
+                                   .dstAccessMask = vk::AccessFlagBits2::eMemoryRead | vk::AccessFlagBits2::eMemoryWrite};
+  cmd.pipelineBarrier2(vk::DependencyInfo{.memoryBarrierCount = 1, .pMemoryBarriers = &barrier});
+}
+
+TextureBuilder::TextureBuilder(gpu::Context& context, gpu::FilterMode filter, float gamma)
+    : context_(context),
+      filter_(filter),
+      gamma_(gamma),
+      add_(context, "level_add.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer}, sizeof(AddParams)),
+      compose_(context, "texture_compose.comp",
+               {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
+               sizeof(ComposeParams)),
+      decimate_(context, "mip_decimate.comp", {vk::DescriptorType::eStorageBuffer}, sizeof(DecimateParams)),
+      zero_(context, 16, kStorage, gpu::MemoryUse::DeviceLocal) {}
+
+uint32_t TextureBuilder::levels_for(const codec::BlockChart& chart) const {
+  const bool one_level = filter_ == gpu::FilterMode::Bilinear || filter_ == gpu::FilterMode::Nearest;
+  return one_level ? 1u : gpu::full_mip_count(chart.width, chart.height);
+}
+
+uint32_t TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::BlockChart& chart,
+                                std::span<const TextureSource> sources, ObjectTexture& t) {
+  const uint32_t w = chart.width, h = chart.height, levels = levels_for(chart);
+  if (t.width != w || t.height != h || t.levels != levels) {
+    t = ObjectTexture{w, h, levels, {}, {}, {}};
+    const size_t rgb = size_t{w} * h * 3 * sizeof(float);
+    for (auto& sum : t.sums) sum = gpu::Buffer(context_, rgb, kStorage, gpu::MemoryUse::DeviceLocal);
+    size_t texels = 0;
+    for (uint32_t l = 0; l < levels; ++l) texels += size_t{gpu::mip_size(w, l)} * gpu::mip_size(h, l);
+    t.chain = gpu::Buffer(context_, texels * 16, kStorage, gpu::MemoryUse::DeviceLocal);
+    t.image = gpu::GpuImage(context_, gpu::ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat, .width = w, .height = h,
+                                                     .mip_levels = levels,
+                                                     .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst});
+  }
+  const uint32_t count = w * h * 3;
+  uint32_t additions = 0;
+  for (size_t k = 0; k < sources.size(); ++k) {
+    // The layer sums: the top level copied, every finer level added.
+    uint32_t present = 0;
+    for (int layer = 0; layer < codec::kLayerCount; ++layer) {
+      const auto& levels_of_layer = sources[k].layers[size_t(layer)];
+      if (levels_of_layer.empty()) continue;
+      present |= 1u << layer;
+      for (size_t l = 0; l < levels_of_layer.size(); ++l) {
+        if (levels_of_layer[l]->size() != count * sizeof(float)) throw internal_error("level image of the wrong size");
+        add_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, *levels_of_layer[l]).storage_buffer(1, t.sums[size_t(layer)]));
+        add_.push_constants(cmd, AddParams{count, l == 0 ? 1u : 0u});
+        cmd.dispatch(groups(count, 256), 1, 1);
+        gpu::barrier_compute_to_compute(cmd);
+        additions += l == 0 ? 0 : 1;
+      }
+    }
+    compose_.bind(cmd, gpu::DescriptorWrites()
+                           .storage_buffer(0, present & 1 ? t.sums[0] : zero_)
+                           .storage_buffer(1, present & 2 ? t.sums[1] : zero_)
+                           .storage_buffer(2, t.chain));
+    compose_.push_constants(cmd, ComposeParams{w, h, chart.used_width, chart.used_height, gamma_, sources[k].weight, present,
+                                               k == 0 ? 0u : 1u});
+    cmd.dispatch(groups(w, 16), groups(h, 16), 1);
+    gpu::barrier_compute_to_compute(cmd);
+  }
+  // The MIP chain by used-region decimation, level by level.
+  uint32_t offset = 0;
+  std::vector<uint32_t> level_offset{0};
+  for (uint32_t l = 1; l < levels; ++l) {
+    const uint32_t fine_w = gpu::mip_size(w, l - 1), fine_h = gpu::mip_size(h, l - 1);
+    const uint32_t cw = gpu::mip_size(w, l), ch = gpu::mip_size(h, l);
+    const uint32_t coarse_offset = offset + fine_w * fine_h;
+    decimate_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, t.chain));
+    decimate_.push_constants(cmd, DecimateParams{offset, fine_w, used_size(chart.used_width, l - 1), used_size(chart.used_height, l - 1),
+                                                 coarse_offset, cw, ch, used_size(chart.used_width, l),
+                                                 used_size(chart.used_height, l)});
+    cmd.dispatch(groups(cw, 16), groups(ch, 16), 1);
+    gpu::barrier_compute_to_compute(cmd);
+    offset = coarse_offset;
+    level_offset.push_back(offset);
+    (void)fine_h;
+  }
+  // Into the sampled image.
+  full_barrier(cmd);
+  t.image.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
+  std::vector<vk::BufferImageCopy> copies;
+  for (uint32_t l = 0; l < levels; ++l)
+    copies.push_back(vk::BufferImageCopy{.bufferOffset = vk::DeviceSize(level_offset[l]) * 16,
+                                         .imageSubresource = {vk::ImageAspectFlagBits::eColor, l, 0, 1},
+                                         .imageExtent = {gpu::mip_size(w, l), gpu::mip_size(h, l), 1}});
+  cmd.copyBufferToImage(t.chain.handle(), t.image.handle(), vk::ImageLayout::eTransferDstOptimal, copies);
+  t.image.transition(cmd, vk::ImageLayout::eShaderReadOnlyOptimal);
+  return additions;
+}
+
+}  // namespace rayfold::player

@@ -1,0 +1,9 @@
+# The tiny compiled pack the player tests share (built once by rayfold-compile all).
+add_library(rayfold_player_test_content STATIC test_content.cpp)
+target_include_directories(rayfold_player_test_content PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rayfold_player_test_content PUBLIC rayfold_core rayfold_test_support nlohmann_json::nlohmann_json)
+
+# The window front end on a virtual X server (xvfb-run, installed by scripts/setup.sh): the
+# presented frame matches the headless one; damaged packs and missing displays fail in one line.
+rayfold_add_test(test_player_window SOURCES window_test.cpp LABELS e2e LIBS rayfold_player_test_content)
+add_dependencies(test_player_window rayfold-play rayfold-compile)
