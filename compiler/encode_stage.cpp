@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "compiler/gold_frame.h"
 #include "compiler/report.h"
 #include "compiler/stages.h"
 #include "compiler/work_dir.h"
@@ -25,7 +26,6 @@
 #include "engine/core/progress.h"
 #include "engine/image/exr_mipmap.h"
 #include "engine/scene/parameter_space.h"
-#include "engine/trace/gold_layers.h"
 
 namespace rayfold::compiler {
 namespace {
@@ -347,8 +347,7 @@ class EncodeStage {
         inferred[o] = std::move(full);
       }
       decoder.clear();
-      const GoldLayers gold = read_gold_layers(sample_paths(options_.work_dir, s).gold);
-      const std::vector<uint8_t> reference = codec::display_bytes(gold.combined, info.gamma);
+      const std::vector<uint8_t> reference = gold_display_frame(options_.work_dir, s, info.gamma);
       const std::vector<uint8_t> played = codec::display_bytes(raster.render(s, decoded), info.gamma);
       const std::vector<uint8_t> ceiling = codec::display_bytes(raster.render(s, inferred), info.gamma);
       const std::vector<uint8_t> level0 = codec::display_bytes(raster.render(s, rebuilt), info.gamma);

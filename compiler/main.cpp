@@ -102,12 +102,21 @@ int main(int argc, char** argv) {
     auto* inspect = app.add_subcommand("inspect", "Print what an .rfpack holds and its sizes per object, layer and level");
     inspect->add_option("PACK", inspect_file, "content.rfpack")->required();
 
+    compiler::ReportOptions report_options;
+    auto* report = app.add_subcommand("report", "One self-contained HTML page on headless playback runs against the gold frames");
+    report->add_option("SPACE", report_options.space_file, "space.json")->required();
+    report->add_option("--work", report_options.work_dir, "Work directory (with the gold renders)")->required();
+    report->add_option("--play", report_options.play_dirs, "A `rayfold-play --headless --out` folder (repeat for several packs)")
+        ->required()
+        ->take_all();
+    report->add_option("-o,--out", report_options.out, "The HTML file to write")->required();
+
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);
-    const compiler::GlobalOptions global{
-        .device = {.device = gpu::parse_device_preference(common.device),
-                   .validation = common.validation,
-                   .validation_log = std::make_shared<gpu::ValidationLog>()}};
+    compiler::GlobalOptions global;
+    global.device.device = gpu::parse_device_preference(common.device);
+    global.device.validation = common.validation;
+    global.device.validation_log = std::make_shared<gpu::ValidationLog>();
 
     int code = 0;
     if (*space) code = compiler::run_space(space_file);
@@ -134,6 +143,7 @@ int main(int argc, char** argv) {
       if (code == 0) code = compiler::run_encode(global, encode_options);
     }
     if (*inspect) code = compiler::run_inspect(inspect_file);
+    if (*report) code = compiler::run_report(report_options);
     global.device.validation_log->require_empty();
     return code;
   });

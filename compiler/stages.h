@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "engine/codec/level_image.h"
 #include "engine/gpu/context.h"
@@ -85,6 +86,17 @@ struct EncodeOptions {
 // object, block and layer; storage allocation under the target), then the decoded content
 // rasterized against the gold frames; adds the `encode` section to DIR/report.json.
 int run_encode(const GlobalOptions& global, const EncodeOptions& options);
+
+struct ReportOptions {
+  std::filesystem::path space_file;
+  std::filesystem::path work_dir;                // with the gold renders of the played samples
+  std::vector<std::filesystem::path> play_dirs;  // `rayfold-play --headless --out` folders, each naming its pack
+  std::filesystem::path out;                     // report.html
+};
+// `report`: one self-contained HTML page over headless playback runs: the first run's frames
+// beside their gold frames with PSNR and timing, every run's pack sizes and compression ratio,
+// and mean played PSNR against ratio. Checks every input before writing; writes atomically.
+int run_report(const ReportOptions& options);
 
 // `inspect`: what an .rfpack holds and where its bytes go.
 int run_inspect(const std::filesystem::path& pack);

@@ -10,3 +10,5 @@ rayfold_add_test(test_infer SOURCES infer_test.cpp ../scene/gltf_writer.cpp LABE
 add_dependencies(test_infer rayfold-compile)
 rayfold_add_test(test_encode SOURCES encode_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_encode rayfold-compile)
+rayfold_add_test(test_report SOURCES report_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_report rayfold-compile)
