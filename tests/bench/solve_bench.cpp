@@ -189,7 +189,10 @@ int main(int argc, char** argv) {
     app.add_option("--out", options.out, "JSON output; a .md line goes beside it")->capture_default_str();
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);
-    gpu::Context context({.device = gpu::parse_device_preference(common.device), .validation = common.validation, .validation_log = nullptr});
+    gpu::ContextOptions device_options;
+    device_options.device = gpu::parse_device_preference(common.device);
+    device_options.validation = common.validation;
+    gpu::Context context(device_options);
     const int code = run(context, options);
     if (context.validation_log()) context.validation_log()->require_empty();
     return code;

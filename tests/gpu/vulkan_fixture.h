@@ -15,7 +15,11 @@ class VulkanTest : public ::testing::Test {
  protected:
   void SetUp() override {
     log_ = std::make_shared<gpu::ValidationLog>();
-    context_.emplace(gpu::ContextOptions{.device = gpu::DevicePreference::Cpu, .validation = true, .validation_log = log_});
+    gpu::ContextOptions options;
+    options.device = gpu::DevicePreference::Cpu;
+    options.validation = true;
+    options.validation_log = log_;
+    context_.emplace(options);
   }
 
   void TearDown() override {

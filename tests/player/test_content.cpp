@@ -45,17 +45,6 @@ std::string stamp() {
   return s.str();
 }
 
-int run(const std::string& command, std::string* output) {
-  const std::string full = command + " 2>&1";
-  FILE* pipe = ::popen(full.c_str(), "r");
-  if (!pipe) return -1;
-  char buffer[4096];
-  size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output->append(buffer, n);
-  const int status = ::pclose(pipe);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 }  // namespace
 
 TestContent test_content(std::string* error) {
@@ -74,7 +63,7 @@ TestContent test_content(std::string* error) {
     const std::string command = program("rayfold-compile").string() + " all " + content.space.string() + " --work " +
                                 content.work.string() + " -o " + content.pack.string() + " --ratio 48";
     std::string output;
-    if (run(command, &output) != 0) {
+    if (run_command(command, &output) != 0) {
       if (error) *error = command + "\n" + output;
       content.pack.clear();
     } else {
