@@ -9,6 +9,7 @@ packages=(
   libembree-dev libglm-dev libopenexr-dev libdraco-dev libtinygltf-dev nlohmann-json3-dev
   libstb-dev libgtest-dev libglfw3-dev libcli11-dev libspdlog-dev libzstd-dev libxxhash-dev
   libtbb-dev libeigen3-dev libfmt-dev libopenjp2-7-dev
+  xvfb xauth  # the window test runs rayfold-play on a virtual X server (xvfb-run needs xauth)
 )
 
 missing=()

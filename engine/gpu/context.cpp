@@ -121,6 +121,7 @@ Context::Context(const ContextOptions& options) {
       extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
       validation_log_ = options.validation_log ? options.validation_log : std::make_shared<ValidationLog>();
     }
+    for (const std::string& e : options.instance_extensions) extensions.push_back(e.c_str());
 
     const vk::ApplicationInfo app{.pApplicationName = "Rayfold", .applicationVersion = 1, .pEngineName = "Rayfold",
                                   .engineVersion = 1, .apiVersion = VK_API_VERSION_1_3};
@@ -162,18 +163,21 @@ Context::Context(const ContextOptions& options) {
       throw device_error("no Vulkan 1.3 device found: install mesa-vulkan-drivers for lavapipe");
     }
 
-    // One queue that does graphics, compute and transfer: all we need.
+    // One queue that does graphics, compute and transfer (and presents, for a window): all we need.
     const auto families = physical_device_.getQueueFamilyProperties();
     bool found_family = false;
     for (uint32_t i = 0; i < families.size(); ++i) {
       const auto flags = families[i].queueFlags;
-      if ((flags & vk::QueueFlagBits::eGraphics) && (flags & vk::QueueFlagBits::eCompute)) {
+      const bool presents = !options.presentation || options.presentation(*instance_, *physical_device_, i);
+      if ((flags & vk::QueueFlagBits::eGraphics) && (flags & vk::QueueFlagBits::eCompute) && presents) {
         queue_family_ = i;
         found_family = true;
         break;
       }
     }
-    if (!found_family) throw device_error("device '{}' has no graphics+compute queue", info_.name);
+    if (!found_family)
+      throw device_error("device '{}' has no graphics+compute queue{}", info_.name,
+                         options.presentation ? " that can present to the window" : "");
 
     const auto supported = physical_device_.getFeatures2<vk::PhysicalDeviceFeatures2, vk::PhysicalDeviceVulkan12Features,
                                                          vk::PhysicalDeviceVulkan13Features>();
@@ -198,19 +202,22 @@ Context::Context(const ContextOptions& options) {
     f13.maintenance4 = s13.maintenance4;
 
     // Push descriptors keep every pass free of descriptor pools; lavapipe and desktop GPUs have them.
-    const char* device_extensions[] = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
-    bool has_push = false;
-    for (const auto& e : physical_device_.enumerateDeviceExtensionProperties())
-      has_push = has_push || std::strcmp(e.extensionName.data(), VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME) == 0;
-    if (!has_push) throw device_error("device '{}' lacks {}", info_.name, VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME);
+    std::vector<const char*> device_extensions = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
+    if (options.presentation) device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+    const auto available = physical_device_.enumerateDeviceExtensionProperties();
+    for (const char* wanted : device_extensions) {
+      bool has = false;
+      for (const auto& e : available) has = has || std::strcmp(e.extensionName.data(), wanted) == 0;
+      if (!has) throw device_error("device '{}' lacks {}", info_.name, wanted);
+    }
 
     const float priority = 1.0f;
     const vk::DeviceQueueCreateInfo queue_info{.queueFamilyIndex = queue_family_, .queueCount = 1, .pQueuePriorities = &priority};
     device_ = vk::raii::Device(physical_device_, vk::DeviceCreateInfo{.pNext = &enabled.get<vk::PhysicalDeviceFeatures2>(),
                                                                       .queueCreateInfoCount = 1,
                                                                       .pQueueCreateInfos = &queue_info,
-                                                                      .enabledExtensionCount = 1,
-                                                                      .ppEnabledExtensionNames = device_extensions});
+                                                                      .enabledExtensionCount = static_cast<uint32_t>(device_extensions.size()),
+                                                                      .ppEnabledExtensionNames = device_extensions.data()});
     queue_ = vk::raii::Queue(device_, queue_family_, 0);
     command_pool_ = vk::raii::CommandPool(
         device_, vk::CommandPoolCreateInfo{.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,

@@ -40,6 +40,11 @@ struct ContextOptions {
   // Enables VK_LAYER_KHRONOS_validation; RAYFOLD_VALIDATION=1 turns it on as well.
   bool validation = false;
   std::shared_ptr<ValidationLog> validation_log;  // created when null and validation is on
+  // Presentation (the player's window): extra instance extensions (the surface ones the window
+  // system needs) and, when `presentation` is set, VK_KHR_swapchain on the device and a queue
+  // family that this says can present (e.g. glfwGetPhysicalDevicePresentationSupport).
+  std::vector<std::string> instance_extensions;
+  std::function<bool(vk::Instance, vk::PhysicalDevice, uint32_t queue_family)> presentation;
 };
 
 struct DeviceInfo {
@@ -64,6 +69,7 @@ class Context {
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
+  const vk::raii::Instance& instance() const { return instance_; }
   const vk::raii::Device& device() const { return device_; }
   const vk::raii::PhysicalDevice& physical_device() const { return physical_device_; }
   const vk::raii::Queue& queue() const { return queue_; }
