@@ -3,6 +3,11 @@
 // per lighting layer, one storage allocation for all level images under the target size, the
 // container around them. Then the written file is read back and every sample rasterized from
 // its decoded textures, so the report's PSNR is that of what a player would show.
+//
+// With --decimate N the textures are coded at 1/2^N of their inferred resolution per axis (the
+// thesis's decimated textures, 4.8.1.2: faster decoding, lower quality): each leaf is level N of
+// its used-region MIP chain and its block's chart shrinks to match; uv_to_texture maps to
+// normalized texture coordinates, so it stays.
 
 #include <chrono>
 #include <cmath>
@@ -25,6 +30,7 @@
 #include "engine/core/log.h"
 #include "engine/core/progress.h"
 #include "engine/image/exr_mipmap.h"
+#include "engine/infer/chart_mip_chain.h"
 #include "engine/scene/parameter_space.h"
 
 namespace rayfold::compiler {
@@ -66,6 +72,15 @@ codec::BlockChart chart_from_json(const json& j, const fs::path& file) {
   } catch (const json::exception& e) {
     throw bad_input("malformed chart: {}", e.what()).in_file(file.string());
   }
+}
+
+// The chart of a texture decimated `levels` times: its MIP level `levels` (never below 1×1).
+codec::BlockChart decimated(codec::BlockChart chart, uint32_t levels) {
+  chart.width = std::max(1u, chart.width >> std::min(levels, 31u));
+  chart.height = std::max(1u, chart.height >> std::min(levels, 31u));
+  chart.used_width = used_mip_size(chart.used_width, levels);
+  chart.used_height = used_mip_size(chart.used_height, levels);
+  return chart;
 }
 
 class EncodeStage {
@@ -139,6 +154,7 @@ class EncodeStage {
                     {"codec", codec::to_string(options_.codec)},
                     {"adaptive", options_.adaptive},
                     {"combined_layers", options_.combine_layers},
+                    {"decimate", options_.decimate},
                     {"alpha", options_.alpha},
                     {"gamma", pack.info.gamma},
                     {"blocks", sources_.size()},
@@ -166,7 +182,7 @@ class EncodeStage {
     std::map<std::string, uint32_t> index;
     for (size_t o = 0; o < scene_.objects.size(); ++o) index[scene_.objects[o].name] = uint32_t(o);
     std::vector<double> covered(scene_.objects.size(), 0.0);
-    const size_t grids = std::min<size_t>(ParameterSpace::kBlockStaggers, scene_.objects.size());
+    const size_t grids = std::min<size_t>(size_t(space_.block_grids()), scene_.objects.size());
     for (int stagger = 0; stagger < int(grids); ++stagger)
       for (size_t b = 0; b < space_.block_count(stagger); ++b) {
         const fs::path file = block_dir(options_.work_dir, stagger, b) / "charts.json";
@@ -190,7 +206,8 @@ class EncodeStage {
           source.object = index[name];
           source.first.assign(range.first.begin(), range.first.end());
           source.count.assign(range.count.begin(), range.count.end());
-          source.chart = chart_from_json(c, file);
+          inferred_charts_.push_back(chart_from_json(c, file));
+          source.chart = decimated(inferred_charts_.back(), options_.decimate);
           covered[source.object] += c.value("covered_pixels", 0.0);
           block_samples_.push_back(space_.block_samples(b, stagger));
           sources_.push_back(std::move(source));
@@ -241,7 +258,7 @@ class EncodeStage {
     for (size_t s : block_samples_[block]) {
       const fs::path file = texture_path(options_.work_dir, s, name, layer);
       MipmapExr texture = read_mipmap_exr(file);
-      const codec::BlockChart& chart = sources_[block].chart;
+      const codec::BlockChart& chart = inferred_charts_[block];
       if (texture.levels.empty() || uint32_t(texture.levels[0].width()) != chart.width ||
           uint32_t(texture.levels[0].height()) != chart.height)
         throw bad_input("texture is not the {}x{} of its chart: run `rayfold-compile infer` again", chart.width, chart.height)
@@ -249,7 +266,18 @@ class EncodeStage {
       for (const glm::vec4& p : texture.levels[0].pixels())
         if (!std::isfinite(p.r) || !std::isfinite(p.g) || !std::isfinite(p.b))
           throw bad_input("texture has non-finite texels").in_file(file.string());
-      leaves.push_back(level_of(texture.levels[0]));
+      if (options_.decimate == 0) {
+        leaves.push_back(level_of(texture.levels[0]));
+        continue;
+      }
+      const std::vector<Image> chain = build_used_region_mips(texture.levels[0], chart.used_width, chart.used_height);
+      const Image& level = chain[std::min<size_t>(options_.decimate, chain.size() - 1)];
+      const codec::BlockChart& coded = sources_[block].chart;
+      if (uint32_t(level.width()) != coded.width || uint32_t(level.height()) != coded.height)
+        throw internal_error("decimated texture is {}x{}, its chart {}x{}", level.width(), level.height(), coded.width,
+                             coded.height)
+            .in_file(file.string());
+      leaves.push_back(level_of(level));
     }
     return leaves;
   }
@@ -332,7 +360,8 @@ class EncodeStage {
         const codec::LevelImage specular = decoder.decode_linear(*block, Layer::Specular, sample);
         for (size_t v = 0; v < t.level0.rgb.size(); ++v) t.level0.rgb[v] += specular.rgb[v];
         decoded[o] = std::move(t);
-        codec::ObjectTexture full{&info.blocks[*block].chart, *block, {}, {}};
+        // The references are the textures as inferred, in their own (undecimated) chart.
+        codec::ObjectTexture full{&inferred_charts_[*block], *block, {}, {}};
         const MipmapExr d = read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Diffuse));
         const MipmapExr sp = read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Specular));
         for (size_t l = 0; l < d.levels.size(); ++l) {
@@ -343,7 +372,7 @@ class EncodeStage {
         }
         // Level 0 as inferred with the MIP levels rebuilt as the decoder does: what coding only
         // level 0 costs, apart from compression.
-        rebuilt[o] = codec::ObjectTexture{&info.blocks[*block].chart, *block, full.levels.front(), {}};
+        rebuilt[o] = codec::ObjectTexture{&inferred_charts_[*block], *block, full.levels.front(), {}};
         inferred[o] = std::move(full);
       }
       decoder.clear();
@@ -379,7 +408,8 @@ class EncodeStage {
   Scene scene_;
   gpu::FilterMode filter_ = gpu::FilterMode::Anisotropic;
   uint64_t raw_bytes_ = 0, target_bytes_ = 0;
-  std::vector<codec::BlockSource> sources_;
+  std::vector<codec::BlockSource> sources_;              // charts decimated as coded
+  std::vector<codec::BlockChart> inferred_charts_;       // per source, the chart as inferred
   std::vector<std::vector<size_t>> block_samples_;  // per source, its samples in block order
   std::vector<double> areas_;
 };

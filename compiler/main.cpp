@@ -82,6 +82,10 @@ int main(int argc, char** argv) {
       sub->add_flag("--uniform", uniform, "Halve every dimension at every pyramid level (no adaptive schedules)");
       sub->add_flag("--combine-layers", encode_options.combine_layers,
                     "Code diffuse + specular as one layer (to measure what separate layers gain)");
+      sub->add_option("--decimate", encode_options.decimate,
+                      "Code the textures at 1/2^N of their inferred resolution per axis (faster decoding, lower quality)")
+          ->capture_default_str()
+          ->check(CLI::Range(0, 16));
       sub->add_flag("--no-evaluate", no_evaluate, "Skip rasterizing the decoded content against the gold frames");
       sub->add_option("--eval-samples", encode_options.eval_samples, "Samples to evaluate (default: all)");
       sub->add_option("--threads", encode_options.threads, "Worker threads (default: all cores)");

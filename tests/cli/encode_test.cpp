@@ -22,6 +22,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "engine/codec/rfpack.h"
 #include "engine/core/file_io.h"
 #include "tests/support/test_paths.h"
 
@@ -454,6 +455,50 @@ TEST_F(Encode, AllResumesRenderAndInferAndEncodesTheSamePack) {
   EXPECT_EQ(fs::last_write_time(work / "samples/0/textures/floor.diffuse.exr"), texture_time);
   EXPECT_LE(std::abs(ratio_error(report.at("encode"))), 0.03);
   EXPECT_TRUE(read_file(pack) == read_file(reference)) << "`all` encodes as `encode` does";
+}
+
+TEST_F(Encode, DecimateHalvesEveryChartAndTheFramesStillEvaluate) {
+  const fs::path work = copy_work(), full = dir_ / "full.rfpack", half = dir_ / "half.rfpack", zero = dir_ / "zero.rfpack";
+  std::string output;
+  ASSERT_EQ(encode(work, "-o " + full.string() + " --ratio 10 --no-evaluate", &output), 0) << output;
+  ASSERT_EQ(encode(work, "-o " + zero.string() + " --ratio 10 --no-evaluate --decimate 0", &output), 0) << output;
+  EXPECT_TRUE(read_file(full) == read_file(zero)) << "--decimate 0 is the default";
+  ASSERT_EQ(encode(work, "-o " + half.string() + " --ratio 10 --decimate 1", &output), 0) << output;
+  const json e = encode_section(work);
+  EXPECT_EQ(e.at("decimate").get<int>(), 1);
+  EXPECT_LE(std::abs(ratio_error(e)), 0.03) << e.dump();
+
+  // Block for block (the same order), each chart is level 1 of the inferred one: half the size
+  // and ⌈used / 2⌉ of the used region, never below 1; the mapping and the cut are unchanged.
+  const codec::Rfpack a = codec::Rfpack::open(full), b = codec::Rfpack::open(half);
+  ASSERT_EQ(a.info().blocks.size(), b.info().blocks.size());
+  ASSERT_GT(a.info().blocks.size(), 0u);
+  for (size_t i = 0; i < a.info().blocks.size(); ++i) {
+    const codec::BlockChart &c = a.info().blocks[i].chart, &d = b.info().blocks[i].chart;
+    EXPECT_EQ(a.info().blocks[i].object, b.info().blocks[i].object);
+    EXPECT_EQ(d.width, std::max(1u, c.width / 2)) << i;
+    EXPECT_EQ(d.height, std::max(1u, c.height / 2)) << i;
+    EXPECT_EQ(d.used_width, std::max(1u, (c.used_width + 1) / 2)) << i;
+    EXPECT_EQ(d.used_height, std::max(1u, (c.used_height + 1) / 2)) << i;
+    EXPECT_EQ(d.uv_to_texture, c.uv_to_texture) << i;
+    EXPECT_EQ(d.cut, c.cut) << i;
+    EXPECT_EQ(d.cut_u, c.cut_u) << i;
+    EXPECT_EQ(d.wraps_u, c.wraps_u) << i;
+  }
+  for (const codec::ImageEntry& image : b.info().images) {
+    EXPECT_EQ(image.width, b.info().blocks[image.block].chart.width);
+    EXPECT_EQ(image.height, b.info().blocks[image.block].chart.height);
+  }
+  EXPECT_GT(a.info().blocks[0].chart.width, 1u) << "a chart that can be halved";
+
+  // The decoded content still plays: finite PSNR per frame, no better than the undecimated
+  // inferred textures it came from (beyond noise).
+  const double psnr = e.at("psnr_db").get<double>();
+  EXPECT_TRUE(std::isfinite(psnr));
+  EXPECT_GT(psnr, 10.0);
+  EXPECT_LE(psnr, e.at("inferred_psnr_db").get<double>() + 0.5);
+  ASSERT_EQ(e.at("frames").size(), size_t(kSamples));
+  for (const json& f : e.at("frames")) EXPECT_TRUE(f.at("psnr_db").is_number() && std::isfinite(f.at("psnr_db").get<double>()));
 }
 
 }  // namespace
