@@ -247,7 +247,7 @@ class InferStage {
   int run() {
     // Each object belongs to one of the staggered block grids; a sample is visited once per grid,
     // for the objects of that grid.
-    const size_t grids = std::min<size_t>(ParameterSpace::kBlockStaggers, scene_.objects.size());
+    const size_t grids = std::min<size_t>(size_t(space_.block_grids()), scene_.objects.size());
     progress_.emplace("infer", samples_.size() * grids, "samples");
     GroupStats total;
     size_t skipped = 0;
@@ -364,7 +364,7 @@ class InferStage {
     work.cut_scene = scene_;
     json charts = json::array();
     for (size_t o = 0; o < scene_.objects.size(); ++o) {
-      if (ParameterSpace::stagger_of_object(o) != block.stagger) {  // another grid's object
+      if (space_.stagger_of_object(o) != block.stagger) {  // another grid's object
         work.charts.emplace_back();
         continue;
       }

@@ -121,7 +121,7 @@ class Fields {
 };
 
 const std::vector<std::string> kTopLevel = {"version", "scene", "camera", "image", "samples_per_pixel", "block",
-                                            "dimensions"};
+                                            "stagger", "dimensions"};
 const std::vector<std::string> kKinds = {"animation", "camera_orbit", "light_pendulum", "node_rotation"};
 
 Dimension parse_dimension(const json& v, size_t index, const std::string& source) {
@@ -280,6 +280,11 @@ ParameterSpace ParameterSpace::parse(std::string_view text, const std::filesyste
         throw top.fail(fmt::format("field 'block[{}]' must be an integer >= 1, not {}", i, shown(b)));
       space.block_size_[i] = static_cast<int>(std::min<int64_t>(b.get<int64_t>(), std::numeric_limits<int>::max()));
     }
+  }
+  if (top.has("stagger")) {
+    const json& stagger = top.get("stagger");
+    if (!stagger.is_boolean()) throw top.fail(fmt::format("field 'stagger' must be true or false, not {}", shown(stagger)));
+    space.block_grids_ = stagger.get<bool>() ? kBlockStaggers : 1;
   }
   // A block never exceeds its dimension: 8 over 4 samples is one block of 4.
   for (size_t i = 0; i < space.dimensions_.size(); ++i)

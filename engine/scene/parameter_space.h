@@ -75,8 +75,11 @@ class ParameterSpace {
   // does not cross every object's block boundary at the same sample: grid `stagger` s of
   // kBlockStaggers starts its blocks s/kBlockStaggers of a block later along every dimension
   // that has more than one block (its first block is then a partial one).
+  // `"stagger": false` in space.json puts every object on grid 0 (aligned blocks), the
+  // comparison the player's benchmark makes.
   static constexpr int kBlockStaggers = 2;
-  static int stagger_of_object(size_t object) { return static_cast<int>(object % kBlockStaggers); }
+  int block_grids() const { return block_grids_; }
+  int stagger_of_object(size_t object) const { return static_cast<int>(object % size_t(block_grids_)); }
   const std::vector<int>& block_size() const { return block_size_; }
   std::vector<int> block_origin(int stagger = 0) const;  // where block 1 starts, modulo the size
   std::vector<int> block_grid(int stagger = 0) const;    // blocks per dimension
@@ -112,6 +115,7 @@ class ParameterSpace {
   int samples_per_pixel_ = 64;
   std::vector<Dimension> dimensions_;
   std::vector<int> block_size_;
+  int block_grids_ = kBlockStaggers;
   size_t sample_count_ = 1;
 
   // Filled by bind().

@@ -9,6 +9,7 @@
 
 #include "engine/core/error.h"
 #include "engine/scene/parameter_space.h"
+#include "tests/support/expect_error.h"
 #include "tests/scene/gltf_writer.h"
 #include "tests/support/test_paths.h"
 
@@ -167,6 +168,18 @@ TEST(ParameterSpace, StaggeredBlocksStartHalfABlockLater) {
   EXPECT_THROW(space.block_origin(ParameterSpace::kBlockStaggers), Error);
 }
 
+TEST(ParameterSpace, StaggeringCanBeTurnedOff) {
+  json doc = demo_space();
+  EXPECT_EQ(parse(doc).block_grids(), 2);
+  EXPECT_EQ(parse(doc).stagger_of_object(3), 1);
+  doc["stagger"] = false;
+  const ParameterSpace aligned = parse(doc);
+  EXPECT_EQ(aligned.block_grids(), 1);
+  for (size_t o = 0; o < 4; ++o) EXPECT_EQ(aligned.stagger_of_object(o), 0);
+  doc["stagger"] = 1;
+  EXPECT_NE(std::string(test::expect_error([&] { parse(doc); }).what()).find("'stagger' must be true or false"), std::string::npos);
+}
+
 TEST(ParameterSpace, ValuesAndWrapping) {
   ParameterSpace space = parse(demo_space());
   space.bind(demo_scene());
@@ -306,7 +319,7 @@ TEST(ParameterSpace, BadInput) {
   expect_bad_space(d, "field 'samples' must be an integer");
   d = demo_space();
   d["blocks"] = {8, 8};
-  expect_bad_space(d, "unknown field 'blocks' (expected version, scene, camera, image, samples_per_pixel, block, dimensions)");
+  expect_bad_space(d, "unknown field 'blocks' (expected version, scene, camera, image, samples_per_pixel, block, stagger, dimensions)");
   d = demo_space();
   d["dimensions"][0]["centre"] = {0, 0, 0};
   expect_bad_space(d, "dimension 'view': unknown field 'centre' for kind camera_orbit");
