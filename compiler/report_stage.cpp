@@ -202,6 +202,9 @@ class ReportStage {
         f.point = entry.value("point", json::array());
         for (const auto& [key, value] : entry.items())
           if (value.is_number() && key != "frame" && key != "sample" && key != "ms") f.extra[key] = value.get<double>();
+        if (entry.contains("stages") && entry["stages"].is_object())
+          for (const auto& [key, value] : entry["stages"].items())
+            if (value.is_number()) f.extra[key] = value.get<double>();
       } catch (const json::exception& e) {
         throw bad_input("timing.json's per_frame[{}] is malformed: {}", i, e.what()).in_file(timing_file.string());
       } catch (Error& e) {
@@ -419,17 +422,20 @@ class ReportStage {
                                 escape(run.dir.string()));
     for (const std::string& k : extra_keys) h += "<th>" + escape(k) + "</th>";
     h += "</tr>\n";
+    const int zoom = width_ < 320 ? 2 : 1;  // small frames shown at twice their size, pixels kept sharp
     for (const PlayedFrame& f : run.frames) {
       std::vector<std::string> point;
       for (const json& v : f.point) point.push_back(v.is_number() ? fmt::format("{:.2f}", v.get<double>()) : escape(v.dump()));
       h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"l\"><img alt=\"gold frame of sample {}\" width=\"{}\" "
                        "height=\"{}\" src=\"{}\"></td><td class=\"l\"><img alt=\"played frame {}\" width=\"{}\" height=\"{}\" "
                        "src=\"{}\"></td><td>{}</td><td>{:.2f}</td>",
-                       f.frame, f.sample, fmt::join(point, ", "), f.sample, width_, height_,
-                       png_data_uri(gold_.at({f.sample, run.gamma}), width_, height_), f.frame, width_, height_,
+                       f.frame, f.sample, fmt::join(point, ", "), f.sample, width_ * zoom, height_ * zoom,
+                       png_data_uri(gold_.at({f.sample, run.gamma}), width_, height_), f.frame, width_ * zoom, height_ * zoom,
                        png_data_uri(f.played, width_, height_), db_text(f.psnr_db), f.ms);
       for (const std::string& k : extra_keys)
-        h += f.extra.count(k) ? fmt::format("<td>{:.2f}</td>", f.extra.at(k)) : std::string("<td>–</td>");
+        h += !f.extra.count(k)                              ? std::string("<td>–</td>")
+             : f.extra.at(k) == std::floor(f.extra.at(k)) ? fmt::format("<td>{:.0f}</td>", f.extra.at(k))
+                                                          : fmt::format("<td>{:.2f}</td>", f.extra.at(k));
       h += "</tr>\n";
     }
     h += "</table>\n";
