@@ -37,3 +37,10 @@ target_link_libraries(rayfold-bench-encode PRIVATE rayfold_engine nlohmann_json:
 add_dependencies(rayfold-bench-encode rayfold-compile)
 rayfold_add_test(test_bench_encode SOURCES encode_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_bench_encode rayfold-bench-encode)
+
+# rayfold-bench-play: playback frame times on diagonal trajectories (cold cache) vs. drawing
+# pre-decoded textures, per stage. Its smoke run on the tiny player test pack is a test.
+add_executable(rayfold-bench-play play_bench.cpp)
+target_link_libraries(rayfold-bench-play PRIVATE rayfold_player)
+rayfold_add_test(test_bench_play SOURCES play_bench_smoke_test.cpp LABELS e2e LIBS rayfold_player_test_content nlohmann_json::nlohmann_json)
+add_dependencies(test_bench_play rayfold-bench-play rayfold-compile)
