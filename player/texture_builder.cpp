@@ -8,10 +8,13 @@ namespace {
 struct AddParams {
   uint32_t count, first;
 };
+// Level images per layer the compose pass reads directly (texture_compose.comp's kLevels).
+constexpr uint32_t kComposeLevels = 8;
+
 struct ComposeParams {
   uint32_t width, height, used_width, used_height;
   float gamma, weight;
-  uint32_t layers, accumulate;
+  uint32_t diffuse_levels, specular_levels, accumulate;
 };
 struct DecimateParams {
   uint32_t fine_offset, fine_width, fine_used_w, fine_used_h;
@@ -43,8 +46,7 @@ TextureBuilder::TextureBuilder(gpu::Context& context, gpu::FilterMode filter, fl
       gamma_(gamma),
       add_(context, "level_add.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer}, sizeof(AddParams)),
       compose_(context, "texture_compose.comp",
-               {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
-               sizeof(ComposeParams)),
+               std::vector<vk::DescriptorType>(2 * kComposeLevels + 1, vk::DescriptorType::eStorageBuffer), sizeof(ComposeParams)),
       decimate_(context, "mip_decimate.comp", {vk::DescriptorType::eStorageBuffer}, sizeof(DecimateParams)),
       zero_(context, 16, kStorage, gpu::MemoryUse::DeviceLocal) {}
 
@@ -70,29 +72,40 @@ uint32_t TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec:
   const uint32_t count = w * h * 3;
   uint32_t additions = 0;
   for (size_t k = 0; k < sources.size(); ++k) {
-    // The layer sums: the top level copied, every finer level added.
-    uint32_t present = 0;
+    // Each layer's levels go to the compose pass directly, up to kComposeLevels of them; a deeper
+    // pyramid's finest levels are first summed into the layer's scratch buffer.
+    std::array<std::vector<const gpu::Buffer*>, codec::kLayerCount> inputs;
     for (int layer = 0; layer < codec::kLayerCount; ++layer) {
       const auto& levels_of_layer = sources[k].layers[size_t(layer)];
-      if (levels_of_layer.empty()) continue;
-      present |= 1u << layer;
-      for (size_t l = 0; l < levels_of_layer.size(); ++l) {
-        if (levels_of_layer[l]->size() != count * sizeof(float)) throw internal_error("level image of the wrong size");
+      for (const gpu::Buffer* level : levels_of_layer)
+        if (level->size() != count * sizeof(float)) throw internal_error("level image of the wrong size");
+      auto& in = inputs[size_t(layer)];
+      if (levels_of_layer.size() <= kComposeLevels) {
+        in = levels_of_layer;
+        continue;
+      }
+      in.assign(levels_of_layer.begin(), levels_of_layer.begin() + (kComposeLevels - 1));
+      for (size_t l = kComposeLevels - 1; l < levels_of_layer.size(); ++l) {
         add_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, *levels_of_layer[l]).storage_buffer(1, t.sums[size_t(layer)]));
-        add_.push_constants(cmd, AddParams{count, l == 0 ? 1u : 0u});
+        add_.push_constants(cmd, AddParams{count, l == kComposeLevels - 1 ? 1u : 0u});
         cmd.dispatch(groups(count, 256), 1, 1);
         gpu::barrier_compute_to_compute(cmd);
-        additions += l == 0 ? 0 : 1;
       }
+      in.push_back(&t.sums[size_t(layer)]);
     }
-    compose_.bind(cmd, gpu::DescriptorWrites()
-                           .storage_buffer(0, present & 1 ? t.sums[0] : zero_)
-                           .storage_buffer(1, present & 2 ? t.sums[1] : zero_)
-                           .storage_buffer(2, t.chain));
-    compose_.push_constants(cmd, ComposeParams{w, h, chart.used_width, chart.used_height, gamma_, sources[k].weight, present,
-                                               k == 0 ? 0u : 1u});
+    gpu::DescriptorWrites writes;
+    for (int layer = 0; layer < codec::kLayerCount; ++layer)
+      for (uint32_t slot = 0; slot < kComposeLevels; ++slot) {
+        const auto& in = inputs[size_t(layer)];
+        writes.storage_buffer(uint32_t(layer) * kComposeLevels + slot, slot < in.size() ? *in[slot] : zero_);
+      }
+    writes.storage_buffer(2 * kComposeLevels, t.chain);
+    compose_.bind(cmd, writes);
+    compose_.push_constants(cmd, ComposeParams{w, h, chart.used_width, chart.used_height, gamma_, sources[k].weight,
+                                               uint32_t(inputs[0].size()), uint32_t(inputs[1].size()), k == 0 ? 0u : 1u});
     cmd.dispatch(groups(w, 16), groups(h, 16), 1);
     gpu::barrier_compute_to_compute(cmd);
+    for (const auto& layer : sources[k].layers) additions += layer.empty() ? 0 : uint32_t(layer.size() - 1);
   }
   // The MIP chain by used-region decimation, level by level.
   uint32_t offset = 0;

@@ -1,9 +1,9 @@
 #pragma once
 // An object's texture at a parameter sample, built on the GPU from its decoded level images
-// (DESIGN.md section 11): per lighting layer the pyramid levels added up, each layer raised from
-// the coded gamma domain to linear and the layers summed, texels past the chart's used region
-// replicated, then the MIP chain rebuilt by used-region decimation (only level 0 for filters
-// that read no other) and copied into a sampled image.
+// (DESIGN.md section 11): in one compute pass, per lighting layer the pyramid levels added up,
+// each layer raised from the coded gamma domain to linear and the layers summed, texels past the
+// chart's used region replicated; then the MIP chain rebuilt by used-region decimation (only
+// level 0 for filters that read no other) and copied into a sampled image.
 
 #include <array>
 #include <cstdint>
@@ -27,7 +27,7 @@ struct TextureSource {
 // The device resources of one object's texture, reused from frame to frame while its size stays.
 struct ObjectTexture {
   uint32_t width = 0, height = 0, levels = 0;
-  std::array<gpu::Buffer, codec::kLayerCount> sums;  // per layer, RGB floats
+  std::array<gpu::Buffer, codec::kLayerCount> sums;  // per layer, RGB floats: a deep pyramid's finest levels summed
   gpu::Buffer chain;                                 // every level, RGBA floats, level 0 first
   gpu::GpuImage image;
 };

@@ -140,6 +140,43 @@ TEST_F(PlayerTest, GpuTexturesEqualTheCpuDecoderWithRebuiltMips) {
   EXPECT_GT(checked, 4u);
 }
 
+// Pyramids deeper than the compose pass reads at once (8 levels per layer) have their finest
+// levels pre-summed; the texture is still the plain sum of every level.
+TEST_F(PlayerTest, DeepPyramidsAddEveryLevel) {
+  codec::BlockChart chart;
+  chart.width = 16;
+  chart.height = 8;
+  chart.used_width = 13;
+  chart.used_height = 7;
+  const size_t floats = size_t{chart.width} * chart.height * 3;
+  const float gamma = 2.2f;
+  std::vector<gpu::Buffer> levels;
+  std::vector<float> expected_coded(floats, 0.0f);
+  for (int l = 0; l < 11; ++l) {
+    std::vector<float> v(floats);
+    for (size_t i = 0; i < floats; ++i) v[i] = (l == 0 ? 0.5f : 0.02f) * std::sin(float(i * (l + 1)) * 0.37f + float(l));
+    for (size_t i = 0; i < floats; ++i) expected_coded[i] += v[i];
+    levels.emplace_back(context(), floats * sizeof(float), vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth,
+                        gpu::MemoryUse::DeviceLocal);
+    levels.back().upload(context(), std::span<const float>(v));
+  }
+  TextureBuilder builder(context(), gpu::FilterMode::Bilinear, gamma);
+  ObjectTexture texture;
+  TextureSource source;
+  for (const gpu::Buffer& b : levels) source.layers[1].push_back(&b);  // specular only, 11 levels
+  context().submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { builder.record(cmd, chart, std::span(&source, 1), texture); });
+  const Image got = texture.image.download_rgba(context(), 0);
+  for (uint32_t y = 0; y < chart.height; ++y)
+    for (uint32_t x = 0; x < chart.width; ++x) {
+      const uint32_t qx = std::min(x, chart.used_width - 1), qy = std::min(y, chart.used_height - 1);
+      for (int c = 0; c < 3; ++c) {
+        const float coded = expected_coded[(size_t{qy} * chart.width + qx) * 3 + size_t(c)];
+        const float linear = std::pow(std::max(coded, 0.0f), gamma);
+        EXPECT_NEAR(got.at(int(x), int(y))[c], linear, 1e-5f) << x << "," << y << " channel " << c;
+      }
+    }
+}
+
 TEST_F(PlayerTest, PlayedFramesEqualTheReferenceRasterOfCpuDecodedTextures) {
   Player player(context(), content());
   codec::ContentRaster raster(context(), content().scene, content().space, info().filter);
