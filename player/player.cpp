@@ -66,6 +66,8 @@ struct Player::Impl {
     for (const Object& o : content.scene.objects) uncut.push_back(single_object_geometry(o, o.mesh));
     blocks_of_object.resize(content.scene.objects.size());
     for (size_t b = 0; b < info.blocks.size(); ++b) blocks_of_object.at(info.blocks[b].object).push_back(b);
+    // Every block's cut geometry up front: a block crossing then costs decoding only.
+    for (size_t b = 0; b < info.blocks.size(); ++b) cut_geometry(b);
     textures.resize(content.scene.objects.size());
     renderer.resize(s.width ? s.width : info.frame_width, s.height ? s.height : info.frame_height);
   }
