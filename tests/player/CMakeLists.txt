@@ -12,3 +12,6 @@ rayfold_add_test(test_trajectory SOURCES trajectory_test.cpp LIBS rayfold_player
 rayfold_add_test(test_player SOURCES player_test.cpp LABELS vulkan LIBS rayfold_player rayfold_player_test_content)
 rayfold_add_test(test_level_cache SOURCES level_cache_test.cpp LABELS vulkan LIBS rayfold_player)
 rayfold_add_test(test_play_cli SOURCES play_cli_test.cpp LABELS e2e LIBS rayfold_player rayfold_player_test_content)
+# They run the programs (the test pack is built by rayfold-compile).
+add_dependencies(test_player rayfold-compile)
+add_dependencies(test_play_cli rayfold-play rayfold-compile)
