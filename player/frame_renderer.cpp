@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "engine/core/error.h"
 #include "engine/gpu/sampler.h"
 #include "engine/image/pixel_filter.h"
 
@@ -75,6 +76,15 @@ FrameRenderer::FrameRenderer(gpu::Context& context, gpu::FilterMode filter, int 
 
 void FrameRenderer::resize(uint32_t width, uint32_t height) {
   if (width == width_ && height == height_) return;
+  // Sizes the device cannot hold are refused before anything is made.
+  const gpu::DeviceInfo& device = context_.info();
+  const uint64_t ss = uint64_t(supersampling_);
+  if (width * ss > device.max_image_dimension_2d || height * ss > device.max_image_dimension_2d)
+    throw bad_input("a {}x{} display at {}x supersampling needs {}x{} images; {} allows {} per side", width, height, ss,
+                    width * ss, height * ss, device.name, device.max_image_dimension_2d);
+  if (uint64_t{width} * height * 16 > device.max_storage_range)
+    throw bad_input("a {}x{} display needs a {} MiB frame buffer; {} binds at most {} MiB", width, height,
+                    (uint64_t{width} * height * 16) >> 20, device.name, device.max_storage_range >> 20);
   width_ = width;
   height_ = height;
   const uint32_t s = uint32_t(supersampling_);

@@ -44,9 +44,9 @@ std::vector<ParameterPoint> trajectory_points(const HeadlessOptions& options, st
 int play_headless(const PlaybackContent& content, const gpu::ContextOptions& device, const PlayerSettings& settings,
                   const HeadlessOptions& options) {
   const std::vector<ParameterPoint> points = trajectory_points(options, content.pack.info().samples);
-  std::filesystem::create_directories(options.out);
   gpu::Context context(device);
-  Player player(context, content, settings);
+  Player player(context, content, settings);  // refuses sizes beyond the device before any output
+  std::filesystem::create_directories(options.out);
   if (options.predecoded) player.predecode(points);
 
   std::vector<FrameStats> stats;

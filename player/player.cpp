@@ -66,10 +66,23 @@ struct Player::Impl {
     for (const Object& o : content.scene.objects) uncut.push_back(single_object_geometry(o, o.mesh));
     blocks_of_object.resize(content.scene.objects.size());
     for (size_t b = 0; b < info.blocks.size(); ++b) blocks_of_object.at(info.blocks[b].object).push_back(b);
+    check_device_limits();
     // Every block's cut geometry up front: a block crossing then costs decoding only.
     for (size_t b = 0; b < info.blocks.size(); ++b) cut_geometry(b);
     textures.resize(content.scene.objects.size());
     renderer.resize(s.width ? s.width : info.frame_width, s.height ? s.height : info.frame_height);
+  }
+
+  // Textures the device cannot hold are refused up front, naming the object.
+  void check_device_limits() const {
+    const gpu::DeviceInfo& device = context.info();
+    for (const codec::ObjectBlock& b : info.blocks) {
+      const uint64_t w = b.chart.width, h = b.chart.height;
+      if (w > device.max_image_dimension_2d || h > device.max_image_dimension_2d || w * h * 16 * 4 / 3 > device.max_storage_range)
+        throw bad_input("object '{}' has a {}x{} texture, beyond what {} holds ({} per side, {} MiB per buffer)",
+                        info.objects.at(b.object), w, h, device.name, device.max_image_dimension_2d, device.max_storage_range >> 20)
+            .in_file(content.pack.path().string());
+    }
   }
 
   std::unique_ptr<gpu::SceneGeometry> single_object_geometry(const Object& object, const Mesh& mesh) {

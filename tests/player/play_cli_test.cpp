@@ -120,6 +120,7 @@ TEST_F(PlayCli, BadArgumentsAreUsageErrors) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {" --headless --size 0x10" + out, "--size"},
       {" --headless", "--out"},
+      {" --headless --size 12000x9000" + out, "allows"},
       {" --headless --trajectory " + (dir / "path.txt").string() + out, "path.txt"},
   };
   for (const auto& [args, mention] : cases) {
@@ -128,6 +129,7 @@ TEST_F(PlayCli, BadArgumentsAreUsageErrors) {
     const auto lines = lines_of(output);
     ASSERT_EQ(lines.size(), 1u) << output;
     EXPECT_NE(lines[0].find(mention), std::string::npos) << lines[0];
+    EXPECT_FALSE(fs::exists(dir / "out")) << args;
   }
 }
 
