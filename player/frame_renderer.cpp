@@ -5,18 +5,10 @@
 #include "engine/core/error.h"
 #include "engine/gpu/sampler.h"
 #include "engine/image/pixel_filter.h"
+#include "engine/infer/texel_id_capture.h"
 
 namespace rayfold::player {
 namespace {
-
-constexpr vk::Format kFrameFormat = vk::Format::eR32G32B32A32Sfloat;
-
-// The push constants of capture.vert.
-struct ObjectPushConstants {
-  glm::mat4 clip_from_object;
-  glm::vec4 uv_row0;
-  glm::vec4 uv_row1;
-};
 
 struct DisplayFilterParams {
   uint32_t width, height;
@@ -24,20 +16,6 @@ struct DisplayFilterParams {
   float inverse_gamma;
 };
 
-gpu::GraphicsPipelineDesc object_pipeline(const std::string& fragment, bool depth_write, std::vector<vk::DescriptorType> bindings) {
-  return gpu::GraphicsPipelineDesc{.vertex_shader = "capture.vert",
-                                   .fragment_shader = fragment,
-                                   .color_formats = {kFrameFormat},
-                                   .depth_format = vk::Format::eD32Sfloat,
-                                   .vertex_stride = gpu::SceneGeometry::vertex_stride(),
-                                   .attributes = gpu::SceneGeometry::vertex_attributes(),
-                                   .bindings = std::move(bindings),
-                                   .push_constant_bytes = sizeof(ObjectPushConstants),
-                                   .cull = vk::CullModeFlagBits::eNone,
-                                   .depth_test = true,
-                                   .depth_write = depth_write,
-                                   .depth_compare = depth_write ? vk::CompareOp::eLess : vk::CompareOp::eLessOrEqual};
-}
 
 }  // namespace
 
@@ -46,8 +24,8 @@ FrameRenderer::FrameRenderer(gpu::Context& context, gpu::FilterMode filter, int 
       filter_(filter),
       supersampling_(std::max(1, supersampling)),
       gamma_(gamma),
-      depth_pipeline_(context, object_pipeline("depth_only.frag", true, {})),
-      color_pipeline_(context, object_pipeline("capture.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
+      depth_pipeline_(context, object_raster_pipeline("depth_only.frag", true, {})),
+      color_pipeline_(context, object_raster_pipeline("capture.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
       display_filter_(context, "display_filter.comp",
                       {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer,
                        vk::DescriptorType::eStorageBuffer},
@@ -88,7 +66,7 @@ void FrameRenderer::resize(uint32_t width, uint32_t height) {
   width_ = width;
   height_ = height;
   const uint32_t s = uint32_t(supersampling_);
-  target_.emplace(context_, width * s, height * s, std::vector<vk::Format>{kFrameFormat}, true);
+  target_.emplace(context_, width * s, height * s, std::vector<vk::Format>{vk::Format::eR32G32B32A32Sfloat}, true);
   display_ = gpu::GpuImage(context_, gpu::ImageDesc{.format = vk::Format::eR8G8B8A8Unorm, .width = width, .height = height,
                                                     .usage = vk::ImageUsageFlagBits::eStorage | vk::ImageUsageFlagBits::eSampled |
                                                              vk::ImageUsageFlagBits::eTransferSrc});

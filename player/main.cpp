@@ -3,7 +3,6 @@
 // hand over to the front end.
 
 #include <memory>
-#include <sstream>
 
 #include <fmt/format.h>
 
@@ -40,21 +39,10 @@ std::pair<uint32_t, uint32_t> parse_size(const std::string& text) {
   return {w, h};
 }
 
-player::ParameterPoint parse_point(const std::string& text) {
-  player::ParameterPoint point;
-  std::stringstream in(text);
-  for (std::string field; std::getline(in, field, ',');) {
-    size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(field, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != field.size()) throw usage_error("--start {}: expected sample indices such as 3,1.5", text);
-    point.push_back(v);
-  }
-  return point;
+player::ParameterPoint parse_start(const std::string& text) {
+  const std::optional<player::ParameterPoint> point = player::parse_point(text);
+  if (!point || point->empty()) throw usage_error("--start {}: expected sample indices such as 3,1.5", text);
+  return *point;
 }
 
 }  // namespace
@@ -116,7 +104,7 @@ int main(int argc, char** argv) {
     window.frames = replay.frames;
     window.width = settings.width;
     window.height = settings.height;
-    if (!start.empty()) window.start = parse_point(start);
+    if (!start.empty()) window.start = parse_start(start);
     return player::play_in_window(content, device, settings, window);
   });
 }

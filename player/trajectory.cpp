@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -45,6 +46,25 @@ std::vector<ParameterPoint> resample(const std::vector<ParameterPoint>& points, 
 
 }  // namespace
 
+std::optional<ParameterPoint> parse_point(std::string_view text) {
+  std::string line(text);
+  std::replace(line.begin(), line.end(), ',', ' ');
+  std::istringstream fields(line);
+  ParameterPoint point;
+  for (std::string field; fields >> field;) {
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(field, &used);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+    if (used != field.size() || !std::isfinite(v)) return std::nullopt;
+    point.push_back(v);
+  }
+  return point;
+}
+
 std::vector<ParameterPoint> load_trajectory(const std::filesystem::path& path, std::span<const uint32_t> samples,
                                             size_t frames) {
   std::ifstream in(path);
@@ -53,22 +73,9 @@ std::vector<ParameterPoint> load_trajectory(const std::filesystem::path& path, s
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     if (const size_t hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream fields(line);
-    ParameterPoint p;
-    std::string field;
-    while (fields >> field) {
-      size_t used = 0;
-      double v = 0;
-      try {
-        v = std::stod(field, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != field.size() || !std::isfinite(v))
-        throw bad_input("line {}: '{}' is not a number", number, field).in_file(path.string());
-      p.push_back(v);
-    }
+    std::optional<ParameterPoint> parsed = parse_point(line);
+    if (!parsed) throw bad_input("line {}: '{}' is not a list of numbers", number, line).in_file(path.string());
+    ParameterPoint& p = *parsed;
     if (p.empty()) continue;
     if (p.size() != samples.size())
       throw bad_input("line {}: {} values, the content has {} dimensions", number, p.size(), samples.size()).in_file(path.string());

@@ -5,6 +5,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
+#include <string_view>
 #include <span>
 #include <vector>
 
@@ -16,6 +18,10 @@ using ParameterPoint = std::vector<double>;
 // The diagonal: frame i of n at i/(n−1) of every dimension's range, so all parameters move
 // together from the first sample to the last.
 std::vector<ParameterPoint> diagonal_trajectory(std::span<const uint32_t> samples, size_t frames);
+
+// Continuous sample indices separated by white space or commas ("3 1.5", "3,1.5"); none for
+// anything that is not such a list. An empty text is an empty point.
+std::optional<ParameterPoint> parse_point(std::string_view text);
 
 // A trajectory file: one point per line, one continuous sample index per dimension separated by
 // white space or commas; '#' starts a comment. Bad input (wrong count, out of range, not a number)

@@ -17,12 +17,6 @@ using gpu::FilterMode;
 
 constexpr vk::Format kColorFormat = vk::Format::eR32G32B32A32Sfloat;
 
-struct ObjectPushConstants {
-  glm::mat4 clip_from_object;
-  glm::vec4 uv_row0;
-  glm::vec4 uv_row1;
-};
-
 struct CompactParams {
   uint32_t width;             // of the whole target: pixel indices are y·width + x
   uint32_t x0, y0, w, h;      // the rectangle to scan
@@ -145,7 +139,10 @@ std::vector<glm::vec4> moment_texels(const TexelLayout& layout, bool shift_x = f
   return texels;
 }
 
-gpu::GraphicsPipelineDesc object_pipeline(const std::string& fragment, bool depth_write, std::vector<vk::DescriptorType> bindings) {
+
+}  // namespace
+
+gpu::GraphicsPipelineDesc object_raster_pipeline(const std::string& fragment, bool depth_write, std::vector<vk::DescriptorType> bindings) {
   return gpu::GraphicsPipelineDesc{.vertex_shader = "capture.vert",
                                    .fragment_shader = fragment,
                                    .color_formats = {kColorFormat},
@@ -160,13 +157,11 @@ gpu::GraphicsPipelineDesc object_pipeline(const std::string& fragment, bool dept
                                    .depth_compare = depth_write ? vk::CompareOp::eLess : vk::CompareOp::eLessOrEqual};
 }
 
-}  // namespace
-
 TexelIdCapture::TexelIdCapture(gpu::Context& context, const Scene& scene)
     : context_(context),
       geometry_(context, scene),
-      depth_pipeline_(context, object_pipeline("depth_only.frag", true, {})),
-      capture_pipeline_(context, object_pipeline("capture.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
+      depth_pipeline_(context, object_raster_pipeline("depth_only.frag", true, {})),
+      capture_pipeline_(context, object_raster_pipeline("capture.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
       compact_pipeline_(context, "capture_compact.comp",
                         {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
                         sizeof(CompactParams)) {}

@@ -18,9 +18,11 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <glm/mat3x2.hpp>
+#include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
 
 #include "engine/gpu/context.h"
@@ -52,6 +54,18 @@ struct CaptureStats {
   uint32_t spacing_x = 0, spacing_y = 0, level_spacing = 0;
   double seconds = 0.0;
 };
+
+// The object raster that capture and the reference raster draw with: capture.vert (the chart's
+// affine transform of the mesh uvs, from these push constants), `fragment` into an RGBA32F
+// target over D32 depth; writing depth with LESS for the pre-pass, else testing LESS_OR_EQUAL
+// against it. Playback draws with the same pipeline so its frames equal the reference raster.
+struct ObjectPushConstants {
+  glm::mat4 clip_from_object;
+  glm::vec4 uv_row0;  // u' = dot(uv_row0.xyz, (u, v, 1))
+  glm::vec4 uv_row1;
+};
+gpu::GraphicsPipelineDesc object_raster_pipeline(const std::string& fragment, bool depth_write,
+                                                 std::vector<vk::DescriptorType> bindings);
 
 class TexelIdCapture {
  public:

@@ -5,10 +5,6 @@
 // `rayfold-compile all` into the build tree (test-cache/report), behind a lock and a stamp of
 // the program, shaders and inputs, as the encode tests do.
 
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -25,6 +21,7 @@
 #include "engine/image/png.h"
 #include "engine/trace/gold_layers.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/tiny_space.h"
 
 namespace rayfold {
 namespace {
@@ -38,46 +35,12 @@ std::string compile() { return test::program("rayfold-compile").string(); }
 fs::path demo_scene() { return test::source_dir() / "assets/demo/demo.glb"; }
 
 std::string space_text() {
-  const json space = {
-      {"version", 1},
-      {"scene", demo_scene().string()},
-      {"camera", "camera"},
-      {"image", {{"width", kWidth}, {"height", kHeight}, {"supersampling", 2}}},
-      {"samples_per_pixel", 4},
-      {"block", {4, 2}},
-      {"dimensions",
-       {{{"name", "view"}, {"kind", "camera_orbit"}, {"samples", kViews}, {"center", {0, 0.8, 0}}, {"axis", {0, 1, 0}},
-         {"start_deg", -15}, {"end_deg", 15}},
-        {{"name", "light"}, {"kind", "light_pendulum"}, {"samples", kLights}, {"light", "swing"}, {"pivot", {0, 2.7, 0}},
-         {"axis", {0, 0, 1}}, {"amplitude_deg", 20}}}}};
-  return space.dump(2);
+  return test::tiny_demo_space({.width = kWidth, .height = kHeight, .views = kViews, .lights = kLights});
 }
 
-std::string stamp() {
-  std::vector<fs::path> files = {compile(), demo_scene()};
-  for (const auto& entry : fs::directory_iterator(test::binary_dir() / "share/rayfold/shaders")) files.push_back(entry.path());
-  std::sort(files.begin() + 2, files.end());
-  std::ostringstream s;
-  for (const fs::path& p : files)
-    s << p.string() << ' ' << fs::file_size(p) << ' ' << fs::last_write_time(p).time_since_epoch().count() << '\n';
-  s << space_text();
-  return s.str();
-}
+std::string stamp() { return test::compiler_stamp(space_text()); }
 
-class FileLock {
- public:
-  explicit FileLock(const fs::path& path) : fd_(::open(path.c_str(), O_CREAT | O_RDWR, 0644)) {
-    if (fd_ >= 0) ::flock(fd_, LOCK_EX);
-  }
-  ~FileLock() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  FileLock(const FileLock&) = delete;
-  FileLock& operator=(const FileLock&) = delete;
-
- private:
-  int fd_;
-};
+using test::FileLock;
 
 std::vector<std::string> error_lines(const std::string& output) {
   std::vector<std::string> errors;

@@ -67,7 +67,7 @@ TEST(Trajectory, BadFilesNameTheFileAndLine) {
     std::ofstream(dir / "bad.txt", std::ios::trunc) << text;
     return std::string(test::expect_error([&] { load_trajectory(dir / "bad.txt", kSamples, 0); }).what());
   };
-  EXPECT_NE(message("0 0\n1 x\n").find("line 2"), std::string::npos);
+  EXPECT_NE(message("0 0\n1 x\n").find("line 2: '1 x' is not a list of numbers"), std::string::npos);
   EXPECT_NE(message("0 0 0\n").find("3 values"), std::string::npos);
   EXPECT_NE(message("8 0\n").find("outside"), std::string::npos);
   EXPECT_NE(message("# nothing\n").find("no point"), std::string::npos);
