@@ -36,9 +36,7 @@ fs::path demo_scene() { return test::source_dir() / "assets/demo/demo.glb"; }
 
 std::string space_text() { return test::tiny_demo_space({}); }
 
-std::string stamp() { return test::compiler_stamp(space_text()); }
 
-using test::FileLock;
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
@@ -63,24 +61,12 @@ void write_bytes(const fs::path& path, const std::vector<std::byte>& bytes) {
 class Encode : public testing::Test {
  protected:
   static void SetUpTestSuite() {
-    const fs::path root = test::binary_dir() / "test-cache";
-    fs::create_directories(root);
-    FileLock lock(root / "encode.lock");
-    cache_ = root / "encode";
-    const fs::path stamp_file = cache_ / "stamp.txt";
-    if (fs::exists(stamp_file) && read_text_file(stamp_file) == stamp()) {
-      ready_ = true;
-      return;
-    }
-    fs::remove_all(cache_);
-    fs::create_directories(cache_);
-    std::ofstream(cache_ / "space.json") << space_text();
-    const std::string args = " " + space() + " --work " + (cache_ / "work").string();
     // Default infer settings, which `all` uses too, so that `all` finds everything up to date.
-    if (test::run_command(compile() + " render" + args, &setup_output_) != 0) return;
-    if (test::run_command(compile() + " infer" + args, &setup_output_) != 0) return;
-    std::ofstream(stamp_file) << stamp();
-    ready_ = true;
+    const test::CachedWork cached =
+        test::cached_work("encode", space_text(), {"render {space} --work {work}", "infer {space} --work {work}"});
+    cache_ = cached.dir;
+    ready_ = cached.ready;
+    setup_output_ = cached.output;
   }
 
   void SetUp() override { ASSERT_TRUE(ready_) << "render + infer of the shared space failed:\n" << setup_output_; }

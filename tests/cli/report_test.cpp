@@ -38,9 +38,7 @@ std::string space_text() {
   return test::tiny_demo_space({.width = kWidth, .height = kHeight, .views = kViews, .lights = kLights});
 }
 
-std::string stamp() { return test::compiler_stamp(space_text()); }
 
-using test::FileLock;
 
 std::vector<std::string> error_lines(const std::string& output) {
   std::vector<std::string> errors;
@@ -94,24 +92,11 @@ void write_frame(const fs::path& file, const std::vector<uint8_t>& rgb, int widt
 class Report : public testing::Test {
  protected:
   static void SetUpTestSuite() {
-    const fs::path root = test::binary_dir() / "test-cache";
-    fs::create_directories(root);
-    FileLock lock(root / "report.lock");
-    cache_ = root / "report";
-    const fs::path stamp_file = cache_ / "stamp.txt";
-    if (fs::exists(stamp_file) && read_text_file(stamp_file) == stamp()) {
-      ready_ = true;
-      return;
-    }
-    fs::remove_all(cache_);
-    fs::create_directories(cache_);
-    std::ofstream(cache_ / "space.json") << space_text();
-    if (test::run_command(compile() + " all " + space() + " --work " + work().string() + " -o " + pack().string() +
-                              " --ratio 10",
-                          &setup_output_) != 0)
-      return;
-    std::ofstream(stamp_file) << stamp();
-    ready_ = true;
+    const test::CachedWork cached =
+        test::cached_work("report", space_text(), {"all {space} --work {work} -o {dir}/content.rfpack --ratio 10"});
+    cache_ = cached.dir;
+    ready_ = cached.ready;
+    setup_output_ = cached.output;
   }
 
   void SetUp() override { ASSERT_TRUE(ready_) << "compiling the shared space failed:\n" << setup_output_; }

@@ -5,10 +5,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <fstream>
 #include <sstream>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "engine/core/file_io.h"
 
 #include "tests/support/test_paths.h"
 
@@ -48,6 +51,40 @@ FileLock::FileLock(const fs::path& path) : fd_(::open(path.c_str(), O_CREAT | O_
 
 FileLock::~FileLock() {
   if (fd_ >= 0) ::close(fd_);
+}
+
+CachedWork cached_work(const std::string& name, const std::string& space_text, const std::vector<std::string>& stages) {
+  const fs::path root = binary_dir() / "test-cache";
+  fs::create_directories(root);
+  FileLock lock(root / (name + ".lock"));
+  CachedWork cached{root / name, root / name / "space.json", root / name / "work", false, {}};
+  const fs::path stamp_file = cached.dir / "stamp.txt";
+  const std::string stamp = compiler_stamp(space_text + "\n" + [&] {
+    std::string all;
+    for (const std::string& s : stages) all += s + "\n";
+    return all;
+  }());
+  if (fs::exists(stamp_file) && read_text_file(stamp_file) == stamp) {
+    cached.ready = true;
+    return cached;
+  }
+  fs::remove_all(cached.dir);
+  fs::create_directories(cached.dir);
+  std::ofstream(cached.space) << space_text;
+  for (std::string args : stages) {
+    for (const auto& [key, value] : {std::pair<std::string, std::string>{"{space}", cached.space.string()},
+                                     {"{work}", cached.work.string()},
+                                     {"{dir}", cached.dir.string()}})
+      for (size_t at; (at = args.find(key)) != std::string::npos;) args.replace(at, key.size(), value);
+    const std::string command = program("rayfold-compile").string() + " " + args;
+    if (run_command(command, &cached.output) != 0) {
+      cached.output = command + "\n" + cached.output;
+      return cached;
+    }
+  }
+  std::ofstream(stamp_file) << stamp;
+  cached.ready = true;
+  return cached;
 }
 
 }  // namespace rayfold::test

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace rayfold::test {
 
@@ -20,6 +21,17 @@ std::string tiny_demo_space(const TinySpace& space);
 
 // rayfold-compile, the demo scene and every shader (path, size, time), then `inputs`.
 std::string compiler_stamp(const std::string& inputs);
+
+// A work directory built once and shared: build-tree test-cache/<name>/ holding space.json (the
+// given text) and work/, made by running `rayfold-compile ARGS` for each entry of `stages`
+// (in which "{space}", "{work}" and "{dir}" stand for those paths) unless the stamp left by the
+// last successful build is current. Under a lock, so parallel test processes build it once.
+struct CachedWork {
+  std::filesystem::path dir, space, work;
+  bool ready = false;
+  std::string output;  // the compiler's output when a stage failed
+};
+CachedWork cached_work(const std::string& name, const std::string& space_text, const std::vector<std::string>& stages);
 
 class FileLock {
  public:
