@@ -69,6 +69,9 @@ int main(int argc, char** argv) {
     app.add_flag("--exr", exr, "Headless: also write linear frame-NNNN.exr");
     app.add_flag("--predecoded", predecoded, "Headless: decode every texture first and time drawing only (benchmark baseline)");
     app.add_option("--size", size, "Display size WIDTHxHEIGHT (default: the content's frame size)");
+    app.add_option("--supersampling", settings.supersampling,
+                   "Raster samples per display pixel and axis (default: the space's, which the reference raster uses)")
+        ->check(CLI::Range(1, 4));
     app.add_flag("--blend", settings.blend, "Blend the samples around the point instead of showing the nearest");
     app.add_option("--start", start, "Window: the first point, sample indices per dimension (e.g. 2,0.5)");
     app.add_option("--capture", window.capture, "Window: write the last presented frame to this PNG");

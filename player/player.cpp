@@ -52,7 +52,7 @@ struct Player::Impl {
         cache(s.cache),
         decoder(c, content.pack, s.decode_threads),
         builder(c, info.filter, info.gamma),
-        renderer(c, info.filter, content.space.image().supersampling, info.gamma),
+        renderer(c, info.filter, s.supersampling > 0 ? s.supersampling : content.space.image().supersampling, info.gamma),
         command_pool(c.device(), vk::CommandPoolCreateInfo{.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
                                                            .queueFamilyIndex = c.queue_family()}),
         fence(c.device(), vk::FenceCreateInfo{}),

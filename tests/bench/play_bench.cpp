@@ -75,11 +75,12 @@ struct PackRun {
 };
 
 PackRun bench_pack(gpu::Context& context, const std::string& label, const std::string& path, uint32_t width, uint32_t height,
-                   int runs) {
+                   int runs, int supersampling) {
   const player::PlaybackContent content = player::PlaybackContent::open(path);
   player::PlayerSettings settings;
   settings.width = width;
   settings.height = height;
+  settings.supersampling = supersampling;
   const std::vector<uint32_t>& samples = content.pack.info().samples;
   const auto points = player::diagonal_trajectory(samples, *std::max_element(samples.begin(), samples.end()));
   PackRun run{label, path, {}, {}, content.pack.file_size(), 0};
@@ -136,6 +137,8 @@ int main(int argc, char** argv) {
     app.add_option("--size", size, "Display size");
     app.add_option("--runs", runs, "Cold-cache runs of the trajectory per pack")->check(CLI::Range(1, 100));
     app.add_option("--out", out, "Directory for play.json and play.md");
+    int supersampling = 0;
+    app.add_option("--supersampling", supersampling, "Raster samples per pixel and axis (0: the space's)");
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);
     const auto [width, height] = parse_size(size);
@@ -148,17 +151,18 @@ int main(int argc, char** argv) {
     for (const std::string& p : packs) {
       const size_t eq = p.find('=');
       if (eq == std::string::npos || eq == 0) throw usage_error("--pack {}: expected LABEL=PATH", p);
-      results.push_back(bench_pack(context, p.substr(0, eq), p.substr(eq + 1), width, height, runs));
+      results.push_back(bench_pack(context, p.substr(0, eq), p.substr(eq + 1), width, height, runs, supersampling));
     }
 
     std::string table = fmt::format(
-        "Playback on {} at {}x{}, diagonal trajectory (a new sample every frame), {} cold-cache run(s) per pack.\n"
+        "Playback on {} at {}x{} ({}), diagonal trajectory (a new sample every frame), {} cold-cache run(s) per pack.\n"
         "Times in ms per frame over the frames after the first; startup = the first frame (every pyramid decoded).\n\n"
         "| pack | texels/sample | avg | worst | worst/avg | startup | entropy | GPU decode | additions | draw | "
         "images/frame | pre-decoded avg | avg / pre-decoded | fps avg (worst) |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-        context.info().name, width, height, runs);
-    json j = {{"benchmark", "play"}, {"device", context.info().name}, {"width", width}, {"height", height}, {"runs", runs},
+        context.info().name, width, height,
+        supersampling ? fmt::format("{}x{} raster samples per pixel", supersampling, supersampling) : "the space's supersampling", runs);
+    json j = {{"benchmark", "play"}, {"device", context.info().name}, {"width", width}, {"height", height}, {"runs", runs}, {"supersampling", supersampling},
               {"packs", json::array()}};
     for (const PackRun& r : results) {
       const Summary& s = r.played;
