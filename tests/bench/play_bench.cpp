@@ -6,10 +6,12 @@
 // worst/average is over the frames after it, which is where block crossings show — compare a
 // pack compiled with staggered block origins to one with "stagger": false.
 //
-//   rayfold-bench-play --pack full=a.rfpack --pack decimated=b.rfpack [--size 640x480] [--runs 3]
+//   rayfold-bench-play --pack full=a.rfpack --pack decimated=b.rfpack [--size 640x480] [--runs 5]
 //                      [--out DIR]   (DIR/play.json, DIR/play.md)
 
 #include <algorithm>
+#include <memory>
+#include <set>
 #include <numeric>
 
 #include <fmt/format.h>
@@ -29,90 +31,103 @@ using nlohmann::json;
 using player::FrameStats;
 
 struct Summary {
-  double avg_ms = 0, worst_ms = 0, median_ms = 0, startup_ms = 0;
+  double avg_ms = 0, worst_ms = 0, max_ms = 0, median_ms = 0, startup_ms = 0;
   double entropy_ms = 0, gpu_decode_ms = 0, additions_ms = 0, draw_ms = 0;
   double images_decoded = 0;  // per frame
   size_t frames = 0;
 };
 
-Summary summarize(const std::vector<FrameStats>& steady, const std::vector<double>& startup) {
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// runs[r][i]: frame i of run r. Frame 0 (a cold start) is the startup, reported apart; the worst
+// frame is the one slowest in the median over runs, so a single scheduling hiccup of the host
+// does not pass for a block crossing (max_ms keeps the single slowest frame).
+Summary summarize(const std::vector<std::vector<FrameStats>>& runs) {
   Summary s;
-  s.frames = steady.size();
-  std::vector<double> ms;
-  for (const FrameStats& f : steady) {
-    ms.push_back(f.total_ms);
-    s.entropy_ms += f.entropy_decode_ms;
-    s.gpu_decode_ms += f.gpu_decode_ms;
-    s.additions_ms += f.additions_ms;
-    s.draw_ms += f.draw_ms;
-    s.images_decoded += f.images_decoded;
+  std::vector<double> all, startup;
+  for (const auto& run : runs)
+    for (size_t i = 0; i < run.size(); ++i) {
+      if (i == 0) {
+        startup.push_back(run[i].total_ms);
+        continue;
+      }
+      const FrameStats& f = run[i];
+      all.push_back(f.total_ms);
+      s.entropy_ms += f.entropy_decode_ms;
+      s.gpu_decode_ms += f.gpu_decode_ms;
+      s.additions_ms += f.additions_ms;
+      s.draw_ms += f.draw_ms;
+      s.images_decoded += f.images_decoded;
+    }
+  s.frames = all.size();
+  const double n = double(std::max<size_t>(1, all.size()));
+  s.avg_ms = std::accumulate(all.begin(), all.end(), 0.0) / n;
+  s.max_ms = all.empty() ? 0 : *std::max_element(all.begin(), all.end());
+  s.median_ms = median(all);
+  s.startup_ms = median(startup);
+  for (size_t i = 1; !runs.empty() && i < runs[0].size(); ++i) {
+    std::vector<double> frame;
+    for (const auto& run : runs) frame.push_back(run[i].total_ms);
+    s.worst_ms = std::max(s.worst_ms, median(frame));
   }
-  const double n = double(std::max<size_t>(1, steady.size()));
-  s.avg_ms = std::accumulate(ms.begin(), ms.end(), 0.0) / n;
-  s.worst_ms = ms.empty() ? 0 : *std::max_element(ms.begin(), ms.end());
-  std::sort(ms.begin(), ms.end());
-  s.median_ms = ms.empty() ? 0 : ms[ms.size() / 2];
-  s.startup_ms = startup.empty() ? 0 : std::accumulate(startup.begin(), startup.end(), 0.0) / double(startup.size());
   for (double* v : {&s.entropy_ms, &s.gpu_decode_ms, &s.additions_ms, &s.draw_ms, &s.images_decoded}) *v /= n;
   return s;
 }
 
 json to_json(const Summary& s) {
   return {{"frames", s.frames},          {"avg_ms", s.avg_ms},         {"median_ms", s.median_ms},
-          {"worst_ms", s.worst_ms},      {"startup_ms", s.startup_ms}, {"worst_over_avg", s.worst_ms / s.avg_ms},
-          {"fps_avg", 1000.0 / s.avg_ms}, {"fps_worst", 1000.0 / s.worst_ms},
+          {"worst_ms", s.worst_ms},      {"max_ms", s.max_ms},         {"startup_ms", s.startup_ms},
+          {"worst_over_avg", s.worst_ms / s.avg_ms}, {"fps_avg", 1000.0 / s.avg_ms}, {"fps_worst", 1000.0 / s.worst_ms},
           {"stages", {{"entropy_decode_ms", s.entropy_ms}, {"gpu_decode_ms", s.gpu_decode_ms},
                       {"additions_ms", s.additions_ms}, {"draw_ms", s.draw_ms}}},
           {"images_decoded_per_frame", s.images_decoded}};
 }
 
-struct PackRun {
-  std::string label;
-  std::string path;
-  Summary played, predecoded;
-  uint64_t file_bytes = 0;
-  uint32_t texels = 0;  // level-0 texels of one sample's textures, summed over objects
+// One pack's trajectory, played cold and pre-decoded once per round; the rounds interleave the
+// packs so that a slow spell of the host falls on all of them alike.
+class PackBench {
+ public:
+  PackBench(std::string label, const std::string& path, const player::PlayerSettings& settings)
+      : label_(std::move(label)), path_(path), content_(player::PlaybackContent::open(path)), settings_(settings) {
+    const std::vector<uint32_t>& samples = content_.pack.info().samples;
+    points_ = player::diagonal_trajectory(samples, *std::max_element(samples.begin(), samples.end()));
+    std::set<uint32_t> seen;
+    for (const auto& b : content_.pack.info().blocks)
+      if (seen.insert(b.object).second) texels_ += b.chart.width * b.chart.height;
+  }
+
+  void run_round(gpu::Context& context) {
+    {
+      player::Player player(context, content_, settings_);  // a cold cache every round
+      auto& frames = played_.emplace_back();
+      for (size_t i = 0; i < points_.size(); ++i)
+        frames.push_back(player.render(points_[i], i + 1 < points_.size() ? &points_[i + 1] : nullptr));
+    }
+    // The same frames with every texture decoded first: drawing alone.
+    player::Player player(context, content_, settings_);
+    player.predecode(points_);
+    auto& frames = predecoded_.emplace_back();
+    for (const auto& point : points_) frames.push_back(player.render(point));
+  }
+
+  const std::string& label() const { return label_; }
+  const std::string& path() const { return path_; }
+  uint64_t file_bytes() const { return content_.pack.file_size(); }
+  uint64_t texels() const { return texels_; }  // level-0 texels of one sample's textures, summed over objects
+  Summary played() const { return summarize(played_); }
+  Summary predecoded() const { return summarize(predecoded_); }
+
+ private:
+  std::string label_, path_;
+  player::PlaybackContent content_;
+  player::PlayerSettings settings_;
+  std::vector<player::ParameterPoint> points_;
+  uint64_t texels_ = 0;
+  std::vector<std::vector<FrameStats>> played_, predecoded_;
 };
-
-PackRun bench_pack(gpu::Context& context, const std::string& label, const std::string& path, uint32_t width, uint32_t height,
-                   int runs, int supersampling) {
-  const player::PlaybackContent content = player::PlaybackContent::open(path);
-  player::PlayerSettings settings;
-  settings.width = width;
-  settings.height = height;
-  settings.supersampling = supersampling;
-  const std::vector<uint32_t>& samples = content.pack.info().samples;
-  const auto points = player::diagonal_trajectory(samples, *std::max_element(samples.begin(), samples.end()));
-  PackRun run{label, path, {}, {}, content.pack.file_size(), 0};
-  std::set<uint32_t> seen;
-  for (const auto& b : content.pack.info().blocks)
-    if (seen.insert(b.object).second) run.texels += b.chart.width * b.chart.height;
-
-  std::vector<FrameStats> steady;
-  std::vector<double> startup;
-  for (int r = 0; r < runs; ++r) {
-    player::Player player(context, content, settings);  // a cold cache every run
-    for (size_t i = 0; i < points.size(); ++i) {
-      const FrameStats s = player.render(points[i], i + 1 < points.size() ? &points[i + 1] : nullptr);
-      if (i == 0) startup.push_back(s.total_ms);
-      else steady.push_back(s);
-    }
-  }
-  run.played = summarize(steady, startup);
-
-  // The same frames with every texture decoded first: drawing alone.
-  std::vector<FrameStats> drawn;
-  for (int r = 0; r < runs; ++r) {
-    player::Player player(context, content, settings);
-    player.predecode(points);
-    for (size_t i = 0; i < points.size(); ++i) {
-      const FrameStats s = player.render(points[i]);
-      if (i > 0) drawn.push_back(s);
-    }
-  }
-  run.predecoded = summarize(drawn, {});
-  return run;
-}
 
 std::pair<uint32_t, uint32_t> parse_size(const std::string& text) {
   unsigned w = 0, h = 0;
@@ -132,7 +147,7 @@ int main(int argc, char** argv) {
     cli::add_common_options(app, common);
     std::vector<std::string> packs;
     std::string size = "640x480", out;
-    int runs = 3;
+    int runs = 5;
     app.add_option("--pack", packs, "LABEL=PATH of a compiled .rfpack (repeatable)")->required();
     app.add_option("--size", size, "Display size");
     app.add_option("--runs", runs, "Cold-cache runs of the trajectory per pack")->check(CLI::Range(1, 100));
@@ -147,32 +162,39 @@ int main(int argc, char** argv) {
     device.validation = common.validation;
     gpu::Context context(device);
 
-    std::vector<PackRun> results;
+    player::PlayerSettings settings;
+    settings.width = width;
+    settings.height = height;
+    settings.supersampling = supersampling;
+    std::vector<std::unique_ptr<PackBench>> benches;
     for (const std::string& p : packs) {
       const size_t eq = p.find('=');
       if (eq == std::string::npos || eq == 0) throw usage_error("--pack {}: expected LABEL=PATH", p);
-      results.push_back(bench_pack(context, p.substr(0, eq), p.substr(eq + 1), width, height, runs, supersampling));
+      benches.push_back(std::make_unique<PackBench>(p.substr(0, eq), p.substr(eq + 1), settings));
     }
+    for (int r = 0; r < runs; ++r)
+      for (auto& bench : benches) bench->run_round(context);
 
     std::string table = fmt::format(
         "Playback on {} at {}x{} ({}), diagonal trajectory (a new sample every frame), {} cold-cache run(s) per pack.\n"
-        "Times in ms per frame over the frames after the first; startup = the first frame (every pyramid decoded).\n\n"
-        "| pack | texels/sample | avg | worst | worst/avg | startup | entropy | GPU decode | additions | draw | "
+        "Times in ms per frame over the frames after the first; startup = the first frame (every pyramid decoded); worst = the\n"
+        "slowest frame by its median over the runs (in parentheses the single slowest frame of any run).\n\n"
+        "| pack | texels/sample | avg | worst (max) | worst/avg | startup | entropy | GPU decode | additions | draw | "
         "images/frame | pre-decoded avg | avg / pre-decoded | fps avg (worst) |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         context.info().name, width, height,
         supersampling ? fmt::format("{}x{} raster samples per pixel", supersampling, supersampling) : "the space's supersampling", runs);
     json j = {{"benchmark", "play"}, {"device", context.info().name}, {"width", width}, {"height", height}, {"runs", runs}, {"supersampling", supersampling},
               {"packs", json::array()}};
-    for (const PackRun& r : results) {
-      const Summary& s = r.played;
-      table += fmt::format("| {} | {} | {:.1f} | {:.1f} | {:.2f} | {:.0f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.1f} ({:.1f}) |\n",
-                           r.label, r.texels, s.avg_ms, s.worst_ms, s.worst_ms / s.avg_ms, s.startup_ms, s.entropy_ms,
-                           s.gpu_decode_ms, s.additions_ms, s.draw_ms, s.images_decoded, r.predecoded.avg_ms,
-                           s.avg_ms / r.predecoded.avg_ms, 1000.0 / s.avg_ms, 1000.0 / s.worst_ms);
-      j["packs"].push_back({{"label", r.label}, {"pack", r.path}, {"file_bytes", r.file_bytes}, {"texels_per_sample", r.texels},
-                            {"played", to_json(r.played)}, {"predecoded", to_json(r.predecoded)},
-                            {"avg_over_predecoded", s.avg_ms / r.predecoded.avg_ms}});
+    for (const auto& bench : benches) {
+      const Summary s = bench->played(), pre = bench->predecoded();
+      table += fmt::format("| {} | {} | {:.1f} | {:.1f} ({:.1f}) | {:.2f} | {:.0f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.1f} ({:.1f}) |\n",
+                           bench->label(), bench->texels(), s.avg_ms, s.worst_ms, s.max_ms, s.worst_ms / s.avg_ms, s.startup_ms,
+                           s.entropy_ms, s.gpu_decode_ms, s.additions_ms, s.draw_ms, s.images_decoded, pre.avg_ms,
+                           s.avg_ms / pre.avg_ms, 1000.0 / s.avg_ms, 1000.0 / s.worst_ms);
+      j["packs"].push_back({{"label", bench->label()}, {"pack", bench->path()}, {"file_bytes", bench->file_bytes()},
+                            {"texels_per_sample", bench->texels()}, {"played", to_json(s)}, {"predecoded", to_json(pre)},
+                            {"avg_over_predecoded", s.avg_ms / pre.avg_ms}});
     }
     fmt::print("{}", table);
     if (!out.empty()) {
