@@ -1,8 +1,10 @@
 #include "player/level_decoder.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 
+#include "engine/codec/dct_codec.h"
 #include "engine/codec/level_codec.h"
 #include "engine/core/error.h"
 
@@ -11,7 +13,7 @@ namespace {
 
 struct InverseDctParams {
   uint32_t width, height, blocks_x;
-  uint32_t coefficient_offset, steps_offset;  // in 32-bit words of the upload buffer
+  uint32_t coefficient_offset, steps_offset;  // in 32-bit words of the staging buffer
 };
 
 constexpr vk::BufferUsageFlags kStorage = vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth;
@@ -25,26 +27,47 @@ LevelDecoder::LevelDecoder(gpu::Context& context, const codec::Rfpack& pack, uns
       inverse_dct_(context, "dct_inverse.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
                    sizeof(InverseDctParams)) {}
 
-LevelDecoder::CpuHalf LevelDecoder::decode_cpu(uint32_t image) const {
+LevelDecoder::~LevelDecoder() { cancel_except({}); }
+
+LevelDecoder::Staged LevelDecoder::stage(uint32_t image) const {
   const codec::ImageEntry& entry = pack_.info().images.at(image);
   const std::span<const uint8_t> body = pack_.image(image);
+  auto staging = [&](size_t words) {
+    return gpu::Buffer(context_, std::max<size_t>(words, 1) * 4,
+                       vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload);
+  };
+  Staged s;
+  s.width = entry.width;
+  s.height = entry.height;
+  if (entry.codec == codec::LevelCodec::Dct && !body.empty()) {
+    const codec::DctCoefficients k =
+        codec::entropy_decode_dct(codec::level_stream_of_body(body, entry.codec, entry.width, entry.height));
+    if (k.width != entry.width || k.height != entry.height)
+      throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", image, k.width, k.height, entry.width, entry.height);
+    s.dct = true;
+    s.blocks_x = k.blocks_x;
+    s.blocks_y = k.blocks_y;
+    s.steps_offset = uint32_t(k.coefficients.size());
+    s.upload = staging(k.coefficients.size() + k.steps.size());
+    std::memcpy(s.upload.mapped(), k.coefficients.data(), k.coefficients.size() * 4);
+    std::memcpy(s.upload.mapped() + k.coefficients.size() * 4, k.steps.data(), k.steps.size() * 4);
+    return s;
+  }
   // An empty stream is an image the allocation dropped: zero everywhere.
-  if (body.empty()) return codec::LevelImage(entry.width, entry.height);
-  CpuHalf half;
-  if (entry.codec == codec::LevelCodec::Dct)
-    half = codec::entropy_decode_dct(codec::level_stream_of_body(body, entry.codec, entry.width, entry.height));
-  else
-    half = codec::decode_level_body(body, entry.codec, entry.width, entry.height);
-  const auto [w, h] = std::visit([](const auto& v) { return std::pair(v.width, v.height); }, half);
-  if (w != entry.width || h != entry.height)
-    throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", image, w, h, entry.width, entry.height);
-  return half;
+  const codec::LevelImage texels = body.empty() ? codec::LevelImage(entry.width, entry.height)
+                                                : codec::decode_level_body(body, entry.codec, entry.width, entry.height);
+  if (texels.width != entry.width || texels.height != entry.height)
+    throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", image, texels.width, texels.height, entry.width,
+                    entry.height);
+  s.upload = staging(texels.rgb.size());
+  std::memcpy(s.upload.mapped(), texels.rgb.data(), texels.rgb.size() * 4);
+  return s;
 }
 
 void LevelDecoder::prefetch(uint32_t image) {
-  if (pending_.count(image) || staged_.count(image)) return;
-  auto task = std::make_shared<std::packaged_task<std::shared_ptr<CpuHalf>()>>(
-      [this, image] { return std::make_shared<CpuHalf>(decode_cpu(image)); });
+  if (pending_.count(image)) return;
+  auto task = std::make_shared<std::packaged_task<std::shared_ptr<Staged>()>>(
+      [this, image] { return std::make_shared<Staged>(stage(image)); });
   pending_.emplace(image, task->get_future().share());
   pool_.submit([task] { (*task)(); });
 }
@@ -69,49 +92,25 @@ double LevelDecoder::finish_entropy(const std::vector<uint32_t>& images) {
     staged_[image] = it->second.get();  // rethrows a decoding error
     pending_.erase(it);
   }
-  // One host-visible buffer for every image's GPU input: coefficients and steps, or texels.
-  size_t words = 0;
-  for (const auto& [image, half] : staged_) {
-    if (const auto* k = std::get_if<codec::DctCoefficients>(half.get())) words += k->coefficients.size() + k->steps.size();
-    else words += std::get<codec::LevelImage>(*half).rgb.size();
-  }
-  if (words > 0 && (upload_.size() < words * 4 || upload_.size() > 4 * words * 4))
-    upload_ = gpu::Buffer(context_, words * 4, vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferSrc,
-                          gpu::MemoryUse::Upload);
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
 std::vector<gpu::Buffer> LevelDecoder::record_decode(const vk::raii::CommandBuffer& cmd, const std::vector<uint32_t>& images) {
   std::vector<gpu::Buffer> out;
-  size_t word = 0;
-  auto* words = reinterpret_cast<uint32_t*>(upload_.mapped());
   for (uint32_t image : images) {
-    const codec::ImageEntry& entry = pack_.info().images.at(image);
-    const size_t floats = size_t{entry.width} * entry.height * 3;
+    const Staged& s = *staged_.at(image);
+    const size_t floats = size_t{s.width} * s.height * 3;
     gpu::Buffer decoded(context_, floats * sizeof(float), kStorage, gpu::MemoryUse::DeviceLocal);
-    const CpuHalf& half = *staged_.at(image);
-    if (const auto* k = std::get_if<codec::DctCoefficients>(&half)) {
-      const InverseDctParams params{k->width, k->height, k->blocks_x, uint32_t(word), uint32_t(word + k->coefficients.size())};
-      std::memcpy(words + word, k->coefficients.data(), k->coefficients.size() * 4);
-      std::memcpy(words + word + k->coefficients.size(), k->steps.data(), k->steps.size() * 4);
-      word += k->coefficients.size() + k->steps.size();
-      inverse_dct_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, upload_).storage_buffer(1, decoded));
-      inverse_dct_.push_constants(cmd, params);
-      cmd.dispatch(k->blocks_x, k->blocks_y, 1);
+    if (s.dct) {
+      inverse_dct_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, s.upload).storage_buffer(1, decoded));
+      inverse_dct_.push_constants(cmd, InverseDctParams{s.width, s.height, s.blocks_x, 0, s.steps_offset});
+      cmd.dispatch(s.blocks_x, s.blocks_y, 1);
     } else {
-      const codec::LevelImage& texels = std::get<codec::LevelImage>(half);
-      std::memcpy(words + word, texels.rgb.data(), texels.rgb.size() * 4);
-      cmd.copyBuffer(upload_.handle(), decoded.handle(), vk::BufferCopy{.srcOffset = word * 4, .dstOffset = 0, .size = texels.rgb.size() * 4});
-      word += texels.rgb.size();
+      cmd.copyBuffer(s.upload.handle(), decoded.handle(), vk::BufferCopy{.srcOffset = 0, .dstOffset = 0, .size = floats * 4});
     }
     out.push_back(std::move(decoded));
   }
   return out;
-}
-
-size_t LevelDecoder::decoded_bytes(uint32_t image) const {
-  const codec::ImageEntry& entry = pack_.info().images.at(image);
-  return size_t{entry.width} * entry.height * 3 * sizeof(float);
 }
 
 }  // namespace rayfold::player

@@ -334,9 +334,7 @@ struct Player::Impl {
 Player::Player(gpu::Context& context, const PlaybackContent& content, const PlayerSettings& settings)
     : impl_(std::make_unique<Impl>(context, content, settings)) {}
 
-Player::~Player() {
-  if (impl_) impl_->decoder.cancel_except({});
-}
+Player::~Player() = default;
 
 FrameStats Player::render(const ParameterPoint& point, const ParameterPoint* next) { return impl_->render(point, next); }
 void Player::predecode(const std::vector<ParameterPoint>& points) { impl_->predecode(points); }
