@@ -119,7 +119,11 @@ class EncodeStage {
     int64_t budget = int64_t(target_bytes_ - fixed);
     std::optional<std::pair<codec::EncodedTextures, codec::ContentPack>> best;
     uint64_t best_bytes = 0;
-    for (int attempt = 0; attempt < 4 && budget > 0; ++attempt) {
+    // Four corrections by the miss; should none of them fit (the metadata's size can jump with
+    // the images kept, so the corrections may straddle the target), back off by twice the
+    // overshoot, then four times, ... until one does: the budget 0 always fits.
+    int overshoots = 0;
+    for (int attempt = 0; budget >= 0 && (attempt < 4 || (!best && attempt < 24)); ++attempt) {
       codec::EncodedTextures tried = encoder.code(size_t(budget));
       codec::ContentPack tried_pack = make_pack(tried);
       const uint64_t bytes = counted_bytes(tried_pack);
@@ -129,7 +133,12 @@ class EncodeStage {
         best.emplace(std::move(tried), std::move(tried_pack));
       }
       if (bytes <= target_bytes_ && double(bytes) >= 0.995 * double(target_bytes_)) break;
-      budget += int64_t(target_bytes_) - int64_t(bytes);
+      const int64_t miss = int64_t(target_bytes_) - int64_t(bytes);
+      if (attempt < 3 || miss >= 0) {
+        budget += miss;
+      } else {
+        budget = budget == 0 ? -1 : std::max<int64_t>(0, budget + (miss << std::min(++overshoots, 20)));
+      }
     }
     if (!best) throw internal_error("no image budget kept the content under {} bytes", target_bytes_);
     codec::EncodedTextures coded = std::move(best->first);
