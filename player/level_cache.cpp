@@ -31,6 +31,11 @@ const gpu::Buffer* LevelCache::find(uint32_t image) {
   return &it->second.buffer;
 }
 
+const gpu::Buffer* LevelCache::held(uint32_t image) const {
+  const auto it = entries_.find(image);
+  return it == entries_.end() ? nullptr : &it->second.buffer;
+}
+
 const gpu::Buffer& LevelCache::insert(uint32_t image, uint32_t level_from_leaf, gpu::Buffer buffer) {
   ++counters_.decodes;
   counters_.bytes += size_t(buffer.size());

@@ -42,6 +42,8 @@ class LevelCache {
   // The decoded image, marked used by the current frame; null if absent.
   const gpu::Buffer* find(uint32_t image);
   bool contains(uint32_t image) const { return entries_.count(image) != 0; }
+  // The decoded image without counting a use (for a frame that already looked it up); null if absent.
+  const gpu::Buffer* held(uint32_t image) const;
   // Adds a freshly decoded image used by the current frame, evicting others if the bound needs
   // it (the current frame's images stay even beyond the bound).
   const gpu::Buffer& insert(uint32_t image, uint32_t level_from_leaf, gpu::Buffer buffer);

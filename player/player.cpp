@@ -195,7 +195,7 @@ struct Player::Impl {
         source.weight = s.weight;
         for (int layer = 0; layer < codec::kLayerCount; ++layer)
           for (const LevelUse& u : s.layers[size_t(layer)]) {
-            const gpu::Buffer* b = cache.find(u.image);
+            const gpu::Buffer* b = cache.held(u.image);
             if (!b) throw internal_error("level image {} left the cache within its frame", u.image);
             source.layers[size_t(layer)].push_back(b);
           }

@@ -262,6 +262,7 @@ TEST_F(PlayerTest, NoImageIsDecodedTwiceWhileItLives) {
   const size_t distinct = distinct_images(content(), path);
   EXPECT_EQ(decoded, distinct);
   EXPECT_EQ(player.cache().counters().decodes, distinct);
+  EXPECT_EQ(player.cache().counters().hits, reused);  // one lookup per image and frame
   EXPECT_GT(reused, decoded);
   EXPECT_EQ(player.cache().counters().evicted, 0u);
 
