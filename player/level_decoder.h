@@ -28,7 +28,6 @@ class LevelDecoder {
 
   // Starts the CPU half of image `image` on the thread pool unless it is pending already.
   void prefetch(uint32_t image);
-  bool pending(uint32_t image) const { return pending_.count(image) != 0; }
   // Drops pending work for images nobody will need (their results are discarded).
   void cancel_except(const std::vector<uint32_t>& keep);
 

@@ -55,7 +55,7 @@ uint32_t TextureBuilder::levels_for(const codec::BlockChart& chart) const {
   return one_level ? 1u : gpu::full_mip_count(chart.width, chart.height);
 }
 
-uint32_t TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::BlockChart& chart,
+void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::BlockChart& chart,
                                 std::span<const TextureSource> sources, ObjectTexture& t) {
   const uint32_t w = chart.width, h = chart.height, levels = levels_for(chart);
   if (t.width != w || t.height != h || t.levels != levels) {
@@ -70,7 +70,6 @@ uint32_t TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec:
                                                      .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst});
   }
   const uint32_t count = w * h * 3;
-  uint32_t additions = 0;
   for (size_t k = 0; k < sources.size(); ++k) {
     // Each layer's levels go to the compose pass directly, up to kComposeLevels of them; a deeper
     // pyramid's finest levels are first summed into the layer's scratch buffer.
@@ -105,7 +104,6 @@ uint32_t TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec:
                                                uint32_t(inputs[0].size()), uint32_t(inputs[1].size()), k == 0 ? 0u : 1u});
     cmd.dispatch(groups(w, 16), groups(h, 16), 1);
     gpu::barrier_compute_to_compute(cmd);
-    for (const auto& layer : sources[k].layers) additions += layer.empty() ? 0 : uint32_t(layer.size() - 1);
   }
   // The MIP chain by used-region decimation, level by level.
   uint32_t offset = 0;
@@ -122,7 +120,6 @@ uint32_t TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec:
     gpu::barrier_compute_to_compute(cmd);
     offset = coarse_offset;
     level_offset.push_back(offset);
-    (void)fine_h;
   }
   // Into the sampled image.
   full_barrier(cmd);
@@ -134,7 +131,6 @@ uint32_t TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec:
                                          .imageExtent = {gpu::mip_size(w, l), gpu::mip_size(h, l), 1}});
   cmd.copyBufferToImage(t.chain.handle(), t.image.handle(), vk::ImageLayout::eTransferDstOptimal, copies);
   t.image.transition(cmd, vk::ImageLayout::eShaderReadOnlyOptimal);
-  return additions;
 }
 
 }  // namespace rayfold::player

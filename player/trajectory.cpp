@@ -110,7 +110,7 @@ std::vector<WeightedSample> blend_samples(const ParameterPoint& point, std::span
         if (w <= 0 || (side && hi == lo)) continue;
         WeightedSample n = s;
         n.index.push_back(side ? hi : lo);
-        n.weight = side && hi == lo ? s.weight : w;
+        n.weight = w;
         next.push_back(std::move(n));
       }
     }
