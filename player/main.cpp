@@ -29,16 +29,6 @@ int list_devices(const gpu::ContextOptions& options) {
   return 0;
 }
 
-// "640x480" → (640, 480).
-std::pair<uint32_t, uint32_t> parse_size(const std::string& text) {
-  unsigned w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(text.c_str(), "%u%c%u%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w == 0 || h == 0 ||
-      w > 16384 || h > 16384)
-    throw usage_error("--size {}: expected WIDTHxHEIGHT, e.g. 640x480", text);
-  return {w, h};
-}
-
 player::ParameterPoint parse_start(const std::string& text) {
   const std::optional<player::ParameterPoint> point = player::parse_point(text);
   if (!point || point->empty()) throw usage_error("--start {}: expected sample indices such as 3,1.5", text);
@@ -96,7 +86,7 @@ int main(int argc, char** argv) {
     if (pack.empty()) throw usage_error("no content: give a .rfpack (or the devices subcommand)");
     if (headless && replay.out.empty()) throw usage_error("--headless needs --out DIR");
     settings.cache.memory_bound = cache_mib << 20;
-    if (!size.empty()) std::tie(settings.width, settings.height) = parse_size(size);
+    if (!size.empty()) std::tie(settings.width, settings.height) = cli::parse_size(size);
     // Opening checks the whole pack, so a damaged one fails here, before any window exists.
     const player::PlaybackContent content = player::PlaybackContent::open(pack);
     if (headless) {

@@ -259,10 +259,10 @@ struct Player::Impl {
     cmd.resetQueryPool(*timestamps, 0, kStampCount);
     cmd.writeTimestamp(vk::PipelineStageFlagBits::eTopOfPipe, *timestamps, kStart);
     if (!use_predecoded) fetch_levels(cmd, plans, stats);
-    full_barrier(cmd);
+    gpu::barrier_all(cmd);
     cmd.writeTimestamp(vk::PipelineStageFlagBits::eBottomOfPipe, *timestamps, kDecoded);
     if (!use_predecoded) build_textures(cmd, plans, textures);
-    full_barrier(cmd);
+    gpu::barrier_all(cmd);
     cmd.writeTimestamp(vk::PipelineStageFlagBits::eBottomOfPipe, *timestamps, kTextured);
     renderer.record(cmd, clip_from_world(), draw_items(plans, use_predecoded ? predecoded_it->second : textures));
     cmd.writeTimestamp(vk::PipelineStageFlagBits::eBottomOfPipe, *timestamps, kDrawn);
@@ -298,7 +298,7 @@ struct Player::Impl {
       std::vector<uint32_t> decoded;
       context.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
         fetch_levels(cmd, plans, ignored);
-        full_barrier(cmd);
+        gpu::barrier_all(cmd);
         build_textures(cmd, plans, made);
       });
       predecoded.emplace(key, std::move(made));

@@ -32,14 +32,6 @@ uint32_t groups(uint32_t n, uint32_t size) { return (n + size - 1) / size; }
 
 }  // namespace
 
-void full_barrier(const vk::raii::CommandBuffer& cmd) {
-  const vk::MemoryBarrier2 barrier{.srcStageMask = vk::PipelineStageFlagBits2::eAllCommands,
-                                   .srcAccessMask = vk::AccessFlagBits2::eMemoryWrite,
-                                   .dstStageMask = vk::PipelineStageFlagBits2::eAllCommands,
-                                   .dstAccessMask = vk::AccessFlagBits2::eMemoryRead | vk::AccessFlagBits2::eMemoryWrite};
-  cmd.pipelineBarrier2(vk::DependencyInfo{.memoryBarrierCount = 1, .pMemoryBarriers = &barrier});
-}
-
 TextureBuilder::TextureBuilder(gpu::Context& context, gpu::FilterMode filter, float gamma)
     : context_(context),
       filter_(filter),
@@ -122,7 +114,7 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
     level_offset.push_back(offset);
   }
   // Into the sampled image.
-  full_barrier(cmd);
+  gpu::barrier_all(cmd);
   t.image.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
   std::vector<vk::BufferImageCopy> copies;
   for (uint32_t l = 0; l < levels; ++l)

@@ -52,7 +52,4 @@ class TextureBuilder {
   gpu::Buffer zero_;  // bound for absent layers
 };
 
-// Orders every earlier command's memory writes before every later command's accesses.
-void full_barrier(const vk::raii::CommandBuffer& cmd);
-
 }  // namespace rayfold::player

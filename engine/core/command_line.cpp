@@ -47,4 +47,13 @@ void apply_log_options(const CommonOptions& options) {
   if (options.verbose) log::set_level(log::Level::Debug);
 }
 
+std::pair<uint32_t, uint32_t> parse_size(const std::string& text) {
+  unsigned w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(text.c_str(), "%u%c%u%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w == 0 || h == 0 ||
+      w > 16384 || h > 16384)
+    throw usage_error("--size {}: expected WIDTHxHEIGHT, e.g. 640x480", text);
+  return {w, h};
+}
+
 }  // namespace rayfold::cli

@@ -2,7 +2,9 @@
 // What rayfold-compile and rayfold-play share on their command lines: the global options and
 // CLI11's parse wrapped so that help exits 0 and every usage error exits 64 with one line.
 
+#include <cstdint>
 #include <string>
+#include <utility>
 
 #include <CLI/CLI.hpp>
 
@@ -22,5 +24,8 @@ int parse(CLI::App& app, int argc, char** argv);
 
 // Applies --log-level / --verbose.
 void apply_log_options(const CommonOptions& options);
+
+// "640x480" → (640, 480): a --size value, each side 1 … 16384; a usage Error otherwise.
+std::pair<uint32_t, uint32_t> parse_size(const std::string& text);
 
 }  // namespace rayfold::cli

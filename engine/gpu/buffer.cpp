@@ -20,6 +20,14 @@ void barrier_compute_to_compute(const vk::raii::CommandBuffer& cmd) {
   cmd.pipelineBarrier2(vk::DependencyInfo{.memoryBarrierCount = 1, .pMemoryBarriers = &barrier});
 }
 
+void barrier_all(const vk::raii::CommandBuffer& cmd) {
+  const vk::MemoryBarrier2 barrier{.srcStageMask = vk::PipelineStageFlagBits2::eAllCommands,
+                                   .srcAccessMask = vk::AccessFlagBits2::eMemoryWrite,
+                                   .dstStageMask = vk::PipelineStageFlagBits2::eAllCommands,
+                                   .dstAccessMask = vk::AccessFlagBits2::eMemoryRead | vk::AccessFlagBits2::eMemoryWrite};
+  cmd.pipelineBarrier2(vk::DependencyInfo{.memoryBarrierCount = 1, .pMemoryBarriers = &barrier});
+}
+
 Buffer::Buffer(Context& context, vk::DeviceSize size, vk::BufferUsageFlags usage, MemoryUse memory) : size_(size) {
   if (size == 0) throw internal_error("zero-sized buffer");
   if (memory == MemoryUse::DeviceLocal) usage |= kTransferBoth;

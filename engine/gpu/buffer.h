@@ -47,6 +47,9 @@ class Buffer {
 void barrier_to_host(const vk::raii::CommandBuffer& cmd);
 // Orders one compute dispatch's writes before the next dispatch's reads and writes.
 void barrier_compute_to_compute(const vk::raii::CommandBuffer& cmd);
+// Orders every earlier command's memory writes before every later command's accesses
+// (transfers, compute and drawing alike).
+void barrier_all(const vk::raii::CommandBuffer& cmd);
 
 // Device-local buffers get these so they can always be staged in and out.
 constexpr vk::BufferUsageFlags kTransferBoth =

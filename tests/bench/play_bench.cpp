@@ -129,12 +129,6 @@ class PackBench {
   std::vector<std::vector<FrameStats>> played_, predecoded_;
 };
 
-std::pair<uint32_t, uint32_t> parse_size(const std::string& text) {
-  unsigned w = 0, h = 0;
-  if (std::sscanf(text.c_str(), "%ux%u", &w, &h) != 2 || !w || !h) throw usage_error("--size {}: expected WIDTHxHEIGHT", text);
-  return {w, h};
-}
-
 }  // namespace
 }  // namespace rayfold
 
@@ -156,7 +150,7 @@ int main(int argc, char** argv) {
     app.add_option("--supersampling", supersampling, "Raster samples per pixel and axis (0: the space's)");
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);
-    const auto [width, height] = parse_size(size);
+    const auto [width, height] = cli::parse_size(size);
     gpu::ContextOptions device;
     device.device = gpu::parse_device_preference(common.device);
     device.validation = common.validation;

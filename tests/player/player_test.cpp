@@ -115,7 +115,7 @@ TEST_F(PlayerTest, GpuTexturesEqualTheCpuDecoderWithRebuiltMips) {
       ObjectTexture texture;
       context().submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
         buffers = decoder.record_decode(cmd, all);
-        full_barrier(cmd);
+        gpu::barrier_all(cmd);
         TextureSource source;
         size_t next = 0;
         for (int layer = 0; layer < 2; ++layer)
