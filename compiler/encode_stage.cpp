@@ -9,6 +9,7 @@
 // its used-region MIP chain and its block's chart shrinks to match; uv_to_texture maps to
 // normalized texture coordinates, so it stays.
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -31,6 +32,7 @@
 #include "engine/core/progress.h"
 #include "engine/image/exr_mipmap.h"
 #include "engine/infer/chart_mip_chain.h"
+#include "engine/scene/glb_packing.h"
 #include "engine/scene/parameter_space.h"
 
 namespace rayfold::compiler {
@@ -89,9 +91,9 @@ class EncodeStage {
       : global_(global), options_(options), space_(ParameterSpace::load(options.space_file)), scene_(space_.load_scene()) {
     if (options.ratio && options.bytes) throw usage_error("give --ratio or --bytes, not both");
     if (!options.ratio && !options.bytes) throw usage_error("give a target size: --ratio R or --bytes N");
-    if (space_.scene_path().extension() != ".glb")
-      throw bad_input("encode needs the scene as a glTF binary (.glb), not {}", space_.scene_path().string());
     const ImageSettings& image = space_.image();
+    // A .gltf goes into the pack as the equivalent .glb, so the player needs no side-car files.
+    scene_glb_ = scene_as_glb(space_.scene_path());
     raw_bytes_ = uint64_t(image.width) * uint64_t(image.height) * 3 * space_.sample_count();
     target_bytes_ = options.bytes ? *options.bytes : uint64_t(std::llround(double(raw_bytes_) / *options.ratio));
   }
@@ -149,7 +151,7 @@ class EncodeStage {
     const codec::Rfpack written = codec::Rfpack::open(options_.out);
     const codec::PackSizes sizes = codec::pack_sizes(written);
     const uint64_t counted = sizes.file - sizes.scene - sizes.space;
-    log::info("encode: {} bytes ({} of textures and metadata, {}:1 against {} raw frame bytes), scene {} bytes", sizes.file,
+    log::info("encode: {} bytes ({} of textures and metadata, {:.1f}:1 against {} raw frame bytes), scene {} bytes", sizes.file,
               counted, double(raw_bytes_) / double(counted), raw_bytes_, sizes.scene);
 
     json section = {{"target_ratio", double(raw_bytes_) / double(target_bytes_)},
@@ -215,26 +217,23 @@ class EncodeStage {
           source.object = index[name];
           source.first.assign(range.first.begin(), range.first.end());
           source.count.assign(range.count.begin(), range.count.end());
+          const std::vector<size_t> samples = space_.block_samples(b, stagger);
+          // Fail before any work when a texture is missing; infer marks the samples at which
+          // an object its block sees covers no pixel enough.
+          for (uint32_t leaf = 0; leaf < samples.size(); ++leaf)
+            if (unseen_at(samples[leaf], name)) source.unseen.push_back(leaf);
+          covered[source.object] += c.value("covered_pixels", 0.0);
+          if (source.unseen.size() == samples.size()) continue;  // drawn nowhere in the block
           inferred_charts_.push_back(chart_from_json(c, file));
           source.chart = decimated(inferred_charts_.back(), options_.decimate);
-          covered[source.object] += c.value("covered_pixels", 0.0);
-          block_samples_.push_back(space_.block_samples(b, stagger));
+          block_samples_.push_back(samples);
           sources_.push_back(std::move(source));
         }
       }
-    // Fail before any work when a texture is missing.
-    for (size_t i = 0; i < sources_.size(); ++i)
-      for (size_t s : block_samples_[i])
-        for (Layer l : {Layer::Diffuse, Layer::Specular}) {
-          const fs::path t = texture_path(options_.work_dir, s, scene_.objects[sources_[i].object].name, l);
-          if (!fs::exists(t))
-            throw bad_input("sample {} has no inferred texture {}: run `rayfold-compile infer` over every sample first", s,
-                            t.string());
-        }
     // The sampler the textures were inferred for, which the player must use: one for all.
     for (size_t i = 0; i < sources_.size(); ++i) {
-      const fs::path t = texture_path(options_.work_dir, block_samples_[i].front(), scene_.objects[sources_[i].object].name,
-                                      Layer::Diffuse);
+      const fs::path t = texture_path(options_.work_dir, block_samples_[i][first_seen(sources_[i])],
+                                      scene_.objects[sources_[i].object].name, Layer::Diffuse);
       const std::string mode = read_mipmap_exr(t).attributes["filter"];
       const gpu::FilterMode filter = gpu::parse_filter_mode(mode);
       if (i > 0 && filter != filter_)
@@ -244,6 +243,30 @@ class EncodeStage {
     }
     areas_.resize(scene_.objects.size());
     for (size_t o = 0; o < areas_.size(); ++o) areas_[o] = covered[o] / double(space_.sample_count());
+  }
+
+  // Whether infer found `object` covering no pixel enough at `sample`; throws when the sample
+  // has neither its textures nor that mark (infer has not run there).
+  bool unseen_at(size_t sample, const std::string& object) const {
+    const fs::path marker = sample_paths(options_.work_dir, sample).dir / "textures" / fmt::format("{}.unseen", object);
+    for (Layer l : {Layer::Diffuse, Layer::Specular}) {
+      const fs::path t = texture_path(options_.work_dir, sample, object, l);
+      if (fs::exists(t)) continue;
+      if (fs::exists(marker)) return true;
+      throw bad_input("sample {} has no inferred texture {}: run `rayfold-compile infer` over every sample first", sample,
+                      t.string());
+    }
+    return false;
+  }
+
+  static size_t first_seen(const codec::BlockSource& source) {
+    size_t leaf = 0;
+    while (leaf < source.unseen.size() && source.unseen[leaf] == leaf) ++leaf;
+    return leaf;
+  }
+
+  static bool leaf_unseen(const codec::BlockSource& source, size_t leaf) {
+    return std::binary_search(source.unseen.begin(), source.unseen.end(), uint32_t(leaf));
   }
 
   std::vector<codec::LevelImage> load_leaves(size_t block, Layer layer) const {
@@ -264,7 +287,12 @@ class EncodeStage {
   std::vector<codec::LevelImage> read_leaves(size_t block, Layer layer) const {
     std::vector<codec::LevelImage> leaves;
     const std::string& name = scene_.objects[sources_[block].object].name;
-    for (size_t s : block_samples_[block]) {
+    for (size_t leaf = 0; leaf < block_samples_[block].size(); ++leaf) {
+      if (leaf_unseen(sources_[block], leaf)) {  // the encoder fills it in
+        leaves.emplace_back(0, 0);
+        continue;
+      }
+      const size_t s = block_samples_[block][leaf];
       const fs::path file = texture_path(options_.work_dir, s, name, layer);
       MipmapExr texture = read_mipmap_exr(file);
       const codec::BlockChart& chart = inferred_charts_[block];
@@ -303,8 +331,8 @@ class EncodeStage {
     info.images = coded.images;
     pack.images = coded.streams;
     pack.space_json = read_text_file(options_.space_file);
-    const std::vector<std::byte> glb = read_file(space_.scene_path());
-    pack.scene_glb.assign(reinterpret_cast<const uint8_t*>(glb.data()), reinterpret_cast<const uint8_t*>(glb.data()) + glb.size());
+    pack.scene_glb.assign(reinterpret_cast<const uint8_t*>(scene_glb_.data()),
+                          reinterpret_cast<const uint8_t*>(scene_glb_.data()) + scene_glb_.size());
     return pack;
   }
 
@@ -369,6 +397,7 @@ class EncodeStage {
         const codec::LevelImage specular = decoder.decode_linear(*block, Layer::Specular, sample);
         for (size_t v = 0; v < t.level0.rgb.size(); ++v) t.level0.rgb[v] += specular.rgb[v];
         decoded[o] = std::move(t);
+        if (codec::is_unseen(info.blocks[*block], sample)) continue;  // nothing inferred there
         // The references are the textures as inferred, in their own (undecimated) chart.
         codec::ObjectTexture full{&inferred_charts_[*block], *block, {}, {}};
         const MipmapExr d = read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Diffuse));
@@ -415,6 +444,7 @@ class EncodeStage {
   const EncodeOptions& options_;
   ParameterSpace space_;
   Scene scene_;
+  std::vector<std::byte> scene_glb_;
   gpu::FilterMode filter_ = gpu::FilterMode::Anisotropic;
   uint64_t raw_bytes_ = 0, target_bytes_ = 0;
   std::vector<codec::BlockSource> sources_;              // charts decimated as coded

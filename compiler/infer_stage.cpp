@@ -11,6 +11,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <set>
 
 #include <fmt/format.h>
 #include <glm/mat4x4.hpp>
@@ -44,7 +45,7 @@ using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 // Bumped when inference changes, so earlier results are redone rather than skipped.
-constexpr int64_t kInferVersion = 3;
+constexpr int64_t kInferVersion = 4;
 // Largest texture side: a chart's texels with their MIP chain must fit one storage binding.
 constexpr uint32_t kMaxTextureSize = 2048;
 
@@ -64,6 +65,7 @@ struct BlockId {
 struct LayerStats {
   double squared_error[kMethods] = {};  // over every row and colour channel
   double values = 0;                    // rows × 3
+  double traced_values = 0;             // rows × 3 the ray-traced baseline was evaluated over
   int64_t samples = 0;                  // samples that gave rows
   int64_t renderings = 0;               // capture passes over those samples
   int64_t solves = 0;
@@ -79,10 +81,12 @@ struct LayerStats {
     }
     squared_error[method] += sum;
     if (method == LeastSquares) values += 3.0 * double(ax.size());
+    if (method == RaytracedTexture) traced_values += 3.0 * double(ax.size());
   }
   void merge(const LayerStats& o) {
     for (int m = 0; m < kMethods; ++m) squared_error[m] += o.squared_error[m];
     values += o.values;
+    traced_values += o.traced_values;
     samples += o.samples;
     renderings += o.renderings;
     solves += o.solves;
@@ -91,7 +95,7 @@ struct LayerStats {
     texture_height = std::max(texture_height, o.texture_height);
   }
   json to_json() const {
-    return {{"squared_error", squared_error}, {"values", values},   {"samples", samples},
+    return {{"squared_error", squared_error}, {"values", values},   {"traced_values", traced_values}, {"samples", samples},
             {"renderings", renderings},       {"solves", solves},   {"cg_iterations", cg_iterations},
             {"texture", {texture_width, texture_height}}};
   }
@@ -99,6 +103,7 @@ struct LayerStats {
     LayerStats s;
     for (int m = 0; m < kMethods; ++m) s.squared_error[m] = j.at("squared_error").at(m).get<double>();
     s.values = j.at("values").get<double>();
+    s.traced_values = j.at("traced_values").get<double>();
     s.samples = j.at("samples").get<int64_t>();
     s.renderings = j.at("renderings").get<int64_t>();
     s.solves = j.at("solves").get<int64_t>();
@@ -114,24 +119,27 @@ struct GroupStats {
   std::map<std::string, std::map<std::string, LayerStats>> objects;  // object → layer → stats
   int64_t samples = 0;
   double capture_seconds = 0, solve_seconds = 0, baseline_seconds = 0;
-  std::vector<std::string> notes;
+  int64_t imported_samples = 0;  // gold layers imported from another renderer
+  // Per object, the samples at which it covers no pixel enough to be inferred (no texture).
+  std::map<std::string, std::set<size_t>> unseen;
 
   void merge(const GroupStats& o) {
     for (const auto& [object, layers] : o.objects)
       for (const auto& [layer, stats] : layers) objects[object][layer].merge(stats);
+    for (const auto& [object, samples] : o.unseen) unseen[object].insert(samples.begin(), samples.end());
     samples += o.samples;
+    imported_samples += o.imported_samples;
     capture_seconds += o.capture_seconds;
     solve_seconds += o.solve_seconds;
     baseline_seconds += o.baseline_seconds;
-    for (const std::string& note : o.notes)
-      if (std::find(notes.begin(), notes.end(), note) == notes.end()) notes.push_back(note);
   }
   json to_json() const {
     json j = {{"samples", samples},
+              {"imported_samples", imported_samples},
               {"capture_seconds", capture_seconds},
               {"solve_seconds", solve_seconds},
               {"baseline_seconds", baseline_seconds},
-              {"notes", notes},
+              {"unseen", unseen},
               {"objects", json::object()}};
     for (const auto& [object, layers] : objects)
       for (const auto& [layer, stats] : layers) j["objects"][object][layer] = stats.to_json();
@@ -140,10 +148,11 @@ struct GroupStats {
   static GroupStats from_json(const json& j) {
     GroupStats g;
     g.samples = j.at("samples").get<int64_t>();
+    g.imported_samples = j.at("imported_samples").get<int64_t>();
     g.capture_seconds = j.at("capture_seconds").get<double>();
     g.solve_seconds = j.at("solve_seconds").get<double>();
     g.baseline_seconds = j.at("baseline_seconds").get<double>();
-    g.notes = j.at("notes").get<std::vector<std::string>>();
+    g.unseen = j.at("unseen").get<std::map<std::string, std::set<size_t>>>();
     for (const auto& [object, layers] : j.at("objects").items())
       for (const auto& [layer, stats] : layers.items()) g.objects[object][layer] = LayerStats::from_json(stats);
     return g;
@@ -263,19 +272,19 @@ class InferStage {
     progress_->finish();
     skipped /= grids;
     if (skipped) log::info("infer: {} sample{} already up to date, skipped", skipped, skipped == 1 ? "" : "s");
-    for (const std::string& note : total.notes) log::warn("infer: {}", note);
+    for (const std::string& note : unseen_notes(total)) log::warn("infer: {}", note);
     update_report(options_.work_dir, "infer", report_section(total, skipped));
     return 0;
   }
 
  private:
-  // A diffuse group: the samples of a block that differ only in their viewpoint.
+  // A diffuse group: the samples of a block that differ only along viewpoint dimensions.
   std::map<std::vector<int>, std::vector<size_t>> diffuse_groups(const std::vector<size_t>& samples) const {
     std::map<std::vector<int>, std::vector<size_t>> groups;
     for (size_t s : samples) {
       std::vector<int> key = space_.multi_index(s);
       for (size_t d = 0; d < key.size(); ++d)
-        if (space_.dimensions()[d].kind == DimensionKind::CameraOrbit) key[d] = -1;
+        if (space_.dimensions()[d].viewpoint) key[d] = -1;
       groups[key].push_back(s);
     }
     return groups;
@@ -327,10 +336,8 @@ class InferStage {
     if (todo.empty()) return {stats, skipped};
 
     BlockWork work = prepare_block(block, samples, dir);
-    stats.notes.insert(stats.notes.end(), work.notes.begin(), work.notes.end());
     for (const Group* g : todo) {
       GroupStats group = run_group(work, g->samples);
-      group.notes.insert(group.notes.begin(), work.notes.begin(), work.notes.end());
       write_text_file_atomic(g->stats_file, group.to_json().dump(1) + "\n");
       // The key goes last: a run killed before it redoes this group.
       write_text_file_atomic(g->key_file, g->key.hex() + "\n");
@@ -347,7 +354,6 @@ class InferStage {
     Scene cut_scene;
     std::unique_ptr<TexelIdCapture> capture;
     std::vector<std::vector<glm::vec3>> warm[2];  // per layer and object
-    std::vector<std::string> notes;
   };
 
   BlockWork prepare_block(BlockId block, const std::vector<size_t>& samples, const fs::path& dir) {
@@ -382,8 +388,7 @@ class InferStage {
         ++reduced.reduction_exponent;
         chart = builder.chart(o, reduced);
       }
-      if (chart.visible_triangles == 0) {
-        work.notes.push_back(fmt::format("object '{}' is seen by no sample of block {}: it has no texture there", name, block.index));
+      if (chart.visible_triangles == 0) {  // unseen at every sample of the block (run_group says so)
         work.charts.emplace_back();
         continue;
       }
@@ -417,8 +422,17 @@ class InferStage {
     return r;
   }
 
+  // An object seen by a block but covering no pixel enough at one of its samples gets a marker
+  // instead of textures there, so encode can tell "unseen" from "not inferred yet".
+  void mark_unseen(size_t sample, const std::string& object) {
+    const fs::path dir = sample_paths(options_.work_dir, sample).dir / "textures";
+    for (const char* layer : kLayers) fs::remove(dir / fmt::format("{}.{}.exr", object, layer));
+    write_text_file_atomic(dir / fmt::format("{}.unseen", object), "covers no pixel enough to be inferred\n");
+  }
+
   void write_texture(size_t sample, const std::string& object, const char* layer, const TexelLayout& layout,
                      std::span<const glm::vec3> texels, BlockId block) {
+    fs::remove(sample_paths(options_.work_dir, sample).dir / "textures" / fmt::format("{}.unseen", object));
     MipmapExr file;
     file.levels = texture_levels(layout, texels);
     file.attributes = {{"object", object}, {"layer", layer}, {"sample", std::to_string(sample)},
@@ -441,6 +455,11 @@ class InferStage {
       space_.apply(posed, s);
       const Camera& camera = posed.cameras[camera_];
       const GoldLayers gold = read_gold_layers(paths.gold);
+      // Tracing our renderer into the texture is a baseline for our own gold frames only: set
+      // against another renderer's frames it measures the renderers' difference, not inference.
+      const auto renderer = gold.attributes.find("renderer");
+      const bool imported = renderer != gold.attributes.end() && renderer->second == "import";
+      if (imported) stats.imported_samples += 1;
       if (gold.width != int(width_) || gold.height != int(height_))
         throw bad_input("gold layers are {}x{}, the space asks for {}x{}", gold.width, gold.height, width_, height_)
             .in_file(paths.gold.string());
@@ -464,7 +483,11 @@ class InferStage {
         view.sample = s;
         view.renderings = int(capture_stats.renderings);
         stats.capture_seconds += seconds_since(start);
-        if (view.matrix.rows() == 0) continue;  // seen, but too little of any pixel at this sample
+        if (view.matrix.rows() == 0) {  // seen by the block, but too little of any pixel at this sample
+          stats.unseen[name].insert(s);
+          mark_unseen(s, name);
+          continue;
+        }
         const Image* layer_images[2] = {&layers->diffuse, &layers->specular};
         for (int l = 0; l < 2; ++l) {
           view.segmented[l] = segment_layer(*layer_images[l], layers->coverage, options_.coverage_threshold);
@@ -493,7 +516,7 @@ class InferStage {
 
         if (options_.baselines) {
           start = Clock::now();
-          add_baselines(*work.capture, posed, camera, o, chart, view, stats.objects[name]);
+          add_baselines(*work.capture, posed, camera, o, chart, view, !imported, stats.objects[name]);
           stats.baseline_seconds += seconds_since(start);
         }
         views[o].push_back(std::move(view));
@@ -529,20 +552,23 @@ class InferStage {
         stats.baseline_seconds += seconds_since(baseline_start);
       }
     }
+    // Objects of this grid that no sample of the block sees have no chart and no texture.
     for (size_t o = 0; o < objects; ++o)
-      if (work.charts[o] && views[o].empty())
-        stats.notes.push_back(fmt::format("object '{}' covers no pixel enough at samples {}: it has no texture there",
-                                          scene_.objects[o].name, fmt::join(samples, ",")));
+      if (!work.charts[o] && space_.stagger_of_object(o) == work.block.stagger)
+        stats.unseen[scene_.objects[o].name].insert(samples.begin(), samples.end());
     return stats;
   }
 
   // The two baselines of DESIGN.md section 7, evaluated through the same matrix as the solve.
   // The diffuse layer's forward mapping is the group's (forward_diffuse below), like its solve.
   void add_baselines(TexelIdCapture& capture, const Scene& posed, const Camera& camera, size_t o, const Chart& chart,
-                     ObjectView& view, std::map<std::string, LayerStats>& stats) {
+                     ObjectView& view, bool traced_baseline, std::map<std::string, LayerStats>& stats) {
     const TexelLayout& layout = view.matrix.texels;
     // Forward mapping reads where texels land off a bilinear matrix at display resolution.
     view.bilinear = capture.capture(posed, camera, request_for(o, chart, gpu::FilterMode::Bilinear, width_, height_));
+    stats["specular"].add_errors(view.matrix, view.target[1], ForwardMapping,
+                                 rgb(forward_map(view.bilinear, view.segmented[1], layout)));
+    if (!traced_baseline) return;
     TextureTraceRequest trace;
     trace.object = o;
     trace.width = chart.width;
@@ -556,8 +582,6 @@ class InferStage {
     const Image* traced_layers[2] = {&traced.diffuse, &traced.specular};
     for (int l = 0; l < 2; ++l)
       stats[kLayers[l]].add_errors(view.matrix, view.target[l], RaytracedTexture, traced_texels(*traced_layers[l], layout));
-    stats["specular"].add_errors(view.matrix, view.target[1], ForwardMapping,
-                                 rgb(forward_map(view.bilinear, view.segmented[1], layout)));
   }
 
   // One view-independent forward-mapped texture from every viewpoint of the group.
@@ -568,19 +592,49 @@ class InferStage {
     for (const ObjectView& v : views) stats.add_errors(v.matrix, v.target[0], ForwardMapping, texels);
   }
 
+  // One line per object however many samples: a camera path through a room leaves walls out
+  // of view at many of them.
+  std::vector<std::string> unseen_notes(const GroupStats& total) const {
+    std::vector<std::string> notes;
+    for (const auto& [object, unseen] : total.unseen) {
+      const std::vector<size_t> list(unseen.begin(), unseen.end());
+      if (list.size() == samples_.size())
+        notes.push_back(fmt::format("object '{}' is seen by no sample: it has no texture", object));
+      else
+        notes.push_back(fmt::format("object '{}' covers no pixel enough at {} of {} samples ({}): it has no texture there",
+                                    object, list.size(), samples_.size(), format_sample_list(list)));
+    }
+    return notes;
+  }
+
+  static json unseen_lists(const GroupStats& total) {
+    json out = json::object();
+    for (const auto& [object, unseen] : total.unseen)
+      out[object] = format_sample_list(std::vector<size_t>(unseen.begin(), unseen.end()));
+    return out;
+  }
+
+  // PSNR per method over what it was evaluated on; no error at all (a black layer inferred
+  // black) has no finite PSNR: null. The ray-traced baseline is left out where it was not
+  // evaluated (imported gold frames).
+  json method_psnrs(const LayerStats& s) const {
+    json psnr = json::object();
+    for (int m = 0; m < kMethods; ++m) {
+      if (m != LeastSquares && !options_.baselines) continue;
+      const double values = m == RaytracedTexture ? s.traced_values : s.values;
+      if (m == RaytracedTexture && values == 0 && s.values > 0) continue;
+      const double db = values > 0 ? psnr_db(s.squared_error[m] / values) : 0.0;
+      psnr[kMethodNames[m]] = std::isfinite(db) ? json(db) : json(nullptr);
+    }
+    return psnr;
+  }
+
   json report_section(const GroupStats& total, size_t skipped) const {
     const double n = std::max<int64_t>(total.samples, 1);
     json objects = json::object();
     for (const auto& [object, layers] : total.objects)
       for (const auto& [layer, s] : layers) {
-        json psnr = json::object();
-        for (int m = 0; m < kMethods; ++m) {
-          if (m != LeastSquares && !options_.baselines) continue;
-          // No error at all (a black layer inferred black) has no finite PSNR: null.
-          const double db = s.values > 0 ? psnr_db(s.squared_error[m] / s.values) : 0.0;
-          psnr[kMethodNames[m]] = std::isfinite(db) ? json(db) : json(nullptr);
-        }
-        objects[object][layer] = {{"psnr_db", psnr},
+        objects[object][layer] = {{"psnr_db", method_psnrs(s)},
                                   {"renderings_per_sample", s.samples ? double(s.renderings) / double(s.samples) : 0.0},
                                   {"cg_iterations", s.solves ? double(s.cg_iterations) / double(s.solves) : 0.0},
                                   {"solves", s.solves},
@@ -591,14 +645,8 @@ class InferStage {
     LayerStats pooled;
     for (const auto& [object, layers] : total.objects)
       for (const auto& [layer, s] : layers) pooled.merge(s);
-    json pooled_psnr = json::object();
-    for (int m = 0; m < kMethods; ++m) {
-      if (m != LeastSquares && !options_.baselines) continue;
-      const double db = pooled.values > 0 ? psnr_db(pooled.squared_error[m] / pooled.values) : 0.0;
-      pooled_psnr[kMethodNames[m]] = std::isfinite(db) ? json(db) : json(nullptr);
-    }
     json section = {{"samples", samples_.size()},
-                    {"psnr_db", pooled_psnr},
+                    {"psnr_db", method_psnrs(pooled)},
                     {"inferred", samples_.size() - skipped},
                     {"skipped", skipped},
                     {"filter", gpu::to_string(options_.filter)},
@@ -609,7 +657,15 @@ class InferStage {
                     {"seconds_per_sample",
                      {{"capture", total.capture_seconds / n}, {"solve", total.solve_seconds / n}, {"baselines", total.baseline_seconds / n}}},
                     {"objects", objects},
-                    {"notes", total.notes}};
+                    {"unseen", unseen_lists(total)},
+                    {"notes", unseen_notes(total)}};
+    if (options_.baselines && total.imported_samples > 0)
+      section["not_applicable"] = {
+          {"raytraced_texture",
+           fmt::format("{} of {} samples have gold frames imported from another renderer: tracing ours into the texture "
+                       "would measure the two renderers' difference, not inference{}",
+                       total.imported_samples, total.samples,
+                       total.imported_samples < total.samples ? " (its PSNR covers the other samples only)" : "")}};
     // Against the gold render's cost per sample, when this work directory rendered it.
     const json report = read_report(options_.work_dir);
     if (report.contains("render") && report["render"].value("seconds_per_sample", 0.0) > 0) {

@@ -5,6 +5,7 @@
 
 #include "compiler/stages.h"
 #include "engine/codec/rfpack.h"
+#include "engine/scene/parameter_space.h"
 
 namespace rayfold::compiler {
 
@@ -30,6 +31,23 @@ int run_inspect(const std::filesystem::path& file) {
       fmt::print("  {} {}: {} blocks, {} images ({} dropped), bytes per level {}\n", info.objects[o],
                  codec::to_string(codec::Layer(l)), blocks, images, empty, fmt::join(levels, " "));
     }
+  // Samples inside an object's blocks at which it was too little in view to be inferred.
+  for (uint32_t o = 0; o < info.objects.size(); ++o) {
+    std::vector<size_t> unseen;
+    for (const codec::ObjectBlock& b : info.blocks) {
+      if (b.object != o) continue;
+      for (uint32_t leaf : b.unseen) {
+        size_t linear = 0, rest = leaf;
+        std::vector<size_t> index(b.count.size());
+        for (size_t d = 0; d < b.count.size(); ++d) index[d] = b.first[d] + rest % b.count[d], rest /= b.count[d];
+        for (size_t d = index.size(); d-- > 0;) linear = linear * info.samples[d] + index[d];
+        unseen.push_back(linear);
+      }
+    }
+    if (!unseen.empty())
+      fmt::print("  {} is unseen (no texture coded) at {} samples inside its blocks: {}\n", info.objects[o], unseen.size(),
+                 format_sample_list(unseen));
+  }
   return 0;
 }
 

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "compiler/gold_frame.h"
+#include "compiler/report.h"
 #include "compiler/stages.h"
 #include "engine/codec/content_raster.h"
 #include "engine/codec/rfpack.h"
@@ -264,6 +265,10 @@ class ReportStage {
          "th,td{border:1px solid #ccc;padding:3px 8px;text-align:right;vertical-align:middle}\n"
          "th{background:#f2f2f2}\n"
          "td.l,th.l{text-align:left}\n"
+         // Wide tables scroll inside their own box instead of widening the page, and cells never
+         // wrap, so a row is as tall as its content.
+         ".wide{overflow-x:auto;max-width:100%}\n"
+         "th,td{white-space:nowrap}\n"
          "img{image-rendering:pixelated;display:block}\n"
          "code{font-size:90%}\n"
          "</style>\n</head>\n<body>\n";
@@ -278,11 +283,45 @@ class ReportStage {
     h += summary_table();
     h += "<h2>Quality against compression</h2>\n" + plot();
     h += "<h2>Sizes</h2>\n" + sizes_table();
+    h += inference_table();
     h += frames_table(runs_.front());
+    for (size_t p = 0; (p = h.find("<table>", p)) != std::string::npos; p += 30) h.replace(p, 7, "<div class=\"wide\"><table>");
+    for (size_t p = 0; (p = h.find("</table>", p)) != std::string::npos; p += 14) h.replace(p, 8, "</table></div>");
     h += "<script type=\"application/json\" id=\"rayfold-report\">\n";
     std::string data = report_data().dump(1);
     for (size_t p = 0; (p = data.find("</", p)) != std::string::npos; p += 3) data.replace(p, 2, "<\\/");
     h += data + "\n</script>\n</body>\n</html>\n";
+    return h;
+  }
+
+  // The inferred textures against the gold layers (report.json's infer section): least squares
+  // and the two baselines, per object and layer; a baseline that does not apply says why.
+  std::string inference_table() const {
+    const json report = read_report(options_.work_dir);
+    if (!report.contains("infer") || !report["infer"].contains("objects")) return {};
+    const json& infer = report["infer"];
+    const char* const methods[] = {"least_squares", "forward_mapping", "raytraced_texture"};
+    const auto cell = [](const json& psnr, const char* method) -> std::string {
+      if (!psnr.contains(method)) return "n/a";
+      return psnr[method].is_number() ? fmt::format("{:.2f}", psnr[method].get<double>()) : std::string("exact");
+    };
+    std::string h = "<h2>Inference</h2>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">layer</th>"
+                    "<th>least squares dB</th><th>forward mapping dB</th><th>ray-traced texture dB</th><th>texture</th></tr>\n";
+    for (const auto& [object, layers] : infer["objects"].items())
+      for (const auto& [layer, l] : layers.items()) {
+        const json psnr = l.value("psnr_db", json::object());
+        const json texture = l.value("texture", json::array());
+        h += fmt::format("<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                         escape(object), escape(layer), cell(psnr, methods[0]), cell(psnr, methods[1]),
+                         cell(psnr, methods[2]), texture.size() == 2 ? fmt::format("{}×{}", texture[0].dump(), texture[1].dump()) : "");
+      }
+    h += "</table>\n<p>PSNR of each rasterized texture against its segmented gold layer (linear radiance, peak 1), "
+         "through the same rendering matrices.";
+    if (infer.contains("not_applicable") && infer["not_applicable"].contains("raytraced_texture"))
+      h += " Ray-traced texture: not applicable — " + escape(infer["not_applicable"]["raytraced_texture"].get<std::string>()) + ".";
+    h += "</p>\n";
+    for (const json& note : infer.value("notes", json::array()))
+      if (note.is_string()) h += "<p>Note: " + escape(note.get<std::string>()) + "</p>\n";
     return h;
   }
 

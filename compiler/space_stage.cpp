@@ -1,9 +1,28 @@
+#include <string>
+
 #include <fmt/format.h>
 
 #include "compiler/stages.h"
 #include "engine/scene/parameter_space.h"
 
 namespace rayfold::compiler {
+
+namespace {
+
+// "viewpoint", or what the dimension moves; a camera moved together with anything else is
+// worth splitting, since only a pure viewpoint dimension lets the diffuse layer be solved
+// across it.
+std::string motion_text(const Dimension& dim) {
+  if (dim.viewpoint) return "viewpoint";
+  if (dim.moves.empty()) return "moves no object, light or the camera";
+  std::string text = fmt::format("moves {}", fmt::join(dim.moves, ", "));
+  if (dim.moves.front().starts_with("camera "))
+    text += " (not a viewpoint dimension: it moves the camera and more; split it so the diffuse layer is solved across the "
+            "camera's motion)";
+  return text;
+}
+
+}  // namespace
 
 int run_space(const std::filesystem::path& space_file) {
   ParameterSpace space = ParameterSpace::load(space_file);
@@ -16,8 +35,8 @@ int run_space(const std::filesystem::path& space_file) {
              space.image().supersampling, space.samples_per_pixel());
   for (size_t d = 0; d < space.dimensions().size(); ++d) {
     const Dimension& dim = space.dimensions()[d];
-    fmt::print("  dimension {} '{}': {} {} samples over [{}, {}]{}, block {}\n", d, dim.name, dimension_kind_name(dim.kind),
-               dim.samples, dim.start, dim.end, dim.wraps() ? " (wraps)" : "", space.block_size()[d]);
+    fmt::print("  dimension {} '{}': {} {} samples over [{}, {}]{}, block {}, {}\n", d, dim.name, dimension_kind_name(dim.kind),
+               dim.samples, dim.start, dim.end, dim.wraps() ? " (wraps)" : "", space.block_size()[d], motion_text(dim));
   }
   fmt::print("  {} parameter samples in {} blocks\n", space.sample_count(), space.block_count());
   return 0;

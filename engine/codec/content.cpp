@@ -60,6 +60,17 @@ void check_no_overlap(const ContentInfo& info) {
 
 }  // namespace
 
+uint32_t leaf_in_block(const ObjectBlock& block, std::span<const uint32_t> sample) {
+  uint32_t leaf = 0;
+  for (size_t d = block.count.size(); d-- > 0;) leaf = leaf * block.count[d] + (sample[d] - block.first[d]);
+  return leaf;
+}
+
+bool is_unseen(const ObjectBlock& block, std::span<const uint32_t> sample) {
+  return !block.unseen.empty() &&
+         std::binary_search(block.unseen.begin(), block.unseen.end(), leaf_in_block(block, sample));
+}
+
 void check_consistency(const ContentInfo& info) {
   if (info.frame_width == 0 || info.frame_height == 0)
     throw bad_input("content: frame size {}x{} is empty", info.frame_width, info.frame_height);
@@ -103,6 +114,15 @@ void check_consistency(const ContentInfo& info) {
                         uint64_t{block.first[d]} + block.count[d], d, info.samples[d]);
     }
     check_chart(block.chart, where);
+    uint64_t leaves = 1;
+    for (uint32_t c : block.count) leaves *= c;
+    for (size_t i = 0; i < block.unseen.size(); ++i) {
+      if (block.unseen[i] >= leaves)
+        throw bad_input("{}: unseen leaf {} of a block of {} samples", where, block.unseen[i], leaves);
+      if (i > 0 && block.unseen[i] <= block.unseen[i - 1])
+        throw bad_input("{}: unseen leaves are not ascending ({} after {})", where, block.unseen[i], block.unseen[i - 1]);
+    }
+    if (block.unseen.size() >= leaves) throw bad_input("{}: the object is unseen at every sample of the block", where);
 
     for (int l = 0; l < kLayerCount; ++l) {
       const std::vector<PyramidLevel>& levels = block.layers[l].levels;

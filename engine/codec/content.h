@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,11 @@ struct ObjectBlock {
   uint32_t object = 0;                 // index into ContentInfo::objects
   std::vector<uint32_t> first, count;  // the block's samples: [first, first + count) per dimension
   BlockChart chart;
+  // Leaves (block-local, row-major over count, dimension 0 fastest; ascending) at which the
+  // object covers no pixel enough to be inferred: no image is spent on them alone, and a decoder
+  // adds up what the levels above give there (a blend of the seen neighbours), drawn where the
+  // object shows at most faintly.
+  std::vector<uint32_t> unseen;
   std::array<LayerPyramid, kLayerCount> layers;  // diffuse, specular
 };
 
@@ -69,6 +75,11 @@ struct ContentInfo {
   std::vector<ObjectBlock> blocks;
   std::vector<ImageEntry> images;
 };
+
+// The block-local leaf index (row-major over count, dimension 0 fastest) of a sample inside
+// the block, and whether the object is unseen there.
+uint32_t leaf_in_block(const ObjectBlock& block, std::span<const uint32_t> sample);
+bool is_unseen(const ObjectBlock& block, std::span<const uint32_t> sample);
 
 // Throws a bad-input Error naming the first inconsistency: a zero size or count, a block outside
 // the sample grid or overlapping another block of its object, a shift vector of the wrong length,

@@ -124,6 +124,8 @@ std::vector<uint8_t> encode_info(const ContentInfo& info, std::span<const std::v
     for (float v : c.uv_to_texture) w.f32(v);
     w.u8(uint8_t(c.cut_u) | uint8_t(c.cut_v) << 1 | uint8_t(c.wraps_u) << 2 | uint8_t(c.wraps_v) << 3);
     for (float v : c.cut) w.f32(v);
+    w.count(b.unseen.size());
+    for (uint32_t v : b.unseen) w.u32(v);
     for (const LayerPyramid& layer : b.layers) {
       w.count(layer.levels.size());
       for (const PyramidLevel& level : layer.levels) {
@@ -208,7 +210,7 @@ constexpr size_t kMinBlockBytes = 4 + 4 + 4 + 16 + 24 + 1 + 8 + 4 * kLayerCount;
 constexpr size_t kMinLevelBytes = 8;
 constexpr size_t kMinImageBytes = 2;
 
-ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& image_sizes) {
+ContentInfo decode_info(std::span<const uint8_t> bytes, uint32_t version, std::vector<uint64_t>& image_sizes) {
   // The chunk is one zstd frame whose header states the decoded size; a size past what so
   // small an input can expand to (or past 1 GiB) is refused before anything is allocated.
   const unsigned long long decoded = ZSTD_getFrameContentSize(bytes.data(), bytes.size());
@@ -254,6 +256,10 @@ ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& i
     c.wraps_u = flags & 4;
     c.wraps_v = flags & 8;
     for (float& v : c.cut) v = r.f32();
+    if (version >= 2) {
+      b.unseen.resize(r.count(4, "unseen leaves"));
+      for (uint32_t& v : b.unseen) v = r.u32();
+    }
     for (LayerPyramid& layer : b.layers) {
       layer.levels.resize(r.count(kMinLevelBytes, "pyramid levels"));
       for (PyramidLevel& level : layer.levels) {
@@ -438,8 +444,9 @@ void Rfpack::load() {
   const uint32_t version = load_u32(h + 8);
   if (version > kRfpackVersion)
     throw bad_input(".rfpack version {} is newer than this build reads ({})", version, kRfpackVersion);
-  if (version != kRfpackVersion)
-    throw bad_input(".rfpack version {} is not one this build reads ({})", version, kRfpackVersion);
+  if (version < kOldestRfpackVersion)
+    throw bad_input(".rfpack version {} is not one this build reads ({} to {})", version, kOldestRfpackVersion,
+                    kRfpackVersion);
   if (xxh64(h, kHeaderChecksumOffset) != load_u64(h + kHeaderChecksumOffset))
     throw bad_input("the .rfpack header fails its checksum");
   if (load_u32(h + 12) != kHeaderSize || load_u32(h + 36) != 0 || load_u64(h + 48) != 0)
@@ -523,7 +530,7 @@ void Rfpack::load() {
   if (images == kNone) throw bad_input("no image chunk (IMGS)");
 
   std::vector<uint64_t> sizes;
-  info_ = decode_info(bytes(chunks_[info]), sizes);
+  info_ = decode_info(bytes(chunks_[info]), version, sizes);
   check_consistency(info_);
   // Each image lies where the sizes before it put it; together they fill the chunk exactly.
   const std::span<const uint8_t> chunk = bytes(chunks_[images]);

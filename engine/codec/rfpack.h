@@ -16,7 +16,9 @@
 
 namespace rayfold::codec {
 
-constexpr uint32_t kRfpackVersion = 1;
+// Version 2 added the unseen leaves of each block; version 1 files (every leaf seen) still read.
+constexpr uint32_t kRfpackVersion = 2;
+constexpr uint32_t kOldestRfpackVersion = 1;
 
 // What the encoder writes.
 struct ContentPack {

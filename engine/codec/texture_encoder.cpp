@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include "engine/codec/laplacian_pyramid.h"
@@ -22,20 +23,68 @@ size_t leaf_count(const BlockSource& s) {
   return n;
 }
 
+std::vector<bool> seen_leaves(const BlockSource& s) {
+  std::vector<bool> seen(leaf_count(s), true);
+  for (uint32_t leaf : s.unseen) {
+    if (leaf >= seen.size()) throw internal_error("unseen leaf {} of a block of {} samples", leaf, seen.size());
+    seen[leaf] = false;
+  }
+  return seen;
+}
+
+std::vector<uint32_t> leaf_index(size_t leaf, std::span<const uint32_t> count) {
+  std::vector<uint32_t> index(count.size());
+  for (size_t d = 0; d < count.size(); ++d) {
+    index[d] = uint32_t(leaf % count[d]);
+    leaf /= count[d];
+  }
+  return index;
+}
+
+// The seen leaf nearest to `leaf` in the block's sample grid (L1 distance, then the lower index).
+size_t nearest_seen(size_t leaf, std::span<const uint32_t> count, const std::vector<bool>& seen) {
+  const std::vector<uint32_t> at = leaf_index(leaf, count);
+  size_t best = seen.size();
+  int64_t best_distance = INT64_MAX;
+  for (size_t other = 0; other < seen.size(); ++other) {
+    if (!seen[other]) continue;
+    const std::vector<uint32_t> there = leaf_index(other, count);
+    int64_t distance = 0;
+    for (size_t d = 0; d < count.size(); ++d) distance += std::abs(int64_t(at[d]) - int64_t(there[d]));
+    if (distance < best_distance) best_distance = distance, best = other;
+  }
+  return best;
+}
+
 // The leaves of one unit (block, layer) in the coded domain: x^(1/γ), negatives (solver
-// undershoot) clamped to black first.
+// undershoot) clamped to black first. An unseen leaf takes its nearest seen leaf's texture, so
+// the pyramid's coarser levels stay those of the seen samples and its detail there is small.
 std::vector<LevelImage> coded_leaves(const LeafLoader& load, const BlockSource& source, size_t block, Layer layer,
                                      float gamma) {
   std::vector<LevelImage> leaves = load(block, layer);
   if (leaves.size() != leaf_count(source))
     throw internal_error("block {} layer {}: {} textures for {} samples", block, to_string(layer), leaves.size(), leaf_count(source));
-  for (LevelImage& leaf : leaves) {
+  const std::vector<bool> seen = seen_leaves(source);
+  for (size_t i = 0; i < leaves.size(); ++i) {
+    LevelImage& leaf = leaves[i];
+    if (!seen[i]) continue;
     if (leaf.width != source.chart.width || leaf.height != source.chart.height)
       throw internal_error("block {}: a {}x{} texture for a {}x{} chart", block, leaf.width, leaf.height, source.chart.width,
                            source.chart.height);
     for (float& v : leaf.rgb) v = gamma_encode(std::max(v, 0.0f), gamma);
   }
+  for (size_t i = 0; i < leaves.size(); ++i)
+    if (!seen[i]) leaves[i] = leaves[nearest_seen(i, source.count, seen)];
   return leaves;
+}
+
+// How many seen leaves each cell of level k adds to.
+std::vector<uint32_t> seen_per_cell(const BlockSource& source, const LaplacianPyramid& pyramid, size_t k) {
+  const std::vector<bool> seen = seen_leaves(source);
+  std::vector<uint32_t> cells(pyramid.level(k).size(), 0);
+  for (size_t leaf = 0; leaf < seen.size(); ++leaf)
+    if (seen[leaf]) ++cells[level_cell(source.count, pyramid.schedule()[k], leaf_index(leaf, source.count))];
+  return cells;
 }
 
 // Energy of an image: its MSE when dropped (coded as zero).
@@ -55,7 +104,9 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
   for (size_t b = 0; b < sources_.size(); ++b) {
     if (sources_[b].object >= object_area_.size())
       throw internal_error("block {} of object {} with {} objects", b, sources_[b].object, object_area_.size());
-    object_leaves[sources_[b].object] += leaf_count(sources_[b]);
+    if (sources_[b].unseen.size() >= leaf_count(sources_[b]))
+      throw internal_error("block {}: the object is unseen at every sample", b);
+    object_leaves[sources_[b].object] += leaf_count(sources_[b]) - sources_[b].unseen.size();
     for (int l = 0; l < kLayerCount; ++l) units_.push_back({b, Layer(l)});
   }
   const std::vector<double> ladder = quality_ladder(settings_.codec);
@@ -80,13 +131,18 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
                                     : uniform_schedule(source.count);
     const LaplacianPyramid pyramid = LaplacianPyramid::build(leaves, source.count, m.schedule);
     m.items.resize(pyramid.level_count());
-    for (size_t k = 0; k < pyramid.level_count(); ++k)
+    for (size_t k = 0; k < pyramid.level_count(); ++k) {
+      const std::vector<uint32_t> seen = seen_per_cell(source, pyramid, k);
       for (uint32_t c = 0; c < pyramid.level(k).size(); ++c) {
         const LevelImage& image = pyramid.level(k)[c];
         AllocationItem item;
         item.group = source.object;
-        item.share = double(pyramid.leaves_of(k, c)) / double(object_leaves[source.object]);
+        item.share = double(seen[c]) / double(object_leaves[source.object]);
         item.curve.push_back({-std::numeric_limits<double>::infinity(), 0, energy(image)});
+        if (seen[c] == 0) {  // adds only to unseen samples: never coded
+          m.items[k].push_back(std::move(item));
+          continue;
+        }
         // The pack stores streams without their level header (level_codec.h): count what it stores.
         std::vector<uint8_t> header;
         write_level_header(header, {.codec = settings_.codec, .version = 1, .width = image.width, .height = image.height});
@@ -96,6 +152,7 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
         }
         m.items[k].push_back(std::move(item));
       }
+    }
   });
   out_.measure_seconds = seconds_since(start);
 
@@ -106,6 +163,7 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
     out_.blocks[b].first = sources_[b].first;
     out_.blocks[b].count = sources_[b].count;
     out_.blocks[b].chart = sources_[b].chart;
+    out_.blocks[b].unseen = sources_[b].unseen;
   }
   for (size_t u = 0; u < units_.size(); ++u) {
     const auto [block, layer] = units_[u];

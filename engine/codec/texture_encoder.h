@@ -25,6 +25,10 @@ struct BlockSource {
   uint32_t object = 0;
   std::vector<uint32_t> first, count;  // the block's samples per dimension
   BlockChart chart;
+  // Leaves (block order, ascending) where the object was not inferred because it covers no
+  // pixel enough: their error counts for nothing, and an image that adds to them alone is
+  // never coded. The loader gives an empty image there.
+  std::vector<uint32_t> unseen;
 };
 
 struct EncodeSettings {
@@ -37,7 +41,7 @@ struct EncodeSettings {
 };
 
 // The linear level-0 textures of one block and layer, one per sample in block order (row-major
-// over count, dimension 0 fastest), each chart.width × chart.height.
+// over count, dimension 0 fastest), each chart.width × chart.height (0 × 0 at unseen leaves).
 using LeafLoader = std::function<std::vector<LevelImage>(size_t block, Layer layer)>;
 
 struct EncodedTextures {

@@ -17,6 +17,7 @@
 #include <tiny_gltf.h>  // declarations only: data: URIs and files are read as tinygltf reads them
 
 #include "engine/core/error.h"
+#include "engine/scene/gltf_uri.h"
 
 namespace rayfold::draco_check {
 namespace {
@@ -43,33 +44,6 @@ std::optional<size_t> index_into(const json& v, const json& array) {
   const std::optional<uint64_t> i = natural(v);
   if (!i || !array.is_array() || *i >= array.size()) return std::nullopt;
   return static_cast<size_t>(*i);
-}
-
-// tinygltf's dlib::urldecode and JoinPath, which are internal to its translation unit.
-std::string urldecode(const std::string& s) {
-  auto hex = [](unsigned char c) -> unsigned char {
-    if (c >= '0' && c <= '9') return static_cast<unsigned char>(c - '0');
-    if (c >= 'a' && c <= 'f') return static_cast<unsigned char>(c - 'a' + 10);
-    if (c >= 'A' && c <= 'F') return static_cast<unsigned char>(c - 'A' + 10);
-    return 0;
-  };
-  std::string out;
-  for (size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '+') {
-      out += ' ';
-    } else if (s[i] == '%' && s.size() > i + 2) {
-      out += static_cast<char>((hex(static_cast<unsigned char>(s[i + 1])) << 4) | hex(static_cast<unsigned char>(s[i + 2])));
-      i += 2;
-    } else {
-      out += s[i];
-    }
-  }
-  return out;
-}
-
-std::string join_path(const std::string& dir, const std::string& name) {
-  if (dir.empty()) return name;
-  return dir.back() == '/' ? dir + name : dir + "/" + name;
 }
 
 // A glTF accessor as far as the Draco decoding in tinygltf depends on it.
@@ -272,16 +246,8 @@ class Checker {
         throw bad_input("buffer {}'s data: URI does not decode to its byteLength of {} bytes", index, *length);
       bytes = data_uris_.emplace(index, std::move(data)).first->second;
     } else {
-      const std::string name = urldecode(uri);
-      std::string path;
-      for (const std::string& dir : {in_.base_dir, std::string(".")}) {
-        const std::string candidate = tinygltf::ExpandFilePath(join_path(dir, name), nullptr);
-        if (!name.empty() && tinygltf::FileExists(candidate, nullptr)) {
-          path = candidate;
-          break;
-        }
-      }
-      if (path.empty()) throw bad_input("buffer {}'s file '{}' was not found", index, name);
+      const std::string path = find_external_file(uri, in_.base_dir);
+      if (path.empty()) throw bad_input("buffer {}'s file '{}' was not found", index, uri);
       auto it = files_.find(path);
       if (it == files_.end()) {
         std::vector<unsigned char> data;

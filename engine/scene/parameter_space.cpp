@@ -445,11 +445,64 @@ void ParameterSpace::bind(const Scene& scene) {
           break;
       }
     }
+    for (size_t d = 0; d < dimensions_.size(); ++d) classify_motion(scene, d);
     base_nodes_ = scene.nodes;
     bound_ = true;
   } catch (Error& e) {
     throw e.in_file(source_);
   }
+}
+
+void ParameterSpace::classify_motion(const Scene& scene, size_t d) {
+  Dimension& dim = dimensions_[d];
+  const int target = target_index_[d];
+  // The nodes the dimension sets or turns; whatever hangs below them moves with them.
+  std::vector<int> moved;
+  switch (dim.kind) {
+    case DimensionKind::Animation: {
+      const Animation& animation = scene.animations[static_cast<size_t>(target)];
+      if (animation.channels.empty())
+        throw bad_input("dimension '{}': animation '{}' has no channels, so it changes nothing", dim.name, dim.target);
+      for (const AnimationChannel& channel : animation.channels) moved.push_back(channel.node);
+      break;
+    }
+    case DimensionKind::CameraOrbit:
+      moved.push_back(scene.cameras[static_cast<size_t>(target)].node);
+      break;
+    case DimensionKind::LightPendulum:
+      moved.push_back(scene.lights[static_cast<size_t>(target)].node);
+      break;
+    case DimensionKind::NodeRotation:
+      moved.push_back(target);
+      break;
+  }
+  std::vector<bool> below(scene.nodes.size(), false);
+  std::vector<int> stack(moved.begin(), moved.end());
+  while (!stack.empty()) {
+    const int n = stack.back();
+    stack.pop_back();
+    if (n < 0 || size_t(n) >= below.size() || below[size_t(n)]) continue;
+    below[size_t(n)] = true;
+    for (int child : scene.nodes[size_t(n)].children) stack.push_back(child);
+  }
+  dim.moves.clear();
+  bool moves_camera = false, moves_more = false;
+  const int camera_node = scene.cameras[static_cast<size_t>(camera_index_)].node;
+  if (camera_node >= 0 && below[size_t(camera_node)]) {
+    moves_camera = true;
+    dim.moves.push_back("camera '" + scene.cameras[static_cast<size_t>(camera_index_)].name + "'");
+  }
+  for (const Object& object : scene.objects)
+    if (object.node >= 0 && below[size_t(object.node)]) {
+      moves_more = true;
+      dim.moves.push_back("object '" + object.name + "'");
+    }
+  for (const Light& light : scene.lights)
+    if (light.node >= 0 && below[size_t(light.node)]) {
+      moves_more = true;
+      dim.moves.push_back("light '" + light.name + "'");
+    }
+  dim.viewpoint = moves_camera && !moves_more;
 }
 
 Scene ParameterSpace::load_scene() {
@@ -542,6 +595,25 @@ std::vector<size_t> parse_sample_list(std::string_view list, size_t count) {
   std::sort(samples.begin(), samples.end());
   samples.erase(std::unique(samples.begin(), samples.end()), samples.end());
   return samples;
+}
+
+}  // namespace rayfold
+
+namespace rayfold {
+
+std::string format_sample_list(std::span<const size_t> samples) {
+  std::vector<size_t> sorted(samples.begin(), samples.end());
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  std::string out;
+  for (size_t i = 0; i < sorted.size();) {
+    size_t j = i;
+    while (j + 1 < sorted.size() && sorted[j + 1] == sorted[j] + 1) ++j;
+    if (!out.empty()) out += ',';
+    out += j == i ? fmt::format("{}", sorted[i]) : fmt::format("{}-{}", sorted[i], sorted[j]);
+    i = j + 1;
+  }
+  return out;
 }
 
 }  // namespace rayfold

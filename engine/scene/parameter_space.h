@@ -34,6 +34,14 @@ struct Dimension {
   // seconds for animation (the animation's own range, filled in by ParameterSpace::bind).
   double start = 0.0;
   double end = 0.0;
+  // Filled by ParameterSpace::bind. A *viewpoint* dimension changes nothing but the camera's
+  // placement (camera_orbit; an animation or node_rotation whose nodes' subtrees hold no
+  // object and no light): view-independent layers are then the same along it, so the diffuse
+  // layer is solved once across it from every viewpoint (thesis eq. 3.7).
+  bool viewpoint = false;
+  // What applying it moves, by node name: the camera and every object and light below a moved
+  // node (for `rayfold-compile space`, so a user can split an animation that moves both).
+  std::vector<std::string> moves;
 
   // A full turn (|end − start| = 360° on camera_orbit or node_rotation): the samples are
   // start + i·360°/N with the end excluded, and the dimension is cyclic.
@@ -122,6 +130,8 @@ class ParameterSpace {
   bool bound_ = false;
   int camera_index_ = -1;
   std::vector<int> target_index_;  // per dimension: animation, light, node or camera index
+
+  void classify_motion(const Scene& scene, size_t dimension);  // Dimension::viewpoint and moves
   std::vector<Node> base_nodes_;
 };
 
@@ -129,5 +139,7 @@ class ParameterSpace {
 // separated) against a space of `count` samples; returns the indices sorted without repeats.
 // Throws a usage Error for a malformed list or an index out of range.
 std::vector<size_t> parse_sample_list(std::string_view list, size_t count);
+// The inverse: indices as the shortest such list ("0-3,8-11,40"), sorted, repeats dropped.
+std::string format_sample_list(std::span<const size_t> samples);
 
 }  // namespace rayfold
