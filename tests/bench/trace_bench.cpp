@@ -19,6 +19,7 @@
 #include <cmath>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -26,11 +27,13 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "engine/codec/content_raster.h"
 #include "engine/core/command_line.h"
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
 #include "engine/core/program.h"
 #include "engine/core/thread_pool.h"
+#include "engine/image/color.h"
 #include "engine/scene/parameter_space.h"
 #include "engine/trace/camera.h"
 #include "engine/trace/embree_scene.h"
@@ -48,6 +51,7 @@ struct Options {
   std::string space = "assets/demo/space.json";
   std::string out = "bench-results/trace.json";
   unsigned threads = 0;
+  int reference_spp = 0;  // > 0: also the display-frame PSNR against a render at this count
 };
 
 struct BareResult {
@@ -140,6 +144,41 @@ Noise estimate_noise(const Scene& scene, const Camera& camera, GoldRenderSetting
   return n;
 }
 
+// How far the render is from converged: its display frame (x^(1/2.2), clamped, 8-bit — what
+// the report compares played frames with) against that of a render at many more samples with
+// another seed, and its brightest pixel against the mean (fireflies).
+struct Convergence {
+  int reference_spp = 0;
+  double reference_seconds = 0.0;
+  double display_psnr_db = 0.0;
+  double max_pixel_over_mean = 0.0;
+};
+
+std::vector<uint8_t> display_frame(const Image& image) {
+  std::vector<uint8_t> out;
+  out.reserve(image.pixel_count() * 3);
+  for (const glm::vec4& p : image.pixels())
+    for (int c = 0; c < 3; ++c)
+      out.push_back(uint8_t(std::lround(std::clamp(gamma_encode(std::max(p[c], 0.0f), 2.2f), 0.0f, 1.0f) * 255.0f)));
+  return out;
+}
+
+Convergence converge(const Scene& scene, const Camera& camera, GoldRenderSettings settings, const GoldLayers& rendered,
+                     int reference_spp) {
+  Convergence c;
+  settings.samples_per_pixel = reference_spp;
+  c.reference_spp = strata_per_axis(reference_spp) * strata_per_axis(reference_spp);
+  settings.seed += 7777777;
+  GoldRenderStats stats;
+  const GoldLayers reference = render_gold(scene, camera, settings, &stats);
+  c.reference_seconds = stats.seconds;
+  c.display_psnr_db = codec::psnr_8bit(display_frame(rendered.combined), display_frame(reference.combined));
+  double sum = 0.0, brightest = 0.0;
+  for (const glm::vec4& p : rendered.combined.pixels()) sum += grey(p), brightest = std::max(brightest, grey(p));
+  c.max_pixel_over_mean = brightest / std::max(sum / double(rendered.combined.pixel_count()), 1e-30);
+  return c;
+}
+
 int run(const Options& options) {
   ParameterSpace space = ParameterSpace::load(options.space);
   Scene scene = space.load_scene();
@@ -157,7 +196,7 @@ int run(const Options& options) {
 
   GoldRenderStats stats;
   const double cpu_start = process_cpu_seconds();
-  render_gold(scene, camera, settings, &stats);
+  const GoldLayers rendered = render_gold(scene, camera, settings, &stats);
   const double renderer_cpu_seconds = process_cpu_seconds() - cpu_start;
   const double renderer_per_core = static_cast<double>(stats.total_rays()) / stats.seconds / stats.threads;
   const double renderer_per_cpu_second = static_cast<double>(stats.total_rays()) / renderer_cpu_seconds;
@@ -169,8 +208,10 @@ int run(const Options& options) {
 
   const Noise noise = estimate_noise(scene, camera, settings, options.spp);
   const int spp = strata_per_axis(options.spp) * strata_per_axis(options.spp);
+  std::optional<Convergence> convergence;
+  if (options.reference_spp > 0) convergence = converge(scene, camera, settings, rendered, options.reference_spp);
 
-  const nlohmann::json report = {
+  nlohmann::json report = {
       {"benchmark", "trace"},
       {"version", 1},
       {"space", options.space},
@@ -207,6 +248,11 @@ int run(const Options& options) {
         {"mean_pixel", noise.mean_pixel},
         {"pixel_rms_standard_error", noise.pixel_rms_standard_error},
         {"mean_pixel_standard_error", noise.mean_pixel_standard_error}}}};
+  if (convergence)
+    report["convergence"] = {{"reference_spp", convergence->reference_spp},
+                             {"reference_seconds", convergence->reference_seconds},
+                             {"display_psnr_db", convergence->display_psnr_db},
+                             {"max_pixel_over_mean", convergence->max_pixel_over_mean}};
   const std::filesystem::path out(options.out);
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
   write_text_file_atomic(out, report.dump(2) + "\n");
@@ -224,6 +270,11 @@ int run(const Options& options) {
   fmt::print("| per-pixel standard error (RMS) | {:.4g} |\n", noise.pixel_rms_standard_error);
   fmt::print("| standard error of the mean pixel ({:.4g}) | {:.3g} |\n", noise.mean_pixel,
              noise.mean_pixel_standard_error);
+  if (convergence) {
+    fmt::print("| display-frame PSNR against {} spp (8-bit, gamma 2.2) | {:.2f} dB |\n", convergence->reference_spp,
+               convergence->display_psnr_db);
+    fmt::print("| brightest pixel / mean pixel | {:.1f} |\n", convergence->max_pixel_over_mean);
+  }
   fmt::print("\nwrote {}\n", out.string());
   return 0;
 }
@@ -244,6 +295,9 @@ int main(int argc, char** argv) {
     app.add_option("--space", options.space, "space.json of the scene");
     app.add_option("--out", options.out, "where to write the JSON results");
     app.add_option("--threads", options.threads, "worker threads (0: all cores)");
+    app.add_option("--reference-spp", options.reference_spp,
+                   "also render at this many samples per pixel and report the display-frame PSNR against it")
+        ->check(CLI::PositiveNumber);
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     return run(options);
   });

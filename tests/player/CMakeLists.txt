@@ -15,3 +15,9 @@ rayfold_add_test(test_play_cli SOURCES play_cli_test.cpp LABELS e2e LIBS rayfold
 # They run the programs (the test pack is built by rayfold-compile).
 add_dependencies(test_player rayfold-compile)
 add_dependencies(test_play_cli rayfold-play rayfold-compile)
+
+# A user's own scene end to end: .gltf with side-car or embedded files, an object that leaves
+# the frame for part of its block (rayfold-compile all, inspect, rayfold-play).
+rayfold_add_test(test_real_scene SOURCES real_scene_test.cpp ../scene/gltf_writer.cpp LABELS e2e
+  LIBS rayfold_player draco::draco nlohmann_json::nlohmann_json)
+add_dependencies(test_real_scene rayfold-compile rayfold-play)

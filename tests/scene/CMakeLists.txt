@@ -1,5 +1,6 @@
 # Scene loading (plain and Draco glTF, the Cycles sample), animation, cameras, parameter spaces.
 # gltf_writer builds test scenes (with the Draco encoder), so the tests need no binary fixtures.
 rayfold_add_test(test_scene
-  SOURCES animation_test.cpp draco_robustness_test.cpp gltf_test.cpp gltf_writer.cpp parameter_space_test.cpp
+  SOURCES animation_test.cpp draco_robustness_test.cpp glb_packing_test.cpp gltf_test.cpp gltf_writer.cpp
+    parameter_space_test.cpp viewpoint_test.cpp
   LIBS rayfold_tinygltf draco::draco nlohmann_json::nlohmann_json)

@@ -1,0 +1,173 @@
+// A camera animation is a change of viewpoint: the tiny demo space compiled twice, once with
+// its camera_orbit and once with a glTF animation of the camera through the very same poses.
+// Both must form the same diffuse groups (one diffuse solve per light position), infer the same
+// textures and code packs of the same size.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <glm/gtc/quaternion.hpp>
+#include <nlohmann/json.hpp>
+
+#include "engine/codec/rfpack.h"
+#include "engine/core/file_io.h"
+#include "engine/image/exr_mipmap.h"
+#include "engine/scene/parameter_space.h"
+#include "tests/support/test_paths.h"
+#include "tests/support/tiny_space.h"
+
+namespace rayfold {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr int kViews = 4, kLights = 2;
+
+std::string read_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+uint32_t u32_at(const std::string& s, size_t at) {
+  uint32_t v;
+  std::memcpy(&v, s.data() + at, 4);
+  return v;
+}
+
+std::string u32(uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); }
+
+// demo.glb with one more animation, "tiny_orbit": the camera at each view of the tiny space's
+// camera_orbit, one key per second, so sampling it at 4 evenly spaced times gives those poses.
+fs::path animated_demo(const std::string& orbit_space) {
+  const fs::path out = test::binary_dir() / "test-cache" / "camera-animation-demo.glb";
+  fs::create_directories(out.parent_path());
+  ParameterSpace space = ParameterSpace::parse(orbit_space, "/", "orbit space");
+  Scene scene = space.load_scene();
+  const int camera = scene.cameras.at(size_t(space.camera_index())).node;
+  std::vector<float> times, translations, rotations;
+  for (int v = 0; v < kViews; ++v) {
+    space.apply(scene, size_t(v));  // light 0: the orbit alone places the camera
+    const glm::mat4& world = scene.nodes[size_t(camera)].world;
+    const glm::quat q = glm::normalize(glm::quat_cast(glm::mat3(world)));
+    times.push_back(float(v));
+    for (int i = 0; i < 3; ++i) translations.push_back(world[3][i]);
+    for (float c : {q.x, q.y, q.z, q.w}) rotations.push_back(c);
+  }
+
+  const std::string glb = read_bytes(test::source_dir() / "assets/demo/demo.glb");
+  const uint32_t json_size = u32_at(glb, 12);
+  json doc = json::parse(glb.substr(20, json_size));
+  std::string bin = glb.substr(20 + json_size + 8, u32_at(glb, 20 + json_size));
+  const auto add = [&](const std::vector<float>& values, const char* type, size_t count) {
+    const size_t offset = bin.size();
+    bin.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
+    doc["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", values.size() * sizeof(float)}});
+    json accessor = {{"bufferView", doc["bufferViews"].size() - 1}, {"componentType", 5126}, {"count", count}, {"type", type}};
+    if (std::string(type) == "SCALAR") accessor["min"] = {values.front()}, accessor["max"] = {values.back()};
+    doc["accessors"].push_back(accessor);
+    return doc["accessors"].size() - 1;
+  };
+  const size_t t = add(times, "SCALAR", kViews), p = add(translations, "VEC3", kViews), r = add(rotations, "VEC4", kViews);
+  doc["buffers"][0]["byteLength"] = bin.size();
+  doc["animations"].push_back({{"name", "tiny_orbit"},
+                               {"samplers", {{{"input", t}, {"output", p}, {"interpolation", "LINEAR"}},
+                                             {{"input", t}, {"output", r}, {"interpolation", "LINEAR"}}}},
+                               {"channels", {{{"sampler", 0}, {"target", {{"node", camera}, {"path", "translation"}}}},
+                                             {{"sampler", 1}, {"target", {{"node", camera}, {"path", "rotation"}}}}}}});
+  std::string text = doc.dump();
+  while (text.size() % 4) text += ' ';
+  while (bin.size() % 4) bin += '\0';
+  const uint32_t total = uint32_t(12 + 8 + text.size() + 8 + bin.size());
+  std::ofstream(out, std::ios::binary) << "glTF" << u32(2) << u32(total) << u32(uint32_t(text.size())) << "JSON" << text
+                                       << u32(uint32_t(bin.size())) << std::string("BIN\0", 4) << bin;
+  return out;
+}
+
+// The tiny space with its orbit replaced by the animation (and the animated scene).
+std::string animated_space(const std::string& orbit_space, const fs::path& scene) {
+  json doc = json::parse(orbit_space);
+  doc["scene"] = scene.string();
+  doc["dimensions"][0] = {{"name", "view"}, {"kind", "animation"}, {"samples", kViews}, {"animation", "tiny_orbit"}};
+  return doc.dump(2);
+}
+
+const std::vector<std::string> kStages = {
+    "all {space} --work {work} --filter trilinear --ratio 48 --no-evaluate -o {dir}/content.rfpack"};
+
+class CameraAnimation : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const test::TinySpace tiny;
+    const std::string orbit = test::tiny_demo_space(tiny);
+    orbit_ = test::cached_work("camera-orbit", orbit, kStages);
+    if (orbit_.ready) animated_ = test::cached_work("camera-animation", animated_space(orbit, animated_demo(orbit)), kStages);
+  }
+  // A failed compile fails every test here rather than skipping the suite.
+  void SetUp() override {
+    ASSERT_TRUE(orbit_.ready) << "compiling the orbit space failed:\n" << orbit_.output;
+    ASSERT_TRUE(animated_.ready) << "compiling the animated space failed:\n" << animated_.output;
+  }
+  static json infer_report(const test::CachedWork& w) { return json::parse(read_text_file(w.work / "report.json")).at("infer"); }
+
+  static inline test::CachedWork orbit_, animated_;
+};
+
+TEST_F(CameraAnimation, SpaceCallsTheCameraAnimationAViewpointDimension) {
+  std::string output;
+  ASSERT_EQ(test::run_command(test::program("rayfold-compile").string() + " space " + animated_.space.string(), &output), 0)
+      << output;
+  EXPECT_NE(output.find("dimension 0 'view': animation 4 samples over [0, 3], block 4, viewpoint"), std::string::npos)
+      << output;
+  EXPECT_NE(output.find("dimension 1 'light': light_pendulum 2 samples"), std::string::npos) << output;
+}
+
+TEST_F(CameraAnimation, FormsTheSameDiffuseGroupsAsTheOrbit) {
+  const json orbit = infer_report(orbit_), animated = infer_report(animated_);
+  for (const auto& [object, layers] : orbit.at("objects").items()) {
+    SCOPED_TRACE(object);
+    ASSERT_TRUE(animated.at("objects").contains(object));
+    // Per grid, one diffuse solve per light position from all four views; specular per sample.
+    EXPECT_EQ(animated["objects"][object]["diffuse"]["solves"], layers["diffuse"]["solves"]);
+    EXPECT_LE(layers["diffuse"]["solves"].get<int>(), 2 * kLights);
+    EXPECT_EQ(animated["objects"][object]["specular"]["solves"], layers["specular"]["solves"]);
+  }
+}
+
+TEST_F(CameraAnimation, InfersTheSameTextures) {
+  size_t compared = 0;
+  double worst = 0;
+  for (int s = 0; s < kViews * kLights; ++s)
+    for (const auto& entry : fs::directory_iterator(orbit_.work / "samples" / std::to_string(s) / "textures")) {
+      const fs::path other = animated_.work / "samples" / std::to_string(s) / "textures" / entry.path().filename();
+      ASSERT_TRUE(fs::exists(other)) << other;
+      if (entry.path().extension() != ".exr") continue;
+      const MipmapExr a = read_mipmap_exr(entry.path()), b = read_mipmap_exr(other);
+      ASSERT_EQ(a.levels.size(), b.levels.size()) << entry.path();
+      ASSERT_EQ(a.levels[0].pixel_count(), b.levels[0].pixel_count()) << entry.path();
+      for (size_t p = 0; p < a.levels[0].pixel_count(); ++p)
+        for (int c = 0; c < 3; ++c) worst = std::max(worst, double(std::abs(a.levels[0].pixels()[p][c] - b.levels[0].pixels()[p][c])));
+      ++compared;
+    }
+  EXPECT_GT(compared, size_t{kViews * kLights * 4});
+  // The animation's poses equal the orbit's to float rounding (a matrix turned into a
+  // quaternion and back); the solves then agree to well below their tolerance.
+  EXPECT_LT(worst, 1e-3) << "largest texel difference";
+}
+
+TEST_F(CameraAnimation, CodesAPackOfTheSameSize) {
+  const double orbit = double(fs::file_size(orbit_.dir / "content.rfpack"));
+  const double animated = double(fs::file_size(animated_.dir / "content.rfpack"));
+  const codec::Rfpack a = codec::Rfpack::open(orbit_.dir / "content.rfpack");
+  const codec::Rfpack b = codec::Rfpack::open(animated_.dir / "content.rfpack");
+  // The scene chunk differs by the added animation; the counted bytes must agree within 1%.
+  const double counted_a = orbit - double(a.scene_glb().size()) - double(a.space_json().size());
+  const double counted_b = animated - double(b.scene_glb().size()) - double(b.space_json().size());
+  EXPECT_NEAR(counted_b / counted_a, 1.0, 0.01) << counted_a << " vs " << counted_b << " bytes";
+}
+
+}  // namespace
+}  // namespace rayfold
