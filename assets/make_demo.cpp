@@ -1,8 +1,8 @@
-// rayfold-make-demo OUT_DIR: writes OUT_DIR/demo.glb, the reference demo scene (DESIGN.md
-// section 3): a closed room with a wooden table, a mirror vase and a glass cup on it, a
-// swinging spherical light and a camera, plus the animations "camera_arc" and "light_swing"
-// that sweep the same two parameters as assets/demo/space.json. Everything is generated from
-// fixed constants, so every run writes the same bytes.
+// rayfold-make-demo OUT_DIR: writes OUT_DIR/demo.glb, the reference demo scene
+// (docs/design.md, "Inputs"): a closed room with a wooden table, a mirror vase and a glass cup on
+// it, a swinging spherical light and a camera, plus the animations "camera_arc" and "light_swing"
+// that sweep the same two parameters as assets/demo/space.json. Everything is generated from fixed
+// constants, so every run writes the same bytes.
 
 #include <algorithm>
 #include <charconv>

@@ -1,5 +1,5 @@
 // `rayfold-compile encode`: the inferred textures of the whole parameter space compressed into one
-// .rfpack (DESIGN.md section 8): per object and block of its staggered grid a Laplacian pyramid
+// .rfpack (docs/design.md, "Texture compression"): per object and block of its staggered grid a Laplacian pyramid
 // per lighting layer, one storage allocation for all level images under the target size, the
 // container around them. Then the written file is read back and every sample rasterized from
 // its decoded textures, so the report's PSNR is that of what a player would show.

@@ -1,5 +1,5 @@
 // `rayfold-compile infer`: for every object, lighting layer and parameter sample, the texture
-// whose rasterized picture matches the gold layer best (DESIGN.md sections 5-7). Per parameter
+// whose rasterized picture matches the gold layer best (docs/design.md, "Charts" to "Least squares"). Per parameter
 // block: charts from all its selected samples; per sample and object: the rendering matrix by
 // texel identifiers at the supersampled resolution, filtered to display pixels; then the solves.
 // The specular layer is solved per sample, the diffuse layer once per value of the non-view
@@ -559,7 +559,7 @@ class InferStage {
     return stats;
   }
 
-  // The two baselines of DESIGN.md section 7, evaluated through the same matrix as the solve.
+  // The two baselines (docs/design.md, "Baselines"), evaluated through the same matrix as the solve.
   // The diffuse layer's forward mapping is the group's (forward_diffuse below), like its solve.
   void add_baselines(TexelIdCapture& capture, const Scene& posed, const Camera& camera, size_t o, const Chart& chart,
                      ObjectView& view, bool traced_baseline, std::map<std::string, LayerStats>& stats) {

@@ -1,5 +1,5 @@
 # One static library per subsystem, each linking only the ones above it:
-# core → image → scene → gpu → trace/infer → codec (DESIGN.md section 2).
+# core → image → scene → gpu → trace/infer → codec (docs/design.md, "Layering").
 add_subdirectory(core)
 add_subdirectory(image)
 add_subdirectory(scene)

@@ -1,5 +1,5 @@
 #pragma once
-// Draws a frame of compiled content (DESIGN.md section 11): at the space's supersampling, a
+// Draws a frame of compiled content (docs/design.md, "The player"): at the space's supersampling, a
 // depth pre-pass of the whole scene, then every textured object through its block's chart
 // (affine texture transform, addressing) with the filter mode the textures were inferred for,
 // each pixel keeping the sampler's output of the visible object; then the shared pixel filter

@@ -1,7 +1,7 @@
 #pragma once
-// Decoding of coded level images for the player (DESIGN.md section 11): the sequential entropy
-// decoding on CPU threads, everything after it on the GPU. A worker thread entropy-decodes an
-// image and writes its quantized coefficients and quantizer steps straight into a host-visible
+// Decoding of coded level images for the player (docs/design.md, "The player"): the sequential
+// entropy decoding on CPU threads, everything after it on the GPU. A worker thread entropy-decodes
+// an image and writes its quantized coefficients and quantizer steps straight into a host-visible
 // staging buffer of its own; the frame then dequantizes + inverse-transforms them in a compute
 // shader into a device buffer of RGB floats (the layout of codec::LevelImage). A wavelet image
 // has no GPU half: its CPU decode is staged and copied as it is. Work for the next frame's

@@ -1,6 +1,6 @@
 #pragma once
-// The player (DESIGN.md section 11; thesis 4.7): per frame, the nearest parameter sample (or the
-// samples around the point with --blend); each object's level images fetched through the
+// The player (docs/design.md, "The player"; thesis 4.7): per frame, the nearest parameter sample
+// (or the samples around the point with --blend); each object's level images fetched through the
 // LevelCache, the missing ones entropy-decoded on CPU threads and dequantized + inverse-DCT'd
 // on the GPU; the pyramid levels added on the GPU, raised from the coded gamma domain to linear,
 // the lighting layers summed, the MIP chain rebuilt; then every object drawn with its block's

@@ -1,8 +1,8 @@
 #pragma once
 // An object's texture at a parameter sample, built on the GPU from its decoded level images
-// (DESIGN.md section 11): in one compute pass, per lighting layer the pyramid levels added up,
-// each layer raised from the coded gamma domain to linear and the layers summed, texels past the
-// chart's used region replicated; then the MIP chain rebuilt by used-region decimation (only
+// (docs/design.md, "The player"): in one compute pass, per lighting layer the pyramid levels added
+// up, each layer raised from the coded gamma domain to linear and the layers summed, texels past
+// the chart's used region replicated; then the MIP chain rebuilt by used-region decimation (only
 // level 0 for filters that read no other) and copied into a sampled image.
 
 #include <array>

@@ -1,5 +1,5 @@
 #pragma once
-// Paths through parameter space (DESIGN.md section 11). A point holds a continuous sample
+// Paths through parameter space (docs/design.md, "The player"). A point holds a continuous sample
 // index per dimension; the player shows the nearest sample, or with --blend the two nearest
 // along each dimension.
 

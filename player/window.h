@@ -1,7 +1,7 @@
 #pragma once
-// The interactive front end of rayfold-play (DESIGN.md section 11): a GLFW window with a Vulkan
-// swapchain that shows the Player's frames, moves through the parameters by keyboard and mouse,
-// and overlays the parameter values and the frame timing. window.cpp lists the controls.
+// The interactive front end of rayfold-play (docs/design.md, "The player"): a GLFW window with a
+// Vulkan swapchain that shows the Player's frames, moves through the parameters by keyboard and
+// mouse, and overlays the parameter values and the frame timing. window.cpp lists the controls.
 
 #include <cstddef>
 #include <cstdint>

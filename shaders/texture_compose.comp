@@ -1,11 +1,11 @@
 #version 450
-// Level 0 of an object's texture from its decoded level images (DESIGN.md section 8, thesis
-// 4.6): per lighting layer the pyramid's levels added (a leaf is the sum of one image per level,
-// added in order as codec::reconstruct_leaf does), each layer raised from the coded gamma domain
-// back to linear radiance, the two layers summed, and texels past the chart's used region
-// replicated from the nearest used one, as build_used_region_mips does on the CPU. One pass:
-// each level is read once and nothing intermediate is written. With --blend several samples'
-// textures are accumulated with their weights.
+// Level 0 of an object's texture from its decoded level images (thesis 4.6;
+// docs/design.md, "Texture compression"): per lighting layer the pyramid's levels added (a leaf is
+// the sum of one image per level, added in order as codec::reconstruct_leaf does), each layer
+// raised from the coded gamma domain back to linear radiance, the two layers summed, and texels
+// past the chart's used region replicated from the nearest used one, as build_used_region_mips does
+// on the CPU. One pass: each level is read once and nothing intermediate is written. With --blend
+// several samples' textures are accumulated with their weights.
 layout(local_size_x = 16, local_size_y = 16) in;
 
 // Up to kLevels images per layer, top level first; a layer with more levels gets its finest

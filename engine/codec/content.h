@@ -1,6 +1,6 @@
 #pragma once
 // Compiled content: everything the player needs besides the coded level images themselves
-// (DESIGN.md section 8). The encoder fills it, `.rfpack` stores it (docs/rfpack.md), the
+// (docs/design.md, "Texture compression"). The encoder fills it, `.rfpack` stores it (docs/rfpack.md), the
 // decoders read it. Images are referenced by index into ContentInfo::images; their bytes are
 // self-describing codec streams (level_codec.h).
 

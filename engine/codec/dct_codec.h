@@ -1,5 +1,5 @@
 #pragma once
-// The block-DCT level codec (DESIGN.md section 8): RGB → YCoCg, 8×8 orthonormal DCT-II, uniform
+// The block-DCT level codec (docs/design.md, "Texture compression"): RGB → YCoCg, 8×8 orthonormal DCT-II, uniform
 // dead-zone quantization, and context-adaptive binary range coding of the quantized coefficients.
 // Its decoder is split in two so the player can run the second half in a compute shader:
 // entropy_decode_dct (CPU, sequential) yields integer coefficients in the flat layout below, and

@@ -1,5 +1,5 @@
 #pragma once
-// The Laplacian pyramid over a parameter block (DESIGN.md section 8; thesis 4.3). The leaves are
+// The Laplacian pyramid over a parameter block (docs/design.md, "Texture compression"; thesis 4.3). The leaves are
 // the block's textures, one per parameter sample; each coarser level Gaussian-filters and halves
 // the one below along some dimensions, up to a single image that averages the block. Every level
 // stores the detail to add to the level above it, replicated to its grid, so a leaf is the sum of

@@ -1,5 +1,5 @@
 #pragma once
-// The common front of the two 2D level codecs (DESIGN.md section 8): encode a level image with a
+// The common front of the two 2D level codecs (docs/design.md, "Texture compression"): encode a level image with a
 // chosen codec at a quality, decode any level stream, and measure rate–distortion curves for the
 // storage allocation.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// A level image of a parameterized texture: what one 2D codec call codes (DESIGN.md section 8).
+// A level image of a parameterized texture: what one 2D codec call codes (docs/design.md, "Texture compression").
 // Values are signed — a Laplacian level holds the detail to add to the levels above it — and in
 // the gamma-corrected domain the storage allocation measures error in.
 

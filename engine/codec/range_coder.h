@@ -1,7 +1,7 @@
 #pragma once
 // An adaptive binary range coder — a carry-propagating encoder over a 32-bit range with 11-bit
 // adaptive bit probabilities, in the manner of LZMA's — and adaptive binarizations of integers on
-// top of it. It is the entropy coder of the DCT level codec (DESIGN.md section 8).
+// top of it. It is the entropy coder of the DCT level codec (docs/design.md, "Texture compression").
 
 #include <cstddef>
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// Storage allocation across level images, lighting layers and objects (DESIGN.md section 8;
+// Storage allocation across level images, lighting layers and objects (docs/design.md, "Texture compression";
 // thesis 4.5). Every level image has a rate–distortion curve; the allocation picks one point
 // per image so that the weighted sum of MSE is least under a byte budget — the points of equal
 // slope on every curve, found by a 1D search on the slope λ. The weight of an image is its

@@ -1,5 +1,5 @@
 #pragma once
-// The CPU reference decoder of compiled textures (DESIGN.md section 8): any object's texture at
+// The CPU reference decoder of compiled textures (docs/design.md, "Texture compression"): any object's texture at
 // any parameter sample, as the sum of one decoded image per pyramid level (nearest sample),
 // raised back from the coded gamma domain to linear radiance. The player does the same on the
 // GPU and is tested against this.

@@ -1,5 +1,5 @@
 #pragma once
-// Compresses an object's inferred textures over parameter space (DESIGN.md section 8): per
+// Compresses an object's inferred textures over parameter space (docs/design.md, "Texture compression"): per
 // object, block and lighting layer a Laplacian pyramid of the gamma-corrected level-0 textures
 // (adaptive or uniform schedule), a rate–distortion curve for every level image, one storage
 // allocation over all of them under the byte budget, then the chosen points coded.

@@ -1,5 +1,5 @@
 #pragma once
-// The wavelet level codec (DESIGN.md section 8): JPEG 2000 through OpenJPEG, in memory.
+// The wavelet level codec (docs/design.md, "Texture compression"): JPEG 2000 through OpenJPEG, in memory.
 //
 // The float RGB values are mapped to 16-bit signed integers with one scale for all three channels,
 // S = 32767 / max|v| (S = 1 for an all-zero image; at most 2^20), so that the codec's

@@ -1,6 +1,7 @@
 #pragma once
-// The texture filters Rayfold captures and replays (DESIGN.md section 6). Apart from the Vulkan
-// sampler code so that content descriptions (engine/codec) can name a filter without Vulkan.
+// The texture filters Rayfold captures and replays
+// (docs/design.md, "Rendering matrix and capture"). Apart from the Vulkan sampler code so that
+// content descriptions (engine/codec) can name a filter without Vulkan.
 
 #include <string_view>
 

@@ -1,5 +1,6 @@
 #pragma once
-// Vulkan samplers for the texture filters Rayfold captures and replays (DESIGN.md section 6).
+// Vulkan samplers for the texture filters Rayfold captures and replays
+// (docs/design.md, "Rendering matrix and capture").
 
 #include <string_view>
 

@@ -1,7 +1,8 @@
 #pragma once
 // Textures with their whole MIP chain in one file: inferred textures keep every level the solve
-// produced (DESIGN.md section 6: a column of A is a texel of any level), so the player samples
-// exactly what was solved for instead of a chain it would rebuild by its own filter.
+// produced (a column of A is a texel of any level:
+// docs/design.md, "Rendering matrix and capture"), so the player samples exactly what was solved
+// for instead of a chain it would rebuild by its own filter.
 
 #include <filesystem>
 #include <map>

@@ -13,7 +13,8 @@ double mse(const Image& a, const Image& b);
 double weighted_mse(const Image& a, const Image& b, const Image& weights);
 
 // Only pixels with coverage.at(x, y).a >= coverage_threshold count, each equally; this is how
-// segmentation decides which pixels constrain an object (DESIGN.md section 4).
+// segmentation decides which pixels constrain an object
+// (docs/design.md, "Gold rendering and segmentation").
 double masked_mse(const Image& a, const Image& b, const Image& coverage, float coverage_threshold);
 
 // 10·log10(peak² / mse); +infinity for identical images (mse == 0).

@@ -2,7 +2,8 @@
 // The pixel reconstruction filter shared by gold rendering, segmentation and capture: a
 // separable Gaussian in display pixels, truncated at `radius`. Everything that turns
 // supersampled or point samples into display pixels uses this one filter, so a coverage
-// mask and a layer filtered by it divide cleanly (DESIGN.md section 4).
+// mask and a layer filtered by it divide cleanly
+// (docs/design.md, "Gold rendering and segmentation").
 
 #include <array>
 

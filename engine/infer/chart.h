@@ -1,5 +1,5 @@
 #pragma once
-// Texture domains per object and parameter block (DESIGN.md section 5, thesis 3.2). From the
+// Texture domains per object and parameter block (docs/design.md, "Charts", thesis 3.2). From the
 // block's samples rasterized with triangle identifiers, a chart is chosen in six steps:
 //  1. the visible triangles of the object, with their covered pixels, over all samples;
 //  2. for a texture dimension that wraps, the branch cut moved into the largest gap of the

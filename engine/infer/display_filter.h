@@ -1,7 +1,8 @@
 #pragma once
-// From the supersampled capture to display pixels (DESIGN.md sections 4 and 6): rows of A
-// captured at s× resolution are combined with the segmentation's Gaussian and divided by the
-// object's filtered coverage, so A predicts exactly what segmentation makes of a gold layer,
+// From the supersampled capture to display pixels
+// (docs/design.md, "Gold rendering and segmentation" and "Rendering matrix and capture"): rows
+// of A captured at s× resolution are combined with the segmentation's Gaussian and divided by
+// the object's filtered coverage, so A predicts exactly what segmentation makes of a gold layer,
 // G∗(mask·L) / G∗(mask). Pixels the object covers too little are no constraints.
 
 #include <vector>

@@ -1,6 +1,6 @@
 #pragma once
-// The forward-mapping baseline (DESIGN.md section 7): each texel takes the segmented image's
-// value around the screen position it lands on, filtered with a Lanczos kernel; texels no
+// The forward-mapping baseline (docs/design.md, "Baselines"): each texel takes the segmented
+// image's value around the screen position it lands on, filtered with a Lanczos kernel; texels no
 // pixel sees are filled from their neighbours (pull-push), coarser MIP levels by box filtering.
 // Where a texel lands is read off a bilinear rendering matrix — the weighted centroid of the
 // pixels it contributes to — so visibility and projection are exactly the rasterizer's.

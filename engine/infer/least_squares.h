@@ -1,8 +1,8 @@
 #pragma once
-// Texture inference by least squares (DESIGN.md section 7, thesis section 3.5): the texture x,
-// every MIP level of it, that minimises ‖A·x − b‖² over the stacked views, plus the pyramidal
-// term (eq. 3.9) and a range penalty keeping texels in [0,1] (our form of eq. 3.8), solved by
-// conjugate gradients whose products run as compute shaders.
+// Texture inference by least squares (docs/design.md, "Least squares", thesis section 3.5): the
+// texture x, every MIP level of it, that minimises ‖A·x − b‖² over the stacked views, plus the
+// pyramidal term (eq. 3.9) and a range penalty keeping texels in [0,1] (our form of eq. 3.8),
+// solved by conjugate gradients whose products run as compute shaders.
 
 #include <cstdint>
 #include <span>

@@ -1,8 +1,9 @@
 #pragma once
-// The rendering matrix A of one object at one parameter sample (DESIGN.md section 6): a row per
-// covered pixel, a column per texel of any MIP level, an entry per filter weight the GPU's
-// sampler gave that texel for that pixel. Rendering the object with texture x gives b = A·x,
-// with all colour channels sharing A. Stored row-compressed, rows and columns ascending.
+// The rendering matrix A of one object at one parameter sample
+// (docs/design.md, "Rendering matrix and capture"): a row per covered pixel, a column per texel
+// of any MIP level, an entry per filter weight the GPU's sampler gave that texel for that pixel.
+// Rendering the object with texture x gives b = A·x, with all colour channels sharing A. Stored
+// row-compressed, rows and columns ascending.
 
 #include <cstdint>
 #include <span>

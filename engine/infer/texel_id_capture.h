@@ -1,14 +1,14 @@
 #pragma once
-// Captures an object's rendering matrix by texel identifiers (DESIGN.md section 6; thesis 3.4).
-// Each pass renders the object with a probe texture: channel R is 1 at the probed texels and 0
-// elsewhere, channels G,B hold at *every* texel the identifier of the probed texel whose filter
-// neighbourhood it lies in (split over two channels so each stays below 2^16, where lavapipe's
-// normalized anisotropic filter keeps it integral), channel A a check code of that identifier.
-// A pixel's R is then the filter weight of one texel, and G,B name its column. Probed texels are
-// spaced so no two neighbourhoods meet in one footprint: every 6th texel on every 3rd level
-// for trilinear (6·6·3 = 108 passes whatever the texture size), every 3rd texel of level 0 for
-// bilinear (9 passes), and for anisotropic filtering (one level per pixel) a spacing grown from
-// the measured footprint until the check channel reports no collision.
+// Captures an object's rendering matrix by texel identifiers (thesis 3.4;
+// docs/design.md, "Rendering matrix and capture"). Each pass renders the object with a probe
+// texture: channel R is 1 at the probed texels and 0 elsewhere, channels G,B hold at *every* texel
+// the identifier of the probed texel whose filter neighbourhood it lies in (split over two channels
+// so each stays below 2^16, where lavapipe's normalized anisotropic filter keeps it integral),
+// channel A a check code of that identifier. A pixel's R is then the filter weight of one texel,
+// and G,B name its column. Probed texels are spaced so no two neighbourhoods meet in one footprint:
+// every 6th texel on every 3rd level for trilinear (6·6·3 = 108 passes whatever the texture size),
+// every 3rd texel of level 0 for bilinear (9 passes), and for anisotropic filtering (one level per
+// pixel) a spacing grown from the measured footprint until the check channel reports no collision.
 // Along a texture dimension the sampler repeats (a chart's wraps_u / wraps_v) a footprint can
 // straddle the seam, so neighbourhoods are cyclic (distance modulo the level size) and the
 // spacing must tile every level's period: every 8th texel for trilinear (8·6·3 = 144 passes with

@@ -1,7 +1,8 @@
 #pragma once
 // The gold-standard image of one parameter sample, split into the layers texture inference
-// consumes (DESIGN.md section 4; docs/layers.md), and its file, DIR/samples/<i>/gold.exr.
-// Everything is at display resolution, already filtered by the PixelFilter:
+// consumes (docs/layers.md; docs/design.md, "Gold rendering and segmentation"), and its file,
+// DIR/samples/<i>/gold.exr. Everything is at display resolution, already filtered by the
+// PixelFilter:
 //   coverage  = G∗mask_o          (fraction of the pixel's filtered samples that hit o first)
 //   diffuse   = G∗(mask_o·L_diffuse), specular = G∗(mask_o·L_specular)
 // so segmentation is a division, and combined = Σ_o (diffuse_o + specular_o) + background.

@@ -1,9 +1,10 @@
 #pragma once
-// The gold-standard Monte Carlo distribution ray tracer (DESIGN.md section 4; thesis 3.1):
-// Lambertian + GGX, perfect mirrors, dielectrics with Fresnel and Beer attenuation, area
-// (emissive mesh), spherical and point lights with soft shadows, a few bounces with Russian
-// roulette, Gaussian-filtered stratified pixel samples, fixed seeds: the same scene and
-// settings give the same bits on every run and with any thread count.
+// The gold-standard Monte Carlo distribution ray tracer (thesis 3.1;
+// docs/design.md, "Gold rendering and segmentation"): Lambertian + GGX, perfect mirrors,
+// dielectrics with Fresnel and Beer attenuation, area (emissive mesh), spherical and point lights
+// with soft shadows, a few bounces with Russian roulette, Gaussian-filtered stratified pixel
+// samples, fixed seeds: the same scene and settings give the same bits on every run and with any
+// thread count.
 
 #include <atomic>
 #include <cstdint>

@@ -1,9 +1,9 @@
 #pragma once
-// Ray tracing straight into the texture (DESIGN.md section 7): the baseline that least-squares
-// inference is compared against. Every texel of an object's texture is supersampled over its
-// area in texture space, each subsample is mapped through the mesh's texture coordinates to the
-// surface point it shows, and that point's outgoing radiance towards the eye is estimated with
-// render_gold's own light transport, then box-decimated to one value per texel.
+// Ray tracing straight into the texture (docs/design.md, "Baselines"): the baseline that
+// least-squares inference is compared against. Every texel of an object's texture is supersampled
+// over its area in texture space, each subsample is mapped through the mesh's texture coordinates
+// to the surface point it shows, and that point's outgoing radiance towards the eye is estimated
+// with render_gold's own light transport, then box-decimated to one value per texel.
 
 #include <cstddef>
 #include <cstdint>

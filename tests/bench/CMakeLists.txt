@@ -9,7 +9,7 @@ add_dependencies(rayfold-bench-solve rayfold_shaders)
 # and its noise. Embree is linked directly for the bare loop.
 add_executable(rayfold-bench-trace trace_bench.cpp)
 target_link_libraries(rayfold-bench-trace PRIVATE rayfold_trace embree nlohmann_json::nlohmann_json)
-# Its smoke run at a tiny size is a test (DESIGN.md section 14).
+# Its smoke run at a tiny size is a test (docs/design.md, "Figures").
 rayfold_add_test(test_bench_trace SOURCES trace_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_bench_trace rayfold-bench-trace)
 

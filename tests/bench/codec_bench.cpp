@@ -1,4 +1,4 @@
-// rayfold-bench-codec: the level codecs' figures (DESIGN.md sections 8 and 14). For each image of
+// rayfold-bench-codec: the level codecs' figures (docs/design.md, "Texture compression", "Figures"). For each image of
 // a set — synthetic by default (a smooth, textured top level in [0, 1] and a signed Laplacian-like
 // residual), or EXR textures given with --input (gamma 1/2.2, and their one-level Laplacian
 // detail) — it measures each codec's rate–distortion curve over its quality ladder

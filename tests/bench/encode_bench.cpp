@@ -1,4 +1,4 @@
-// rayfold-bench-encode: the compression figures of DESIGN.md section 14 on a real compile. Runs
+// rayfold-bench-encode: the compression figures (docs/design.md, "Figures") on a real compile. Runs
 // `rayfold-compile render`, `infer` and `encode` (the programs a user runs; render and infer
 // resume) and reads each encode's report: PSNR of the frames rasterized from the decoded content
 // against the gold frames, at each target ratio, for both level codecs, with uniform instead of

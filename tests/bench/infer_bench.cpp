@@ -1,4 +1,4 @@
-// rayfold-bench-infer: texture inference's figures on a real compile (DESIGN.md section 14):
+// rayfold-bench-infer: texture inference's figures on a real compile (docs/design.md, "Figures"):
 // PSNR of least squares against the forward-mapping and ray-traced-texture baselines, capture
 // renderings, and the seconds per sample of capture and solve against the gold render of the
 // same samples. It runs the programs a user runs — `rayfold-compile render`, then `infer` — in

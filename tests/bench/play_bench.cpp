@@ -1,4 +1,4 @@
-// rayfold-bench-play: playback speed of compiled content (DESIGN.md section 11; thesis table 4.2).
+// rayfold-bench-play: playback speed of compiled content (docs/design.md, "The player"; thesis table 4.2).
 // For each pack, a diagonal trajectory that visits a new parameter sample every frame, played
 // from a cold cache several times: average and worst frame time, the per-stage split, and the
 // ratio of the average to drawing the same frames with every texture decoded beforehand. The

@@ -1,4 +1,4 @@
-// rayfold-bench-solve: the texture solver's figures (DESIGN.md section 14). On a synthetic
+// rayfold-bench-solve: the texture solver's figures (docs/design.md, "Figures"). On a synthetic
 // floor-like view it measures the achieved bandwidth of the A·x and Aᵀ·r kernels as a fraction
 // of the device's buffer-copy bandwidth, measured in the same run, and CG iterations to tolerance.
 //

@@ -1,5 +1,5 @@
 // rayfold-bench-trace: the gold renderer's speed next to Embree's bare primary-ray speed on the
-// same scene, and its noise at the chosen sample count (DESIGN.md section 14; not a test).
+// same scene, and its noise at the chosen sample count (docs/design.md, "Figures"; not a test).
 //
 //   rays/s/core, renderer   (primary + secondary + shadow rays) / seconds / threads of one
 //                           render_gold call, BVH build and layer assembly included

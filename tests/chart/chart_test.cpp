@@ -1,4 +1,4 @@
-// Texture-domain charts (DESIGN.md section 5, thesis 3.2). The stretch bound is checked against
+// Texture-domain charts (docs/design.md, "Charts", thesis 3.2). The stretch bound is checked against
 // the real rasterizer: the object is drawn with its chart, and the texel→pixel Jacobian is
 // measured by finite differences of the interpolated texture coordinates between neighbouring
 // pixels of one triangle — independently of the analytic per-pixel Jacobians the chart uses.

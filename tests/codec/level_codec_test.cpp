@@ -1,4 +1,4 @@
-// The level codecs (DESIGN.md section 8): round trips at the top of the quality ladder, odd and
+// The level codecs (docs/design.md, "Texture compression"): round trips at the top of the quality ladder, odd and
 // tiny sizes, rate–distortion monotonicity, the two-stage DCT decoder, determinism, robustness
 // against truncated and corrupted streams, and the DCT size estimate.
 

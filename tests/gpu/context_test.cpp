@@ -88,7 +88,7 @@ TEST(DevicePreference, ParsesNamesAndRejectsOthers) {
 namespace rayfold {
 namespace {
 
-// Cube maps with full MIP chains (environment maps, DESIGN.md section 9): every face and
+// Cube maps with full MIP chains (docs/design.md, "Environment maps"): every face and
 // level uploads and reads back bit-exactly, with the cube view created and validation silent.
 using CubeMap = test::VulkanTest;
 

@@ -1,5 +1,5 @@
 #pragma once
-// The conformance check every capture test makes (DESIGN.md section 6): a captured A's rows are
+// The conformance check of each capture test (docs/design.md, "Rendering matrix and capture"): a captured A's rows are
 // convex combinations, and rendering a fresh random texture through the real pipeline gives A·x,
 // with no lit pixel that is not a row.
 

@@ -1,4 +1,4 @@
-// The central conformance test of texture inference (DESIGN.md section 6): the rendering matrix
+// Texture inference's central conformance test (docs/design.md, "Rendering matrix and capture"): the rendering matrix
 // captured by texel identifiers predicts what the real pipeline renders for any texture x.
 
 #include <cmath>

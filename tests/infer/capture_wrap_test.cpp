@@ -1,4 +1,4 @@
-// Rendering-matrix capture along a repeating texture dimension (DESIGN.md sections 5 and 6): a
+// Capture along a repeating texture dimension (docs/design.md, "Charts" and "Rendering matrix and capture"): a
 // chart that keeps the period of u samples with repeat addressing, so footprints at the seam mix
 // the texture's first and last columns, and A must still predict the real render.
 

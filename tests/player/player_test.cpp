@@ -1,4 +1,4 @@
-// The player against the engine's CPU reference (DESIGN.md section 11): the GPU half of level
+// The player against the engine's CPU reference (docs/design.md, "The player"): the GPU half of level
 // decoding against the CPU decoder, the textures built on the GPU against the CPU decoder's
 // sum + inverse gamma + MIP rebuild, and played frames against the reference raster of the
 // CPU-decoded textures; then the cache's decode counts along trajectories.

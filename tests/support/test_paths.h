@@ -8,7 +8,7 @@ namespace rayfold::test {
 
 std::filesystem::path source_dir();  // the repository root
 std::filesystem::path binary_dir();  // the build tree (bin/, share/rayfold/shaders/)
-// ../shared beside the repository (DESIGN.md, samples/); RAYFOLD_SHARED_DIR overrides.
+// ../shared beside the repository (samples/ and other shared inputs); RAYFOLD_SHARED_DIR overrides.
 std::filesystem::path shared_dir();
 // bin/<program> in the build tree.
 std::filesystem::path program(const std::string& name);
