@@ -27,13 +27,13 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "engine/codec/content_raster.h"
 #include "engine/core/command_line.h"
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
 #include "engine/core/program.h"
 #include "engine/core/thread_pool.h"
 #include "engine/image/color.h"
+#include "engine/image/metrics.h"
 #include "engine/scene/parameter_space.h"
 #include "engine/trace/camera.h"
 #include "engine/trace/embree_scene.h"
@@ -172,7 +172,10 @@ Convergence converge(const Scene& scene, const Camera& camera, GoldRenderSetting
   GoldRenderStats stats;
   const GoldLayers reference = render_gold(scene, camera, settings, &stats);
   c.reference_seconds = stats.seconds;
-  c.display_psnr_db = codec::psnr_8bit(display_frame(rendered.combined), display_frame(reference.combined));
+  const std::vector<uint8_t> a = display_frame(rendered.combined), b = display_frame(reference.combined);
+  double sse = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) sse += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
+  c.display_psnr_db = psnr_db(sse / double(a.size()), 255.0);
   double sum = 0.0, brightest = 0.0;
   for (const glm::vec4& p : rendered.combined.pixels()) sum += grey(p), brightest = std::max(brightest, grey(p));
   c.max_pixel_over_mean = brightest / std::max(sum / double(rendered.combined.pixel_count()), 1e-30);

@@ -89,7 +89,8 @@ void write_scene(const fs::path& dir) {
   doc["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.6}, {"aspectRatio", 4.0 / 3.0}, {"znear", 0.05}}}}};
   w.add_node({{"name", "camera"}, {"camera", 0}, {"translation", {0, 1.2, 3.0}}, {"rotation", {-0.0998, 0, 0, 0.995}}});
   doc["extensionsUsed"] = {"KHR_lights_punctual"};
-  doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 10.0}, {"color", {1, 1, 1}}}};
+  // 6830 cd: 10 W/sr once divided by 683 lm/W (docs/layers.md, Units).
+  doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 6830.0}, {"color", {1, 1, 1}}}};
   w.add_node({{"name", "lamp"}, {"translation", {0.5, 2.5, 1.5}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
   w.write_gltf(dir / "scene.gltf");
 
