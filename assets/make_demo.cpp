@@ -474,7 +474,9 @@ int run(const std::filesystem::path& out_dir) {
   light.name = "swing";
   light.type = "point";
   light.color = {1.0, 0.92, 0.8};
-  light.intensity = 5.0;  // candela
+  // 5 W/sr of radiant intensity, the demo's brightness since it was made: glTF's candela are
+  // divided by 683 lm/W on loading (docs/layers.md, Units).
+  light.intensity = 5.0 * 683.0;  // candela
   glb.model().lights.push_back(light);
   tinygltf::Node light_node;
   light_node.name = "swing";

@@ -24,6 +24,11 @@ namespace rayfold {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Luminous efficacy (lm/W) that turns KHR_lights_punctual's photometric intensities into the
+// renderer's radiometric ones, as Blender's glTF importer does (docs/layers.md, Units).
+constexpr double kLumensPerWatt = 683.0;
+
 using nlohmann::json;
 
 // tinygltf reports problems as several lines; Rayfold's messages are one line.
@@ -328,6 +333,8 @@ class Converter {
       m.metallic = static_cast<float>(pbr.metallicFactor);
       m.roughness = static_cast<float>(pbr.roughnessFactor);
       m.base_color_texture = texture(pbr.baseColorTexture, m.name, "base colour");
+      // Emission is radiance in the renderer's units as it is, factor × emissiveStrength: no
+      // photometric conversion, as Blender's importer (Emission Strength = emissiveStrength).
       float strength = 1.0f;
       if (auto s = number(find_extension(src.extensions, "KHR_materials_emissive_strength"), "emissiveStrength"))
         strength = static_cast<float>(*s);
@@ -609,12 +616,16 @@ class Converter {
     else if (l.type == "directional") light.type = LightType::Directional;
     else throw bad_input("KHR_lights_punctual: unknown light type '{}'", l.type).for_object(name);
     if (l.color.size() == 3) light.color = glm::vec3(l.color[0], l.color[1], l.color[2]);
-    light.intensity = static_cast<float>(l.intensity);
     light.range = static_cast<float>(l.range);
     light.inner_cone = static_cast<float>(l.spot.innerConeAngle);
     light.outer_cone = static_cast<float>(l.spot.outerConeAngle);
-    if (light.intensity < 0.0f || light.range < 0.0f)
+    if (l.intensity < 0.0 || light.range < 0.0f)
       throw bad_input("KHR_lights_punctual: negative intensity or range").for_object(name);
+    // glTF's photometric intensity (candela for point and spot, lux for directional) in the
+    // renderer's radiometric units, as Blender's glTF importer converts it (docs/layers.md, Units):
+    // the importer gives a point or spot light 4π·cd/683 W, which Cycles emits as 1/(4π) of that
+    // per steradian, and a sun lux/683 W/m².
+    light.intensity = static_cast<float>(l.intensity / kLumensPerWatt);
     // The sphere radius sits in the node's extras (where the sample puts it), or the light's.
     for (const tinygltf::Value* extras : {&src.extras, &l.extras}) {
       const tinygltf::Value* rayfold = find_value(*extras, "rayfold");

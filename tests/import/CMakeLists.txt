@@ -5,3 +5,11 @@ rayfold_add_test(test_import
   LABELS vulkan
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_import rayfold-compile)
+
+# `rayfold-compile render` of the Cycles sample against its Cycles frames (the light-unit
+# convention of docs/layers.md): eight 160x120 renders at 64 spp, hence e2e.
+rayfold_add_test(test_cycles_match
+  SOURCES cycles_match_test.cpp
+  LABELS e2e
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_cycles_match rayfold-compile)
