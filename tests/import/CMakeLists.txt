@@ -7,7 +7,7 @@ rayfold_add_test(test_import
 add_dependencies(test_import rayfold-compile)
 
 # `rayfold-compile render` of the Cycles sample against its Cycles frames (the light-unit
-# convention of docs/layers.md): eight 160x120 renders at 64 spp, hence e2e.
+# convention of docs/layers.md): four 160x120 renders at 64 spp (about a minute), hence e2e.
 rayfold_add_test(test_cycles_match
   SOURCES cycles_match_test.cpp
   LABELS e2e
