@@ -16,6 +16,7 @@
 #include <fstream>
 
 #include <fmt/format.h>
+#include <glm/vec3.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
