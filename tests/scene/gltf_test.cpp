@@ -258,7 +258,7 @@ TEST(Gltf, CyclesCornellSample) {
   EXPECT_EQ(scene.lights[0].name, "keylight");
   EXPECT_EQ(scene.lights[0].type, LightType::Point);
   EXPECT_FLOAT_EQ(scene.lights[0].sphere_radius, 0.1f);
-  EXPECT_FLOAT_EQ(scene.lights[0].intensity, 10.0f);
+  EXPECT_FLOAT_EQ(scene.lights[0].intensity, 10.0f / 683.0f);  // 10 cd in W/sr (docs/layers.md, Units)
   ASSERT_EQ(scene.cameras.size(), 1u);
   EXPECT_EQ(scene.cameras[0].name, "camera");
   EXPECT_FLOAT_EQ(scene.cameras[0].yfov, 0.75f);
