@@ -82,7 +82,7 @@ struct Light {
   int node = -1;
   LightType type = LightType::Point;
   glm::vec3 color{1.0f};
-  float intensity = 1.0f;       // glTF units: candela for point/spot, lux for directional
+  float intensity = 1.0f;       // W/sr (point, spot) or W/m^2 (directional): glTF cd or lux / 683
   float range = 0.0f;           // 0 = infinite
   float sphere_radius = 0.0f;   // extras.rayfold.sphere_light_radius; > 0 makes a spherical light
   float inner_cone = 0.0f;
