@@ -78,6 +78,35 @@ std::vector<LevelImage> coded_leaves(const LeafLoader& load, const BlockSource& 
   return leaves;
 }
 
+// Per dimension: whether every leaf equals, bit for bit, its neighbour along it.
+std::vector<bool> constant_dimensions(std::span<const LevelImage> leaves, std::span<const uint32_t> count) {
+  std::vector<bool> constant(count.size());
+  size_t stride = 1;
+  for (size_t d = 0; d < count.size(); ++d) {
+    constant[d] = count[d] > 1;
+    for (size_t leaf = 0; leaf < leaves.size() && constant[d]; ++leaf)
+      if ((leaf / stride) % count[d] != 0) constant[d] = leaves[leaf].rgb == leaves[leaf - stride].rgb;
+    stride *= count[d];
+  }
+  return constant;
+}
+
+// The leaves at index 0 along the `dropped` dimensions, in block order over the others.
+std::vector<LevelImage> leaves_at_first_index(std::span<const LevelImage> leaves, std::span<const uint32_t> count,
+                                              const std::vector<bool>& dropped) {
+  std::vector<LevelImage> kept;
+  for (size_t leaf = 0; leaf < leaves.size(); ++leaf) {
+    bool first = true;
+    size_t rest = leaf;
+    for (size_t d = 0; d < count.size(); ++d) {
+      first &= !dropped[d] || rest % count[d] == 0;
+      rest /= count[d];
+    }
+    if (first) kept.push_back(leaves[leaf]);
+  }
+  return kept;
+}
+
 // How many seen leaves each cell of level k adds to.
 std::vector<uint32_t> seen_per_cell(const BlockSource& source, const LaplacianPyramid& pyramid, size_t k) {
   const std::vector<bool> seen = seen_leaves(source);
@@ -124,11 +153,7 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
     const BlockSource& source = sources_[block];
     const std::vector<LevelImage> leaves = coded_leaves(load_, source, block, layer, settings_.gamma);
     Measured& m = measured[u];
-    m.schedule = settings_.adaptive ? adaptive_schedule(leaves, source.count,
-                                                        [&](const LevelImage& image) {
-                                                          return estimate_dct_bytes(image, settings_.search_quality);
-                                                        })
-                                    : uniform_schedule(source.count);
+    m.schedule = schedule_for(leaves, source.count);
     const LaplacianPyramid pyramid = LaplacianPyramid::build(leaves, source.count, m.schedule);
     m.items.resize(pyramid.level_count());
     for (size_t k = 0; k < pyramid.level_count(); ++k) {
@@ -179,6 +204,28 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
     }
   }
   out_.streams.resize(out_.images.size());
+}
+
+std::vector<Shift> TextureEncoder::schedule_for(std::span<const LevelImage> leaves, std::span<const uint32_t> count) const {
+  // Dimensions along which every leaf is the same — the diffuse layer along a viewpoint
+  // dimension — stay collapsed until one last level, whose detail is zero and is never coded:
+  // the other dimensions get the pyramid they would get alone, and nothing is stored twice.
+  const std::vector<bool> constant = constant_dimensions(leaves, count);
+  std::vector<uint32_t> varying(count.begin(), count.end());
+  for (size_t d = 0; d < count.size(); ++d)
+    if (constant[d]) varying[d] = 1;
+  const std::vector<LevelImage> kept = leaves_at_first_index(leaves, count, constant);
+  std::vector<Shift> schedule =
+      settings_.adaptive
+          ? adaptive_schedule(kept, varying,
+                              [&](const LevelImage& image) { return estimate_dct_bytes(image, settings_.search_quality); })
+          : uniform_schedule(varying);
+  bool collapsed = false;
+  for (Shift& level : schedule)
+    for (size_t d = 0; d < count.size(); ++d)
+      if (constant[d]) level[d] = halvings_to_one(count[d]), collapsed |= level[d] > 0;
+  if (collapsed) schedule.push_back(Shift(count.size(), 0));
+  return schedule;
 }
 
 EncodedTextures TextureEncoder::code(size_t budget_bytes) {

@@ -68,6 +68,8 @@ class TextureEncoder {
   EncodedTextures code(size_t budget_bytes);
 
  private:
+  std::vector<std::vector<uint8_t>> schedule_for(std::span<const LevelImage> leaves, std::span<const uint32_t> count) const;
+
   std::vector<BlockSource> sources_;
   std::vector<double> object_area_;
   LeafLoader load_;

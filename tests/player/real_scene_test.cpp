@@ -232,7 +232,7 @@ TEST_F(RealScene, GltfWithSideCarFilesAndWithEmbeddedDataBothPlay) {
                               &output),
             0)
       << output;
-  for (const std::string pack : {(*dir_ / "content.rfpack").string(), embedded_pack}) {
+  for (const std::string& pack : {(*dir_ / "content.rfpack").string(), embedded_pack}) {
     SCOPED_TRACE(pack);
     const fs::path moved = *dir_ / "elsewhere" / fs::path(pack).filename();
     fs::create_directories(moved.parent_path());
