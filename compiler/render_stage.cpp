@@ -1,4 +1,6 @@
 #include <chrono>
+#include <csignal>
+#include <cstdlib>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -32,6 +34,15 @@ Hash128 gold_key(const Hash128& scene_file, const Scene& posed, int camera, size
   return h.finish();
 }
 
+// A test-only knob: with RAYFOLD_TEST_STOP_AFTER_SAMPLES=N the process stops itself (SIGSTOP)
+// right after the N-th sample it renders is complete (gold layers and key written), so that
+// tests/cli/render_test.cpp can SIGKILL it at a known point instead of racing the clock. 0 (the
+// default, unset) never stops.
+size_t test_stop_after_samples() {
+  const char* env = std::getenv("RAYFOLD_TEST_STOP_AFTER_SAMPLES");
+  return env ? static_cast<size_t>(std::strtoull(env, nullptr, 10)) : 0;
+}
+
 }  // namespace
 
 int run_render(const RenderOptions& options) {
@@ -53,6 +64,7 @@ int run_render(const RenderOptions& options) {
   ProgressBar progress("render", samples.size(), "samples");
   GoldRenderStats total;
   size_t rendered = 0, skipped = 0;
+  const size_t stop_after = test_stop_after_samples();
   for (size_t sample : samples) {
     space.apply(scene, sample);
     settings.seed = sample;
@@ -77,6 +89,7 @@ int run_render(const RenderOptions& options) {
     total.seconds += stats.seconds;
     total.threads = stats.threads;
     ++rendered;
+    if (rendered == stop_after) std::raise(SIGSTOP);
     progress.set_detail(fmt::format("{:.1f} Mrays/s", total.total_rays() * 1e-6 / std::max(total.seconds, 1e-9)));
     progress.advance();
   }

@@ -5,7 +5,9 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
+#include "engine/core/file_io.h"
 #include "engine/image/png.h"
 #include "tests/scene/gltf_writer.h"
 #include "tests/support/test_paths.h"
@@ -141,6 +143,35 @@ TEST(Cli, PreviewWritesFramesAndReport) {
   }
   EXPECT_GT(lit, static_cast<int>(first.pixel_count() * 9 / 10));
   EXPECT_GT(differing, static_cast<int>(first.pixel_count() / 10));
+
+  // preview.json (docs/cli.md): the frames in order with their files and parameter values, here
+  // sample 0 (view 0 of 8, light 0 of 4: −40°, −35°) and 31 (view 7, light 3: +40°, +35°).
+  const nlohmann::json report = nlohmann::json::parse(read_text_file(dir / "preview.json"));
+  EXPECT_EQ(report.at("version").get<int>(), 1);
+  EXPECT_EQ(report.at("space").get<std::string>(), small_space());
+  EXPECT_NE(report.at("device").get<std::string>().find("llvmpipe"), std::string::npos) << report.dump();
+  EXPECT_EQ(report.at("width").get<int>(), 160);
+  EXPECT_EQ(report.at("height").get<int>(), 120);
+  const nlohmann::json& frames = report.at("frames");
+  ASSERT_EQ(frames.size(), 2u) << report.dump();
+  const struct {
+    int sample;
+    const char* file;
+    double view, light;
+  } expected[] = {{0, "preview_0000.png", -40, -35}, {31, "preview_0031.png", 40, 35}};
+  double total_ms = 0;
+  for (size_t i = 0; i < 2; ++i) {
+    const nlohmann::json& f = frames[i];
+    SCOPED_TRACE(f.dump());
+    EXPECT_EQ(f.at("sample").get<int>(), expected[i].sample);
+    EXPECT_EQ(f.at("file").get<std::string>(), expected[i].file);
+    ASSERT_EQ(f.at("parameters").size(), 2u);
+    EXPECT_NEAR(f.at("parameters")[0].get<double>(), expected[i].view, 1e-9);
+    EXPECT_NEAR(f.at("parameters")[1].get<double>(), expected[i].light, 1e-9);
+    EXPECT_GE(f.at("ms").get<double>(), 0.0);
+    total_ms += f.at("ms").get<double>();
+  }
+  EXPECT_NEAR(report.at("avg_ms").get<double>(), total_ms / 2, 1e-9);
 }
 
 TEST(Cli, DevicesListsLavapipe) {

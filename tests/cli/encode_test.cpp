@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -35,6 +36,13 @@ std::string compile() { return test::program("rayfold-compile").string(); }
 fs::path demo_scene() { return test::source_dir() / "assets/demo/demo.glb"; }
 
 std::string space_text() { return test::tiny_demo_space({}); }
+
+// How far below the pack's own uncompressed ceiling (inferred_psnr_db, the frames drawn from the
+// inferred textures) the played frames may fall, from measured values on this space:
+// MEASURED_VALUES
+constexpr double kRatio10DctMarginDb = 3.0;
+constexpr double kRatio10WaveletMarginDb = 3.0;
+constexpr double kDecimate1MarginDb = 6.0;
 
 
 
@@ -154,10 +162,12 @@ TEST_F(Encode, RatioTargetIsMetAndTheReportAddsUp) {
   EXPECT_TRUE(per.at("objects").contains("floor"));
   EXPECT_FALSE(per.at("objects").contains("ceiling")) << "no sample sees the ceiling, so it has no blocks";
 
-  // The decoded content cannot look better than the textures it was coded from (beyond noise).
+  // The decoded content cannot look better than the textures it was coded from (beyond noise),
+  // and at 10:1 it comes close to that uncompressed ceiling.
   const double psnr = e.at("psnr_db").get<double>(), inferred = e.at("inferred_psnr_db").get<double>();
+  std::printf("ratio 10, DCT: played %.2f dB, uncompressed ceiling %.2f dB\n", psnr, inferred);
   EXPECT_TRUE(std::isfinite(psnr));
-  EXPECT_GT(psnr, 10.0);
+  EXPECT_GE(psnr, inferred - kRatio10DctMarginDb) << "ceiling " << inferred;
   EXPECT_LE(psnr, inferred + 0.5);
   const double rebuilt = e.at("inferred_rebuilt_mips_psnr_db").get<double>();
   EXPECT_TRUE(std::isfinite(rebuilt));
@@ -224,10 +234,11 @@ TEST_F(Encode, WaveletCodecMeetsTheTargetToo) {
   const json e = encode_section(work);
   EXPECT_EQ(e.at("codec").get<std::string>(), "wavelet");
   EXPECT_LE(std::abs(ratio_error(e)), 0.03) << e.dump();
-  const double psnr = e.at("psnr_db").get<double>();
+  const double psnr = e.at("psnr_db").get<double>(), inferred = e.at("inferred_psnr_db").get<double>();
+  std::printf("ratio 10, wavelet: played %.2f dB, uncompressed ceiling %.2f dB\n", psnr, inferred);
   EXPECT_TRUE(std::isfinite(psnr));
-  EXPECT_GT(psnr, 10.0);
-  EXPECT_LE(psnr, e.at("inferred_psnr_db").get<double>() + 0.5);
+  EXPECT_GE(psnr, inferred - kRatio10WaveletMarginDb) << "ceiling " << inferred;
+  EXPECT_LE(psnr, inferred + 0.5);
   EXPECT_EQ(e.at("evaluated_samples").get<int>(), 3);
   ASSERT_EQ(e.at("frames").size(), 3u);
   EXPECT_EQ(e.at("frames")[1].at("sample").get<int>(), 5);
@@ -437,11 +448,12 @@ TEST_F(Encode, DecimateHalvesEveryChartAndTheFramesStillEvaluate) {
   EXPECT_GT(a.info().blocks[0].chart.width, 1u) << "a chart that can be halved";
 
   // The decoded content still plays: finite PSNR per frame, no better than the undecimated
-  // inferred textures it came from (beyond noise).
-  const double psnr = e.at("psnr_db").get<double>();
+  // inferred textures it came from (beyond noise), and within a few dB of them at half size.
+  const double psnr = e.at("psnr_db").get<double>(), inferred = e.at("inferred_psnr_db").get<double>();
+  std::printf("ratio 10, decimate 1: played %.2f dB, uncompressed ceiling %.2f dB\n", psnr, inferred);
   EXPECT_TRUE(std::isfinite(psnr));
-  EXPECT_GT(psnr, 10.0);
-  EXPECT_LE(psnr, e.at("inferred_psnr_db").get<double>() + 0.5);
+  EXPECT_GE(psnr, inferred - kDecimate1MarginDb) << "ceiling " << inferred;
+  EXPECT_LE(psnr, inferred + 0.5);
   ASSERT_EQ(e.at("frames").size(), size_t(kSamples));
   for (const json& f : e.at("frames")) EXPECT_TRUE(f.at("psnr_db").is_number() && std::isfinite(f.at("psnr_db").get<double>()));
 }

@@ -68,13 +68,26 @@ class Infer : public testing::Test {
     dir_ = new test::ScratchDir;
     space_ = write_scene(*dir_).string();
     work_ = (*dir_ / "work").string();
-    std::string output;
-    ASSERT_EQ(test::run_command(compile() + " render " + space_ + " --work " + work_, &output), 0) << output;
-    ASSERT_EQ(test::run_command(compile() + " infer " + space_ + " --work " + work_ + " --filter trilinear", &output), 0)
-        << output;
-    report_ = json::parse(read_text_file(fs::path(work_) / "report.json"));
+    // No assertion here: GoogleTest marks every test of a suite whose set-up fails as skipped,
+    // and ctest counts those as skips, so the failure is recorded and SetUp reports it instead.
+    const std::string render = compile() + " render " + space_ + " --work " + work_;
+    const std::string infer = compile() + " infer " + space_ + " --work " + work_ + " --filter trilinear";
+    for (const std::string& command : {render, infer})
+      if (test::run_command(command, &setup_output_) != 0) {
+        setup_output_ = command + "\n" + setup_output_;
+        return;
+      }
+    try {
+      report_ = json::parse(read_text_file(fs::path(work_) / "report.json"));
+    } catch (const std::exception& e) {
+      setup_output_ = std::string("report.json: ") + e.what();
+      return;
+    }
+    ready_ = true;
   }
   static void TearDownTestSuite() { delete dir_; }
+
+  void SetUp() override { ASSERT_TRUE(ready_) << "render + infer of the test scene failed:\n" << setup_output_; }
 
   static const json& layer(const std::string& object, const std::string& layer) {
     return report_.at("infer").at("objects").at(object).at(layer);
@@ -83,6 +96,8 @@ class Infer : public testing::Test {
   static inline test::ScratchDir* dir_ = nullptr;
   static inline std::string space_, work_;
   static inline json report_;
+  static inline bool ready_ = false;
+  static inline std::string setup_output_;
 };
 
 TEST_F(Infer, ReportsEveryLayerOfEverySeenObject) {

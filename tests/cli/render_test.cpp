@@ -5,9 +5,9 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
-#include <chrono>
 #include <filesystem>
-#include <thread>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -36,19 +36,25 @@ TEST(Render, ResumesAfterAKillWithoutRedoingFinishedSamples) {
   const fs::path work = dir / "work";
   const std::string work_arg = work.string(), space = small_space();
   const char* argv[] = {"rayfold-compile", "render", space.c_str(), "--work", work_arg.c_str(), "--samples", "0-7",
-                        "--spp", "16", "--threads", "1", nullptr};
+                        "--spp", "4", "--threads", "1", nullptr};
+  // The render stops itself once two samples are complete (compiler/render_stage.cpp's test
+  // knob), and is killed there: a deterministic point, whatever the machine's speed.
+  std::vector<std::string> env_strings = {"RAYFOLD_TEST_STOP_AFTER_SAMPLES=2"};
+  for (char** e = environ; *e; ++e)
+    if (std::string(*e).rfind("RAYFOLD_TEST_STOP_AFTER_SAMPLES=", 0) != 0) env_strings.emplace_back(*e);
+  std::vector<char*> env;
+  for (std::string& e : env_strings) env.push_back(e.data());
+  env.push_back(nullptr);
   pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, compile().c_str(), nullptr, nullptr, const_cast<char**>(argv), environ), 0);
-  // Kill it once two samples are finished (and before all eight are).
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(3);
-  while (count_finished(work) < 2 && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  kill(pid, SIGKILL);
+  ASSERT_EQ(posix_spawn(&pid, compile().c_str(), nullptr, nullptr, const_cast<char**>(argv), env.data()), 0);
   int status = 0;
-  waitpid(pid, &status, 0);
+  ASSERT_EQ(waitpid(pid, &status, WUNTRACED), pid);
+  ASSERT_TRUE(WIFSTOPPED(status)) << "the render ended (status " << status << ") instead of stopping after two samples";
+  kill(pid, SIGKILL);
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
   const int finished = count_finished(work);
-  ASSERT_GE(finished, 2);
-  ASSERT_LT(finished, 8) << "the render finished before it could be killed; the test needs slower samples";
+  ASSERT_EQ(finished, 2);
 
   std::map<std::string, fs::file_time_type> before;
   for (const auto& entry : fs::directory_iterator(work / "samples"))
@@ -56,7 +62,7 @@ TEST(Render, ResumesAfterAKillWithoutRedoingFinishedSamples) {
   // No temporary of the killed write is mistaken for a product: only complete samples have keys.
 
   std::string output;
-  ASSERT_EQ(test::run_command(compile() + " render " + space + " --work " + work_arg + " --samples 0-7 --spp 16", &output), 0)
+  ASSERT_EQ(test::run_command(compile() + " render " + space + " --work " + work_arg + " --samples 0-7 --spp 4", &output), 0)
       << output;
   EXPECT_EQ(count_finished(work), 8);
   for (const auto& [name, time] : before)

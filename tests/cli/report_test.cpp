@@ -16,7 +16,6 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "engine/codec/content_raster.h"
 #include "engine/core/file_io.h"
 #include "engine/image/png.h"
 #include "engine/trace/gold_layers.h"
@@ -105,10 +104,21 @@ class Report : public testing::Test {
   static fs::path work() { return cache_ / "work"; }
   static fs::path pack() { return cache_ / "content.rfpack"; }
 
-  // The gold display frame of a sample, as the encode stage's evaluation makes it.
+  // The gold display frame of a sample, encoded here rather than by the code under test: each
+  // linear value clamped to [0, 1], raised to 1/2.2 (the space's gamma, a float 2.2 as the space
+  // stores it) and rounded to the nearest of 255 steps, in the float precision the documented
+  // 8-bit frames use, so that rounding ties fall as the report's own gold frames do.
   static std::vector<uint8_t> gold(size_t sample) {
     const GoldLayers layers = read_gold_layers(work() / "samples" / std::to_string(sample) / "gold.exr");
-    return codec::display_bytes(layers.combined, 2.2f);
+    const Image& linear = layers.combined;
+    std::vector<uint8_t> bytes(linear.pixel_count() * 3);
+    for (size_t p = 0; p < linear.pixel_count(); ++p)
+      for (int c = 0; c < 3; ++c) {
+        const float v = std::min(std::max(linear.pixels()[p][c], 0.0f), 1.0f);
+        const float encoded = float(std::pow(double(v), 1.0 / double(2.2f)));
+        bytes[3 * p + size_t(c)] = uint8_t(std::lround(255.0f * encoded));
+      }
+    return bytes;
   }
 
   // The diagonal of the 4 × 2 space with 4 frames: frame i at i/3 of each range, so views 0-3 and

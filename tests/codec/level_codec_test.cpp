@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "engine/codec/dct_codec.h"
@@ -102,9 +104,40 @@ TEST(LevelCodec, RateDistortionIsMonotoneOverTheLadder) {
     }
 }
 
+// The second decoder half written out naively in double precision from dct_codec.h's layout:
+// F(v,u) = q·step, f(j,i) = Σ_v Σ_u a(v)·a(u)·F(v,u)·cos((2j+1)vπ/16)·cos((2i+1)uπ/16), then
+// YCoCg → RGB.
+std::vector<double> reference_inverse_dct(const DctCoefficients& k) {
+  const double pi = 3.14159265358979323846;
+  auto a = [](int f) { return f == 0 ? std::sqrt(1.0 / 8) : 0.5; };
+  std::vector<double> rgb(size_t{k.width} * k.height * 3);
+  for (uint32_t by = 0; by < k.blocks_y; ++by)
+    for (uint32_t bx = 0; bx < k.blocks_x; ++bx)
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i) {
+          const uint32_t x = bx * 8 + uint32_t(i), y = by * 8 + uint32_t(j);
+          if (x >= k.width || y >= k.height) continue;
+          double ycocg[3] = {0, 0, 0};
+          for (int c = 0; c < 3; ++c)
+            for (int v = 0; v < 8; ++v)
+              for (int u = 0; u < 8; ++u) {
+                const size_t index = ((size_t{by} * k.blocks_x + bx) * 3 + size_t(c)) * 64 + size_t(v * 8 + u);
+                const double F = double(k.coefficients[index]) * double(k.steps[size_t(c * 64 + v * 8 + u)]);
+                ycocg[c] += a(v) * a(u) * F * std::cos((2 * j + 1) * v * pi / 16) * std::cos((2 * i + 1) * u * pi / 16);
+              }
+          const double g = ycocg[0] + ycocg[2], t = ycocg[0] - ycocg[2];
+          double* out = &rgb[(size_t{y} * k.width + x) * 3];
+          out[0] = t + ycocg[1];
+          out[1] = g;
+          out[2] = t - ycocg[1];
+        }
+  return rgb;
+}
+
 TEST(DctCodec, TwoStageDecodeEqualsDecodeLevel) {
   const LevelImage image = smooth_textured(77, 45);
   for (double q : {4.0, 16.0, 30.0}) {
+    SCOPED_TRACE(fmt::format("quality {}", q));
     const std::vector<uint8_t> stream = encode_level(image, LevelCodec::Dct, q);
     const DctCoefficients k = entropy_decode_dct(stream);
     EXPECT_EQ(k.blocks_x, 10u);
@@ -112,7 +145,22 @@ TEST(DctCodec, TwoStageDecodeEqualsDecodeLevel) {
     EXPECT_EQ(k.coefficients.size(), 10u * 6u * 3u * 64u);
     EXPECT_EQ(k.coefficients, quantize_dct(image, q).coefficients) << "entropy coding is lossless";
     EXPECT_FLOAT_EQ(k.steps[0], float(dct_base_step(q)));
-    EXPECT_EQ(dequantize_inverse_dct(k).rgb, decode_level(stream).rgb);
+    // The second half, and the whole decoder, against the naive double-precision inverse DCT.
+    const LevelImage two_stage = dequantize_inverse_dct(k), whole = decode_level(stream);
+    const std::vector<double> reference = reference_inverse_dct(k);
+    ASSERT_EQ(two_stage.rgb.size(), reference.size());
+    ASSERT_EQ(whole.rgb.size(), reference.size());
+    double worst = 0, largest = 0;
+    for (size_t n = 0; n < reference.size(); ++n) {
+      worst = std::max({worst, std::abs(double(two_stage.rgb[n]) - reference[n]), std::abs(double(whole.rgb[n]) - reference[n])});
+      largest = std::max(largest, std::abs(reference[n]));
+    }
+    std::printf("quality %.0f: worst deviation from the double inverse DCT %.3g (values up to %.3g)\n", q, worst, largest);
+    // A float inverse DCT: measured 1.1e-16 (quality 4, DC-only blocks), 1.9e-7 (16) and 2.8e-7
+    // (30) on values up to 0.87; 2e-6 leaves float rounding room, while a wrong basis, scale or
+    // layout is off by the size of the coefficients.
+    EXPECT_GT(largest, 0.1) << "a test image with content";
+    EXPECT_LT(worst, 2e-6);
   }
 }
 
@@ -129,6 +177,10 @@ void decode_or_throw(std::span<const uint8_t> stream) {
     EXPECT_EQ(image.rgb.size(), image.texels() * 3);
     EXPECT_GE(image.width, 1u);
     EXPECT_GE(image.height, 1u);
+    // Damage may change values but never makes one non-finite, which would poison a texture sum.
+    size_t non_finite = 0;
+    for (const float v : image.rgb) non_finite += !std::isfinite(v);
+    EXPECT_EQ(non_finite, 0u) << "of " << image.rgb.size() << " decoded values";
   } catch (const Error&) {
   }
 }

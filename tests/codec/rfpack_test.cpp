@@ -87,6 +87,36 @@ ContentPack synthetic_pack() {
   return pack;
 }
 
+// A small pack with every chunk and two-level pyramids: one object over 2×1 samples, six images
+// of 3 to 8 bytes, so that every byte and every length of it can be tried.
+ContentPack small_pack() {
+  ContentPack pack;
+  ContentInfo& info = pack.info;
+  info.frame_width = 32;
+  info.frame_height = 24;
+  info.samples = {2, 1};
+  info.gamma = 2.2f;
+  info.filter = gpu::FilterMode::Bilinear;
+  info.objects = {"floor"};
+  ObjectBlock a;
+  a.object = 0;
+  a.first = {0, 0};
+  a.count = {2, 1};
+  a.chart = {8, 4, 7, 3, {8, 0, 0, 0, 4, 0}, false, false, {0.0f, 0.0f}, false, false};
+  info.blocks = {a};
+  add_level(info, 0, Layer::Diffuse, {1, 0}, LevelCodec::Dct);
+  add_level(info, 0, Layer::Diffuse, {0, 0}, LevelCodec::Wavelet);
+  add_level(info, 0, Layer::Specular, {1, 0}, LevelCodec::Wavelet);
+  add_level(info, 0, Layer::Specular, {0, 0}, LevelCodec::Dct);
+  std::mt19937 rng(11);
+  for (size_t i = 0; i < info.images.size(); ++i) pack.images.push_back(random_bytes(rng, 3 + i));
+  pack.space_json = R"({"version": 1, "dimensions": [{"name": "t", "samples": 2}, {"name": "u", "samples": 1}]})";
+  pack.scene_glb = random_bytes(rng, 16);
+  const uint8_t glb_header[12] = {'g', 'l', 'T', 'F', 2, 0, 0, 0, 16, 0, 0, 0};
+  std::memcpy(pack.scene_glb.data(), glb_header, 12);
+  return pack;
+}
+
 std::vector<uint8_t> read_bytes(const fs::path& path) {
   const std::vector<std::byte> b = read_file(path);
   return {reinterpret_cast<const uint8_t*>(b.data()), reinterpret_cast<const uint8_t*>(b.data()) + b.size()};
@@ -227,6 +257,29 @@ TEST(Rfpack, OutputIsDeterministic) {
 }
 
 TEST(Rfpack, RefusesEverySingleByteFlip) {
+  // Every byte of the small pack, each changed three ways (its lowest bit, its highest, all bits).
+  ScratchDir dir;
+  write_rfpack(dir / "good.rfpack", small_pack());
+  const std::vector<uint8_t> good = read_bytes(dir / "good.rfpack");
+  const fs::path path = dir / "bad.rfpack";
+  int checksum_messages = 0, flips = 0;
+  for (size_t at = 0; at < good.size(); ++at)
+    for (const uint8_t mask : {uint8_t{0x01}, uint8_t{0x80}, uint8_t{0xff}}) {
+      std::vector<uint8_t> bad = good;
+      bad[at] ^= mask;
+      write_bytes(path, bad);
+      const Error e = expect_error([&] { Rfpack::open(path); });
+      EXPECT_EQ(e.kind(), ErrorKind::BadInput) << "byte " << at << " ^ " << int(mask) << ": " << e.what();
+      EXPECT_EQ(e.file(), path.string());
+      checksum_messages += std::string(e.what()).find("checksum") != std::string::npos;
+      ++flips;
+    }
+  // Most bytes are chunk or table bytes, covered by a checksum, rather than header fields or padding.
+  EXPECT_GT(checksum_messages, flips / 2);
+  std::printf("%d of %d flips reported as a checksum failure; file %zu bytes\n", checksum_messages, flips, good.size());
+}
+
+TEST(Rfpack, RefusesRandomByteFlipsOfALargerPack) {
   ScratchDir dir;
   write_rfpack(dir / "good.rfpack", synthetic_pack());
   const std::vector<uint8_t> good = read_bytes(dir / "good.rfpack");
@@ -248,6 +301,24 @@ TEST(Rfpack, RefusesEverySingleByteFlip) {
 }
 
 TEST(Rfpack, RefusesEveryTruncationAndTrailingData) {
+  // Every length of the small pack short of the whole file, then one byte too many.
+  ScratchDir dir;
+  write_rfpack(dir / "good.rfpack", small_pack());
+  const std::vector<uint8_t> good = read_bytes(dir / "good.rfpack");
+  const fs::path path = dir / "bad.rfpack";
+  for (size_t n = 0; n < good.size(); ++n) {
+    write_bytes(path, std::span(good).first(n));
+    const Error e = expect_error([&] { Rfpack::open(path); });
+    EXPECT_EQ(e.kind(), ErrorKind::BadInput) << n;
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << n << ": " << e.what();
+  }
+  std::vector<uint8_t> longer = good;
+  longer.push_back(0);
+  write_bytes(path, longer);
+  EXPECT_EQ(expect_error([&] { Rfpack::open(path); }).kind(), ErrorKind::BadInput);
+}
+
+TEST(Rfpack, RefusesSpreadTruncationsOfALargerPackAndTrailingData) {
   ScratchDir dir;
   write_rfpack(dir / "good.rfpack", synthetic_pack());
   const std::vector<uint8_t> good = read_bytes(dir / "good.rfpack");

@@ -1,7 +1,9 @@
 // Offscreen raster conformance on lavapipe: what the sampler returns for a textured quad is
 // checked against bilinear and trilinear filtering computed here in double precision.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <random>
 
@@ -194,7 +196,15 @@ TEST_F(RasterTest, BilinearUnderPerspectiveMatchesPerspectiveCorrectInterpolatio
 TEST_F(RasterTest, AnisotropicFilterIsAConvexCombinationOfTexels) {
   ASSERT_TRUE(context().info().anisotropy);
   constexpr uint32_t size = 64;
-  const auto chain = random_mip_chain(size, gpu::full_mip_count(size, size), 5);
+  // Red and green are ramps of u and v at every level, so the texels under a footprint span a
+  // narrow range of them; blue and alpha stay independent random values per level.
+  auto chain = random_mip_chain(size, gpu::full_mip_count(size, size), 5);
+  for (Image& level : chain)
+    for (int y = 0; y < level.height(); ++y)
+      for (int x = 0; x < level.width(); ++x) {
+        level.at(x, y).x = (float(x) + 0.5f) / float(level.width());
+        level.at(x, y).y = (float(y) + 0.5f) / float(level.height());
+      }
   make_texture(chain);
   // A floor at a grazing angle, receding to w = 8: strongly anisotropic footprints.
   const std::vector<Vertex> quad = {{{-1, 1, 0.5f, 1}, {0, 1}},
@@ -203,19 +213,61 @@ TEST_F(RasterTest, AnisotropicFilterIsAConvexCombinationOfTexels) {
                                     {{-1, -8, 4.0f, 8}, {0, 0}}};
   const Image aniso = draw(quad, gpu::FilterMode::Anisotropic);
   const Image tri = draw(quad, gpu::FilterMode::Trilinear);
-  double lowest = 1, highest = 0, difference = 0;
-  for (size_t i = 0; i < aniso.pixel_count(); ++i) {
-    const glm::vec4 p = aniso.pixels()[i];
-    for (int c = 0; c < 4; ++c) {
-      ASSERT_TRUE(std::isfinite(p[c]));
-      lowest = std::min<double>(lowest, p[c]);
-      highest = std::max<double>(highest, p[c]);
+  // The projective map inverted: clip (x, y, w) = (2u − 1, 9v − 8, 8 − 7v), so screen
+  // Y = (9v − 8)/(8 − 7v) gives v = 8(1 + Y)/(9 + 7Y), and u = (X·(8 − 7v) + 1)/2.
+  auto uv_at = [](double px, double py) {
+    const double X = px / kSize * 2 - 1, Y = py / kSize * 2 - 1;
+    const double v = 8 * (1 + Y) / (9 + 7 * Y);
+    return glm::dvec2((X * (8 - 7 * v) + 1) / 2, v);
+  };
+  double difference = 0, width_sum = 0, worst_excess = 0;
+  int covered = 0;
+  for (uint32_t py = 0; py < kSize; ++py)
+    for (uint32_t px = 0; px < kSize; ++px) {
+      const glm::vec4 p = aniso.at(int(px), int(py));
+      for (int c = 0; c < 4; ++c) ASSERT_TRUE(std::isfinite(p[c]));
+      const glm::dvec2 centre = uv_at(px + 0.5, py + 0.5);
+      if (centre.x < 0.02 || centre.x > 0.98 || centre.y < 0.02 || centre.y > 0.98) continue;  // clear of the silhouette
+      ++covered;
+      difference = std::max<double>(difference, std::abs(p.x - tri.at(int(px), int(py)).x));
+      // The footprint: the box of the uv at the centres of the 3×3 pixels around this one, since
+      // derivatives come from 2×2 quads, which reach one pixel either side.
+      glm::dvec2 lo(1e9), hi(-1e9);
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const glm::dvec2 q = uv_at(px + 0.5 + dx, py + 0.5 + dy);
+          lo = glm::min(lo, q);
+          hi = glm::max(hi, q);
+        }
+      // Any level up to one past the trilinear one (the longer axis' texels per pixel), and at
+      // each the texels a bilinear tap anywhere in the box can reach.
+      const double longest = std::max(hi.x - lo.x, hi.y - lo.y) * size / 2;
+      const int last = std::min(int(chain.size()) - 1, int(std::ceil(std::log2(std::max(longest, 1.0)))) + 1);
+      glm::dvec4 low(1e9), high(-1e9);
+      for (int l = 0; l <= last; ++l) {
+        const Image& level = chain[size_t(l)];
+        const int n = level.width();
+        auto first = [n](double t) { return std::clamp(int(std::floor(t * n - 0.5)), 0, n - 1); };
+        auto past = [n](double t) { return std::clamp(int(std::floor(t * n - 0.5)) + 1, 0, n - 1); };
+        for (int y = first(lo.y); y <= past(hi.y); ++y)
+          for (int x = first(lo.x); x <= past(hi.x); ++x) {
+            low = glm::min(low, glm::dvec4(level.at(x, y)));
+            high = glm::max(high, glm::dvec4(level.at(x, y)));
+          }
+      }
+      width_sum += high.x - low.x;
+      for (int c = 0; c < 4; ++c) {
+        const double excess = std::max(low[c] - p[c], p[c] - high[c]);
+        worst_excess = std::max(worst_excess, excess);
+        EXPECT_LE(excess, 1e-5) << "pixel " << px << "," << py << " channel " << c << ": " << p[c] << " outside ["
+                                << low[c] << ", " << high[c] << "]";
+      }
     }
-    difference = std::max<double>(difference, std::abs(p.x - tri.pixels()[i].x));
-  }
-  // Weights are non-negative and normalized: results stay within the texel range [0,1].
-  EXPECT_GE(lowest, -1e-6);
-  EXPECT_LE(highest, 1.0 + 1e-6);
+  std::printf("%d pixels: worst excess over the footprint's texel range %.3g, mean red range %.3f\n", covered,
+              worst_excess, width_sum / covered);
+  EXPECT_GT(covered, 1500);
+  // The bound is informative: the footprint's ramp values span a small part of [0, 1] (MEASURED).
+  EXPECT_LT(width_sum / covered, 0.25);
   // And the filter really differs from trilinear at this angle.
   EXPECT_GT(difference, 1e-3);
 }

@@ -14,6 +14,7 @@
 #include "engine/image/exr.h"
 #include "engine/image/png.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/shared_sample.h"
 
 namespace rayfold {
 namespace fs = std::filesystem;
@@ -23,7 +24,7 @@ class CyclesSample : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = test::shared_dir() / "samples/cycles-cornell";
-    if (!fs::exists(dir_ / "sample_0000.exr")) GTEST_SKIP() << "no Cycles samples at " << dir_;
+    RAYFOLD_NEED_SHARED_SAMPLE(dir_ / "sample_0000.exr");
     file_ = read_exr(dir_ / "sample_0000.exr");
   }
 
@@ -156,7 +157,7 @@ TEST_F(CyclesSample, CryptomatteManifestNamesTheObjects) {
 }
 
 TEST_F(CyclesSample, PngPreviewIsCombinedInSrgb) {
-  if (!fs::exists(dir_ / "sample_0000.png")) GTEST_SKIP() << "no preview PNG";
+  RAYFOLD_NEED_SHARED_SAMPLE(dir_ / "sample_0000.png");
   const Image preview = read_png(dir_ / "sample_0000.png", /*decode_srgb=*/false);
   const Image combined = linear_to_srgb(part().layer_rgba("ViewLayer.Combined"));
   ASSERT_EQ(preview.width(), combined.width());

@@ -19,6 +19,7 @@
 #include "engine/core/file_io.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/shared_sample.h"
 
 namespace rayfold {
 namespace fs = std::filesystem;
@@ -308,7 +309,7 @@ TEST(Exr, MissingGarbageAndTruncatedFilesAreBadInput) {
 
 TEST(Exr, TruncatedCyclesSampleIsBadInput) {
   const fs::path sample = test::shared_dir() / "samples/cycles-cornell/sample_0000.exr";
-  if (!fs::exists(sample)) GTEST_SKIP() << "no Cycles sample at " << sample;
+  RAYFOLD_NEED_SHARED_SAMPLE(sample);
   test::ScratchDir dir;
   const std::vector<std::byte> bytes = read_file(sample);
   write_file_atomic(dir / "half.exr", std::span(bytes).first(bytes.size() / 2));

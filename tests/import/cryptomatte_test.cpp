@@ -14,6 +14,7 @@
 #include "engine/image/cryptomatte.h"
 #include "engine/image/exr.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/shared_sample.h"
 
 namespace rayfold {
 namespace {
@@ -133,7 +134,7 @@ TEST(Cryptomatte, FlagsManifestIdsThatAreNotTheNamesHash) {
 }
 
 TEST(CyclesCryptomatte, ManifestIdsAreMurmur3OfTheNodeNames) {
-  if (!fs::exists(cornell_dir() / "sample_0000.exr")) GTEST_SKIP() << "no Cycles samples at " << cornell_dir();
+  RAYFOLD_NEED_SHARED_SAMPLE(cornell_dir() / "sample_0000.exr");
   const ExrFile file = read_exr(cornell_dir() / "sample_0000.exr");
   const ExrPart& part = file.parts.at(0);
   const Cryptomatte c = find_cryptomatte(part);
@@ -157,7 +158,7 @@ TEST(CyclesCryptomatte, ManifestIdsAreMurmur3OfTheNodeNames) {
 }
 
 TEST(CyclesCryptomatte, CoverageOfTheSceneObjectsSumsToOne) {
-  if (!fs::exists(cornell_dir() / "sample_0000.exr")) GTEST_SKIP() << "no Cycles samples at " << cornell_dir();
+  RAYFOLD_NEED_SHARED_SAMPLE(cornell_dir() / "sample_0000.exr");
   const ExrFile file = read_exr(cornell_dir() / "sample_0000.exr");
   const ExrPart& part = file.parts.at(0);
   const std::vector<Image> coverage = decode_cryptomatte_coverage(part, find_cryptomatte(part), kCornellObjects);

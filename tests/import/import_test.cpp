@@ -18,6 +18,7 @@
 #include "engine/trace/gold_layers.h"
 #include "tests/gpu/vulkan_fixture.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/shared_sample.h"
 
 namespace rayfold {
 namespace {
@@ -75,8 +76,8 @@ void link_samples(const fs::path& folder) {
 class CyclesImport : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!fs::exists(sample_file(cornell_dir(), 0)) || !fs::exists(cornell_dir() / "cornell.gltf"))
-      GTEST_SKIP() << "no Cycles samples at " << cornell_dir();
+    RAYFOLD_NEED_SHARED_SAMPLE(sample_file(cornell_dir(), 0));
+    RAYFOLD_NEED_SHARED_SAMPLE(cornell_dir() / "cornell.gltf");
     space_ = write_cornell_space(dir_.path());
   }
 
@@ -262,8 +263,8 @@ TEST_F(CyclesImport, PlainLayoutFollowsItsRules) {
 class CyclesAlignment : public test::VulkanTest {
  protected:
   void SetUp() override {
-    if (!fs::exists(sample_file(cornell_dir(), 0)) || !fs::exists(cornell_dir() / "cornell.gltf"))
-      GTEST_SKIP() << "no Cycles samples at " << cornell_dir();
+    RAYFOLD_NEED_SHARED_SAMPLE(sample_file(cornell_dir(), 0));
+    RAYFOLD_NEED_SHARED_SAMPLE(cornell_dir() / "cornell.gltf");
     VulkanTest::SetUp();
   }
   void TearDown() override {
@@ -321,6 +322,9 @@ TEST_F(CyclesAlignment, RasterOfTheGltfCameraMatchesCryptomatteMasks) {
   for (const auto& [name, iou] : min_iou) std::printf("minimum IoU %-10s %.4f\n", name.c_str(), iou);
   std::printf("minimum fraction of pixels whose raster id is the largest-coverage object: %.4f\n", min_pixel_agreement);
   EXPECT_GE(min_iou.size(), 6u);
+  // Measured 0.9995 (the few disagreeing pixels straddle object edges); a camera off by one
+  // pixel or a wrong field of view drops it far below 0.99.
+  EXPECT_GE(min_pixel_agreement, 0.99);
 }
 
 }  // namespace rayfold

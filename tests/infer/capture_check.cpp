@@ -3,12 +3,21 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <random>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
 namespace rayfold::test {
+
+uint32_t capture_texture_seed() {
+  const char* env = std::getenv("RAYFOLD_CAPTURE_SEED");
+  if (!env || !*env) return kDefaultCaptureSeed;
+  if (std::string(env) == "random") return static_cast<uint32_t>(std::random_device{}());
+  return static_cast<uint32_t>(std::stoul(env));
+}
 
 CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
                            const RenderingMatrix& A) {
@@ -20,7 +29,7 @@ CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const Ca
     check.worst_weight_sum_error = std::max(check.worst_weight_sum_error, std::abs(sum - 1.0));
   }
 
-  check.seed = static_cast<uint32_t>(std::random_device{}());
+  check.seed = capture_texture_seed();
   std::mt19937 rng(check.seed);
   std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
   std::vector<glm::vec4> x(A.texels.texel_count());

@@ -17,7 +17,12 @@ struct CaptureCheck {
   uint32_t seed = 0;                  // of the random texture, for reproduction
 };
 
-// The texture is seeded from std::random_device, so each run tries a new one.
+// The random texture's seed: kDefaultCaptureSeed, so that runs are reproducible, unless
+// RAYFOLD_CAPTURE_SEED says otherwise: "random" for a fresh one from std::random_device each run
+// (to look for a failing texture), a number to reproduce one. The seed is printed either way.
+inline constexpr uint32_t kDefaultCaptureSeed = 20260101;
+uint32_t capture_texture_seed();
+
 CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
                            const RenderingMatrix& A);
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 #include "engine/codec/content_raster.h"
@@ -302,17 +303,45 @@ TEST_F(PlayerTest, BlendAtASampleIsThatSampleAndBetweenSamplesLiesBetween) {
   Player nearest(context(), content());
   blended.render(point_of(1));
   nearest.render(point_of(1));
+  EXPECT_EQ(blended.read_rgb8(), nearest.read_rgb8());
+
+  // Along the light, at view 1: the camera and so every pixel's footprint stay fixed, and the
+  // two light samples lie in one block, so the frame at light 0.25 is the texture mix
+  // 0.75·light 0 + 0.25·light 1 drawn through the same linear filters: the linear frame is that
+  // mix of the end frames, and each 8-bit pixel the gamma-encoded mix, between the two ends.
+  ASSERT_EQ(info().samples, (std::vector<uint32_t>{4, 2}));
+  constexpr double kT = 0.25;
+  blended.render({1.0, 0.0});
+  const Image a_linear = blended.read_linear();
   const std::vector<uint8_t> a = blended.read_rgb8();
-  EXPECT_EQ(a, nearest.read_rgb8());
-  // Halfway between views 1 and 2 the blended frame differs from both ends.
-  ParameterPoint mid = point_of(1);
-  mid[0] += 0.5;
-  blended.render(mid);
-  const std::vector<uint8_t> m = blended.read_rgb8();
-  blended.render(point_of(2));
+  blended.render({1.0, 1.0});
+  const Image b_linear = blended.read_linear();
   const std::vector<uint8_t> b = blended.read_rgb8();
-  EXPECT_NE(m, a);
-  EXPECT_NE(m, b);
+  blended.render({1.0, kT});
+  const Image m_linear = blended.read_linear();
+  const std::vector<uint8_t> m = blended.read_rgb8();
+  ASSERT_EQ(m.size(), a_linear.pixel_count() * 3);
+  const float gamma = info().gamma;
+  double worst_linear = 0;
+  int worst_code = 0, outside = 0, moved = 0;
+  for (size_t p = 0; p < a_linear.pixel_count(); ++p)
+    for (int c = 0; c < 3; ++c) {
+      const double mix = (1 - kT) * a_linear.pixels()[p][c] + kT * b_linear.pixels()[p][c];
+      worst_linear = std::max(worst_linear, std::abs(double(m_linear.pixels()[p][c]) - mix));
+      const size_t i = 3 * p + size_t(c);
+      const int expected = int(std::lround(255 * std::pow(std::clamp(mix, 0.0, 1.0), 1.0 / gamma)));
+      worst_code = std::max(worst_code, std::abs(int(m[i]) - expected));
+      outside += m[i] + 1 < std::min(a[i], b[i]) || m[i] > std::max(a[i], b[i]) + 1;
+      moved += std::abs(int(a[i]) - int(b[i])) >= 8;
+    }
+  std::printf("blend at light %.2f: worst linear deviation %.3g, worst 8-bit deviation %d, %d values moved by >= 8\n", kT,
+              worst_linear, worst_code, moved);
+  // The light really moves the picture, so the mix is not trivially either end.
+  EXPECT_GT(moved, 100);
+  // Measured: linear deviation MEASURED_LINEAR; 8-bit deviation MEASURED_CODE.
+  EXPECT_LT(worst_linear, 1e-3);
+  EXPECT_LE(worst_code, 1);
+  EXPECT_EQ(outside, 0) << "8-bit values outside the two end frames (by more than one step)";
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "engine/scene/scene.h"
 #include "tests/scene/gltf_writer.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/shared_sample.h"
 
 namespace rayfold {
 namespace {
@@ -245,7 +246,7 @@ TEST(Gltf, CamerasLightsAnimationsAndNames) {
 
 TEST(Gltf, CyclesCornellSample) {
   const std::filesystem::path path = test::shared_dir() / "samples/cycles-cornell/cornell.gltf";
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << "no " << path;
+  RAYFOLD_NEED_SHARED_SAMPLE(path);
   Scene scene = load_gltf(path.string());
   const std::vector<std::string> names = {"floor", "backwall", "leftwall", "rightwall", "ceiling", "ball", "cube", "lamp"};
   ASSERT_EQ(scene.objects.size(), names.size());

@@ -12,6 +12,7 @@
 #include "tests/support/expect_error.h"
 #include "tests/scene/gltf_writer.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/shared_sample.h"
 
 namespace rayfold {
 namespace {
@@ -268,7 +269,7 @@ TEST(ParameterSpace, LoadResolvesTheScenePathAndLoadsTheScene) {
 
 TEST(ParameterSpace, CornellOrbitTimesLift) {
   const std::filesystem::path gltf = test::shared_dir() / "samples/cycles-cornell/cornell.gltf";
-  if (!std::filesystem::exists(gltf)) GTEST_SKIP() << "no " << gltf;
+  RAYFOLD_NEED_SHARED_SAMPLE(gltf);
   // The sample's own space (its README): orbit × lift, 4 × 2, first dimension fastest.
   const json doc = {{"version", 1},
                     {"scene", gltf.string()},

@@ -1,5 +1,7 @@
 #include "tests/support/test_paths.h"
 
+#include "tests/support/shared_sample.h"
+
 #include <sys/wait.h>
 
 #include <array>
@@ -20,6 +22,23 @@ fs::path shared_dir() {
 }
 
 fs::path program(const std::string& name) { return binary_dir() / "bin" / name; }
+
+bool samples_required() {
+  auto is = [](const char* name, std::initializer_list<const char*> values) {
+    const char* v = std::getenv(name);
+    if (!v) return false;
+    for (const char* value : values)
+      if (std::string(v) == value) return true;
+    return false;
+  };
+  return is("CI", {"true", "1"}) || is("RAYFOLD_REQUIRE_SAMPLES", {"1"});
+}
+
+std::string missing_sample_message(const fs::path& path) {
+  return "missing shared sample " + path.string() +
+         (samples_required() ? " (required under CI=true or RAYFOLD_REQUIRE_SAMPLES=1)"
+                             : ": skipped (CI=true or RAYFOLD_REQUIRE_SAMPLES=1 makes this a failure)");
+}
 
 ScratchDir::ScratchDir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();

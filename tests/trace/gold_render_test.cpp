@@ -15,6 +15,7 @@
 #include "engine/core/error.h"
 #include "engine/trace/bsdf.h"
 #include "engine/trace/gold_renderer.h"
+#include "tests/support/expect_error.h"
 #include "tests/trace/test_scenes.h"
 
 namespace rayfold {
@@ -310,11 +311,23 @@ TEST(GoldDeterminism, SameBitsOnEveryRunAndThreadCount) {
 }
 
 TEST(GoldRenderer, RejectsBadSettings) {
+  // Each bad setting is bad input (exit 65 at the command line) whose message names the setting
+  // and the value, so that a user can tell which of them to fix.
   const Scene scene = layer_scene();
-  GoldRenderSettings settings = small_settings(0, 10, 1);
-  EXPECT_THROW(render_gold(scene, scene.cameras[0], settings), Error);
-  settings = small_settings(8, 8, 0);
-  EXPECT_THROW(render_gold(scene, scene.cameras[0], settings), Error);
+  GoldRenderSettings bounces = small_settings(8, 8, 1), roulette = small_settings(8, 8, 1);
+  bounces.max_bounces = -1;
+  roulette.roulette_after = -2;
+  const std::pair<GoldRenderSettings, std::string> cases[] = {
+      {small_settings(0, 10, 1), "gold render size 0x10 must be positive"},
+      {small_settings(8, -3, 1), "gold render size 8x-3 must be positive"},
+      {small_settings(8, 8, 0), "samples per pixel must be at least 1, not 0"},
+      {bounces, "max bounces must not be negative, not -1"},
+      {roulette, "roulette_after must not be negative, not -2"}};
+  for (const auto& [settings, message] : cases) {
+    const Error e = test::expect_error([&] { (void)render_gold(scene, scene.cameras[0], settings); });
+    EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
+    EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+  }
 }
 
 TEST(GoldRenderer, MalformedMeshIsBadInputNamingTheObject) {

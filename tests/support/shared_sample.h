@@ -1,0 +1,32 @@
+#pragma once
+// Tests that read the shared samples (../shared/samples, e.g. the Cycles Cornell renders). A
+// missing sample skips such a test on a developer's machine but fails it under CI (CI=true) or
+// with RAYFOLD_REQUIRE_SAMPLES=1, so that absent data never passes for a green run.
+
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace rayfold::test {
+
+// CI=true (or 1), or RAYFOLD_REQUIRE_SAMPLES=1.
+bool samples_required();
+
+// The one line a skipped or failed test gives for a missing sample.
+std::string missing_sample_message(const std::filesystem::path& path);
+
+}  // namespace rayfold::test
+
+// Ends the test (or fixture SetUp) when `path` does not exist: a failure when samples are
+// required, a skip otherwise.
+#define RAYFOLD_NEED_SHARED_SAMPLE(path)                                                    \
+  do {                                                                                      \
+    const ::std::filesystem::path rayfold_sample_path_(path);                               \
+    if (!::std::filesystem::exists(rayfold_sample_path_)) {                                 \
+      if (::rayfold::test::samples_required())                                              \
+        FAIL() << ::rayfold::test::missing_sample_message(rayfold_sample_path_);            \
+      else                                                                                  \
+        GTEST_SKIP() << ::rayfold::test::missing_sample_message(rayfold_sample_path_);      \
+    }                                                                                       \
+  } while (0)
