@@ -38,11 +38,12 @@ fs::path demo_scene() { return test::source_dir() / "assets/demo/demo.glb"; }
 std::string space_text() { return test::tiny_demo_space({}); }
 
 // How far below the pack's own uncompressed ceiling (inferred_psnr_db, the frames drawn from the
-// inferred textures) the played frames may fall, from measured values on this space:
-// MEASURED_VALUES
-constexpr double kRatio10DctMarginDb = 3.0;
-constexpr double kRatio10WaveletMarginDb = 3.0;
-constexpr double kDecimate1MarginDb = 6.0;
+// inferred textures) the played frames may fall at 10:1. Measured on this space: DCT 22.01 dB
+// against 23.27 (1.26 below), wavelet 21.47 against 23.29 on samples 0, 5, 7 (1.82 below),
+// decimated once 21.32 against 23.27 (1.95 below); each margin is that plus about 0.5 dB.
+constexpr double kRatio10DctMarginDb = 1.8;
+constexpr double kRatio10WaveletMarginDb = 2.3;
+constexpr double kDecimate1MarginDb = 2.5;
 
 
 

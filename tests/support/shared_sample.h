@@ -18,11 +18,11 @@ std::string missing_sample_message(const std::filesystem::path& path);
 
 }  // namespace rayfold::test
 
-// Ends the test (or fixture SetUp) when `path` does not exist: a failure when samples are
+// Ends the test (or fixture SetUp) when `file` does not exist: a failure when samples are
 // required, a skip otherwise.
-#define RAYFOLD_NEED_SHARED_SAMPLE(path)                                                    \
+#define RAYFOLD_NEED_SHARED_SAMPLE(file)                                                    \
   do {                                                                                      \
-    const ::std::filesystem::path rayfold_sample_path_(path);                               \
+    const ::std::filesystem::path rayfold_sample_path_((file));                             \
     if (!::std::filesystem::exists(rayfold_sample_path_)) {                                 \
       if (::rayfold::test::samples_required())                                              \
         FAIL() << ::rayfold::test::missing_sample_message(rayfold_sample_path_);            \
