@@ -322,8 +322,8 @@ TEST_F(CyclesAlignment, RasterOfTheGltfCameraMatchesCryptomatteMasks) {
   for (const auto& [name, iou] : min_iou) std::printf("minimum IoU %-10s %.4f\n", name.c_str(), iou);
   std::printf("minimum fraction of pixels whose raster id is the largest-coverage object: %.4f\n", min_pixel_agreement);
   EXPECT_GE(min_iou.size(), 6u);
-  // Measured 0.9995 (the few disagreeing pixels straddle object edges); a camera off by one
-  // pixel or a wrong field of view drops it far below 0.99.
+  // Measured 0.9995 (the few disagreeing pixels straddle object edges); 0.99 allows twenty times
+  // as many disagreeing pixels, still far fewer than a misplaced camera would give.
   EXPECT_GE(min_pixel_agreement, 0.99);
 }
 
