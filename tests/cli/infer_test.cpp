@@ -73,8 +73,6 @@ class Infer : public testing::Test {
     const std::string render = compile() + " render " + space_ + " --work " + work_;
     const std::string infer = compile() + " infer " + space_ + " --work " + work_ + " --filter no-such-filter";
     for (const std::string& command : {render, infer})
-      ASSERT_EQ(test::run_command(command, &setup_output_), 0) << setup_output_;  // the old pattern: a skip under ctest
-    for (const std::string& command : {render, infer})
       if (test::run_command(command, &setup_output_) != 0) {
         setup_output_ = command + "\n" + setup_output_;
         return;
@@ -89,7 +87,7 @@ class Infer : public testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
 
-  // (the SetUp guard removed)
+  void SetUp() override { ASSERT_TRUE(ready_) << "render + infer of the test scene failed:\n" << setup_output_; }
 
   static const json& layer(const std::string& object, const std::string& layer) {
     return report_.at("infer").at("objects").at(object).at(layer);
