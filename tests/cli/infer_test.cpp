@@ -71,7 +71,7 @@ class Infer : public testing::Test {
     // No assertion here: GoogleTest marks every test of a suite whose set-up fails as skipped,
     // and ctest counts those as skips, so the failure is recorded and SetUp reports it instead.
     const std::string render = compile() + " render " + space_ + " --work " + work_;
-    const std::string infer = compile() + " infer " + space_ + " --work " + work_ + " --filter no-such-filter";
+    const std::string infer = compile() + " infer " + space_ + " --work " + work_ + " --filter trilinear";
     for (const std::string& command : {render, infer})
       if (test::run_command(command, &setup_output_) != 0) {
         setup_output_ = command + "\n" + setup_output_;
