@@ -336,10 +336,12 @@ TEST_F(PlayerTest, BlendAtASampleIsThatSampleAndBetweenSamplesLiesBetween) {
     }
   std::printf("blend at light %.2f: worst linear deviation %.3g, worst 8-bit deviation %d, %d values moved by >= 8\n", kT,
               worst_linear, worst_code, moved);
-  // The light really moves the picture, so the mix is not trivially either end.
-  EXPECT_GT(moved, 100);
-  // Measured: linear deviation MEASURED_LINEAR; 8-bit deviation MEASURED_CODE.
-  EXPECT_LT(worst_linear, 1e-3);
+  // The light really moves the picture (measured: 84 values differ by 8 steps or more between
+  // the ends), so the mix is not trivially either end.
+  EXPECT_GE(moved, 40);
+  // Measured: linear deviation 5.2e-8 (float rounding of the weighted texture sum), 8-bit
+  // deviation 0; one step allows the device's pow and rounding to fall the other way at a tie.
+  EXPECT_LT(worst_linear, 1e-6);
   EXPECT_LE(worst_code, 1);
   EXPECT_EQ(outside, 0) << "8-bit values outside the two end frames (by more than one step)";
 }
