@@ -13,5 +13,6 @@ add_dependencies(test_encode rayfold-compile)
 rayfold_add_test(test_report SOURCES report_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_report rayfold-compile)
 # The tiny demo space with its orbit as a camera animation: same diffuse groups, textures, size.
-rayfold_add_test(test_camera_animation SOURCES camera_animation_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
+rayfold_add_test(test_camera_animation SOURCES camera_animation_test.cpp LABELS e2e
+  LIBS rayfold_player_test_content nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_animation rayfold-compile)

@@ -17,6 +17,7 @@
 #include "engine/core/file_io.h"
 #include "engine/image/exr_mipmap.h"
 #include "engine/scene/parameter_space.h"
+#include "tests/player/test_content.h"
 #include "tests/support/test_paths.h"
 #include "tests/support/tiny_space.h"
 
@@ -95,16 +96,18 @@ std::string animated_space(const std::string& orbit_space, const fs::path& scene
   return doc.dump(2);
 }
 
-const std::vector<std::string> kStages = {
-    "all {space} --work {work} --filter trilinear --ratio 48 --no-evaluate -o {dir}/content.rfpack"};
-
 class CameraAnimation : public testing::Test {
  protected:
+  // The orbit side is the player tests' compiled tiny space (shared, built once); the animated
+  // side the same space and stage with the orbit swapped for the animation.
   static void SetUpTestSuite() {
-    const test::TinySpace tiny;
-    const std::string orbit = test::tiny_demo_space(tiny);
-    orbit_ = test::cached_work("camera-orbit", orbit, kStages);
-    if (orbit_.ready) animated_ = test::cached_work("camera-animation", animated_space(orbit, animated_demo(orbit)), kStages);
+    std::string error;
+    const test::TestContent made = test::test_content(&error);
+    orbit_ = {made.pack.parent_path(), made.space, made.work, !made.pack.empty(), error};
+    if (!orbit_.ready) return;
+    const std::string orbit = read_text_file(made.space);
+    animated_ = test::cached_work("camera-animation", animated_space(orbit, animated_demo(orbit)),
+                                  {"all {space} --work {work} -o {dir}/content.rfpack --ratio 48"});
   }
   // A failed compile fails every test here rather than skipping the suite.
   void SetUp() override {
@@ -120,7 +123,7 @@ TEST_F(CameraAnimation, SpaceCallsTheCameraAnimationAViewpointDimension) {
   std::string output;
   ASSERT_EQ(test::run_command(test::program("rayfold-compile").string() + " space " + animated_.space.string(), &output), 0)
       << output;
-  EXPECT_NE(output.find("dimension 0 'view': animation 4 samples over [0, 3], block 4, viewpoint"), std::string::npos)
+  EXPECT_NE(output.find("dimension 0 'view': animation 4 samples over [0, 3], block 2, viewpoint"), std::string::npos)
       << output;
   EXPECT_NE(output.find("dimension 1 'light': light_pendulum 2 samples"), std::string::npos) << output;
 }
@@ -130,10 +133,11 @@ TEST_F(CameraAnimation, FormsTheSameDiffuseGroupsAsTheOrbit) {
   for (const auto& [object, layers] : orbit.at("objects").items()) {
     SCOPED_TRACE(object);
     ASSERT_TRUE(animated.at("objects").contains(object));
-    // Per grid, one diffuse solve per light position from all four views; specular per sample.
+    // One diffuse solve per light position and block from all its views; specular per sample.
     EXPECT_EQ(animated["objects"][object]["diffuse"]["solves"], layers["diffuse"]["solves"]);
-    EXPECT_LE(layers["diffuse"]["solves"].get<int>(), 2 * kLights);
     EXPECT_EQ(animated["objects"][object]["specular"]["solves"], layers["specular"]["solves"]);
+    EXPECT_LT(animated["objects"][object]["diffuse"]["solves"].get<int>(),
+              animated["objects"][object]["specular"]["solves"].get<int>());
   }
 }
 

@@ -51,7 +51,8 @@ fs::path write_scene(const test::ScratchDir& dir) {
   // 3 m out and 2 m up, looking down at the origin.
   w.add_node({{"name", "camera"}, {"camera", 0}, {"translation", {0, 2.0, 3.0}}, {"rotation", {-0.2897, 0, 0, 0.9571}}});
   doc["extensionsUsed"] = {"KHR_lights_punctual"};
-  doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 12.0}, {"color", {1, 1, 1}}}};
+  // 8196 cd: 12 W/sr once divided by 683 lm/W (docs/layers.md, Units).
+  doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 8196.0}, {"color", {1, 1, 1}}}};
   w.add_node({{"name", "lamp"}, {"translation", {0.8, 2.2, 0.8}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
   w.write_glb(dir / "scene.glb");
   std::ofstream(dir / "space.json") << R"({"version": 1, "scene": "scene.glb", "camera": "camera",

@@ -76,7 +76,8 @@ TEST(TextureEncoder, ALayerConstantAlongADimensionIsCodedOnceAlongIt) {
   const EncodedTextures alone = encode(lights_only, four, 4000);
   std::printf("estimated MSE at 4000 bytes: repeated over 8 views %.4g, alone %.4g; coded images %zu\n",
               repeated.object_mse[0], alone.object_mse[0], nonzero);
-  EXPECT_LE(repeated.object_mse[0], 1.25 * alone.object_mse[0]);
+  // Measured: the same estimated MSE (2.769e-05 both) — the repeated views cost nothing.
+  EXPECT_LE(repeated.object_mse[0], 1.02 * alone.object_mse[0]);
 }
 
 TEST(TextureEncoder, UnseenLeavesCostNothingAndDecodeToTheirNeighbours) {

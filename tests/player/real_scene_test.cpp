@@ -122,7 +122,7 @@ class RealScene : public test::VulkanTest {
     dir_ = new test::ScratchDir;
     write_scene(dir_->path());
     const std::string space = (*dir_ / "space.json").string(), work = (*dir_ / "work").string();
-    ok_ = test::run_command(compile() + " all " + space + " --work " + work + " --filter trilinear --ratio 24 -o " +
+    ok_ = test::run_command(compile() + " all " + space + " --work " + work + " --ratio 24 -o " +
                                 (*dir_ / "content.rfpack").string(),
                             &all_output_) == 0;
   }
