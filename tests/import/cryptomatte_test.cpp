@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 const std::vector<std::string> kCornellObjects = {"floor", "backwall", "leftwall", "rightwall",
                                                   "ceiling", "ball",     "cube",     "lamp"};
 
-fs::path cornell_dir() { return test::shared_dir() / "samples/cycles-cornell"; }
+using test::cornell_dir;
 
 // A two-object Cryptomatte of 2×1 pixels, one rank: pixel 0 is 3/4 "a" and 1/4 "b".
 ExrPart tiny_cryptomatte(const std::string& manifest) {

@@ -24,6 +24,7 @@
 #include "engine/image/exr.h"
 #include "engine/image/metrics.h"
 #include "engine/trace/gold_layers.h"
+#include "tests/support/shared_sample.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {
@@ -33,22 +34,8 @@ namespace fs = std::filesystem;
 constexpr int kWidth = 160, kHeight = 120;
 constexpr int kSpp = 64;  // the Cycles renders' own sample count
 
-fs::path cornell_dir() { return test::shared_dir() / "samples/cycles-cornell"; }
-
-// The sample's space (docs/layers.md, the import example), the glTF by absolute path.
-fs::path write_cornell_space(const fs::path& dir) {
-  const nlohmann::json space = {
-      {"version", 1},
-      {"scene", (cornell_dir() / "cornell.gltf").string()},
-      {"camera", "camera"},
-      {"image", {{"width", kWidth}, {"height", kHeight}}},
-      {"samples_per_pixel", kSpp},
-      {"dimensions",
-       {{{"name", "orbit"}, {"kind", "animation"}, {"samples", 4}, {"animation", "orbit"}},
-        {{"name", "lift"}, {"kind", "animation"}, {"samples", 2}, {"animation", "lift"}}}}};
-  std::ofstream(dir / "space.json") << space.dump(2);
-  return dir / "space.json";
-}
+using test::cornell_dir;
+using test::write_cornell_space;
 
 // Blender's Standard view transform on 8 bits: clamp, sRGB, round.
 Image display_8bit(const Image& linear) {
@@ -86,9 +73,8 @@ constexpr double kMinRatio = 0.89, kMaxRatio = 1.05;
 constexpr double kMinPsnr = 30.0;
 
 TEST(CyclesMatch, RenderAgreesWithCyclesOnTheCornellSample) {
-  if (!fs::exists(cornell_dir() / "cornell.gltf") || !fs::exists(cornell_dir() / "sample_0000.exr"))
-    GTEST_SKIP() << "no Cycles sample at " << cornell_dir() << " (shared/samples/cycles-cornell beside the repository, "
-                 << "or RAYFOLD_SHARED_DIR)";
+  RAYFOLD_NEED_SHARED_SAMPLE(cornell_dir() / "cornell.gltf");
+  RAYFOLD_NEED_SHARED_SAMPLE(cornell_dir() / "sample_0000.exr");
   test::ScratchDir dir;
   const fs::path space = write_cornell_space(dir.path());
   const fs::path work = dir / "work";

@@ -27,22 +27,8 @@ namespace fs = std::filesystem;
 constexpr int kSamples = 8;
 constexpr int kWidth = 160, kHeight = 120;
 
-fs::path cornell_dir() { return test::shared_dir() / "samples/cycles-cornell"; }
-
-// The space of the Cycles renders (docs/layers.md), pointing at the shared glTF by absolute path.
-fs::path write_cornell_space(const fs::path& dir) {
-  const nlohmann::json space = {
-      {"version", 1},
-      {"scene", (cornell_dir() / "cornell.gltf").string()},
-      {"camera", "camera"},
-      {"image", {{"width", kWidth}, {"height", kHeight}}},
-      {"samples_per_pixel", 64},
-      {"dimensions",
-       {{{"name", "orbit"}, {"kind", "animation"}, {"samples", 4}, {"animation", "orbit"}},
-        {{"name", "lift"}, {"kind", "animation"}, {"samples", 2}, {"animation", "lift"}}}}};
-  std::ofstream(dir / "space.json") << space.dump(2);
-  return dir / "space.json";
-}
+using test::cornell_dir;
+using test::write_cornell_space;
 
 fs::path sample_file(const fs::path& dir, int i) { return dir / fmt::format("sample_{:04}.exr", i); }
 

@@ -16,6 +16,12 @@ bool samples_required();
 // The one line a skipped or failed test gives for a missing sample.
 std::string missing_sample_message(const std::filesystem::path& path);
 
+// The Blender Cycles renders of the Cornell scene (samples/cycles-cornell/README.md), and their
+// parameter space written into `dir` (the glTF by absolute path): orbit × lift, 4 × 2 samples,
+// 160×120, 64 samples per pixel like the renders.
+std::filesystem::path cornell_dir();
+std::filesystem::path write_cornell_space(const std::filesystem::path& dir);
+
 }  // namespace rayfold::test
 
 // Ends the test (or fixture SetUp) when `file` does not exist: a failure when samples are
