@@ -210,7 +210,7 @@ constexpr size_t kMinBlockBytes = 4 + 4 + 4 + 16 + 24 + 1 + 8 + 4 * kLayerCount;
 constexpr size_t kMinLevelBytes = 8;
 constexpr size_t kMinImageBytes = 2;
 
-ContentInfo decode_info(std::span<const uint8_t> bytes, uint32_t version, std::vector<uint64_t>& image_sizes) {
+ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& image_sizes) {
   // The chunk is one zstd frame whose header states the decoded size; a size past what so
   // small an input can expand to (or past 1 GiB) is refused before anything is allocated.
   const unsigned long long decoded = ZSTD_getFrameContentSize(bytes.data(), bytes.size());
@@ -256,10 +256,8 @@ ContentInfo decode_info(std::span<const uint8_t> bytes, uint32_t version, std::v
     c.wraps_u = flags & 4;
     c.wraps_v = flags & 8;
     for (float& v : c.cut) v = r.f32();
-    if (version >= 2) {
-      b.unseen.resize(r.count(4, "unseen leaves"));
-      for (uint32_t& v : b.unseen) v = r.u32();
-    }
+    b.unseen.resize(r.count(4, "unseen leaves"));
+    for (uint32_t& v : b.unseen) v = r.u32();
     for (LayerPyramid& layer : b.layers) {
       layer.levels.resize(r.count(kMinLevelBytes, "pyramid levels"));
       for (PyramidLevel& level : layer.levels) {
@@ -445,7 +443,7 @@ void Rfpack::load() {
   if (version > kRfpackVersion)
     throw bad_input(".rfpack version {} is newer than this build reads ({})", version, kRfpackVersion);
   if (version < kOldestRfpackVersion)
-    throw bad_input(".rfpack version {} is not one this build reads ({} to {})", version, kOldestRfpackVersion,
+    throw bad_input(".rfpack version {} is older than this build reads ({}): run `rayfold-compile encode` again", version,
                     kRfpackVersion);
   if (xxh64(h, kHeaderChecksumOffset) != load_u64(h + kHeaderChecksumOffset))
     throw bad_input("the .rfpack header fails its checksum");
@@ -530,7 +528,7 @@ void Rfpack::load() {
   if (images == kNone) throw bad_input("no image chunk (IMGS)");
 
   std::vector<uint64_t> sizes;
-  info_ = decode_info(bytes(chunks_[info]), version, sizes);
+  info_ = decode_info(bytes(chunks_[info]), sizes);
   check_consistency(info_);
   // Each image lies where the sizes before it put it; together they fill the chunk exactly.
   const std::span<const uint8_t> chunk = bytes(chunks_[images]);

@@ -16,9 +16,10 @@
 
 namespace rayfold::codec {
 
-// Version 2 added the unseen leaves of each block; version 1 files (every leaf seen) still read.
+// Version 2 added the unseen leaves of each block. Readers refuse version 1 with a message to
+// compile the content again (the work directory's textures encode in seconds).
 constexpr uint32_t kRfpackVersion = 2;
-constexpr uint32_t kOldestRfpackVersion = 1;
+constexpr uint32_t kOldestRfpackVersion = 2;
 
 // What the encoder writes.
 struct ContentPack {

@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include "engine/codec/rfpack.h"
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
@@ -378,13 +380,23 @@ TEST(Rfpack, RefusesAFutureVersionByNumber) {
   ScratchDir dir;
   write_rfpack(dir / "good.rfpack", synthetic_pack());
   std::vector<uint8_t> f = read_bytes(dir / "good.rfpack");
-  const uint32_t two = 2;
-  std::memcpy(f.data() + kVersionOffset, &two, 4);
+  const uint32_t next = kRfpackVersion + 1;
+  std::memcpy(f.data() + kVersionOffset, &next, 4);
   fix_checksums(f);
-  write_bytes(dir / "v2.rfpack", f);
-  const Error e = expect_error([&] { Rfpack::open(dir / "v2.rfpack"); });
+  write_bytes(dir / "next.rfpack", f);
+  const Error e = expect_error([&] { Rfpack::open(dir / "next.rfpack"); });
   EXPECT_EQ(e.kind(), ErrorKind::BadInput);
-  EXPECT_NE(std::string(e.what()).find("version 2 is newer"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(e.what()).find(fmt::format("version {} is newer", next)), std::string::npos) << e.what();
+  // Version 1 (before blocks recorded their unseen leaves) is refused with what to do.
+  const uint32_t one = 1;
+  std::memcpy(f.data() + kVersionOffset, &one, 4);
+  fix_checksums(f);
+  write_bytes(dir / "v1.rfpack", f);
+  const Error old = expect_error([&] { Rfpack::open(dir / "v1.rfpack"); });
+  EXPECT_EQ(old.kind(), ErrorKind::BadInput);
+  EXPECT_NE(std::string(old.what()).find("version 1 is older than this build reads (2): run `rayfold-compile encode` again"),
+            std::string::npos)
+      << old.what();
 }
 
 TEST(Rfpack, RefusesOtherFiles) {
