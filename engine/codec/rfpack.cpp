@@ -405,6 +405,173 @@ void write_rfpack(const fs::path& path, const ContentPack& pack) {
 
 // ---- reader ----
 
+namespace {
+
+// The file mapped read-only; an empty file maps nothing and leaves `data` null.
+struct FileMapping {
+  const uint8_t* data = nullptr;
+  size_t size = 0;
+};
+
+FileMapping map_file(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw bad_input("cannot open .rfpack: {}", std::strerror(errno));
+  FileCloser closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw bad_input("cannot stat .rfpack: {}", std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) throw bad_input("not a regular file");
+  FileMapping mapping;
+  if (st.st_size > 0) {
+    void* m = ::mmap(nullptr, size_t(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+    if (m == MAP_FAILED) throw bad_input("cannot map .rfpack: {}", std::strerror(errno));
+    mapping.data = static_cast<const uint8_t*>(m);
+    mapping.size = size_t(st.st_size);
+  }
+  return mapping;
+}
+
+// Where the header puts the chunk table, and the table's checksum.
+struct ChunkTablePlace {
+  uint64_t offset = 0;
+  uint32_t count = 0;
+  uint64_t checksum = 0;
+};
+
+// Magic first (is it ours at all?), then the version (a newer layout may differ), then the
+// header's own checksum and fields, then the file's size against the one it states.
+ChunkTablePlace check_header(std::span<const uint8_t> file) {
+  const uint8_t* h = file.data();
+  const size_t magic_bytes = std::min(file.size(), kMagic.size());
+  if (magic_bytes > 0 && std::memcmp(h, kMagic.data(), magic_bytes) != 0)
+    throw bad_input("not an .rfpack file (bad magic bytes; a text-mode transfer also causes this)");
+  if (file.size() < kHeaderSize)
+    throw bad_input("truncated: {} bytes, shorter than the {}-byte header", file.size(), kHeaderSize);
+  const uint32_t version = load_u32(h + 8);
+  if (version > kRfpackVersion)
+    throw bad_input(".rfpack version {} is newer than this build reads ({})", version, kRfpackVersion);
+  if (version < kOldestRfpackVersion)
+    throw bad_input(".rfpack version {} is older than this build reads ({}): run `rayfold-compile encode` again", version,
+                    kRfpackVersion);
+  if (xxh64(h, kHeaderChecksumOffset) != load_u64(h + kHeaderChecksumOffset))
+    throw bad_input("the .rfpack header fails its checksum");
+  if (load_u32(h + 12) != kHeaderSize || load_u32(h + 36) != 0 || load_u64(h + 48) != 0)
+    throw bad_input("the .rfpack header has a wrong size or nonzero reserved fields");
+  const uint64_t declared = load_u64(h + 16);
+  if (declared > file.size()) throw bad_input("truncated: {} bytes, the header says {}", file.size(), declared);
+  if (declared < file.size())
+    throw bad_input("{} bytes after the end the header states ({} bytes)", file.size() - declared, declared);
+  return {.offset = load_u64(h + 24), .count = load_u32(h + 32), .checksum = load_u64(h + 40)};
+}
+
+// Bounds before allocation, then the table's checksum, then each entry's bounds and alignment.
+std::vector<RfpackChunk> read_chunk_table(std::span<const uint8_t> file, const ChunkTablePlace& place) {
+  const size_t size = file.size();
+  if (place.offset > size || place.count > (size - place.offset) / kEntrySize)
+    throw bad_input("the chunk table ({} entries at byte {}) ends past the file's {} bytes", place.count, place.offset,
+                    size);
+  const uint8_t* table = file.data() + place.offset;
+  if (xxh64(table, size_t{place.count} * kEntrySize) != place.checksum)
+    throw bad_input("the chunk table fails its checksum");
+  std::vector<RfpackChunk> chunks(place.count);
+  for (uint32_t i = 0; i < place.count; ++i) {
+    const uint8_t* e = table + size_t{i} * kEntrySize;
+    RfpackChunk& c = chunks[i];
+    std::memcpy(c.type.data(), e, 4);
+    c.index = load_u32(e + 4);
+    c.offset = load_u64(e + 8);
+    c.size = load_u64(e + 16);
+    c.checksum = load_u64(e + 24);
+    if (c.offset > size || c.size > size - c.offset)
+      throw bad_input("chunk {} ({}) at byte {}, {} bytes long, ends past the file's {} bytes", i, printable(c.type),
+                      c.offset, c.size, size);
+    if (c.offset % kAlignment != 0)
+      throw bad_input("chunk {} ({}) at byte {} is not {}-byte aligned", i, printable(c.type), c.offset, kAlignment);
+  }
+  return chunks;
+}
+
+// Every byte belongs to the header, the table or one chunk, or is zero padding, so no
+// corruption goes unseen by a checksum or this check.
+void check_regions(std::span<const uint8_t> file, const ChunkTablePlace& place, std::span<const RfpackChunk> chunks) {
+  struct Region {
+    uint64_t begin, end;
+    int64_t chunk;  // -1 header, -2 table
+  };
+  const uint32_t count = place.count;
+  std::vector<Region> regions{{0, kHeaderSize, -1}, {place.offset, place.offset + uint64_t{count} * kEntrySize, -2}};
+  for (uint32_t i = 0; i < count; ++i) regions.push_back({chunks[i].offset, chunks[i].offset + chunks[i].size, i});
+  std::sort(regions.begin(), regions.end(), [](const Region& a, const Region& b) {
+    return a.begin != b.begin ? a.begin < b.begin : a.end < b.end;
+  });
+  auto name = [&](int64_t r) {
+    return r == -1   ? std::string("the header")
+           : r == -2 ? std::string("the chunk table")
+                     : fmt::format("chunk {} ({})", r, printable(chunks[r].type));
+  };
+  uint64_t at = 0;
+  int64_t previous = -1;
+  for (const Region& r : regions) {
+    if (r.begin < at) throw bad_input("{} overlaps {}", name(r.chunk), name(previous));
+    for (uint64_t p = at; p < r.begin; ++p)
+      if (file[p] != 0) throw bad_input("padding byte {} is not zero", p);
+    at = r.end;
+    previous = r.chunk;
+  }
+  for (uint64_t p = at; p < file.size(); ++p)
+    if (file[p] != 0) throw bad_input("padding byte {} is not zero", p);
+}
+
+void check_chunk_checksums(std::span<const uint8_t> file, std::span<const RfpackChunk> chunks) {
+  for (size_t i = 0; i < chunks.size(); ++i)
+    if (xxh64(file.data() + chunks[i].offset, chunks[i].size) != chunks[i].checksum)
+      throw bad_input("chunk {} ({}) fails its checksum", i, printable(chunks[i].type));
+}
+
+// Indices into the chunk table of the chunks a pack must hold.
+struct RequiredChunks {
+  size_t info, space, scene, images;
+};
+
+// INFO, SPCE, SCNE and IMGS once each, and nothing else.
+RequiredChunks find_required_chunks(std::span<const RfpackChunk> chunks) {
+  constexpr size_t kNone = SIZE_MAX;
+  RequiredChunks found{kNone, kNone, kNone, kNone};
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    const RfpackChunk& c = chunks[i];
+    size_t* slot = c.type == kInfo    ? &found.info
+                   : c.type == kSpace ? &found.space
+                   : c.type == kScene ? &found.scene
+                   : c.type == kImage ? &found.images
+                                      : nullptr;
+    if (!slot) throw bad_input("chunk {} has unknown type '{}'", i, printable(c.type));
+    if (c.index != 0) throw bad_input("chunk {} ({}) has index {}, not 0", i, printable(c.type), c.index);
+    if (*slot != kNone) throw bad_input("chunk {} ({}) repeats chunk {}", i, printable(c.type), *slot);
+    *slot = i;
+  }
+  if (found.info == kNone) throw bad_input("no content info chunk (INFO)");
+  if (found.space == kNone) throw bad_input("no parameter space chunk (SPCE)");
+  if (found.scene == kNone) throw bad_input("no scene chunk (SCNE)");
+  if (found.images == kNone) throw bad_input("no image chunk (IMGS)");
+  return found;
+}
+
+// Each image lies where the sizes before it put it; together they fill the chunk exactly.
+std::vector<std::span<const uint8_t>> split_images(std::span<const uint8_t> chunk, const std::vector<uint64_t>& sizes) {
+  std::vector<std::span<const uint8_t>> images(sizes.size());
+  uint64_t offset = 0;
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    if (sizes[i] > chunk.size() - offset)
+      throw bad_input("the image chunk (IMGS) holds {} bytes, its {} images need more", chunk.size(), sizes.size());
+    images[i] = chunk.subspan(offset, sizes[i]);
+    offset += sizes[i];
+  }
+  if (offset != chunk.size())
+    throw bad_input("the image chunk (IMGS) holds {} bytes, its {} images {}", chunk.size(), sizes.size(), offset);
+  return images;
+}
+
+}  // namespace
+
 Rfpack Rfpack::open(const fs::path& path) {
   Rfpack pack;
   pack.path_ = path;
@@ -417,131 +584,24 @@ Rfpack Rfpack::open(const fs::path& path) {
   return pack;
 }
 
+// Each step checks what the next one relies on, so the first problem found is reported.
 void Rfpack::load() {
-  {
-    const int fd = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) throw bad_input("cannot open .rfpack: {}", std::strerror(errno));
-    FileCloser closer{fd};
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) throw bad_input("cannot stat .rfpack: {}", std::strerror(errno));
-    if (!S_ISREG(st.st_mode)) throw bad_input("not a regular file");
-    if (st.st_size > 0) {
-      void* m = ::mmap(nullptr, size_t(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
-      if (m == MAP_FAILED) throw bad_input("cannot map .rfpack: {}", std::strerror(errno));
-      map_ = static_cast<const uint8_t*>(m);
-      size_ = size_t(st.st_size);
-    }
-  }
-  const uint8_t* h = map_;
-
-  // Header: magic first (is it ours at all?), then the version (a newer layout may differ).
-  const size_t magic_bytes = std::min(size_, kMagic.size());
-  if (magic_bytes > 0 && std::memcmp(h, kMagic.data(), magic_bytes) != 0)
-    throw bad_input("not an .rfpack file (bad magic bytes; a text-mode transfer also causes this)");
-  if (size_ < kHeaderSize) throw bad_input("truncated: {} bytes, shorter than the {}-byte header", size_, kHeaderSize);
-  const uint32_t version = load_u32(h + 8);
-  if (version > kRfpackVersion)
-    throw bad_input(".rfpack version {} is newer than this build reads ({})", version, kRfpackVersion);
-  if (version < kOldestRfpackVersion)
-    throw bad_input(".rfpack version {} is older than this build reads ({}): run `rayfold-compile encode` again", version,
-                    kRfpackVersion);
-  if (xxh64(h, kHeaderChecksumOffset) != load_u64(h + kHeaderChecksumOffset))
-    throw bad_input("the .rfpack header fails its checksum");
-  if (load_u32(h + 12) != kHeaderSize || load_u32(h + 36) != 0 || load_u64(h + 48) != 0)
-    throw bad_input("the .rfpack header has a wrong size or nonzero reserved fields");
-  const uint64_t declared = load_u64(h + 16);
-  if (declared > size_) throw bad_input("truncated: {} bytes, the header says {}", size_, declared);
-  if (declared < size_)
-    throw bad_input("{} bytes after the end the header states ({} bytes)", size_ - declared, declared);
-
-  // Chunk table: bounds before allocation, then its checksum, then the entries.
-  const uint64_t table_offset = load_u64(h + 24);
-  const uint32_t count = load_u32(h + 32);
-  if (table_offset > size_ || count > (size_ - table_offset) / kEntrySize)
-    throw bad_input("the chunk table ({} entries at byte {}) ends past the file's {} bytes", count, table_offset,
-                    size_);
-  const uint8_t* table = map_ + table_offset;
-  if (xxh64(table, size_t{count} * kEntrySize) != load_u64(h + 40))
-    throw bad_input("the chunk table fails its checksum");
-  chunks_.resize(count);
-  for (uint32_t i = 0; i < count; ++i) {
-    const uint8_t* e = table + size_t{i} * kEntrySize;
-    RfpackChunk& c = chunks_[i];
-    std::memcpy(c.type.data(), e, 4);
-    c.index = load_u32(e + 4);
-    c.offset = load_u64(e + 8);
-    c.size = load_u64(e + 16);
-    c.checksum = load_u64(e + 24);
-    if (c.offset > size_ || c.size > size_ - c.offset)
-      throw bad_input("chunk {} ({}) at byte {}, {} bytes long, ends past the file's {} bytes", i, printable(c.type),
-                      c.offset, c.size, size_);
-    if (c.offset % kAlignment != 0)
-      throw bad_input("chunk {} ({}) at byte {} is not {}-byte aligned", i, printable(c.type), c.offset, kAlignment);
-  }
-
-  // Every byte belongs to the header, the table or one chunk, or is zero padding, so no
-  // corruption goes unseen by a checksum or this check.
-  struct Region {
-    uint64_t begin, end;
-    int64_t chunk;  // -1 header, -2 table
-  };
-  std::vector<Region> regions{{0, kHeaderSize, -1}, {table_offset, table_offset + uint64_t{count} * kEntrySize, -2}};
-  for (uint32_t i = 0; i < count; ++i) regions.push_back({chunks_[i].offset, chunks_[i].offset + chunks_[i].size, i});
-  std::sort(regions.begin(), regions.end(), [](const Region& a, const Region& b) {
-    return a.begin != b.begin ? a.begin < b.begin : a.end < b.end;
-  });
-  auto name = [&](int64_t r) {
-    return r == -1 ? std::string("the header")
-                   : r == -2 ? std::string("the chunk table") : fmt::format("chunk {} ({})", r, printable(chunks_[r].type));
-  };
-  uint64_t at = 0;
-  int64_t previous = -1;
-  for (const Region& r : regions) {
-    if (r.begin < at) throw bad_input("{} overlaps {}", name(r.chunk), name(previous));
-    for (uint64_t p = at; p < r.begin; ++p)
-      if (map_[p] != 0) throw bad_input("padding byte {} is not zero", p);
-    at = r.end;
-    previous = r.chunk;
-  }
-  for (uint64_t p = at; p < size_; ++p)
-    if (map_[p] != 0) throw bad_input("padding byte {} is not zero", p);
-
-  for (uint32_t i = 0; i < count; ++i)
-    if (xxh64(map_ + chunks_[i].offset, chunks_[i].size) != chunks_[i].checksum)
-      throw bad_input("chunk {} ({}) fails its checksum", i, printable(chunks_[i].type));
-
-  // Required chunks: INFO, SPCE, SCNE and IMGS once each.
-  constexpr size_t kNone = SIZE_MAX;
-  size_t info = kNone, images = kNone;
-  space_ = scene_ = kNone;
-  for (uint32_t i = 0; i < count; ++i) {
-    const RfpackChunk& c = chunks_[i];
-    size_t* slot = c.type == kInfo ? &info : c.type == kSpace ? &space_ : c.type == kScene ? &scene_ : c.type == kImage ? &images : nullptr;
-    if (!slot) throw bad_input("chunk {} has unknown type '{}'", i, printable(c.type));
-    if (c.index != 0) throw bad_input("chunk {} ({}) has index {}, not 0", i, printable(c.type), c.index);
-    if (*slot != kNone) throw bad_input("chunk {} ({}) repeats chunk {}", i, printable(c.type), *slot);
-    *slot = i;
-  }
-  if (info == kNone) throw bad_input("no content info chunk (INFO)");
-  if (space_ == kNone) throw bad_input("no parameter space chunk (SPCE)");
-  if (scene_ == kNone) throw bad_input("no scene chunk (SCNE)");
-  if (images == kNone) throw bad_input("no image chunk (IMGS)");
+  const FileMapping mapping = map_file(path_);
+  map_ = mapping.data;  // from here the destructor unmaps it, whatever throws
+  size_ = mapping.size;
+  const std::span<const uint8_t> file(map_, size_);
+  const ChunkTablePlace table = check_header(file);
+  chunks_ = read_chunk_table(file, table);
+  check_regions(file, table, chunks_);
+  check_chunk_checksums(file, chunks_);
+  const RequiredChunks required = find_required_chunks(chunks_);
+  space_ = required.space;
+  scene_ = required.scene;
 
   std::vector<uint64_t> sizes;
-  info_ = decode_info(bytes(chunks_[info]), sizes);
+  info_ = decode_info(bytes(chunks_[required.info]), sizes);
   check_consistency(info_);
-  // Each image lies where the sizes before it put it; together they fill the chunk exactly.
-  const std::span<const uint8_t> chunk = bytes(chunks_[images]);
-  images_.assign(info_.images.size(), {});
-  uint64_t offset = 0;
-  for (size_t i = 0; i < sizes.size(); ++i) {
-    if (sizes[i] > chunk.size() - offset)
-      throw bad_input("the image chunk (IMGS) holds {} bytes, its {} images need more", chunk.size(), sizes.size());
-    images_[i] = chunk.subspan(offset, sizes[i]);
-    offset += sizes[i];
-  }
-  if (offset != chunk.size())
-    throw bad_input("the image chunk (IMGS) holds {} bytes, its {} images {}", chunk.size(), sizes.size(), offset);
+  images_ = split_images(bytes(chunks_[required.images]), sizes);
   if (!is_glb(scene_glb())) throw bad_input("the scene chunk (SCNE) is not a glTF binary (.glb)");
 }
 
