@@ -75,6 +75,38 @@ struct ObjectShading {
   glm::vec3 sigma{0.0f};  // Beer absorption coefficient inside (KHR_materials_volume), per metre
 };
 
+// What a path carries from one vertex to the next.
+struct PathState {
+  // Throughput after the first hit, by the lobe family of the first scattering event: every
+  // later contribution C adds β_diffuse·C to the diffuse layer and β_specular·C to the specular.
+  glm::vec3 beta_diffuse{0.0f}, beta_specular{0.0f};
+  float eta_scale = 1.0f;  // the η² that refraction divided out of β, undone for roulette
+  // A ray cone for texture level of detail: its world-space width at the current hit and how
+  // fast it grows with distance. It stays 0 through mirrors and glass.
+  float cone_width = 0.0f, cone_spread = 0.0f;
+  // The vertex the path came from and how it was sampled, to weigh light the BSDF sample hit
+  // against the light sample that could have found it.
+  glm::vec3 previous_point{0.0f};
+  float previous_pdf = 0.0f;
+  bool previous_delta = true;
+
+  void add(glm::vec3 radiance, SampleRadiance& out) const {
+    out.diffuse += beta_diffuse * radiance;
+    out.specular += beta_specular * radiance;
+  }
+};
+
+// The texture filter width in uv units at `point` seen along `wo` (0: the finest level).
+float texture_footprint(const PathState& path, const SurfacePoint& point, glm::vec3 wo) {
+  float footprint = 0.0f;
+  if (path.cone_width > 0.0f) {
+    // The cone's cross-section stretches by 1/cos on a slanted surface (capped at 4×).
+    const float cos_view = std::max(0.25f, std::abs(glm::dot(wo, point.geometric_normal)));
+    footprint = path.cone_width * point.uv_per_length / cos_view;
+  }
+  return footprint;
+}
+
 class PathTracer {
  public:
   PathTracer(const Scene& scene, const EmbreeScene& geometry, const TextureSet& textures, const LightSet& lights,
@@ -103,6 +135,17 @@ class PathTracer {
                   SampleRadiance& out) const;
 
  private:
+  // The steps of one path vertex, in trace_from's order (which fixes the order the random
+  // numbers are drawn in, so the same seed gives the same bits).
+  void add_emission(const SurfacePoint& point, int bounce, const PathState& path, SampleRadiance& out) const;
+  void sample_light(const SurfacePoint& point, const Bsdf& bsdf, int bounce, bool continues, Rng& rng,
+                    const FirstVertexSamples& first, RayCounts& counts, const PathState& path,
+                    SampleRadiance& out) const;
+  std::optional<BsdfSample> next_direction(const Bsdf& bsdf, int bounce, Rng& rng, const FirstVertexSamples& first,
+                                           PathState& path) const;
+  bool follow(const BsdfSample& scatter, SurfacePoint& point, glm::vec3& wo, RayCounts& counts, PathState& path,
+              SampleRadiance& out) const;
+
   // footprint: the texture filter width in uv units (0: the finest level).
   MaterialPoint material_at(const SurfacePoint& point, float footprint) const {
     const Material& m = *shading_[static_cast<size_t>(point.object)].material;
@@ -141,132 +184,136 @@ SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& fi
 
 void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, Rng& rng, const FirstVertexSamples& first,
                             RayCounts& counts, SampleRadiance& out) const {
-  // Throughput after the first hit, by the lobe family of the first scattering event: every
-  // later contribution C adds β_diffuse·C to the diffuse layer and β_specular·C to the specular.
-  glm::vec3 beta_diffuse(0.0f), beta_specular(0.0f);
-  auto add = [&](glm::vec3 radiance) {
-    out.diffuse += beta_diffuse * radiance;
-    out.specular += beta_specular * radiance;
-  };
-  float eta_scale = 1.0f;  // the η² that refraction divided out of β, undone for roulette
-  // A ray cone for texture level of detail: its world-space width at the current hit and how
-  // fast it grows with distance. It stays 0 through mirrors and glass.
-  float cone_width = 0.0f, cone_spread = 0.0f;
-  glm::vec3 previous_point(0.0f);
-  float previous_pdf = 0.0f;
-  bool previous_delta = true;
-
+  PathState path;
   for (int bounce = 0;; ++bounce) {
-    // Emission: seen directly it is no diffuse interaction, so it joins the object's specular
-    // layer (as Cycles' Emit pass does on import, docs/layers.md); hit by a BSDF sample it is
-    // weighted against the light sample that could have found it.
-    const glm::vec3 emitted = lights_.emitted(point);
-    if (max_component(emitted) > 0.0f) {
-      if (bounce == 0) {
-        out.specular += emitted;
-      } else {
-        const float w =
-            previous_delta ? 1.0f : power_heuristic(previous_pdf, lights_.emitter_pdf(point, previous_point));
-        add(emitted * w);
-      }
-    }
-
-    float footprint = 0.0f;
-    if (cone_width > 0.0f) {
-      // The cone's cross-section stretches by 1/cos on a slanted surface (capped at 4×).
-      const float cos_view = std::max(0.25f, std::abs(glm::dot(wo, point.geometric_normal)));
-      footprint = cone_width * point.uv_per_length / cos_view;
-    }
-    const Bsdf bsdf(material_at(point, footprint), point, wo);
+    add_emission(point, bounce, path, out);
+    const Bsdf bsdf(material_at(point, texture_footprint(path, point, wo)), point, wo);
     if (bsdf.is_black()) break;
     const bool continues = bounce < settings_.max_bounces;
+    if (bsdf.has_non_delta() && !lights_.empty())
+      sample_light(point, bsdf, bounce, continues, rng, first, counts, path, out);
+    if (!continues) break;
+    const std::optional<BsdfSample> scatter = next_direction(bsdf, bounce, rng, first, path);
+    if (!scatter) break;
+    if (!follow(*scatter, point, wo, counts, path, out)) break;
+  }
+}
 
-    // Next-event estimation through the non-delta lobes.
-    if (bsdf.has_non_delta() && !lights_.empty()) {
-      const float u_select = rng.uniform();
-      const glm::vec2 u_light = bounce == 0 ? first.light : rng.uniform2();
-      if (const std::optional<LightSample> light = lights_.sample(point.position, u_select, u_light)) {
-        float bsdf_pdf = 0.0f;
-        const BsdfValue f = bsdf.eval(light->direction, &bsdf_pdf);
-        if (max_component(f.diffuse + f.specular) > 0.0f) {
-          Ray shadow;
-          shadow.origin = offset_point(point.position, point.geometric_normal, light->direction);
-          shadow.direction = light->direction;
-          shadow.tfar = light->infinite
-                            ? std::numeric_limits<float>::infinity()
-                            : glm::length(light->target - shadow.origin) - 2.0f * offset_scale(light->target);
-          ++counts.shadow;
-          if (shadow.tfar > 0.0f && !geometry_.occluded(shadow)) {
-            // With no BSDF sample to follow (the last vertex), light sampling carries it all.
-            const float w = light->delta || !continues ? 1.0f : power_heuristic(light->pdf, bsdf_pdf);
-            const glm::vec3 scale = light->radiance * (bsdf.cos_theta(light->direction) * w / light->pdf);
-            if (bounce == 0) {
-              out.diffuse += f.diffuse * scale;
-              out.specular += f.specular * scale;
-            } else {
-              add((f.diffuse + f.specular) * scale);
-            }
-          }
+// Emission: seen directly it is no diffuse interaction, so it joins the object's specular
+// layer (as Cycles' Emit pass does on import, docs/layers.md); hit by a BSDF sample it is
+// weighted against the light sample that could have found it.
+void PathTracer::add_emission(const SurfacePoint& point, int bounce, const PathState& path, SampleRadiance& out) const {
+  const glm::vec3 emitted = lights_.emitted(point);
+  if (max_component(emitted) > 0.0f) {
+    if (bounce == 0) {
+      out.specular += emitted;
+    } else {
+      const float w = path.previous_delta
+                          ? 1.0f
+                          : power_heuristic(path.previous_pdf, lights_.emitter_pdf(point, path.previous_point));
+      path.add(emitted * w, out);
+    }
+  }
+}
+
+// Next-event estimation through the non-delta lobes: a light sample and its shadow ray. At the
+// first hit the BSDF's own split by family decides the layer; later, the path's throughput.
+void PathTracer::sample_light(const SurfacePoint& point, const Bsdf& bsdf, int bounce, bool continues, Rng& rng,
+                              const FirstVertexSamples& first, RayCounts& counts, const PathState& path,
+                              SampleRadiance& out) const {
+  const float u_select = rng.uniform();
+  const glm::vec2 u_light = bounce == 0 ? first.light : rng.uniform2();
+  if (const std::optional<LightSample> light = lights_.sample(point.position, u_select, u_light)) {
+    float bsdf_pdf = 0.0f;
+    const BsdfValue f = bsdf.eval(light->direction, &bsdf_pdf);
+    if (max_component(f.diffuse + f.specular) > 0.0f) {
+      Ray shadow;
+      shadow.origin = offset_point(point.position, point.geometric_normal, light->direction);
+      shadow.direction = light->direction;
+      shadow.tfar = light->infinite ? std::numeric_limits<float>::infinity()
+                                    : glm::length(light->target - shadow.origin) - 2.0f * offset_scale(light->target);
+      ++counts.shadow;
+      if (shadow.tfar > 0.0f && !geometry_.occluded(shadow)) {
+        // With no BSDF sample to follow (the last vertex), light sampling carries it all.
+        const float w = light->delta || !continues ? 1.0f : power_heuristic(light->pdf, bsdf_pdf);
+        const glm::vec3 scale = light->radiance * (bsdf.cos_theta(light->direction) * w / light->pdf);
+        if (bounce == 0) {
+          out.diffuse += f.diffuse * scale;
+          out.specular += f.specular * scale;
+        } else {
+          path.add((f.diffuse + f.specular) * scale, out);
         }
       }
     }
-    if (!continues) break;
-
-    const float u_lobe = rng.uniform();
-    const glm::vec2 u_direction = bounce == 0 ? first.bsdf : rng.uniform2();
-    const std::optional<BsdfSample> scatter = bsdf.sample(u_lobe, u_direction);
-    if (!scatter) break;
-    if (bounce == 0) {
-      beta_diffuse = scatter->weight_diffuse;
-      beta_specular = scatter->weight_specular;
-    } else {
-      const glm::vec3 weight = scatter->weight_diffuse + scatter->weight_specular;
-      beta_diffuse *= weight;
-      beta_specular *= weight;
-    }
-    if (scatter->transmitted) eta_scale *= scatter->eta * scatter->eta;
-    cone_spread += kConeSpreadPerLobeWidth * scatter->lobe_width;
-    if (bounce >= settings_.roulette_after) {
-      // Survive with probability ~ throughput, so dim paths end early without bias.
-      const float survive = std::min(1.0f, max_component((beta_diffuse + beta_specular) * eta_scale));
-      if (!(rng.uniform() < survive)) break;
-      beta_diffuse /= survive;
-      beta_specular /= survive;
-    }
-
-    previous_point = point.position;
-    previous_pdf = scatter->pdf;
-    previous_delta = scatter->delta;
-    Ray ray;
-    ray.origin = offset_point(point.position, point.geometric_normal, scatter->wi);
-    ray.direction = scatter->wi;
-    const Hit hit = geometry_.intersect(ray);
-    ++counts.secondary;
-    if (hit.found()) cone_width += cone_spread * hit.t;
-    const std::optional<SphereLightHit> sphere = lights_.intersect_spheres(ray, hit.found() ? hit.t : ray.tfar);
-
-    // Beer's law: a ray leaving a transmissive object toward its back side travels inside it.
-    const ObjectShading& here = shading_[static_cast<size_t>(point.object)];
-    if (max_component(here.sigma) > 0.0f && glm::dot(scatter->wi, point.geometric_normal) < 0.0f) {
-      const float distance = sphere ? sphere->t : hit.t;  // an open mesh lets it run to infinity
-      glm::vec3 transmittance(1.0f);
-      for (int c = 0; c < 3; ++c)
-        if (here.sigma[c] > 0.0f) transmittance[c] = std::exp(-here.sigma[c] * distance);
-      beta_diffuse *= transmittance;
-      beta_specular *= transmittance;
-    }
-
-    if (sphere) {
-      const float w =
-          previous_delta ? 1.0f : power_heuristic(previous_pdf, lights_.sphere_pdf(sphere->light, point.position));
-      add(lights_.sphere_radiance(sphere->light, point.position) * w);
-      break;  // lights are not scattering surfaces
-    }
-    if (!hit.found()) break;  // glTF has no environment: escaping rays carry nothing
-    if (max_component(beta_diffuse + beta_specular) <= 0.0f) break;
-    point = geometry_.surface_point(hit);
-    wo = -glm::normalize(ray.direction);
   }
+}
+
+// The BSDF sample the path continues along, with the throughput, η² and cone spread updated
+// for it; nothing when the BSDF gives none or Russian roulette ends the path.
+std::optional<BsdfSample> PathTracer::next_direction(const Bsdf& bsdf, int bounce, Rng& rng,
+                                                     const FirstVertexSamples& first, PathState& path) const {
+  const float u_lobe = rng.uniform();
+  const glm::vec2 u_direction = bounce == 0 ? first.bsdf : rng.uniform2();
+  std::optional<BsdfSample> scatter = bsdf.sample(u_lobe, u_direction);
+  if (!scatter) return std::nullopt;
+  if (bounce == 0) {
+    path.beta_diffuse = scatter->weight_diffuse;
+    path.beta_specular = scatter->weight_specular;
+  } else {
+    const glm::vec3 weight = scatter->weight_diffuse + scatter->weight_specular;
+    path.beta_diffuse *= weight;
+    path.beta_specular *= weight;
+  }
+  if (scatter->transmitted) path.eta_scale *= scatter->eta * scatter->eta;
+  path.cone_spread += kConeSpreadPerLobeWidth * scatter->lobe_width;
+  if (bounce >= settings_.roulette_after) {
+    // Survive with probability ~ throughput, so dim paths end early without bias.
+    const float survive = std::min(1.0f, max_component((path.beta_diffuse + path.beta_specular) * path.eta_scale));
+    if (!(rng.uniform() < survive)) return std::nullopt;
+    path.beta_diffuse /= survive;
+    path.beta_specular /= survive;
+  }
+  return scatter;
+}
+
+// Traces `scatter` from `point` to the path's next vertex, which becomes `point` (seen along
+// `wo`); false when the path ends there: on a sphere light, escaping, or with no throughput left.
+bool PathTracer::follow(const BsdfSample& scatter, SurfacePoint& point, glm::vec3& wo, RayCounts& counts,
+                        PathState& path, SampleRadiance& out) const {
+  path.previous_point = point.position;
+  path.previous_pdf = scatter.pdf;
+  path.previous_delta = scatter.delta;
+  Ray ray;
+  ray.origin = offset_point(point.position, point.geometric_normal, scatter.wi);
+  ray.direction = scatter.wi;
+  const Hit hit = geometry_.intersect(ray);
+  ++counts.secondary;
+  if (hit.found()) path.cone_width += path.cone_spread * hit.t;
+  const std::optional<SphereLightHit> sphere = lights_.intersect_spheres(ray, hit.found() ? hit.t : ray.tfar);
+
+  // Beer's law: a ray leaving a transmissive object toward its back side travels inside it.
+  const ObjectShading& here = shading_[static_cast<size_t>(point.object)];
+  if (max_component(here.sigma) > 0.0f && glm::dot(scatter.wi, point.geometric_normal) < 0.0f) {
+    const float distance = sphere ? sphere->t : hit.t;  // an open mesh lets it run to infinity
+    glm::vec3 transmittance(1.0f);
+    for (int c = 0; c < 3; ++c)
+      if (here.sigma[c] > 0.0f) transmittance[c] = std::exp(-here.sigma[c] * distance);
+    path.beta_diffuse *= transmittance;
+    path.beta_specular *= transmittance;
+  }
+
+  if (sphere) {
+    const float w = path.previous_delta
+                        ? 1.0f
+                        : power_heuristic(path.previous_pdf, lights_.sphere_pdf(sphere->light, point.position));
+    path.add(lights_.sphere_radiance(sphere->light, point.position) * w, out);
+    return false;  // lights are not scattering surfaces
+  }
+  if (!hit.found()) return false;  // glTF has no environment: escaping rays carry nothing
+  if (max_component(path.beta_diffuse + path.beta_specular) <= 0.0f) return false;
+  point = geometry_.surface_point(hit);
+  wo = -glm::normalize(ray.direction);
+  return true;
 }
 
 // A pixel's sums over its samples, for the objects its samples hit first (a handful at most).
