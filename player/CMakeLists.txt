@@ -6,9 +6,11 @@ add_library(rayfold_player STATIC
   headless.cpp
   level_cache.cpp
   level_decoder.cpp
+  navigation.cpp
   overlay.cpp
   playback_content.cpp
   player.cpp
+  swapchain.cpp
   texture_builder.cpp
   trajectory.cpp
   window.cpp)

@@ -13,9 +13,8 @@
 //   Esc, Q              quit
 // Keys step a full-turn dimension round the turn; everything else stops at the ends.
 //
-// The display image already holds gamma-encoded values, so the swapchain wants a UNORM format
-// (B8G8R8A8 or R8G8B8A8) where the values pass to the screen untouched; an SRGB one would
-// encode them twice and is taken only when nothing else is offered, with a warning.
+// Navigation (navigation.h) holds where the viewer is and how input moves it; this file maps
+// GLFW's events onto it. The swapchain, and the formats it takes, are swapchain.h's.
 //
 // One frame is in flight: Player::render() waits for the GPU anyway, and its next frame writes
 // the display image the previous blit read, so each frame waits for the previous submission
@@ -41,7 +40,9 @@
 #include "engine/core/log.h"
 #include "engine/gpu/buffer.h"
 #include "engine/image/png.h"
+#include "player/navigation.h"
 #include "player/overlay.h"
+#include "player/swapchain.h"
 
 namespace rayfold::player {
 namespace {
@@ -52,9 +53,6 @@ constexpr const char* kHelp =
     "rayfold-play controls: Left/Right, Up/Down, PageUp/PageDown move dimensions 0, 1, 2 by a sample;\n"
     "  Tab selects a dimension, -/= move it; drag with the left button moves dimensions 0 and 1;\n"
     "  Space auto-plays along the diagonal; B toggles blending; H the overlay; Esc or Q quits.\n";
-
-// Seconds auto-play spends per sample step along the diagonal's longest dimension.
-constexpr double kSecondsPerSample = 0.25;
 
 // ---------------------------------------------------------------------------------------------
 // GLFW
@@ -110,181 +108,7 @@ vk::Extent2D framebuffer_size(GLFWwindow* window) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Where the viewer is in parameter space, and how input moves it.
-
-class Navigation {
- public:
-  Navigation(const ParameterSpace& space, const ParameterPoint& start) {
-    for (const Dimension& d : space.dimensions()) {
-      samples_.push_back(static_cast<uint32_t>(d.samples));
-      wraps_.push_back(d.wraps());
-    }
-    point_ = start.empty() ? ParameterPoint(samples_.size(), 0.0) : start;
-    if (point_.size() != samples_.size())
-      throw usage_error("--start has {} value{}, the space has {} dimension{}", point_.size(), point_.size() == 1 ? "" : "s",
-                        samples_.size(), samples_.size() == 1 ? "" : "s");
-    for (size_t d = 0; d < point_.size(); ++d)
-      if (!(point_[d] >= 0 && point_[d] <= last(d)))
-        throw usage_error("--start value {} of dimension {} is outside [0, {}]", point_[d], d, last(d));
-  }
-
-  const ParameterPoint& point() const { return point_; }
-  size_t dimensions() const { return point_.size(); }
-  size_t selected() const { return selected_; }
-  bool autoplaying() const { return autoplay_; }
-
-  void select(int direction) {
-    if (dimensions() == 0) return;
-    const auto n = static_cast<int>(dimensions());
-    selected_ = static_cast<size_t>(((static_cast<int>(selected_) + direction) % n + n) % n);
-  }
-
-  // Keys: whole samples, from the nearest one, round a full turn or stopping at the ends.
-  void step(size_t dimension, int samples) {
-    if (dimension >= dimensions()) return;
-    autoplay_ = false;
-    const double target = std::round(point_[dimension]) + samples;
-    const double count = samples_[dimension];
-    point_[dimension] = wraps_[dimension] ? std::fmod(std::fmod(target, count) + count, count)
-                                          : std::clamp(target, 0.0, last(dimension));
-  }
-
-  // The mouse: fractions of the window's width and height moved (y grows downwards on screen,
-  // upwards in the parameter).
-  void drag(double dx, double dy) {
-    autoplay_ = false;
-    if (dimensions() > 0) point_[0] = std::clamp(point_[0] + dx * last(0), 0.0, last(0));
-    if (dimensions() > 1) point_[1] = std::clamp(point_[1] - dy * last(1), 0.0, last(1));
-  }
-
-  void toggle_autoplay() {
-    autoplay_ = !autoplay_;
-    if (!autoplay_) return;
-    // Join the diagonal where the point's mean position along it is.
-    double sum = 0;
-    int moving = 0;
-    for (size_t d = 0; d < dimensions(); ++d)
-      if (last(d) > 0) sum += point_[d] / last(d), ++moving;
-    t_ = moving ? sum / moving : 0;
-  }
-
-  // Auto-play: moves `seconds` along the diagonal, turning round at its ends.
-  void advance(double seconds) {
-    if (!autoplay_) return;
-    std::tie(t_, direction_) = along_diagonal(t_, direction_, seconds);
-    point_ = diagonal_point(t_);
-  }
-  // Where auto-play will be after another `seconds`: the prefetch hint for the Player.
-  ParameterPoint ahead(double seconds) const { return diagonal_point(along_diagonal(t_, direction_, seconds).first); }
-
- private:
-  double last(size_t d) const { return samples_[d] - 1.0; }
-
-  double diagonal_seconds() const {
-    uint32_t longest = 1;
-    for (uint32_t n : samples_) longest = std::max(longest, n);
-    return std::max(1.0, (longest - 1) * kSecondsPerSample);
-  }
-
-  std::pair<double, double> along_diagonal(double t, double direction, double seconds) const {
-    t += direction * seconds / diagonal_seconds();
-    if (t > 1) t = 2 - t, direction = -1;
-    if (t < 0) t = -t, direction = 1;
-    return {std::clamp(t, 0.0, 1.0), direction};
-  }
-
-  ParameterPoint diagonal_point(double t) const {
-    ParameterPoint p(dimensions());
-    for (size_t d = 0; d < dimensions(); ++d) p[d] = t * last(d);
-    return p;
-  }
-
-  std::vector<uint32_t> samples_;
-  std::vector<bool> wraps_;
-  ParameterPoint point_;
-  size_t selected_ = 0;
-  bool autoplay_ = false;
-  double t_ = 0, direction_ = 1;
-};
-
-// ---------------------------------------------------------------------------------------------
-// The swapchain and what is sized with it.
-
-vk::SurfaceFormatKHR choose_format(const std::vector<vk::SurfaceFormatKHR>& formats) {
-  for (vk::Format wanted : {vk::Format::eB8G8R8A8Unorm, vk::Format::eR8G8B8A8Unorm})
-    for (const auto& f : formats)
-      if (f.format == wanted && f.colorSpace == vk::ColorSpaceKHR::eSrgbNonlinear) return f;
-  if (formats.empty()) throw device_error("the window surface offers no formats");
-  log::warn("the window offers no B8G8R8A8/R8G8B8A8 UNORM format; using {}, which may gamma-encode frames twice",
-            vk::to_string(formats.front().format));
-  return formats.front();
-}
-
-class Swapchain {
- public:
-  Swapchain(gpu::Context& context, const vk::raii::SurfaceKHR& surface, vk::Extent2D wanted, bool capture,
-            const Swapchain* old) {
-    const auto& physical = context.physical_device();
-    const vk::SurfaceCapabilitiesKHR caps = physical.getSurfaceCapabilitiesKHR(*surface);
-    const vk::SurfaceFormatKHR format = choose_format(physical.getSurfaceFormatsKHR(*surface));
-
-    // Blits write the display image into it; --capture copies it back out.
-    vk::ImageUsageFlags usage = vk::ImageUsageFlagBits::eTransferDst;
-    if (capture) usage |= vk::ImageUsageFlagBits::eTransferSrc;
-    if ((caps.supportedUsageFlags & usage) != usage)
-      throw device_error("the window's swapchain images cannot be {}", vk::to_string(usage));
-    if (!(physical.getFormatProperties(format.format).optimalTilingFeatures & vk::FormatFeatureFlagBits::eBlitDst))
-      throw device_error("the device cannot blit into {} swapchain images", vk::to_string(format.format));
-
-    // currentExtent is the window's size unless the surface lets the swapchain decide.
-    extent_ = caps.currentExtent.width != UINT32_MAX
-                  ? caps.currentExtent
-                  : vk::Extent2D{std::clamp(wanted.width, caps.minImageExtent.width, caps.maxImageExtent.width),
-                                 std::clamp(wanted.height, caps.minImageExtent.height, caps.maxImageExtent.height)};
-    format_ = format.format;
-    if (extent_.width == 0 || extent_.height == 0) return;  // minimised: nothing to create yet
-
-    uint32_t images = caps.minImageCount + 1;  // one to draw into while the others queue
-    if (caps.maxImageCount > 0) images = std::min(images, caps.maxImageCount);
-    vk::CompositeAlphaFlagBitsKHR alpha = vk::CompositeAlphaFlagBitsKHR::eOpaque;
-    if (!(caps.supportedCompositeAlpha & alpha)) alpha = vk::CompositeAlphaFlagBitsKHR::eInherit;
-    swapchain_ = vk::raii::SwapchainKHR(
-        context.device(),
-        vk::SwapchainCreateInfoKHR{.surface = *surface,
-                                   .minImageCount = images,
-                                   .imageFormat = format.format,
-                                   .imageColorSpace = format.colorSpace,
-                                   .imageExtent = extent_,
-                                   .imageArrayLayers = 1,
-                                   .imageUsage = usage,
-                                   .imageSharingMode = vk::SharingMode::eExclusive,
-                                   .preTransform = caps.currentTransform,
-                                   .compositeAlpha = alpha,
-                                   .presentMode = vk::PresentModeKHR::eFifo,  // always there; no tearing
-                                   .clipped = VK_TRUE,
-                                   .oldSwapchain = old && old->valid() ? *old->swapchain_ : vk::SwapchainKHR{}});
-    images_ = swapchain_.getImages();
-    log::debug("swapchain {}x{} {}, {} images", extent_.width, extent_.height, vk::to_string(format_), images_.size());
-    // Presentation of image i waits on rendered_[i]; it is signalled again only once i has
-    // been acquired again, so no semaphore is reused while a present may still wait on it.
-    for (size_t i = 0; i < images_.size(); ++i) rendered_.emplace_back(context.device(), vk::SemaphoreCreateInfo{});
-  }
-
-  bool valid() const { return static_cast<bool>(*swapchain_); }
-  const vk::raii::SwapchainKHR& handle() const { return swapchain_; }
-  vk::Extent2D extent() const { return extent_; }
-  vk::Format format() const { return format_; }
-  bool bgra() const { return format_ == vk::Format::eB8G8R8A8Unorm || format_ == vk::Format::eB8G8R8A8Srgb; }
-  vk::Image image(uint32_t i) const { return images_[i]; }
-  const vk::raii::Semaphore& rendered(uint32_t i) const { return rendered_[i]; }
-
- private:
-  vk::raii::SwapchainKHR swapchain_ = nullptr;
-  vk::Extent2D extent_{};
-  vk::Format format_ = vk::Format::eUndefined;
-  std::vector<vk::Image> images_;
-  std::vector<vk::raii::Semaphore> rendered_;
-};
+// Commands
 
 // One whole-image barrier on a colour image; `from`/`to` name the stages and accesses on each side.
 void image_barrier(const vk::raii::CommandBuffer& cmd, vk::Image image, vk::ImageLayout old_layout,
@@ -666,7 +490,7 @@ vk::Extent2D initial_size(const PlaybackContent& content, const PlayerSettings& 
 
 int play_in_window(const PlaybackContent& content, const gpu::ContextOptions& device, const PlayerSettings& settings,
                    const WindowOptions& options) {
-  Navigation navigation(content.space, options.start);  // a bad --start fails before a window opens
+  Navigation navigation(content.space.dimensions(), options.start);  // a bad --start fails before a window opens
   const vk::Extent2D size = initial_size(content, settings, options);
 
   GlfwSession glfw;

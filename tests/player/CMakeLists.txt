@@ -9,6 +9,8 @@ rayfold_add_test(test_player_window SOURCES window_test.cpp LABELS e2e LIBS rayf
 add_dependencies(test_player_window rayfold-play rayfold-compile)
 
 rayfold_add_test(test_trajectory SOURCES trajectory_test.cpp LIBS rayfold_player)
+# The window's navigation without a display: plain state fed keys, drags and time.
+rayfold_add_test(test_navigation SOURCES navigation_test.cpp LIBS rayfold_player)
 rayfold_add_test(test_player SOURCES player_test.cpp LABELS vulkan LIBS rayfold_player rayfold_player_test_content)
 rayfold_add_test(test_level_cache SOURCES level_cache_test.cpp LABELS vulkan LIBS rayfold_player)
 rayfold_add_test(test_play_cli SOURCES play_cli_test.cpp LABELS e2e LIBS rayfold_player rayfold_player_test_content)
