@@ -51,6 +51,7 @@ pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
 include(cmake/Shaders.cmake)
+include(cmake/LinkRules.cmake)
 
 add_subdirectory(third_party)
 add_subdirectory(shaders)

@@ -30,8 +30,8 @@
 #include "engine/core/file_io.h"
 #include "engine/core/log.h"
 #include "engine/core/progress.h"
+#include "engine/gpu/chart_mip_chain.h"
 #include "engine/image/exr_mipmap.h"
-#include "engine/infer/chart_mip_chain.h"
 #include "engine/scene/glb_packing.h"
 #include "engine/scene/parameter_space.h"
 
@@ -64,12 +64,13 @@ codec::BlockChart chart_from_json(const json& j, const fs::path& file) {
     c.height = j.at("height").get<uint32_t>();
     c.used_width = j.at("used_width").get<uint32_t>();
     c.used_height = j.at("used_height").get<uint32_t>();
-    for (int i = 0; i < 6; ++i) c.uv_to_texture[i] = j.at("uv_to_texture").at(i).get<float>();
-    c.cut_u = j.at("cut_u").get<bool>();
-    c.cut_v = j.at("cut_v").get<bool>();
-    c.cut = {j.at("cut").at(0).get<float>(), j.at("cut").at(1).get<float>()};
-    c.wraps_u = j.at("wraps_u").get<bool>();
-    c.wraps_v = j.at("wraps_v").get<bool>();
+    // Row-major 2×3 in the file; glm's matrix is indexed [column][row].
+    for (int i = 0; i < 6; ++i) c.mapping.uv_to_texture[i % 3][i / 3] = j.at("uv_to_texture").at(i).get<float>();
+    c.mapping.cut_u = j.at("cut_u").get<bool>();
+    c.mapping.cut_v = j.at("cut_v").get<bool>();
+    c.mapping.cut = {j.at("cut").at(0).get<float>(), j.at("cut").at(1).get<float>()};
+    c.mapping.wraps_u = j.at("wraps_u").get<bool>();
+    c.mapping.wraps_v = j.at("wraps_v").get<bool>();
     return c;
   } catch (const json::exception& e) {
     throw bad_input("malformed chart: {}", e.what()).in_file(file.string());
@@ -80,8 +81,8 @@ codec::BlockChart chart_from_json(const json& j, const fs::path& file) {
 codec::BlockChart decimated(codec::BlockChart chart, uint32_t levels) {
   chart.width = std::max(1u, chart.width >> std::min(levels, 31u));
   chart.height = std::max(1u, chart.height >> std::min(levels, 31u));
-  chart.used_width = used_mip_size(chart.used_width, levels);
-  chart.used_height = used_mip_size(chart.used_height, levels);
+  chart.used_width = gpu::used_mip_size(chart.used_width, levels);
+  chart.used_height = gpu::used_mip_size(chart.used_height, levels);
   return chart;
 }
 
@@ -307,7 +308,7 @@ class EncodeStage {
         leaves.push_back(level_of(texture.levels[0]));
         continue;
       }
-      const std::vector<Image> chain = build_used_region_mips(texture.levels[0], chart.used_width, chart.used_height);
+      const std::vector<Image> chain = gpu::build_used_region_mips(texture.levels[0], chart.used_width, chart.used_height);
       const Image& level = chain[std::min<size_t>(options_.decimate, chain.size() - 1)];
       const codec::BlockChart& coded = sources_[block].chart;
       if (uint32_t(level.width()) != coded.width || uint32_t(level.height()) != coded.height)

@@ -25,6 +25,7 @@
 #include "engine/core/hash.h"
 #include "engine/core/log.h"
 #include "engine/core/progress.h"
+#include "engine/gpu/object_raster.h"
 #include "engine/image/exr_mipmap.h"
 #include "engine/image/metrics.h"
 #include "engine/infer/chart.h"
@@ -160,7 +161,7 @@ struct GroupStats {
 };
 
 json chart_json(const std::string& name, const Chart& c) {
-  const glm::mat3x2& m = c.uv_to_texture;
+  const glm::mat3x2& m = c.mapping.uv_to_texture;
   return {{"object", name},
           {"visible_triangles", c.visible_triangles},
           {"covered_pixels", c.covered_pixels},
@@ -170,11 +171,11 @@ json chart_json(const std::string& name, const Chart& c) {
           {"used_height", c.used_height},
           // Row-major 2×3: (s, t) = M·(u, v, 1) after the branch cut.
           {"uv_to_texture", {m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1]}},
-          {"cut_u", c.cut_u},
-          {"cut_v", c.cut_v},
-          {"cut", {c.cut.x, c.cut.y}},
-          {"wraps_u", c.wraps_u},
-          {"wraps_v", c.wraps_v},
+          {"cut_u", c.mapping.cut_u},
+          {"cut_v", c.mapping.cut_v},
+          {"cut", {c.mapping.cut.x, c.mapping.cut.y}},
+          {"wraps_u", c.mapping.wraps_u},
+          {"wraps_v", c.mapping.wraps_v},
           {"max_singular_value", c.max_singular_value}};
 }
 
@@ -393,7 +394,7 @@ class InferStage {
         continue;
       }
       charts.push_back(chart_json(name, chart));
-      work.cut_scene.objects[o].mesh = with_branch_cut(scene_.objects[o].mesh, chart);
+      work.cut_scene.objects[o].mesh = gpu::with_branch_cut(scene_.objects[o].mesh, chart.mapping);
       work.charts.emplace_back(chart);
     }
     const ParameterSpace::BlockRange range = space_.block_range(block.index, block.stagger);
@@ -416,9 +417,9 @@ class InferStage {
     r.filter = filter;
     r.image_width = w;
     r.image_height = h;
-    r.uv_transform = chart.uv_to_texture;
-    r.address_u = chart.wraps_u ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp;
-    r.address_v = chart.wraps_v ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp;
+    r.uv_transform = chart.mapping.uv_to_texture;
+    r.address_u = chart.mapping.wraps_u ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp;
+    r.address_v = chart.mapping.wraps_v ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp;
     return r;
   }
 
@@ -573,7 +574,7 @@ class InferStage {
     trace.object = o;
     trace.width = chart.width;
     trace.height = chart.height;
-    for (const glm::vec2& uv : posed.objects[o].mesh.uvs) trace.texture_coordinates.push_back(chart.uv_to_texture * glm::vec3(uv, 1.0f));
+    for (const glm::vec2& uv : posed.objects[o].mesh.uvs) trace.texture_coordinates.push_back(chart.mapping.uv_to_texture * glm::vec3(uv, 1.0f));
     trace.eye = glm::vec3(glm::inverse(posed.view_matrix(camera))[3]);
     trace.samples_per_texel = options_.baseline_spp;
     trace.seed = view.sample;

@@ -13,8 +13,16 @@ add_library(rayfold_player STATIC
   trajectory.cpp
   window.cpp)
 target_include_directories(rayfold_player PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rayfold_player PUBLIC rayfold_engine nlohmann_json::nlohmann_json PRIVATE glfw)
+# The player draws and decodes: gpu and codec, not inference or ray tracing (docs/design.md,
+# "Layering"); the glass stage will bring Embree to it through trace, on purpose, when it comes.
+target_link_libraries(rayfold_player
+  PUBLIC rayfold_codec rayfold_gpu rayfold_scene rayfold_image rayfold_core nlohmann_json::nlohmann_json
+  PRIVATE glfw)
 add_dependencies(rayfold_player rayfold_shaders)
 
 add_executable(rayfold-play main.cpp)
 target_link_libraries(rayfold-play PRIVATE rayfold_player)
+
+foreach(target rayfold_player rayfold-play)
+  rayfold_forbid_links(TARGET ${target} FORBIDDEN rayfold_engine rayfold_infer rayfold_trace embree)
+endforeach()

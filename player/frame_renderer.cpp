@@ -3,9 +3,9 @@
 #include <cmath>
 
 #include "engine/core/error.h"
+#include "engine/gpu/object_raster.h"
 #include "engine/gpu/sampler.h"
 #include "engine/image/pixel_filter.h"
-#include "engine/infer/texel_id_capture.h"
 
 namespace rayfold::player {
 namespace {
@@ -24,8 +24,8 @@ FrameRenderer::FrameRenderer(gpu::Context& context, gpu::FilterMode filter, int 
       filter_(filter),
       supersampling_(std::max(1, supersampling)),
       gamma_(gamma),
-      depth_pipeline_(context, object_raster_pipeline("depth_only.frag", true, {})),
-      color_pipeline_(context, object_raster_pipeline("capture.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
+      depth_pipeline_(context, gpu::object_raster_pipeline("depth_only.frag", true, {})),
+      color_pipeline_(context, gpu::object_raster_pipeline("object_textured.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
       display_filter_(context, "display_filter.comp",
                       {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer,
                        vk::DescriptorType::eStorageBuffer},
@@ -34,7 +34,7 @@ FrameRenderer::FrameRenderer(gpu::Context& context, gpu::FilterMode filter, int 
     for (int u = 0; u < 2; ++u)
       samplers_.push_back(gpu::make_sampler(context, filter, u ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp,
                                             v ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp));
-  // The pixel filter's taps around a display pixel, as infer's filter_image_to_display weighs
+  // The pixel filter's taps around a display pixel, as filter_image_to_display weighs
   // them: the same for every pixel, so computed once.
   const PixelFilter pixel_filter;
   const int s = supersampling_;
@@ -80,8 +80,7 @@ void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& 
   target.begin(cmd);
   depth_pipeline_.bind(cmd, gpu::DescriptorWrites(), target.width(), target.height());
   for (const DrawItem& item : items) {
-    depth_pipeline_.push_constants(cmd, ObjectPushConstants{clip_from_world * item.object_to_world, glm::vec4(1, 0, 0, 0),
-                                                            glm::vec4(0, 1, 0, 0)});
+    depth_pipeline_.push_constants(cmd, gpu::object_push_constants(clip_from_world * item.object_to_world));
     item.geometry->draw(cmd, 0);
   }
   target.end(cmd);
@@ -89,11 +88,10 @@ void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& 
   target.begin_over_depth(cmd);
   for (const DrawItem& item : items) {
     if (!item.texture) continue;
-    const auto& m = item.chart->uv_to_texture;  // row-major 2×3
-    const vk::raii::Sampler& sampler = samplers_[size_t(item.chart->wraps_u) + 2 * size_t(item.chart->wraps_v)];
+    const gpu::ChartMapping& mapping = item.chart->mapping;
+    const vk::raii::Sampler& sampler = samplers_[size_t(mapping.wraps_u) + 2 * size_t(mapping.wraps_v)];
     color_pipeline_.bind(cmd, gpu::DescriptorWrites().sampled_image(0, *item.texture, *sampler), target.width(), target.height());
-    color_pipeline_.push_constants(cmd, ObjectPushConstants{clip_from_world * item.object_to_world, glm::vec4(m[0], m[1], m[2], 0),
-                                                            glm::vec4(m[3], m[4], m[5], 0)});
+    color_pipeline_.push_constants(cmd, gpu::object_push_constants(clip_from_world * item.object_to_world, mapping.uv_to_texture));
     item.geometry->draw(cmd, 0);
   }
   target.end(cmd);

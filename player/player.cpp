@@ -5,11 +5,10 @@
 #include <map>
 #include <set>
 
-#include "engine/codec/content_raster.h"
 #include "engine/codec/laplacian_pyramid.h"
 #include "engine/core/error.h"
+#include "engine/gpu/object_raster.h"
 #include "engine/gpu/scene_geometry.h"
-#include "engine/infer/chart.h"
 #include "player/frame_renderer.h"
 #include "player/level_decoder.h"
 #include "player/texture_builder.h"
@@ -98,7 +97,7 @@ struct Player::Impl {
     if (it == cut.end()) {
       const codec::ObjectBlock& block = info.blocks[b];
       const Object& object = content.scene.objects[block.object];
-      it = cut.emplace(b, single_object_geometry(object, with_branch_cut(object.mesh, codec::to_chart(block.chart)))).first;
+      it = cut.emplace(b, single_object_geometry(object, gpu::with_branch_cut(object.mesh, block.chart.mapping))).first;
     }
     return *it->second;
   }

@@ -1,6 +1,6 @@
 rayfold_add_shaders(TARGET rayfold_shaders SOURCES
-  capture.frag
-  capture.vert
+  object_textured.frag
+  object_chart.vert
   capture_compact.comp
   dct_inverse.comp
   display_filter.comp

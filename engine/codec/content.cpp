@@ -28,7 +28,9 @@ void check_chart(const BlockChart& c, const std::string& where) {
   if (c.used_width == 0 || c.used_height == 0 || c.used_width > c.width || c.used_height > c.height)
     throw bad_input("{}: used region {}x{} is empty or exceeds the {}x{} texture", where, c.used_width, c.used_height,
                     c.width, c.height);
-  if (!all_finite(c.uv_to_texture) || !all_finite(c.cut)) throw bad_input("{}: chart has non-finite numbers", where);
+  const glm::mat3x2& m = c.mapping.uv_to_texture;
+  const float numbers[] = {m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1], c.mapping.cut.x, c.mapping.cut.y};
+  if (!all_finite(numbers)) throw bad_input("{}: chart has non-finite numbers", where);
 }
 
 // Blocks of one object must not overlap, or a parameter sample would have two textures.

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/codec/level_image.h"
+#include "engine/gpu/chart_mapping.h"
 #include "engine/gpu/filter_mode.h"
 
 namespace rayfold::codec {
@@ -23,10 +24,7 @@ const char* to_string(Layer layer);
 struct BlockChart {
   uint32_t width = 0, height = 0;            // power-of-two texture (MIP level 0)
   uint32_t used_width = 0, used_height = 0;  // used region from texel 0
-  std::array<float, 6> uv_to_texture{1, 0, 0, 0, 1, 0};  // row-major 2×3: (s, t) = M·(u, v, 1) after the cut
-  bool cut_u = false, cut_v = false;  // branch cut: a coordinate below cut moves up one period
-  std::array<float, 2> cut{0, 0};
-  bool wraps_u = false, wraps_v = false;  // repeat addressing along the axis
+  gpu::ChartMapping mapping;                 // branch cut, affine map, addressing, as inferred
 };
 
 // One level of a Laplacian pyramid over a block's parameter samples. Level k holds one image

@@ -3,30 +3,14 @@
 #include <cmath>
 
 #include "engine/core/error.h"
+#include "engine/gpu/chart_mip_chain.h"
+#include "engine/gpu/object_raster.h"
+#include "engine/gpu/sampler.h"
 #include "engine/image/color.h"
 #include "engine/image/metrics.h"
-#include "engine/infer/chart.h"
-#include "engine/infer/chart_mip_chain.h"
-#include "engine/infer/display_filter.h"
-#include "engine/infer/texel_id_capture.h"
+#include "engine/image/pixel_filter.h"
 
 namespace rayfold::codec {
-Chart to_chart(const BlockChart& c) {
-  Chart chart;
-  chart.cut_u = c.cut_u;
-  chart.cut_v = c.cut_v;
-  chart.cut = {c.cut[0], c.cut[1]};
-  const auto& m = c.uv_to_texture;  // row-major 2×3
-  chart.uv_to_texture = glm::mat3x2(m[0], m[3], m[1], m[4], m[2], m[5]);
-  chart.width = c.width;
-  chart.height = c.height;
-  chart.used_width = c.used_width;
-  chart.used_height = c.used_height;
-  chart.wraps_u = c.wraps_u;
-  chart.wraps_v = c.wraps_v;
-  return chart;
-}
-
 namespace {
 
 Image to_image(const LevelImage& level) {
@@ -47,13 +31,13 @@ ContentRaster::~ContentRaster() = default;
 ContentRaster::CutGeometry& ContentRaster::geometry_for(const std::vector<std::optional<ObjectTexture>>& textures) {
   std::vector<size_t> key;
   for (const auto& t : textures) key.push_back(t ? t->block : SIZE_MAX);
-  auto it = captures_.find(key);
-  if (it == captures_.end()) {
+  auto it = rasters_.find(key);
+  if (it == rasters_.end()) {
     Scene cut = scene_;
     for (size_t o = 0; o < textures.size(); ++o)
-      if (textures[o]) cut.objects[o].mesh = with_branch_cut(scene_.objects[o].mesh, to_chart(*textures[o]->chart));
-    auto capture = std::make_unique<TexelIdCapture>(context_, cut);
-    it = captures_.emplace(key, std::make_pair(std::move(cut), std::move(capture))).first;
+      if (textures[o]) cut.objects[o].mesh = gpu::with_branch_cut(scene_.objects[o].mesh, textures[o]->chart->mapping);
+    auto raster = std::make_unique<gpu::ObjectRaster>(context_, cut);
+    it = rasters_.emplace(key, std::make_pair(std::move(cut), std::move(raster))).first;
   }
   return it->second;
 }
@@ -61,49 +45,45 @@ ContentRaster::CutGeometry& ContentRaster::geometry_for(const std::vector<std::o
 Image ContentRaster::render(size_t sample, const std::vector<std::optional<ObjectTexture>>& textures) {
   if (textures.size() != scene_.objects.size())
     throw internal_error("{} object textures for a scene of {} objects", textures.size(), scene_.objects.size());
-  auto& [cut_scene, capture_ptr] = geometry_for(textures);
-  TexelIdCapture& capture = *capture_ptr;
+  auto& [cut_scene, raster_ptr] = geometry_for(textures);
+  gpu::ObjectRaster& raster = *raster_ptr;
   Scene posed = cut_scene;
   space_.apply(posed, sample);
   const Camera& camera = posed.cameras[size_t(space_.camera_index())];
   const int s = std::max(1, space_.image().supersampling);
   const uint32_t width = uint32_t(space_.image().width), height = uint32_t(space_.image().height);
+  const uint32_t target_width = width * uint32_t(s), target_height = height * uint32_t(s);
+  const glm::mat4 clip_from_world =
+      posed.projection_matrix(camera, float(target_width) / float(target_height)) * posed.view_matrix(camera);
 
-  Image frame(int(width) * s, int(height) * s, glm::vec4(0.0f));
+  Image frame(int(target_width), int(target_height), glm::vec4(0.0f));
   for (size_t o = 0; o < textures.size(); ++o) {
     if (!textures[o]) continue;
     const ObjectTexture& t = *textures[o];
     const BlockChart& chart = *t.chart;
-    CaptureRequest request;
-    request.object = o;
-    request.texture_width = chart.width;
-    request.texture_height = chart.height;
-    request.filter = filter_;
-    request.image_width = width * uint32_t(s);
-    request.image_height = height * uint32_t(s);
-    request.uv_transform = to_chart(chart).uv_to_texture;
-    request.address_u = chart.wraps_u ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp;
-    request.address_v = chart.wraps_v ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp;
 
-    // The texels in the capture's layout: every level for filters that read several, else one.
-    TexelLayout layout = TexelLayout::full_chain(chart.width, chart.height);
-    if (filter_ == gpu::FilterMode::Bilinear || filter_ == gpu::FilterMode::Nearest) {
-      layout.levels = 1;
-      layout.level_offset.resize(1);
-    }
+    // Every level for filters that read several, else level 0 only (as capture lays them out).
+    const uint32_t needed = filter_ == gpu::FilterMode::Bilinear || filter_ == gpu::FilterMode::Nearest
+                                ? 1u
+                                : gpu::full_mip_count(chart.width, chart.height);
     std::vector<Image> levels;
     if (!t.levels.empty()) {
       for (const LevelImage& l : t.levels) levels.push_back(to_image(l));
     } else {
-      levels = build_used_region_mips(to_image(t.level0), chart.used_width, chart.used_height);
+      levels = gpu::build_used_region_mips(to_image(t.level0), chart.used_width, chart.used_height);
     }
-    if (levels.size() < layout.levels) throw internal_error("object {}: {} MIP levels, {} needed", o, levels.size(), layout.levels);
-    std::vector<glm::vec4> texels(layout.texel_count());
-    for (uint32_t l = 0; l < layout.levels; ++l)
-      for (uint32_t y = 0; y < layout.level_height(l); ++y)
-        for (uint32_t x = 0; x < layout.level_width(l); ++x) texels[layout.column(l, x, y)] = levels[l].at(int(x), int(y));
+    if (levels.size() < needed) throw internal_error("object {}: {} MIP levels, {} needed", o, levels.size(), needed);
+    std::vector<glm::vec4> texels;
+    for (uint32_t l = 0; l < needed; ++l)
+      for (uint32_t y = 0; y < gpu::mip_size(chart.height, l); ++y)
+        for (uint32_t x = 0; x < gpu::mip_size(chart.width, l); ++x) texels.push_back(levels[l].at(int(x), int(y)));
 
-    const Image drawn = capture.render_textured(posed, camera, request, texels);
+    const gpu::GpuImage texture = gpu::upload_texture(context_, chart.width, chart.height, needed, texels);
+    const vk::raii::Sampler sampler =
+        gpu::make_sampler(context_, filter_, chart.mapping.wraps_u ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp,
+                          chart.mapping.wraps_v ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp);
+    const Image drawn = raster.render_textured(posed, clip_from_world, o, chart.mapping.uv_to_texture, texture, sampler,
+                                               target_width, target_height);
     // Depth-tested against the whole scene, objects never overlap: the frame is their sum.
     for (size_t p = 0; p < frame.pixel_count(); ++p) {
       const glm::vec4 v = drawn.pixels()[p];

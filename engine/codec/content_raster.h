@@ -17,9 +17,8 @@
 #include "engine/scene/parameter_space.h"
 #include "engine/scene/scene.h"
 
-namespace rayfold {
-class TexelIdCapture;
-struct Chart;
+namespace rayfold::gpu {
+class ObjectRaster;
 }
 
 namespace rayfold::codec {
@@ -42,20 +41,17 @@ class ContentRaster {
   Image render(size_t sample, const std::vector<std::optional<ObjectTexture>>& textures);
 
  private:
-  // The scene with each object's branch cut for its block, and a capture built on it.
-  using CutGeometry = std::pair<Scene, std::unique_ptr<TexelIdCapture>>;
+  // The scene with each object's branch cut for its block, and the object raster built on it.
+  using CutGeometry = std::pair<Scene, std::unique_ptr<gpu::ObjectRaster>>;
   CutGeometry& geometry_for(const std::vector<std::optional<ObjectTexture>>& textures);
 
   gpu::Context& context_;
   const Scene& scene_;
   const ParameterSpace& space_;
   gpu::FilterMode filter_;
-  // Captures by the blocks whose branch cuts their geometry carries (one per object).
-  std::map<std::vector<size_t>, CutGeometry> captures_;
+  // Rasters by the blocks whose branch cuts their geometry carries (one per object).
+  std::map<std::vector<size_t>, CutGeometry> rasters_;
 };
-
-// The block chart as infer's Chart, for the branch cut of the mesh (with_branch_cut).
-Chart to_chart(const BlockChart& chart);
 
 // 8-bit display frames, as video codecs and viewers see them: x^(1/γ), clamped, rounded; RGB.
 std::vector<uint8_t> display_bytes(const Image& linear, float gamma);

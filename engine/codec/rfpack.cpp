@@ -121,9 +121,12 @@ std::vector<uint8_t> encode_info(const ContentInfo& info, std::span<const std::v
     w.u32(c.height);
     w.u32(c.used_width);
     w.u32(c.used_height);
-    for (float v : c.uv_to_texture) w.f32(v);
-    w.u8(uint8_t(c.cut_u) | uint8_t(c.cut_v) << 1 | uint8_t(c.wraps_u) << 2 | uint8_t(c.wraps_v) << 3);
-    for (float v : c.cut) w.f32(v);
+    const gpu::ChartMapping& map = c.mapping;
+    for (int row = 0; row < 2; ++row)  // row-major 2×3
+      for (int col = 0; col < 3; ++col) w.f32(map.uv_to_texture[col][row]);
+    w.u8(uint8_t(map.cut_u) | uint8_t(map.cut_v) << 1 | uint8_t(map.wraps_u) << 2 | uint8_t(map.wraps_v) << 3);
+    w.f32(map.cut.x);
+    w.f32(map.cut.y);
     w.count(b.unseen.size());
     for (uint32_t v : b.unseen) w.u32(v);
     for (const LayerPyramid& layer : b.layers) {
@@ -248,14 +251,17 @@ ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& i
     c.height = r.u32();
     c.used_width = r.u32();
     c.used_height = r.u32();
-    for (float& v : c.uv_to_texture) v = r.f32();
+    gpu::ChartMapping& map = c.mapping;
+    for (int row = 0; row < 2; ++row)  // row-major 2×3
+      for (int col = 0; col < 3; ++col) map.uv_to_texture[col][row] = r.f32();
     const uint8_t flags = r.u8();
     if (flags > 15) throw bad_input("content info: unknown chart flags {:#x}", flags);
-    c.cut_u = flags & 1;
-    c.cut_v = flags & 2;
-    c.wraps_u = flags & 4;
-    c.wraps_v = flags & 8;
-    for (float& v : c.cut) v = r.f32();
+    map.cut_u = flags & 1;
+    map.cut_v = flags & 2;
+    map.wraps_u = flags & 4;
+    map.wraps_v = flags & 8;
+    map.cut.x = r.f32();
+    map.cut.y = r.f32();
     b.unseen.resize(r.count(4, "unseen leaves"));
     for (uint32_t& v : b.unseen) v = r.u32();
     for (LayerPyramid& layer : b.layers) {

@@ -1,8 +1,10 @@
 add_library(rayfold_gpu STATIC
   buffer.cpp
+  chart_mip_chain.cpp
   context.cpp
   gpu_image.cpp
   memory.cpp
+  object_raster.cpp
   pipeline.cpp
   render_target.cpp
   sampler.cpp

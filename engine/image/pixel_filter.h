@@ -6,8 +6,11 @@
 // (docs/design.md, "Gold rendering and segmentation").
 
 #include <array>
+#include <vector>
 
 #include <glm/vec2.hpp>
+
+#include "engine/image/image.h"
 
 namespace rayfold {
 
@@ -36,5 +39,21 @@ class PixelFilter {
   static constexpr int kTable = 1024;
   std::array<float, kTable + 1> quantile_;  // offsets at u = i / kTable
 };
+
+// Weights of the supersampled pixels around one display pixel, on a window of ±radius: what every
+// step from supersampled to display pixels sums (the display filter of a rendering matrix, and of
+// rendered pictures below).
+struct PixelFootprint {
+  int first_x, first_y, size;
+  std::vector<float> weight;  // size × size, row-major
+  float total = 0;            // sum over the whole window (for coverage)
+};
+// Display pixel (X, Y) at `supersampling` supersampled pixels per display pixel and axis.
+PixelFootprint pixel_footprint(int X, int Y, int supersampling, const PixelFilter& filter);
+
+// A rendered picture at the supersampled resolution to display resolution: the filtered,
+// coverage-normalized image, where `mask` marks the pixels the object covers.
+Image filter_image_to_display(const Image& supersampled, const std::vector<bool>& mask, const PixelFilter& filter,
+                              int supersampling);
 
 }  // namespace rayfold

@@ -10,7 +10,6 @@ add_library(rayfold_infer STATIC
   sparse_matrix.cpp
   texel_id_capture.cpp
   chart.cpp
-  chart_mip_chain.cpp
   min_area_rectangle.cpp
   visibility.cpp)
 target_link_libraries(rayfold_infer PUBLIC rayfold_gpu rayfold_scene rayfold_image rayfold_core)

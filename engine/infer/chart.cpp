@@ -279,12 +279,6 @@ uint32_t next_power_of_two(double texels) {
 
 }  // namespace
 
-Mesh with_branch_cut(const Mesh& mesh, const Chart& chart) {
-  Mesh cut = mesh;
-  for (glm::vec2& uv : cut.uvs) uv = chart.cut_uv(uv);
-  return cut;
-}
-
 TextureWrap detect_texture_wrap(const Mesh& mesh) {
   if (mesh.positions.empty() || mesh.uvs.size() != mesh.positions.size()) return {};
   glm::dvec3 lo(INFINITY), hi(-INFINITY);
@@ -503,13 +497,13 @@ Chart ChartBuilder::chart(size_t object, const ChartSettings& settings) const {
       }
     const std::optional<double> cut = branch_cut_position(std::move(intervals), start, 1e-5);
     if (cut) {
-      (d == 0 ? chart.cut_u : chart.cut_v) = true;
-      chart.cut[d] = float(*cut);
+      (d == 0 ? chart.mapping.cut_u : chart.mapping.cut_v) = true;
+      chart.mapping.cut[d] = float(*cut);
     } else {
-      (d == 0 ? chart.wraps_u : chart.wraps_v) = true;
+      (d == 0 ? chart.mapping.wraps_u : chart.mapping.wraps_v) = true;
     }
   }
-  const bool diagonal = chart.wraps_u || chart.wraps_v;
+  const bool diagonal = chart.mapping.wraps_u || chart.mapping.wraps_v;
 
   // Steps 3 and 4, in texels per unit of uv.
   dmat2 A = most_isometric_map(o->edges, diagonal, settings.isometry_iterations);
@@ -519,8 +513,8 @@ Chart ChartBuilder::chart(size_t object, const ChartSettings& settings) const {
   std::vector<dvec2> points;
   for (size_t t = 0; t < triangles; ++t)
     if (o->pixels[t] > 0 && o->seen_whole[t])
-      for (int k = 0; k < 3; ++k) points.push_back(A * dvec2(chart.cut_uv(uv_of(t, k))));
-  for (const glm::vec2& uv : o->clipped_points) points.push_back(A * dvec2(chart.cut_uv(uv)));
+      for (int k = 0; k < 3; ++k) points.push_back(A * dvec2(chart.mapping.cut_uv(uv_of(t, k))));
+  for (const glm::vec2& uv : o->clipped_points) points.push_back(A * dvec2(chart.mapping.cut_uv(uv)));
   const double angle = diagonal ? 0.0 : min_area_rectangle(points).angle;
   const dmat2 R(std::cos(angle), -std::sin(angle), std::sin(angle), std::cos(angle));  // rotation by −angle
   dvec2 lo(INFINITY), hi(-INFINITY);
@@ -533,7 +527,7 @@ Chart ChartBuilder::chart(size_t object, const ChartSettings& settings) const {
 
   // Step 6: resolution. A wrapping axis keeps its whole period as a power of two of texels; any
   // other holds the rectangle plus margins. Reduction and the size limit scale both alike.
-  const bool wraps[2] = {chart.wraps_u, chart.wraps_v};
+  const bool wraps[2] = {chart.mapping.wraps_u, chart.mapping.wraps_v};
   const double margin = settings.margin_texels;
   const double limit = double(std::bit_floor(std::max(settings.max_texture_size, 1u)));
   double scale = std::ldexp(1.0, -int(settings.reduction_exponent));
@@ -571,9 +565,9 @@ Chart ChartBuilder::chart(size_t object, const ChartSettings& settings) const {
       row[1] = scale * texels[1][d] / size[d];
       row[2] = (margin - scale * lo[d]) / size[d];
     }
-    chart.uv_to_texture[0][d] = float(row[0]);
-    chart.uv_to_texture[1][d] = float(row[1]);
-    chart.uv_to_texture[2][d] = float(row[2]);
+    chart.mapping.uv_to_texture[0][d] = float(row[0]);
+    chart.mapping.uv_to_texture[1][d] = float(row[1]);
+    chart.mapping.uv_to_texture[2][d] = float(row[2]);
     final_texels[0][d] = row[0] * size[d];
     final_texels[1][d] = row[1] * size[d];
   }

@@ -10,7 +10,8 @@
 //  5. rotation onto the minimum-area rectangle around the visible texture;
 //  6. the resolution: the used rectangle inside the next power of two, reduced per object.
 // The result is one affine map of (u, v) — six numbers — plus sizes, which is what capture
-// (CaptureRequest::uv_transform, texture_width/height) and the player consume.
+// (CaptureRequest::uv_transform, texture_width/height) and the player consume; the branch cut is
+// applied to the mesh by gpu::with_branch_cut (engine/gpu/object_raster.h).
 
 #include <cstddef>
 #include <cstdint>
@@ -24,6 +25,7 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "engine/gpu/chart_mapping.h"
 #include "engine/gpu/context.h"
 #include "engine/infer/visibility.h"
 #include "engine/scene/scene.h"
@@ -48,23 +50,12 @@ struct ChartSettings {
 };
 
 struct Chart {
-  // Branch cut, applied to each vertex's uv before the affine map: a coordinate below the cut
-  // moves up one period (u < cut.x → u + 1), so the visible part of a wrapping dimension becomes
-  // one interval. cut_u/cut_v say whether the dimension is cut at all.
-  bool cut_u = false;
-  bool cut_v = false;
-  glm::vec2 cut{0.0f};
-  // (u, v, 1) after the cut → normalized coordinates of the width×height texture: the used
-  // region is [0, used_width/width]×[0, used_height/height].
-  glm::mat3x2 uv_to_texture{1, 0, 0, 1, 0, 0};
+  // Branch cut, affine map of (u, v) into the texture and addressing: what the raster draws with.
+  gpu::ChartMapping mapping;
   uint32_t width = 0;  // power-of-two texture
   uint32_t height = 0;
   uint32_t used_width = 0;  // used region, starting at texel 0
   uint32_t used_height = 0;
-  // The dimension kept its period (no gap to cut in): the map along it is (u, v) ↦ u, the used
-  // region is the whole axis, and the sampler must repeat along it.
-  bool wraps_u = false;
-  bool wraps_v = false;
   // Largest singular value of the texture→screen Jacobian (pixels per texel) over every covered
   // pixel of the block, at the final resolution: above the bound only through reduction_exponent
   // or max_texture_size.
@@ -72,19 +63,7 @@ struct Chart {
   size_t visible_triangles = 0;   // 0: no sample sees the object; the caller skips it
   size_t degenerate_triangles = 0;  // visible, without texture area: outside the stretch bound
   size_t covered_pixels = 0;      // summed over the block's samples
-
-  glm::vec2 cut_uv(glm::vec2 uv) const {
-    if (cut_u && uv.x < cut.x) uv.x += 1.0f;
-    if (cut_v && uv.y < cut.y) uv.y += 1.0f;
-    return uv;
-  }
-  // Normalized texture coordinates of a vertex uv.
-  glm::vec2 texture_coordinates(glm::vec2 uv) const { return uv_to_texture * glm::vec3(cut_uv(uv), 1.0f); }
 };
-
-// The mesh with the chart's branch cut applied to its uvs: what capture and playback upload, so
-// that the affine uv_to_texture then suffices in the shader.
-Mesh with_branch_cut(const Mesh& mesh, const Chart& chart);
 
 // Rule: a dimension wraps when the mesh closes on itself across it, i.e. at least two vertex
 // pairs share a position (to 1e-6 of the mesh's size) while their coordinate in that dimension

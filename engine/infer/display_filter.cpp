@@ -9,32 +9,6 @@
 #include "engine/core/error.h"
 
 namespace rayfold {
-namespace {
-
-// Weights of the supersampled pixels around one display pixel, on a window of ±radius.
-struct Footprint {
-  int first_x, first_y, size;
-  std::vector<float> weight;  // size × size, row-major
-  float total = 0;            // sum over the whole window (for coverage)
-};
-
-// Supersampled pixel q's centre is at (q + 0.5)/s in display units; display pixel P's at P + 0.5.
-Footprint footprint(int X, int Y, int s, const PixelFilter& filter) {
-  const int reach = static_cast<int>(std::ceil(filter.radius() * s));
-  Footprint f{X * s + s / 2 - reach, Y * s + s / 2 - reach, 2 * reach + 1, {}, 0.0f};
-  f.weight.resize(size_t(f.size) * f.size);
-  for (int j = 0; j < f.size; ++j)
-    for (int i = 0; i < f.size; ++i) {
-      const float dx = (f.first_x + i + 0.5f) / s - (X + 0.5f), dy = (f.first_y + j + 0.5f) / s - (Y + 0.5f);
-      const float w = filter.weight({dx, dy});
-      f.weight[size_t(j) * f.size + i] = w;
-      f.total += w;
-    }
-  return f;
-}
-
-}  // namespace
-
 RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& filter, const DisplayFilterSettings& settings,
                                   std::vector<float>* coverage) {
   const int s = settings.supersampling;
@@ -55,7 +29,7 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
   std::map<uint32_t, double> accumulated;  // column → weight, ordered for determinism
   for (int Y = 0; Y < H; ++Y)
     for (int X = 0; X < W; ++X) {
-      const Footprint f = footprint(X, Y, s, filter);
+      const PixelFootprint f = pixel_footprint(X, Y, s, filter);
       accumulated.clear();
       double covered = 0;
       for (int j = 0; j < f.size; ++j)
@@ -80,28 +54,6 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
         out.weight.push_back(static_cast<float>(w / sum));
       }
       out.row_start.push_back(static_cast<uint32_t>(out.weight.size()));
-    }
-  return out;
-}
-
-Image filter_image_to_display(const Image& image, const std::vector<bool>& mask, const PixelFilter& filter, int s) {
-  const int W = image.width() / s, H = image.height() / s;
-  Image out(W, H);
-  for (int Y = 0; Y < H; ++Y)
-    for (int X = 0; X < W; ++X) {
-      const Footprint f = footprint(X, Y, s, filter);
-      glm::dvec4 sum(0.0);
-      double covered = 0;
-      for (int j = 0; j < f.size; ++j)
-        for (int i = 0; i < f.size; ++i) {
-          const int qx = f.first_x + i, qy = f.first_y + j;
-          if (qx < 0 || qy < 0 || qx >= image.width() || qy >= image.height()) continue;
-          if (!mask[size_t(qy) * image.width() + qx]) continue;
-          const double w = f.weight[size_t(j) * f.size + i];
-          covered += w;
-          sum += w * glm::dvec4(image.at(qx, qy));
-        }
-      out.at(X, Y) = covered > 0 ? glm::vec4(sum / covered) : glm::vec4(0.0f);
     }
   return out;
 }

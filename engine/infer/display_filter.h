@@ -22,10 +22,8 @@ struct DisplayFilterSettings {
 RenderingMatrix filter_to_display(const RenderingMatrix& supersampled, const PixelFilter& filter,
                                   const DisplayFilterSettings& settings, std::vector<float>* coverage = nullptr);
 
-// The image counterpart, for rendered pictures at the supersampled resolution: the filtered,
-// coverage-normalized image at display resolution; `mask` marks the pixels the object covers.
-Image filter_image_to_display(const Image& supersampled, const std::vector<bool>& mask, const PixelFilter& filter,
-                              int supersampling);
+// The image counterpart, for rendered pictures, is filter_image_to_display (pixel_filter.h):
+// the reference raster uses it without inference.
 
 // Segmentation of one gold layer: layer / coverage where coverage ≥ threshold; alpha = 1 there
 // and 0 elsewhere (not a constraint).

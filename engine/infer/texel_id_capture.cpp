@@ -15,8 +15,6 @@ namespace {
 
 using gpu::FilterMode;
 
-constexpr vk::Format kColorFormat = vk::Format::eR32G32B32A32Sfloat;
-
 struct CompactParams {
   uint32_t width;             // of the whole target: pixel indices are y·width + x
   uint32_t x0, y0, w, h;      // the rectangle to scan
@@ -140,168 +138,38 @@ std::vector<glm::vec4> moment_texels(const TexelLayout& layout, bool shift_x = f
 }
 
 
-}  // namespace
+// One (pixel, column, weight) entry of A as a probe pass found it.
+struct CaptureEntry {
+  uint32_t pixel, column;
+  float weight;
+};
 
-gpu::GraphicsPipelineDesc object_raster_pipeline(const std::string& fragment, bool depth_write, std::vector<vk::DescriptorType> bindings) {
-  return gpu::GraphicsPipelineDesc{.vertex_shader = "capture.vert",
-                                   .fragment_shader = fragment,
-                                   .color_formats = {kColorFormat},
-                                   .depth_format = vk::Format::eD32Sfloat,
-                                   .vertex_stride = gpu::SceneGeometry::vertex_stride(),
-                                   .attributes = gpu::SceneGeometry::vertex_attributes(),
-                                   .bindings = std::move(bindings),
-                                   .push_constant_bytes = sizeof(ObjectPushConstants),
-                                   .cull = vk::CullModeFlagBits::eNone,
-                                   .depth_test = true,
-                                   .depth_write = depth_write,
-                                   .depth_compare = depth_write ? vk::CompareOp::eLess : vk::CompareOp::eLessOrEqual};
+// A spacing that is enough along a clamped axis, made cyclic along a repeating one.
+uint32_t axis_spacing(uint32_t minimum, const TexelLayout& layout, bool wraps, bool x_axis) {
+  return wraps ? wrapping_spacing(minimum, layout, x_axis) : minimum;
 }
 
-TexelIdCapture::TexelIdCapture(gpu::Context& context, const Scene& scene)
-    : context_(context),
-      geometry_(context, scene),
-      depth_pipeline_(context, object_raster_pipeline("depth_only.frag", true, {})),
-      capture_pipeline_(context, object_raster_pipeline("capture.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
-      compact_pipeline_(context, "capture_compact.comp",
-                        {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
-                        sizeof(CompactParams)) {}
-
-TexelLayout TexelIdCapture::layout_for(const CaptureRequest& request) const {
-  if (request.texture_width == 0 || request.texture_height == 0) throw internal_error("empty texture");
-  TexelLayout layout = TexelLayout::full_chain(request.texture_width, request.texture_height);
-  if (request.filter == FilterMode::Bilinear || request.filter == FilterMode::Nearest) {
-    // These read level 0 only, so the other levels are not unknowns.
-    layout.levels = 1;
-    layout.level_offset.resize(1);
-  }
-  return layout;
-}
-
-gpu::GpuImage TexelIdCapture::upload_texture(const TexelLayout& layout, const std::vector<glm::vec4>& texels) {
-  gpu::GpuImage image(context_, gpu::ImageDesc{.format = kColorFormat, .width = layout.width, .height = layout.height,
-                                               .mip_levels = layout.levels});
-  for (uint32_t m = 0; m < layout.levels; ++m) {
-    const auto* begin = texels.data() + layout.level_offset[m];
-    image.upload_level(context_, m, 0,
-                       std::as_bytes(std::span(begin, size_t{layout.level_width(m)} * layout.level_height(m))));
-  }
-  return image;
-}
-
-void TexelIdCapture::render_depth(const Scene& scene, const glm::mat4& clip_from_world, gpu::RenderTarget& target) {
-  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-    target.begin(cmd);
-    depth_pipeline_.bind(cmd, gpu::DescriptorWrites(), target.width(), target.height());
-    for (size_t i = 0; i < scene.objects.size(); ++i) {
-      depth_pipeline_.push_constants(cmd, ObjectPushConstants{clip_from_world * scene.object_to_world(scene.objects[i]),
-                                                              glm::vec4(1, 0, 0, 0), glm::vec4(0, 1, 0, 0)});
-      geometry_.draw(cmd, i);
-    }
-    target.end(cmd);
-  });
-}
-
-void TexelIdCapture::record_object(const vk::raii::CommandBuffer& cmd, const Scene& scene, const glm::mat4& clip_from_world,
-                                   const CaptureRequest& request, const gpu::GpuImage& texture, const vk::raii::Sampler& sampler,
-                                   gpu::RenderTarget& target, std::optional<vk::Rect2D> area) {
-  const glm::mat3x2& m = request.uv_transform;
-  const ObjectPushConstants push{clip_from_world * scene.object_to_world(scene.objects[request.object]),
-                                 glm::vec4(m[0][0], m[1][0], m[2][0], 0), glm::vec4(m[0][1], m[1][1], m[2][1], 0)};
-  target.begin_over_depth(cmd, {0, 0, 0, 0}, area);
-  capture_pipeline_.bind(cmd, gpu::DescriptorWrites().sampled_image(0, texture, *sampler), target.width(), target.height());
-  if (area) cmd.setScissor(0, *area);
-  capture_pipeline_.push_constants(cmd, push);
-  geometry_.draw(cmd, request.object);
-  target.end(cmd);
-}
-
-Image TexelIdCapture::render_textured(const Scene& scene, const Camera& camera, const CaptureRequest& request,
-                                      const std::vector<glm::vec4>& texels) {
-  const TexelLayout layout = layout_for(request);
-  if (texels.size() != layout.texel_count()) throw internal_error("{} texels given, {} expected", texels.size(), layout.texel_count());
-  const glm::mat4 clip_from_world =
-      scene.projection_matrix(camera, float(request.image_width) / float(request.image_height)) * scene.view_matrix(camera);
-  gpu::RenderTarget target(context_, request.image_width, request.image_height, {kColorFormat}, true);
-  render_depth(scene, clip_from_world, target);
-  const gpu::GpuImage texture = upload_texture(layout, texels);
-  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
-  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-    record_object(cmd, scene, clip_from_world, request, texture, sampler, target, std::nullopt);
-  });
-  return target.read_rgba(context_, 0);
-}
-
-RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera, const CaptureRequest& request,
-                                        CaptureStats* stats) {
-  const auto start = std::chrono::steady_clock::now();
-  if (request.object >= scene.objects.size()) throw internal_error("capture of object {} of {}", request.object, scene.objects.size());
-  const TexelLayout layout = layout_for(request);
-  const uint32_t W = request.image_width, H = request.image_height;
-  const glm::mat4 clip_from_world = scene.projection_matrix(camera, float(W) / float(H)) * scene.view_matrix(camera);
-
-  gpu::RenderTarget target(context_, W, H, {kColorFormat}, true);
-  render_depth(scene, clip_from_world, target);
-
-  gpu::Buffer entries(context_, size_t{W} * H * sizeof(glm::uvec4), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback);
-  gpu::Buffer counters(context_, 2 * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback);
-
-  struct Entry {
-    uint32_t pixel, column;
-    float weight;
-  };
-  std::vector<Entry> found;
-  uint32_t renderings = 0;
-
-  // Runs one probe pass; returns false if two neighbourhoods collided in some footprint.
-  // Passes draw and scan only the object's rectangle on screen: a small object's thousands of
-  // anisotropic passes would otherwise clear and compact the whole target each time.
-  const vk::Rect2D area =
-      screen_rectangle(scene.objects[request.object].mesh, clip_from_world * scene.object_to_world(scene.objects[request.object]), W, H);
-  const CompactParams compact{W, uint32_t(area.offset.x), uint32_t(area.offset.y), area.extent.width, area.extent.height};
-  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
-  auto run_pass = [&](const ProbeGrid& grid) {
-    const gpu::GpuImage texture = upload_texture(layout, probe_texels(layout, grid));
-    const uint32_t zero[2] = {0, 0};
-    counters.upload(context_, std::as_bytes(std::span(zero)));
-    context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-      record_object(cmd, scene, clip_from_world, request, texture, sampler, target, area);
-      target.color(0).transition(cmd, vk::ImageLayout::eGeneral);
-      compact_pipeline_.bind(cmd, gpu::DescriptorWrites().storage_image(0, target.color(0)).storage_buffer(1, entries).storage_buffer(2, counters));
-      compact_pipeline_.push_constants(cmd, compact);
-      cmd.dispatch((compact.w + 7) / 8, (compact.h + 7) / 8, 1);
-      gpu::barrier_to_host(cmd);
-    });
-    ++renderings;
-    const auto count = counters.download<uint32_t>(context_, 2);
-    if (count[1] != 0) return false;
-    const auto raw = entries.download<glm::uvec4>(context_, count[0]);
-    for (const glm::uvec4& e : raw) {
-      float w;
-      std::memcpy(&w, &e.z, sizeof w);
-      found.push_back({e.x, e.y, w});
-    }
-    return true;
-  };
-
+// The probe grid a filter needs, at offset 0 and phase 0 (the passes step through the others).
+// Anisotropic filtering measures the footprint's spread per axis first, by rendering texel
+// coordinates and squares; along a repeating axis also with the coordinates shifted half a
+// level, keeping per pixel the smaller variance (only a footprint across the seam differs, and
+// then only the shifted one is right). Those renders count in `renderings`.
+ProbeGrid choose_probe_grid(TexelIdCapture& capture, const Scene& scene, const Camera& camera, const CaptureRequest& request,
+                            const TexelLayout& layout, uint32_t& renderings) {
   const bool wrap_x = request.address_u == gpu::AddressMode::Repeat, wrap_y = request.address_v == gpu::AddressMode::Repeat;
-  // A spacing that is enough along a clamped axis, made cyclic along a repeating one.
-  auto spacing_x = [&](uint32_t s) { return wrap_x ? wrapping_spacing(s, layout, true) : s; };
-  auto spacing_y = [&](uint32_t s) { return wrap_y ? wrapping_spacing(s, layout, false) : s; };
-  ProbeGrid base{};
+  auto spacing_x = [&](uint32_t s) { return axis_spacing(s, layout, wrap_x, true); };
+  auto spacing_y = [&](uint32_t s) { return axis_spacing(s, layout, wrap_y, false); };
+  ProbeGrid grid{};
   switch (request.filter) {
     case FilterMode::Nearest:
-    case FilterMode::Bilinear: base = {spacing_x(3), spacing_y(3), 0, 0, 1, 0}; break;
-    case FilterMode::Trilinear: base = {spacing_x(6), spacing_y(6), 0, 0, 3, 0}; break;
+    case FilterMode::Bilinear: grid = {spacing_x(3), spacing_y(3), 0, 0, 1, 0}; break;
+    case FilterMode::Trilinear: grid = {spacing_x(6), spacing_y(6), 0, 0, 3, 0}; break;
     case FilterMode::Anisotropic: {
-      // The footprint's spread per axis, measured by rendering texel coordinates and squares;
-      // along a repeating axis also with the coordinates shifted half a level, keeping per pixel
-      // the smaller variance (only a footprint across the seam differs, and then only the shifted
-      // one is right).
-      const Image moments = render_textured(scene, camera, request, moment_texels(layout));
+      const Image moments = capture.render_textured(scene, camera, request, moment_texels(layout));
       ++renderings;
       std::optional<Image> shifted;
       if (wrap_x || wrap_y) {
-        shifted = render_textured(scene, camera, request, moment_texels(layout, wrap_x, wrap_y));
+        shifted = capture.render_textured(scene, camera, request, moment_texels(layout, wrap_x, wrap_y));
         ++renderings;
       }
       double spread_x = 0, spread_y = 0;
@@ -317,35 +185,119 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
         spread_y = std::max(spread_y, std::sqrt(std::max(0.0, var_y)));
       }
       auto spacing = [](double spread) { return std::max(3u, static_cast<uint32_t>(std::ceil(6.0 * spread)) + 3u); };
-      base = {spacing_x(spacing(spread_x)), spacing_y(spacing(spread_y)), 0, 0, 1, 0};
+      grid = {spacing_x(spacing(spread_x)), spacing_y(spacing(spread_y)), 0, 0, 1, 0};
       break;
     }
   }
-  base.wrap_x = wrap_x;
-  base.wrap_y = wrap_y;
+  grid.wrap_x = wrap_x;
+  grid.wrap_y = wrap_y;
+  return grid;
+}
 
+// One probe pass after another over the depth pre-pass in `target`: the object drawn with the
+// pass's probe texture, then capture_compact.comp turning its pixels into entries on the device.
+// Passes draw and scan only the object's rectangle on screen: a small object's thousands of
+// anisotropic passes would otherwise clear and compact the whole target each time.
+class ProbePasses {
+ public:
+  ProbePasses(gpu::Context& context, gpu::ObjectRaster& raster, const gpu::ComputePipeline& compact_pipeline, const Scene& scene,
+              const glm::mat4& clip_from_world, const CaptureRequest& request, const TexelLayout& layout, gpu::RenderTarget& target)
+      : context_(context),
+        raster_(raster),
+        compact_pipeline_(compact_pipeline),
+        scene_(scene),
+        clip_from_world_(clip_from_world),
+        request_(request),
+        layout_(layout),
+        target_(target),
+        entries_(context, size_t{target.width()} * target.height() * sizeof(glm::uvec4), vk::BufferUsageFlagBits::eStorageBuffer,
+                 gpu::MemoryUse::Readback),
+        counters_(context, 2 * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
+        sampler_(gpu::make_sampler(context, request.filter, request.address_u, request.address_v)) {
+    const Object& object = scene.objects[request.object];
+    area_ = screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
+    compact_ = {target.width(), uint32_t(area_.offset.x), uint32_t(area_.offset.y), area_.extent.width, area_.extent.height};
+  }
+
+  // Runs one pass, appending its entries to `found`; false if two neighbourhoods collided in
+  // some footprint (then nothing is appended).
+  bool run(const ProbeGrid& grid, std::vector<CaptureEntry>& found) {
+    const gpu::GpuImage texture = upload(probe_texels(layout_, grid));
+    const uint32_t zero[2] = {0, 0};
+    counters_.upload(context_, std::as_bytes(std::span(zero)));
+    context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+      raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture, sampler_, target_,
+                              area_);
+      target_.color(0).transition(cmd, vk::ImageLayout::eGeneral);
+      compact_pipeline_.bind(cmd,
+                             gpu::DescriptorWrites().storage_image(0, target_.color(0)).storage_buffer(1, entries_).storage_buffer(2, counters_));
+      compact_pipeline_.push_constants(cmd, compact_);
+      cmd.dispatch((compact_.w + 7) / 8, (compact_.h + 7) / 8, 1);
+      gpu::barrier_to_host(cmd);
+    });
+    const auto count = counters_.download<uint32_t>(context_, 2);
+    if (count[1] != 0) return false;
+    const auto raw = entries_.download<glm::uvec4>(context_, count[0]);
+    for (const glm::uvec4& e : raw) {
+      float w;
+      std::memcpy(&w, &e.z, sizeof w);
+      found.push_back({e.x, e.y, w});
+    }
+    return true;
+  }
+
+ private:
+  gpu::GpuImage upload(const std::vector<glm::vec4>& texels) {
+    return gpu::upload_texture(context_, layout_.width, layout_.height, layout_.levels, texels);
+  }
+
+  gpu::Context& context_;
+  gpu::ObjectRaster& raster_;
+  const gpu::ComputePipeline& compact_pipeline_;
+  const Scene& scene_;
+  const glm::mat4 clip_from_world_;
+  const CaptureRequest& request_;
+  const TexelLayout& layout_;
+  gpu::RenderTarget& target_;
+  gpu::Buffer entries_;
+  gpu::Buffer counters_;
+  vk::raii::Sampler sampler_;
+  vk::Rect2D area_;
+  CompactParams compact_{};
+};
+
+// Every pass of the grid: each probe offset on each level phase. Anisotropic filtering may have
+// underestimated the filter's support; on a collision the grid widens and the passes start over.
+std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, ProbeGrid& grid, const CaptureRequest& request,
+                                           const TexelLayout& layout, uint32_t& renderings) {
+  std::vector<CaptureEntry> found;
   for (;;) {
     found.clear();
     bool clean = true;
-    for (uint32_t phase = 0; phase < base.level_spacing && clean; ++phase)
-      for (uint32_t oy = 0; oy < base.sy && clean; ++oy)
-        for (uint32_t ox = 0; ox < base.sx && clean; ++ox)
-          clean = run_pass({base.sx, base.sy, ox, oy, base.level_spacing, phase, wrap_x, wrap_y});
-    if (clean) break;
+    for (uint32_t phase = 0; phase < grid.level_spacing && clean; ++phase)
+      for (uint32_t oy = 0; oy < grid.sy && clean; ++oy)
+        for (uint32_t ox = 0; ox < grid.sx && clean; ++ox) {
+          clean = passes.run({grid.sx, grid.sy, ox, oy, grid.level_spacing, phase, grid.wrap_x, grid.wrap_y}, found);
+          ++renderings;
+        }
+    if (clean) return found;
     if (request.filter != FilterMode::Anisotropic)
       throw internal_error("probe neighbourhoods collided under {} filtering", gpu::to_string(request.filter));
-    // The measured spread underestimated the filter's support: widen the grid and start over.
-    base.sx = spacing_x(base.sx * 2);
-    base.sy = spacing_y(base.sy * 2);
-    log::debug("anisotropic capture: widening probe spacing to {}x{}", base.sx, base.sy);
+    grid.sx = axis_spacing(grid.sx * 2, layout, grid.wrap_x, true);
+    grid.sy = axis_spacing(grid.sy * 2, layout, grid.wrap_y, false);
+    log::debug("anisotropic capture: widening probe spacing to {}x{}", grid.sx, grid.sy);
   }
+}
 
-  // Deterministic order whatever the device's atomics did: by pixel, then column.
-  std::sort(found.begin(), found.end(),
-            [](const Entry& a, const Entry& b) { return a.pixel != b.pixel ? a.pixel < b.pixel : a.column < b.column; });
+// The entries as A's rows, in a deterministic order whatever the device's atomics did: by pixel,
+// then column.
+RenderingMatrix compact_rows(std::vector<CaptureEntry> found, const TexelLayout& layout, uint32_t width, uint32_t height) {
+  std::sort(found.begin(), found.end(), [](const CaptureEntry& a, const CaptureEntry& b) {
+    return a.pixel != b.pixel ? a.pixel < b.pixel : a.column < b.column;
+  });
   RenderingMatrix A;
-  A.image_width = W;
-  A.image_height = H;
+  A.image_width = width;
+  A.image_height = height;
   A.texels = layout;
   A.column.reserve(found.size());
   A.weight.reserve(found.size());
@@ -358,12 +310,63 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
     A.weight.push_back(found[i].weight);
   }
   A.row_start.push_back(static_cast<uint32_t>(found.size()));
+  return A;
+}
+
+}  // namespace
+
+TexelIdCapture::TexelIdCapture(gpu::Context& context, const Scene& scene)
+    : context_(context),
+      raster_(context, scene),
+      compact_pipeline_(context, "capture_compact.comp",
+                        {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
+                        sizeof(CompactParams)) {}
+
+TexelLayout TexelIdCapture::layout_for(const CaptureRequest& request) const {
+  if (request.texture_width == 0 || request.texture_height == 0) throw internal_error("empty texture");
+  TexelLayout layout = TexelLayout::full_chain(request.texture_width, request.texture_height);
+  if (request.filter == FilterMode::Bilinear || request.filter == FilterMode::Nearest) {
+    // These read level 0 only, so the other levels are not unknowns.
+    layout.levels = 1;
+    layout.level_offset.resize(1);
+  }
+  return layout;
+}
+
+Image TexelIdCapture::render_textured(const Scene& scene, const Camera& camera, const CaptureRequest& request,
+                                      const std::vector<glm::vec4>& texels) {
+  const TexelLayout layout = layout_for(request);
+  if (texels.size() != layout.texel_count()) throw internal_error("{} texels given, {} expected", texels.size(), layout.texel_count());
+  const glm::mat4 clip_from_world =
+      scene.projection_matrix(camera, float(request.image_width) / float(request.image_height)) * scene.view_matrix(camera);
+  const gpu::GpuImage texture = gpu::upload_texture(context_, layout.width, layout.height, layout.levels, texels);
+  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
+  return raster_.render_textured(scene, clip_from_world, request.object, request.uv_transform, texture, sampler,
+                                 request.image_width, request.image_height);
+}
+
+RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera, const CaptureRequest& request,
+                                        CaptureStats* stats) {
+  const auto start = std::chrono::steady_clock::now();
+  if (request.object >= scene.objects.size()) throw internal_error("capture of object {} of {}", request.object, scene.objects.size());
+  const TexelLayout layout = layout_for(request);
+  const uint32_t W = request.image_width, H = request.image_height;
+  const glm::mat4 clip_from_world = scene.projection_matrix(camera, float(W) / float(H)) * scene.view_matrix(camera);
+
+  // The whole scene's depth first, so only pixels where the object is visible become rows.
+  gpu::RenderTarget target(context_, W, H, {gpu::kObjectRasterFormat}, true);
+  raster_.render_depth(scene, clip_from_world, target);
+
+  uint32_t renderings = 0;
+  ProbeGrid grid = choose_probe_grid(*this, scene, camera, request, layout, renderings);
+  ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target);
+  RenderingMatrix A = compact_rows(run_probe_passes(passes, grid, request, layout, renderings), layout, W, H);
 
   if (stats) {
     stats->renderings = renderings;
-    stats->spacing_x = base.sx;
-    stats->spacing_y = base.sy;
-    stats->level_spacing = base.level_spacing;
+    stats->spacing_x = grid.sx;
+    stats->spacing_y = grid.sy;
+    stats->level_spacing = grid.level_spacing;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   return A;

@@ -18,7 +18,6 @@
 
 #include <cstdint>
 #include <optional>
-#include <string>
 #include <vector>
 
 #include <glm/mat3x2.hpp>
@@ -27,10 +26,9 @@
 
 #include "engine/gpu/context.h"
 #include "engine/gpu/gpu_image.h"
+#include "engine/gpu/object_raster.h"
 #include "engine/gpu/pipeline.h"
-#include "engine/gpu/render_target.h"
 #include "engine/gpu/sampler.h"
-#include "engine/gpu/scene_geometry.h"
 #include "engine/infer/rendering_matrix.h"
 
 namespace rayfold {
@@ -55,18 +53,6 @@ struct CaptureStats {
   double seconds = 0.0;
 };
 
-// The object raster that capture and the reference raster draw with: capture.vert (the chart's
-// affine transform of the mesh uvs, from these push constants), `fragment` into an RGBA32F
-// target over D32 depth; writing depth with LESS for the pre-pass, else testing LESS_OR_EQUAL
-// against it. Playback draws with the same pipeline so its frames equal the reference raster.
-struct ObjectPushConstants {
-  glm::mat4 clip_from_object;
-  glm::vec4 uv_row0;  // u' = dot(uv_row0.xyz, (u, v, 1))
-  glm::vec4 uv_row1;
-};
-gpu::GraphicsPipelineDesc object_raster_pipeline(const std::string& fragment, bool depth_write,
-                                                 std::vector<vk::DescriptorType> bindings);
-
 class TexelIdCapture {
  public:
   TexelIdCapture(gpu::Context& context, const Scene& scene);
@@ -83,18 +69,10 @@ class TexelIdCapture {
 
  private:
   TexelLayout layout_for(const CaptureRequest& request) const;
-  void render_depth(const Scene& scene, const glm::mat4& clip_from_world, gpu::RenderTarget& target);
-  // Records one rendering of the object with `texture` over the depth pre-pass; `area` limits
-  // the pass to a rectangle.
-  void record_object(const vk::raii::CommandBuffer& cmd, const Scene& scene, const glm::mat4& clip_from_world,
-                     const CaptureRequest& request, const gpu::GpuImage& texture, const vk::raii::Sampler& sampler,
-                     gpu::RenderTarget& target, std::optional<vk::Rect2D> area);
-  gpu::GpuImage upload_texture(const TexelLayout& layout, const std::vector<glm::vec4>& texels);
 
   gpu::Context& context_;
-  gpu::SceneGeometry geometry_;
-  gpu::GraphicsPipeline depth_pipeline_;
-  gpu::GraphicsPipeline capture_pipeline_;
+  // Probe passes draw the object with the reference raster's and playback's own pipeline.
+  gpu::ObjectRaster raster_;
   gpu::ComputePipeline compact_pipeline_;
 };
 

@@ -11,11 +11,12 @@
 #include <fmt/format.h>
 #include <glm/gtc/quaternion.hpp>
 
+#include "engine/gpu/chart_mip_chain.h"
+#include "engine/gpu/object_raster.h"
 #include "engine/gpu/pipeline.h"
 #include "engine/gpu/render_target.h"
 #include "engine/gpu/scene_geometry.h"
 #include "engine/infer/chart.h"
-#include "engine/infer/chart_mip_chain.h"
 #include "engine/infer/least_squares.h"
 #include "engine/infer/texel_id_capture.h"
 #include "engine/infer/min_area_rectangle.h"
@@ -127,18 +128,18 @@ class ChartTest : public test::VulkanTest {
  protected:
   static constexpr uint32_t kWidth = 160, kHeight = 120;
 
-  // Draws object 0 of each posed scene (its mesh with the chart's branch cut) through capture.vert
+  // Draws object 0 of each posed scene (its mesh with the chart's branch cut) through object_chart.vert
   // with the chart's transform, and measures the texel→pixel stretch.
   MeasuredStretch measure(const std::vector<Scene>& block, const Chart& chart) {
     Scene cut = block[0];
-    cut.objects[0].mesh = with_branch_cut(cut.objects[0].mesh, chart);
+    cut.objects[0].mesh = gpu::with_branch_cut(cut.objects[0].mesh, chart.mapping);
     const gpu::SceneGeometry geometry(context(), cut);
     struct Push {
       glm::mat4 clip_from_object;
       glm::vec4 row0, row1;
     };
     const gpu::GraphicsPipeline pipeline(context(), gpu::GraphicsPipelineDesc{
-                                                        .vertex_shader = "capture.vert",
+                                                        .vertex_shader = "object_chart.vert",
                                                         .fragment_shader = "chart_coordinates.frag",
                                                         .color_formats = {vk::Format::eR32G32B32A32Sfloat},
                                                         .depth_format = vk::Format::eD32Sfloat,
@@ -147,7 +148,7 @@ class ChartTest : public test::VulkanTest {
                                                         .bindings = {},
                                                         .push_constant_bytes = sizeof(Push)});
     gpu::RenderTarget target(context(), kWidth, kHeight, {vk::Format::eR32G32B32A32Sfloat}, true);
-    const glm::mat3x2& m = chart.uv_to_texture;
+    const glm::mat3x2& m = chart.mapping.uv_to_texture;
     MeasuredStretch result;
     for (const Scene& posed : block) {
       const Camera& camera = posed.cameras[0];
@@ -209,11 +210,11 @@ class ChartTest : public test::VulkanTest {
     EXPECT_LE(chart.max_singular_value, settings.max_singular_value);
     EXPECT_LE(m.max_singular_value, settings.max_singular_value * 1.02);
     EXPECT_NEAR(m.max_singular_value, chart.max_singular_value, 0.03 * chart.max_singular_value);
-    if (!chart.wraps_u) {
+    if (!chart.mapping.wraps_u) {
       EXPECT_GE(m.min_x, settings.margin_texels - 1e-3);
       EXPECT_LE(m.max_x, chart.used_width - settings.margin_texels + 1e-3);
     }
-    if (!chart.wraps_v) {
+    if (!chart.mapping.wraps_v) {
       EXPECT_GE(m.min_y, settings.margin_texels - 1e-3);
       EXPECT_LE(m.max_y, chart.used_height - settings.margin_texels + 1e-3);
     }
@@ -238,7 +239,7 @@ class ChartTest : public test::VulkanTest {
         if (id == 0 || raster.numbering().object_of(id) != 0) continue;
         const uint32_t t = raster.numbering().primitive_of(id, 0);
         for (int k = 0; k < 3; ++k) {
-          const float u = chart.cut_uv(mesh.uvs[mesh.indices[3 * t + k]]).x;
+          const float u = chart.mapping.cut_uv(mesh.uvs[mesh.indices[3 * t + k]]).x;
           lo = std::min(lo, double(u));
           hi = std::max(hi, double(u));
         }
@@ -257,7 +258,7 @@ TEST_F(ChartTest, JacobianBoundHoldsOnAnObliquePlane) {
   const ChartSettings settings;
   const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight, settings);
   ASSERT_EQ(chart.visible_triangles, 128u);
-  EXPECT_FALSE(chart.wraps_u || chart.wraps_v || chart.cut_u || chart.cut_v);
+  EXPECT_FALSE(chart.mapping.wraps_u || chart.mapping.wraps_v || chart.mapping.cut_u || chart.mapping.cut_v);
   expect_bounded(block, chart, settings);
 }
 
@@ -270,12 +271,12 @@ TEST_F(ChartTest, JacobianBoundHoldsOnASphereWithAConfigurableThreshold) {
     const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight, settings);
     ASSERT_GT(chart.visible_triangles, 0u);
     // The seam at +X faces away from these eyes (around +Z): the visible half has a gap to cut in.
-    EXPECT_TRUE(chart.cut_u);
-    EXPECT_FALSE(chart.wraps_u || chart.wraps_v || chart.cut_v);
+    EXPECT_TRUE(chart.mapping.cut_u);
+    EXPECT_FALSE(chart.mapping.wraps_u || chart.mapping.wraps_v || chart.mapping.cut_v);
     const MeasuredStretch m = expect_bounded(block, chart, settings);
     RecordProperty(fmt::format("bound_{}", bound), fmt::format("{}x{} used {}x{}, cut at u = {:.4f}, max singular value {:.4f} (measured {:.4f})",
                                                          chart.width, chart.height, chart.used_width, chart.used_height,
-                                                         chart.cut.x, chart.max_singular_value, m.max_singular_value));
+                                                         chart.mapping.cut.x, chart.max_singular_value, m.max_singular_value));
   }
 }
 
@@ -297,14 +298,14 @@ TEST_F(ChartTest, CylinderSeamMovesIntoTheGapOfTheVisibleSide) {
   const ChartSettings settings;
   const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight, settings);
   ASSERT_GT(chart.visible_triangles, 0u);
-  EXPECT_TRUE(chart.cut_u);
-  EXPECT_FALSE(chart.wraps_u);
-  EXPECT_FALSE(chart.cut_v || chart.wraps_v);
-  EXPECT_NEAR(chart.cut.x, 0.5, 0.06);  // the middle of the hidden back
+  EXPECT_TRUE(chart.mapping.cut_u);
+  EXPECT_FALSE(chart.mapping.wraps_u);
+  EXPECT_FALSE(chart.mapping.cut_v || chart.mapping.wraps_v);
+  EXPECT_NEAR(chart.mapping.cut.x, 0.5, 0.06);  // the middle of the hidden back
   Chart uncut = chart;
-  uncut.cut_u = false;
+  uncut.mapping.cut_u = false;
   const double before = visible_u_range(block, uncut), after = visible_u_range(block, chart);
-  RecordProperty("visible_u_range", fmt::format("{:.4f} before the cut, {:.4f} after; cut at u = {:.4f}", before, after, chart.cut.x));
+  RecordProperty("visible_u_range", fmt::format("{:.4f} before the cut, {:.4f} after; cut at u = {:.4f}", before, after, chart.mapping.cut.x));
   EXPECT_GT(before, 0.95);
   // From 3 radii away ±(acos(1/6) + 10°) of the circle shows: 0.50 of it, plus a triangle each side.
   EXPECT_LT(after, 0.55);
@@ -315,14 +316,14 @@ TEST_F(ChartTest, CylinderStaysWrappedWhenTheWholeCircumferenceIsSeen) {
   const Scene scene = make_scene({test::cylinder_mesh(64, 4)}, {3.0f, 0.6f, 0.0f}, {0, 0, 0});
   const std::vector<Scene> block = camera_block(scene, orbit(8, 3.0, 0.6, 0, 45), {0, 0, 0});
   const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight);
-  EXPECT_TRUE(chart.wraps_u);
-  EXPECT_FALSE(chart.cut_u);
-  EXPECT_FALSE(chart.wraps_v);
+  EXPECT_TRUE(chart.mapping.wraps_u);
+  EXPECT_FALSE(chart.mapping.cut_u);
+  EXPECT_FALSE(chart.mapping.wraps_v);
   // Along a wrapping axis only scale: one period of u is the whole texture width.
-  EXPECT_FLOAT_EQ(chart.uv_to_texture[0][0], 1.0f);
-  EXPECT_FLOAT_EQ(chart.uv_to_texture[1][0], 0.0f);
-  EXPECT_FLOAT_EQ(chart.uv_to_texture[2][0], 0.0f);
-  EXPECT_FLOAT_EQ(chart.uv_to_texture[0][1], 0.0f);
+  EXPECT_FLOAT_EQ(chart.mapping.uv_to_texture[0][0], 1.0f);
+  EXPECT_FLOAT_EQ(chart.mapping.uv_to_texture[1][0], 0.0f);
+  EXPECT_FLOAT_EQ(chart.mapping.uv_to_texture[2][0], 0.0f);
+  EXPECT_FLOAT_EQ(chart.mapping.uv_to_texture[0][1], 0.0f);
   EXPECT_EQ(chart.used_width, chart.width);
   RecordProperty("chart", fmt::format("{}x{} used {}x{}", chart.width, chart.height, chart.used_width, chart.used_height));
 }
@@ -443,15 +444,15 @@ TEST(UsedRegionMips, OddLevelsReplicateTheBorderSoUndefinedTexelsNeverFilterIn) 
   std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
   for (int y = 0; y < 3; ++y)
     for (int x = 0; x < 5; ++x) level0.at(x, y) = {uniform(rng), uniform(rng), uniform(rng), 1.0f};
-  const std::vector<Image> chain = build_used_region_mips(level0, 5, 3);
+  const std::vector<Image> chain = gpu::build_used_region_mips(level0, 5, 3);
   ASSERT_EQ(chain.size(), 4u);
   const int sizes[4][2] = {{8, 4}, {4, 2}, {2, 1}, {1, 1}};
   const int used[4][2] = {{5, 3}, {3, 2}, {2, 1}, {1, 1}};
   for (size_t l = 0; l < chain.size(); ++l) {
     EXPECT_EQ(chain[l].width(), sizes[l][0]);
     EXPECT_EQ(chain[l].height(), sizes[l][1]);
-    EXPECT_EQ(int(used_mip_size(5, uint32_t(l))), used[l][0]);
-    EXPECT_EQ(int(used_mip_size(3, uint32_t(l))), used[l][1]);
+    EXPECT_EQ(int(gpu::used_mip_size(5, uint32_t(l))), used[l][0]);
+    EXPECT_EQ(int(gpu::used_mip_size(3, uint32_t(l))), used[l][1]);
     for (const glm::vec4& p : chain[l].pixels()) EXPECT_TRUE(std::isfinite(p.x) && std::isfinite(p.w)) << "level " << l;
   }
   // Each coarser used texel is the mean of the finer level's used texels under it, a missing
@@ -506,7 +507,7 @@ TEST_F(ChartTest, DegenerateUvTrianglesDoNotProduceNaN) {
   EXPECT_EQ(chart.degenerate_triangles, 2u);
   EXPECT_GT(chart.visible_triangles, 2u);
   for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 2; ++r) EXPECT_TRUE(std::isfinite(chart.uv_to_texture[c][r])) << c << "," << r;
+    for (int r = 0; r < 2; ++r) EXPECT_TRUE(std::isfinite(chart.mapping.uv_to_texture[c][r])) << c << "," << r;
   EXPECT_TRUE(std::isfinite(chart.max_singular_value));
   EXPECT_LE(chart.max_singular_value, 1.25);
   EXPECT_GT(chart.width, 1u);
@@ -523,7 +524,7 @@ TEST_F(ChartTest, DegenerateUvTrianglesDoNotBreakTheSolve) {
   TexelIdCapture capture(context(), scene);
   const CaptureRequest request{.object = 0, .texture_width = chart.width, .texture_height = chart.height,
                                .filter = gpu::FilterMode::Trilinear, .image_width = kWidth, .image_height = kHeight,
-                               .uv_transform = chart.uv_to_texture};
+                               .uv_transform = chart.mapping.uv_to_texture};
   const RenderingMatrix A = capture.capture(scene, scene.cameras[0], request);
   ASSERT_GT(A.rows(), 1000u);
   // A smooth texture in [0.2, 0.8], MIP levels included, rendered through the pipeline.

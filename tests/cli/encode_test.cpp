@@ -437,10 +437,10 @@ TEST_F(Encode, DecimateHalvesEveryChartAndTheFramesStillEvaluate) {
     EXPECT_EQ(d.height, std::max(1u, c.height / 2)) << i;
     EXPECT_EQ(d.used_width, std::max(1u, (c.used_width + 1) / 2)) << i;
     EXPECT_EQ(d.used_height, std::max(1u, (c.used_height + 1) / 2)) << i;
-    EXPECT_EQ(d.uv_to_texture, c.uv_to_texture) << i;
-    EXPECT_EQ(d.cut, c.cut) << i;
-    EXPECT_EQ(d.cut_u, c.cut_u) << i;
-    EXPECT_EQ(d.wraps_u, c.wraps_u) << i;
+    EXPECT_EQ(d.mapping.uv_to_texture, c.mapping.uv_to_texture) << i;
+    EXPECT_EQ(d.mapping.cut, c.mapping.cut) << i;
+    EXPECT_EQ(d.mapping.cut_u, c.mapping.cut_u) << i;
+    EXPECT_EQ(d.mapping.wraps_u, c.mapping.wraps_u) << i;
   }
   for (const codec::ImageEntry& image : b.info().images) {
     EXPECT_EQ(image.width, b.info().blocks[image.block].chart.width);

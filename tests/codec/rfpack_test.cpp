@@ -3,6 +3,7 @@
 
 #include <xxhash.h>
 
+#include <array>
 #include <bit>
 #include <cstdio>
 #include <cstring>
@@ -36,6 +37,11 @@ std::vector<uint8_t> random_bytes(std::mt19937& rng, size_t n) {
   return v;
 }
 
+// A chart mapping from the row-major 2×3 matrix the pack stores.
+gpu::ChartMapping mapping(std::array<float, 6> m, bool cut_u, bool cut_v, glm::vec2 cut, bool wraps_u, bool wraps_v) {
+  return {cut_u, cut_v, cut, glm::mat3x2(m[0], m[3], m[1], m[4], m[2], m[5]), wraps_u, wraps_v};
+}
+
 // A pyramid level and the images it numbers, appended to info.images.
 void add_level(ContentInfo& info, uint32_t block, Layer layer, std::vector<uint8_t> shift, LevelCodec codec) {
   ObjectBlock& b = info.blocks[block];
@@ -63,12 +69,12 @@ ContentPack synthetic_pack() {
   a.object = 0;
   a.first = {0, 0};
   a.count = {2, 2};
-  a.chart = {64, 32, 60, 17, {0.1f, -3.75e-7f, 1e-40f, 2.5f, 63.999996f, -0.0f}, true, false, {0.5f, 1e-30f}, false, true};
+  a.chart = {64, 32, 60, 17, mapping({0.1f, -3.75e-7f, 1e-40f, 2.5f, 63.999996f, -0.0f}, true, false, {0.5f, 1e-30f}, false, true)};
   ObjectBlock b;
   b.object = 1;
   b.first = {0, 1};
   b.count = {2, 1};
-  b.chart = {16, 16, 16, 16, {16, 0, 0, 0, 16, 0}, false, true, {0.0f, 0.25f}, true, false};
+  b.chart = {16, 16, 16, 16, mapping({16, 0, 0, 0, 16, 0}, false, true, {0.0f, 0.25f}, true, false)};
   info.blocks = {a, b};
   add_level(info, 0, Layer::Diffuse, {1, 1}, LevelCodec::Dct);
   add_level(info, 0, Layer::Diffuse, {0, 0}, LevelCodec::Dct);
@@ -104,7 +110,7 @@ ContentPack small_pack() {
   a.object = 0;
   a.first = {0, 0};
   a.count = {2, 1};
-  a.chart = {8, 4, 7, 3, {8, 0, 0, 0, 4, 0}, false, false, {0.0f, 0.0f}, false, false};
+  a.chart = {8, 4, 7, 3, mapping({8, 0, 0, 0, 4, 0}, false, false, {0.0f, 0.0f}, false, false)};
   info.blocks = {a};
   add_level(info, 0, Layer::Diffuse, {1, 0}, LevelCodec::Dct);
   add_level(info, 0, Layer::Diffuse, {0, 0}, LevelCodec::Wavelet);
@@ -149,12 +155,13 @@ void expect_same_info(const ContentInfo& x, const ContentInfo& y) {
     EXPECT_EQ(a.chart.height, b.chart.height);
     EXPECT_EQ(a.chart.used_width, b.chart.used_width);
     EXPECT_EQ(a.chart.used_height, b.chart.used_height);
-    for (int k = 0; k < 6; ++k) EXPECT_EQ(bits(a.chart.uv_to_texture[k]), bits(b.chart.uv_to_texture[k]));
-    EXPECT_EQ(a.chart.cut_u, b.chart.cut_u);
-    EXPECT_EQ(a.chart.cut_v, b.chart.cut_v);
-    for (int k = 0; k < 2; ++k) EXPECT_EQ(bits(a.chart.cut[k]), bits(b.chart.cut[k]));
-    EXPECT_EQ(a.chart.wraps_u, b.chart.wraps_u);
-    EXPECT_EQ(a.chart.wraps_v, b.chart.wraps_v);
+    const gpu::ChartMapping &ma = a.chart.mapping, &mb = b.chart.mapping;
+    for (int k = 0; k < 6; ++k) EXPECT_EQ(bits(ma.uv_to_texture[k % 3][k / 3]), bits(mb.uv_to_texture[k % 3][k / 3]));
+    EXPECT_EQ(ma.cut_u, mb.cut_u);
+    EXPECT_EQ(ma.cut_v, mb.cut_v);
+    for (int k = 0; k < 2; ++k) EXPECT_EQ(bits(ma.cut[k]), bits(mb.cut[k]));
+    EXPECT_EQ(ma.wraps_u, mb.wraps_u);
+    EXPECT_EQ(ma.wraps_v, mb.wraps_v);
     for (int l = 0; l < kLayerCount; ++l) {
       ASSERT_EQ(a.layers[l].levels.size(), b.layers[l].levels.size());
       for (size_t k = 0; k < a.layers[l].levels.size(); ++k) {

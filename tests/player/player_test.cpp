@@ -14,7 +14,7 @@
 #include "engine/codec/laplacian_pyramid.h"
 #include "engine/codec/level_codec.h"
 #include "engine/codec/texture_decoder.h"
-#include "engine/infer/chart_mip_chain.h"
+#include "engine/gpu/chart_mip_chain.h"
 #include "player/level_decoder.h"
 #include "player/player.h"
 #include "player/texture_builder.h"
@@ -97,7 +97,7 @@ TEST_F(PlayerTest, GpuTexturesEqualTheCpuDecoderWithRebuiltMips) {
       for (uint32_t y = 0; y < level0.height; ++y)
         for (uint32_t x = 0; x < level0.width; ++x)
           image.at(int(x), int(y)) = glm::vec4(level0.at(x, y, 0), level0.at(x, y, 1), level0.at(x, y, 2), 1.0f);
-      const std::vector<Image> expected = build_used_region_mips(image, b.chart.used_width, b.chart.used_height);
+      const std::vector<Image> expected = gpu::build_used_region_mips(image, b.chart.used_width, b.chart.used_height);
 
       // The GPU: the same level images decoded, added, composed and decimated.
       std::array<std::vector<uint32_t>, 2> images;

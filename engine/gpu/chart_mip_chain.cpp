@@ -1,4 +1,4 @@
-#include "engine/infer/chart_mip_chain.h"
+#include "engine/gpu/chart_mip_chain.h"
 
 #include <algorithm>
 #include <bit>
@@ -6,7 +6,7 @@
 #include "engine/core/error.h"
 #include "engine/gpu/gpu_image.h"
 
-namespace rayfold {
+namespace rayfold::gpu {
 namespace {
 
 // Everything right of and below the used region becomes a copy of the nearest used texel.
@@ -34,12 +34,12 @@ std::vector<Image> build_used_region_mips(const Image& level0, uint32_t used_wid
   std::vector<Image> chain;
   chain.push_back(level0);
   replicate_border(chain[0], int(used_width), int(used_height));
-  const uint32_t levels = gpu::full_mip_count(width, height);
+  const uint32_t levels = full_mip_count(width, height);
   for (uint32_t l = 1; l < levels; ++l) {
     const Image& fine = chain[l - 1];
     const int fine_w = int(used_mip_size(used_width, l - 1)), fine_h = int(used_mip_size(used_height, l - 1));
     const int used_w = int(used_mip_size(used_width, l)), used_h = int(used_mip_size(used_height, l));
-    Image coarse(int(gpu::mip_size(width, l)), int(gpu::mip_size(height, l)));
+    Image coarse(int(mip_size(width, l)), int(mip_size(height, l)));
     for (int y = 0; y < used_h; ++y)
       for (int x = 0; x < used_w; ++x) {
         // Indices past the last used texel are clamped onto it: the odd-size extension.
@@ -53,4 +53,4 @@ std::vector<Image> build_used_region_mips(const Image& level0, uint32_t used_wid
   return chain;
 }
 
-}  // namespace rayfold
+}  // namespace rayfold::gpu

@@ -1,0 +1,82 @@
+#include "engine/gpu/object_raster.h"
+
+namespace rayfold::gpu {
+
+ObjectPushConstants object_push_constants(const glm::mat4& clip_from_object, const glm::mat3x2& m) {
+  return {clip_from_object, glm::vec4(m[0][0], m[1][0], m[2][0], 0), glm::vec4(m[0][1], m[1][1], m[2][1], 0)};
+}
+
+GraphicsPipelineDesc object_raster_pipeline(const std::string& fragment, bool depth_write, std::vector<vk::DescriptorType> bindings) {
+  return GraphicsPipelineDesc{.vertex_shader = "object_chart.vert",
+                              .fragment_shader = fragment,
+                              .color_formats = {kObjectRasterFormat},
+                              .depth_format = vk::Format::eD32Sfloat,
+                              .vertex_stride = SceneGeometry::vertex_stride(),
+                              .attributes = SceneGeometry::vertex_attributes(),
+                              .bindings = std::move(bindings),
+                              .push_constant_bytes = sizeof(ObjectPushConstants),
+                              .cull = vk::CullModeFlagBits::eNone,
+                              .depth_test = true,
+                              .depth_write = depth_write,
+                              .depth_compare = depth_write ? vk::CompareOp::eLess : vk::CompareOp::eLessOrEqual};
+}
+
+Mesh with_branch_cut(const Mesh& mesh, const ChartMapping& mapping) {
+  Mesh cut = mesh;
+  for (glm::vec2& uv : cut.uvs) uv = mapping.cut_uv(uv);
+  return cut;
+}
+
+GpuImage upload_texture(Context& context, uint32_t width, uint32_t height, uint32_t levels, std::span<const glm::vec4> texels) {
+  GpuImage image(context, ImageDesc{.format = kObjectRasterFormat, .width = width, .height = height, .mip_levels = levels});
+  size_t offset = 0;
+  for (uint32_t m = 0; m < levels; ++m) {
+    const size_t count = size_t{mip_size(width, m)} * mip_size(height, m);
+    image.upload_level(context, m, 0, std::as_bytes(texels.subspan(offset, count)));
+    offset += count;
+  }
+  return image;
+}
+
+ObjectRaster::ObjectRaster(Context& context, const Scene& scene)
+    : context_(context),
+      geometry_(context, scene),
+      depth_pipeline_(context, object_raster_pipeline("depth_only.frag", true, {})),
+      textured_pipeline_(context, object_raster_pipeline("object_textured.frag", false, {vk::DescriptorType::eCombinedImageSampler})) {}
+
+void ObjectRaster::render_depth(const Scene& scene, const glm::mat4& clip_from_world, RenderTarget& target) {
+  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+    target.begin(cmd);
+    depth_pipeline_.bind(cmd, DescriptorWrites(), target.width(), target.height());
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+      depth_pipeline_.push_constants(cmd, object_push_constants(clip_from_world * scene.object_to_world(scene.objects[i])));
+      geometry_.draw(cmd, i);
+    }
+    target.end(cmd);
+  });
+}
+
+void ObjectRaster::record_textured(const vk::raii::CommandBuffer& cmd, const Scene& scene, const glm::mat4& clip_from_world,
+                                   size_t object, const glm::mat3x2& uv_to_texture, const GpuImage& texture,
+                                   const vk::raii::Sampler& sampler, RenderTarget& target, std::optional<vk::Rect2D> area) {
+  const ObjectPushConstants push = object_push_constants(clip_from_world * scene.object_to_world(scene.objects[object]), uv_to_texture);
+  target.begin_over_depth(cmd, {0, 0, 0, 0}, area);
+  textured_pipeline_.bind(cmd, DescriptorWrites().sampled_image(0, texture, *sampler), target.width(), target.height());
+  if (area) cmd.setScissor(0, *area);
+  textured_pipeline_.push_constants(cmd, push);
+  geometry_.draw(cmd, object);
+  target.end(cmd);
+}
+
+Image ObjectRaster::render_textured(const Scene& scene, const glm::mat4& clip_from_world, size_t object,
+                                    const glm::mat3x2& uv_to_texture, const GpuImage& texture, const vk::raii::Sampler& sampler,
+                                    uint32_t width, uint32_t height) {
+  RenderTarget target(context_, width, height, {kObjectRasterFormat}, true);
+  render_depth(scene, clip_from_world, target);
+  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+    record_textured(cmd, scene, clip_from_world, object, uv_to_texture, texture, sampler, target);
+  });
+  return target.read_rgba(context_, 0);
+}
+
+}  // namespace rayfold::gpu
