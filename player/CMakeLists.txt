@@ -13,7 +13,7 @@ add_library(rayfold_player STATIC
   trajectory.cpp
   window.cpp)
 target_include_directories(rayfold_player PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rayfold_player PUBLIC rayfold_engine nlohmann_json::nlohmann_json PRIVATE glfw)
+target_link_libraries(rayfold_player PUBLIC rayfold_engine nlohmann_json::nlohmann_json PRIVATE glfw rayfold_shader_constants)
 add_dependencies(rayfold_player rayfold_shaders)
 
 add_executable(rayfold-play main.cpp)

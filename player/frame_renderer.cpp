@@ -1,21 +1,30 @@
 #include "player/frame_renderer.h"
 
 #include <cmath>
+#include <cstddef>
 
 #include "engine/core/error.h"
 #include "engine/gpu/sampler.h"
 #include "engine/image/pixel_filter.h"
 #include "engine/infer/texel_id_capture.h"
+#include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold::player {
 namespace {
 
+// Mirrors shaders/include/display_filter.glsl; the asserts state the offsets GLSL gives it.
 struct DisplayFilterParams {
   uint32_t width, height;
   int32_t supersampling, first, size;
   float inverse_gamma;
 };
-
+static_assert(sizeof(DisplayFilterParams) == 24);
+static_assert(offsetof(DisplayFilterParams, width) == 0);
+static_assert(offsetof(DisplayFilterParams, height) == 4);
+static_assert(offsetof(DisplayFilterParams, supersampling) == 8);
+static_assert(offsetof(DisplayFilterParams, first) == 12);
+static_assert(offsetof(DisplayFilterParams, size) == 16);
+static_assert(offsetof(DisplayFilterParams, inverse_gamma) == 20);
 
 }  // namespace
 
@@ -107,7 +116,8 @@ void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& 
                                 .storage_buffer(3, linear_));
   display_filter_.push_constants(cmd, DisplayFilterParams{width_, height_, supersampling_, footprint_first_, footprint_size_,
                                                           1.0f / gamma_});
-  cmd.dispatch((width_ + 15) / 16, (height_ + 15) / 16, 1);
+  constexpr uint32_t group = glsl::display_filter::kGroupSize;
+  cmd.dispatch((width_ + group - 1) / group, (height_ + group - 1) / group, 1);
   display_.transition(cmd, vk::ImageLayout::eTransferSrcOptimal);
 }
 

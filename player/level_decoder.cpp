@@ -2,19 +2,30 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstddef>
 #include <cstring>
 
 #include "engine/codec/dct_codec.h"
 #include "engine/codec/level_codec.h"
 #include "engine/core/error.h"
+#include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold::player {
 namespace {
 
+// Mirrors shaders/include/dct_inverse.glsl; the asserts state the offsets GLSL gives it.
 struct InverseDctParams {
   uint32_t width, height, blocks_x;
   uint32_t coefficient_offset, steps_offset;  // in 32-bit words of the staging buffer
 };
+static_assert(sizeof(InverseDctParams) == 20);
+static_assert(offsetof(InverseDctParams, width) == 0);
+static_assert(offsetof(InverseDctParams, height) == 4);
+static_assert(offsetof(InverseDctParams, blocks_x) == 8);
+static_assert(offsetof(InverseDctParams, coefficient_offset) == 12);
+static_assert(offsetof(InverseDctParams, steps_offset) == 16);
+// One workgroup per block and one invocation per texel: the dispatch below counts blocks.
+static_assert(glsl::dct_inverse::kBlockSize == 8, "dct_codec.h codes 8×8 blocks");
 
 constexpr vk::BufferUsageFlags kStorage = vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth;
 

@@ -1,25 +1,56 @@
 #include "player/texture_builder.h"
 
+#include <cstddef>
+
 #include "engine/core/error.h"
+#include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold::player {
 namespace {
 
+// The push constants of the three passes, mirroring shaders/include/level_add.glsl,
+// texture_compose.glsl and mip_decimate.glsl; the asserts state the offsets GLSL gives them
+// (push constants are laid out by std430 rules).
 struct AddParams {
   uint32_t count, first;
 };
-// Level images per layer the compose pass reads directly (texture_compose.comp's kLevels).
-constexpr uint32_t kComposeLevels = 8;
+static_assert(sizeof(AddParams) == 8);
+static_assert(offsetof(AddParams, count) == 0);
+static_assert(offsetof(AddParams, first) == 4);
+
+// Level images per layer the compose pass reads directly.
+constexpr uint32_t kComposeLevels = glsl::texture_compose::kLevels;
 
 struct ComposeParams {
   uint32_t width, height, used_width, used_height;
   float gamma, weight;
   uint32_t diffuse_levels, specular_levels, accumulate;
 };
+static_assert(sizeof(ComposeParams) == 36);
+static_assert(offsetof(ComposeParams, width) == 0);
+static_assert(offsetof(ComposeParams, height) == 4);
+static_assert(offsetof(ComposeParams, used_width) == 8);
+static_assert(offsetof(ComposeParams, used_height) == 12);
+static_assert(offsetof(ComposeParams, gamma) == 16);
+static_assert(offsetof(ComposeParams, weight) == 20);
+static_assert(offsetof(ComposeParams, diffuse_levels) == 24);
+static_assert(offsetof(ComposeParams, specular_levels) == 28);
+static_assert(offsetof(ComposeParams, accumulate) == 32);
+
 struct DecimateParams {
   uint32_t fine_offset, fine_width, fine_used_w, fine_used_h;
   uint32_t coarse_offset, coarse_width, coarse_height, used_w, used_h;
 };
+static_assert(sizeof(DecimateParams) == 36);
+static_assert(offsetof(DecimateParams, fine_offset) == 0);
+static_assert(offsetof(DecimateParams, fine_width) == 4);
+static_assert(offsetof(DecimateParams, fine_used_w) == 8);
+static_assert(offsetof(DecimateParams, fine_used_h) == 12);
+static_assert(offsetof(DecimateParams, coarse_offset) == 16);
+static_assert(offsetof(DecimateParams, coarse_width) == 20);
+static_assert(offsetof(DecimateParams, coarse_height) == 24);
+static_assert(offsetof(DecimateParams, used_w) == 28);
+static_assert(offsetof(DecimateParams, used_h) == 32);
 
 constexpr vk::BufferUsageFlags kStorage = vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth;
 
@@ -79,7 +110,7 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
       for (size_t l = kComposeLevels - 1; l < levels_of_layer.size(); ++l) {
         add_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, *levels_of_layer[l]).storage_buffer(1, t.sums[size_t(layer)]));
         add_.push_constants(cmd, AddParams{count, l == kComposeLevels - 1 ? 1u : 0u});
-        cmd.dispatch(groups(count, 256), 1, 1);
+        cmd.dispatch(groups(count, glsl::level_add::kGroupSize), 1, 1);
         gpu::barrier_compute_to_compute(cmd);
       }
       in.push_back(&t.sums[size_t(layer)]);
@@ -94,7 +125,7 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
     compose_.bind(cmd, writes);
     compose_.push_constants(cmd, ComposeParams{w, h, chart.used_width, chart.used_height, gamma_, sources[k].weight,
                                                uint32_t(inputs[0].size()), uint32_t(inputs[1].size()), k == 0 ? 0u : 1u});
-    cmd.dispatch(groups(w, 16), groups(h, 16), 1);
+    cmd.dispatch(groups(w, glsl::texture_compose::kGroupSize), groups(h, glsl::texture_compose::kGroupSize), 1);
     gpu::barrier_compute_to_compute(cmd);
   }
   // The MIP chain by used-region decimation, level by level.
@@ -108,7 +139,7 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
     decimate_.push_constants(cmd, DecimateParams{offset, fine_w, used_size(chart.used_width, l - 1), used_size(chart.used_height, l - 1),
                                                  coarse_offset, cw, ch, used_size(chart.used_width, l),
                                                  used_size(chart.used_height, l)});
-    cmd.dispatch(groups(cw, 16), groups(ch, 16), 1);
+    cmd.dispatch(groups(cw, glsl::mip_decimate::kGroupSize), groups(ch, glsl::mip_decimate::kGroupSize), 1);
     gpu::barrier_compute_to_compute(cmd);
     offset = coarse_offset;
     level_offset.push_back(offset);

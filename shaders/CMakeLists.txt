@@ -1,3 +1,6 @@
+# The constants of shaders/include/*.glsl for the C++ that dispatches these shaders.
+rayfold_shader_constants(TARGET rayfold_shader_constants)
+
 rayfold_add_shaders(TARGET rayfold_shaders SOURCES
   capture.frag
   capture.vert

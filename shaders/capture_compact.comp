@@ -2,12 +2,12 @@
 // Compacts one capture rendering on the device: every pixel whose probe weight is non-zero
 // becomes one (pixel, texel id, weight) entry, so only the few covered texels' rows travel
 // back instead of the whole float target. Entry order depends on scheduling; the host sorts.
-layout(local_size_x = 8, local_size_y = 8) in;
+#extension GL_GOOGLE_include_directive : require
+#include "capture_compact.glsl"
+layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
 layout(binding = 0, rgba32f) uniform readonly image2D capture_image;
 layout(std430, binding = 1) buffer Entries { uvec4 entries[]; };
 layout(std430, binding = 2) buffer Counters { uint entry_count; uint conflicts; };
-// width: the whole target's (pixel indices are y·width + x); (x0, y0, w, h): the rectangle to scan.
-layout(push_constant) uniform Params { uint width; uint x0; uint y0; uint w; uint h; } params;
 
 uint check_code(uint id) { return ((id * 2654435761u) >> 16) & 0xFFFFu; }
 

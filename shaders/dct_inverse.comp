@@ -2,17 +2,14 @@
 // Dequantization, 8×8 inverse DCT and YCoCg → RGB of one DCT-coded level image: the GPU half
 // of the decoder, mirroring codec::dequantize_inverse_dct (dct_codec.h states the layout). One
 // workgroup per 8×8 block, one invocation per texel; the transform is separable, rows first.
-layout(local_size_x = 8, local_size_y = 8) in;
+#extension GL_GOOGLE_include_directive : require
+#include "dct_inverse.glsl"
+layout(local_size_x = kBlockSize, local_size_y = kBlockSize) in;
 
 // Quantized coefficients (int32, block-major, then channel, then v·8 + u) and, at
 // steps_offset, the 3·64 quantizer steps as float bits.
 layout(std430, binding = 0) readonly buffer Coefficients { int data[]; } coefficients;
 layout(std430, binding = 1) writeonly buffer Texels { float rgb[]; } texels;
-
-layout(push_constant) uniform Params {
-  uint width, height, blocks_x;
-  uint coefficient_offset, steps_offset;
-} params;
 
 shared float F[3][64];    // dequantized coefficients
 shared float rows[3][64]; // after the horizontal pass: rows[c][v·8 + i]

@@ -2,17 +2,13 @@
 // The supersampled frame to display pixels with the shared Gaussian pixel filter (as
 // infer's filter_image_to_display, normalized over the taps inside the frame), then the
 // final gamma and 8-bit quantization of codec::display_bytes. Writes the linear frame too.
-layout(local_size_x = 16, local_size_y = 16) in;
+#extension GL_GOOGLE_include_directive : require
+#include "display_filter.glsl"
+layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
 layout(binding = 0, rgba32f) uniform readonly image2D frame;
 layout(binding = 1, rgba8) uniform writeonly image2D display;
 layout(std430, binding = 2) readonly buffer Weights { float w[]; } weights;  // size × size taps
 layout(std430, binding = 3) writeonly buffer Linear { vec4 pixels[]; } linear;
-layout(push_constant) uniform Params {
-  uint width, height;   // display pixels
-  int supersampling;
-  int first, size;      // the footprint starts at X·s + first and is size × size taps
-  float inverse_gamma;
-} params;
 
 void main() {
   const ivec2 P = ivec2(gl_GlobalInvocationID.xy);

@@ -2,12 +2,10 @@
 // One MIP level from the one above it by 2×2 averaging over the chart's used region, texels past
 // it replicated from the nearest used one: infer's build_used_region_mips on the GPU, so the
 // player samples exactly the chain the textures were inferred for.
-layout(local_size_x = 16, local_size_y = 16) in;
+#extension GL_GOOGLE_include_directive : require
+#include "mip_decimate.glsl"
+layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
 layout(std430, binding = 0) buffer Chain { vec4 texels[]; } chain;
-layout(push_constant) uniform Params {
-  uint fine_offset, fine_width, fine_used_w, fine_used_h;
-  uint coarse_offset, coarse_width, coarse_height, used_w, used_h;
-} params;
 
 vec4 fine(uint x, uint y) { return chain.texels[params.fine_offset + y * params.fine_width + x]; }
 

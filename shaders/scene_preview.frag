@@ -1,24 +1,14 @@
 #version 450
 // Lambert shading under the scene's point lights plus a little ambient: a quick look at a
 // scene and camera, not a render (mirrors and glass show their base colour).
+#extension GL_GOOGLE_include_directive : require
+#include "scene_preview.glsl"
 layout(location = 0) in vec3 world_position;
 layout(location = 1) in vec3 world_normal;
 layout(location = 2) in vec2 uv;
 
-const int kMaxLights = 8;
-layout(std140, binding = 0) uniform Frame {
-  vec4 camera_position;
-  vec4 light_position[kMaxLights];   // xyz, w = 1 for point lights, 0 for directional (xyz = direction to light)
-  vec4 light_radiance[kMaxLights];   // rgb = colour × intensity
-  ivec4 light_count;
-  vec4 ambient;
-} frame;
-
-layout(std140, binding = 1) uniform Material {
-  vec4 base_color;
-  vec4 emissive;
-  ivec4 has_texture;
-} material;
+layout(std140, binding = 0) uniform Frame { FrameUniforms frame; };
+layout(std140, binding = 1) uniform Material { MaterialUniforms material; };
 
 layout(binding = 2) uniform sampler2D base_color_texture;
 

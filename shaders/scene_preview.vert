@@ -1,13 +1,12 @@
 #version 450
 // Preview raster of a scene: world-space normals and positions for simple Lambert lighting.
+#extension GL_GOOGLE_include_directive : require
+#include "scene_preview.glsl"
 layout(location = 0) in vec3 position;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in vec2 uv;
 
-layout(push_constant) uniform Object {
-  mat4 clip_from_object;
-  mat4 world_from_object;
-} object;
+layout(push_constant) uniform Push { PreviewObject object; };
 
 layout(location = 0) out vec3 world_position;
 layout(location = 1) out vec3 world_normal;

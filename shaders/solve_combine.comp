@@ -1,15 +1,12 @@
 #version 450
 // y = a·x + b·y per colour channel: the vector updates of conjugate gradients.
-layout(local_size_x = 256) in;
+#extension GL_GOOGLE_include_directive : require
+#include "solve.glsl"
+layout(local_size_x = kVectorGroupSize) in;
 
 layout(std430, binding = 0) readonly buffer X { vec4 x[]; };
 layout(std430, binding = 1) buffer Y { vec4 y[]; };
-layout(push_constant) uniform Params {
-  vec4 a;
-  vec4 b;
-  uint count;
-  uint group_offset;
-} params;
+layout(push_constant) uniform Push { CombineParams params; };
 
 void main() {
   const uint i = (params.group_offset + gl_WorkGroupID.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;

@@ -2,20 +2,16 @@
 // y = M·x over one chunk of a sliced-ELL sparse matrix (engine/infer/device_sparse_matrix.h),
 // one invocation per row, RGB in xyz: each row sums its slots in a fixed order, so the product
 // is deterministic and needs no atomics.
-layout(local_size_x = 64) in;
-
-const uint kSliceHeight = 32;
+#extension GL_GOOGLE_include_directive : require
+#include "solve.glsl"
+layout(local_size_x = kMultiplyGroupSize) in;
 
 layout(std430, binding = 0) readonly buffer Slices { uvec2 slice[]; };  // first entry, width
 layout(std430, binding = 1) readonly buffer Columns { uint column[]; };
 layout(std430, binding = 2) readonly buffer Weights { float weight[]; };
 layout(std430, binding = 3) readonly buffer X { vec4 x[]; };
 layout(std430, binding = 4) writeonly buffer Y { vec4 y[]; };
-layout(push_constant) uniform Params {
-  uint first_row;     // the chunk's first row in y
-  uint row_count;     // rows in the chunk
-  uint group_offset;  // workgroups dispatched before this one, for dispatches split at the limit
-} params;
+layout(push_constant) uniform Push { MultiplyParams params; };
 
 void main() {
   const uint row = (params.group_offset + gl_WorkGroupID.x) * gl_WorkGroupSize.x + gl_LocalInvocationID.x;

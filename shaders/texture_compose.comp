@@ -6,22 +6,20 @@
 // past the chart's used region replicated from the nearest used one, as build_used_region_mips does
 // on the CPU. One pass: each level is read once and nothing intermediate is written. With --blend
 // several samples' textures are accumulated with their weights.
-layout(local_size_x = 16, local_size_y = 16) in;
+#extension GL_GOOGLE_include_directive : require
+#include "texture_compose.glsl"
+
+layout(local_size_x = kGroupSize, local_size_y = kGroupSize) in;
 
 // Up to kLevels images per layer, top level first; a layer with more levels gets its finest
 // ones pre-summed into the last slot (level_add.comp). Unused slots hold a dummy buffer.
-#define kLevels 8
+#if kLevels != 8
+#error "the LEVEL() list and diffuse() / specular() below spell out 8 slots per layer"
+#endif
 #define LEVEL(n) layout(std430, binding = n) readonly buffer Level##n { float v[]; } level##n;
 LEVEL(0) LEVEL(1) LEVEL(2) LEVEL(3) LEVEL(4) LEVEL(5) LEVEL(6) LEVEL(7)
 LEVEL(8) LEVEL(9) LEVEL(10) LEVEL(11) LEVEL(12) LEVEL(13) LEVEL(14) LEVEL(15)
 layout(std430, binding = 16) buffer Chain { vec4 texels[]; } chain;
-
-layout(push_constant) uniform Params {
-  uint width, height, used_width, used_height;
-  float gamma, weight;
-  uint diffuse_levels, specular_levels;  // 0 … kLevels
-  uint accumulate;                       // add onto the chain's level 0 instead of writing it
-} params;
 
 #define RGB(n, s) vec3(level##n.v[s], level##n.v[s + 1], level##n.v[s + 2])
 #define ADD(n, first, count) if (count > n - first) sum += RGB(n, s);

@@ -9,6 +9,6 @@ add_library(rayfold_gpu STATIC
   scene_geometry.cpp
   scene_raster.cpp
   shader_registry.cpp)
-target_link_libraries(rayfold_gpu PUBLIC rayfold_scene rayfold_image rayfold_core Vulkan::Vulkan)
+target_link_libraries(rayfold_gpu PUBLIC rayfold_scene rayfold_image rayfold_core Vulkan::Vulkan PRIVATE rayfold_shader_constants)
 # vulkan_raii.hpp is large; one precompiled header keeps every gpu translation unit fast.
 target_precompile_headers(rayfold_gpu PUBLIC vulkan.h)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstddef>
 
 #include <glm/gtc/type_ptr.hpp>
 
@@ -9,13 +10,15 @@
 #include "engine/gpu/render_target.h"
 #include "engine/gpu/sampler.h"
 #include "engine/image/color.h"
+#include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold::gpu {
 namespace {
 
-constexpr int kMaxLights = 8;
+constexpr int kMaxLights = glsl::scene_preview::kMaxLights;
 
-// std140 mirrors of the uniform blocks in scene_preview.frag.
+// Mirrors of the structs in shaders/include/scene_preview.glsl; the asserts state the offsets
+// GLSL gives them (std140 for the uniform buffers, std430 for the push constants).
 struct FrameUniforms {
   glm::vec4 camera_position;
   glm::vec4 light_position[kMaxLights];
@@ -23,17 +26,30 @@ struct FrameUniforms {
   glm::ivec4 light_count;
   glm::vec4 ambient;
 };
+static_assert(sizeof(FrameUniforms) == 304);
+static_assert(offsetof(FrameUniforms, camera_position) == 0);
+static_assert(offsetof(FrameUniforms, light_position) == 16);
+static_assert(offsetof(FrameUniforms, light_radiance) == 144);
+static_assert(offsetof(FrameUniforms, light_count) == 272);
+static_assert(offsetof(FrameUniforms, ambient) == 288);
 
 struct MaterialUniforms {
   glm::vec4 base_color;
   glm::vec4 emissive;
   glm::ivec4 has_texture;
 };
+static_assert(sizeof(MaterialUniforms) == 48);
+static_assert(offsetof(MaterialUniforms, base_color) == 0);
+static_assert(offsetof(MaterialUniforms, emissive) == 16);
+static_assert(offsetof(MaterialUniforms, has_texture) == 32);
 
-struct ObjectPushConstants {
+struct PreviewObject {
   glm::mat4 clip_from_object;
   glm::mat4 world_from_object;
 };
+static_assert(sizeof(PreviewObject) == 128);
+static_assert(offsetof(PreviewObject, clip_from_object) == 0);
+static_assert(offsetof(PreviewObject, world_from_object) == 64);
 
 GpuImage upload_texture(Context& context, const Image& image) {
   GpuImage texture(context, ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat,
@@ -65,7 +81,7 @@ Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint
                     .attributes = SceneGeometry::vertex_attributes(),
                     .bindings = {vk::DescriptorType::eUniformBuffer, vk::DescriptorType::eUniformBuffer,
                                  vk::DescriptorType::eCombinedImageSampler},
-                    .push_constant_bytes = sizeof(ObjectPushConstants)});
+                    .push_constant_bytes = sizeof(PreviewObject)});
 
   const glm::mat4 view = scene.view_matrix(camera);
   const glm::mat4 projection = scene.projection_matrix(camera, static_cast<float>(width) / static_cast<float>(height));
@@ -109,7 +125,7 @@ Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint
                         .sampled_image(2, texture, *sampler_),
                     width, height);
       const glm::mat4 world = scene.object_to_world(object);
-      pipeline.push_constants(cmd, ObjectPushConstants{projection * view * world, world});
+      pipeline.push_constants(cmd, PreviewObject{projection * view * world, world});
       geometry_.draw(cmd, i);
     }
     target.end(cmd);
@@ -131,7 +147,7 @@ std::vector<uint32_t> SceneRaster::render_object_ids(const Scene& scene, const C
                     .vertex_stride = SceneGeometry::vertex_stride(),
                     .attributes = SceneGeometry::vertex_attributes(),
                     .bindings = {vk::DescriptorType::eUniformBuffer},
-                    .push_constant_bytes = sizeof(ObjectPushConstants)});
+                    .push_constant_bytes = sizeof(PreviewObject)});
 
   // One small uniform buffer per object holds its id (object_id.frag says why not a push constant).
   std::vector<Buffer> id_buffers;
@@ -148,7 +164,7 @@ std::vector<uint32_t> SceneRaster::render_object_ids(const Scene& scene, const C
     for (size_t i = 0; i < scene.objects.size(); ++i) {
       pipeline.bind(cmd, DescriptorWrites().uniform_buffer(0, id_buffers[i]), width, height);
       const glm::mat4 world = scene.object_to_world(scene.objects[i]);
-      pipeline.push_constants(cmd, ObjectPushConstants{projection * view * world, world});
+      pipeline.push_constants(cmd, PreviewObject{projection * view * world, world});
       geometry_.draw(cmd, i);
     }
     target.end(cmd);

@@ -13,4 +13,4 @@ add_library(rayfold_infer STATIC
   chart_mip_chain.cpp
   min_area_rectangle.cpp
   visibility.cpp)
-target_link_libraries(rayfold_infer PUBLIC rayfold_gpu rayfold_scene rayfold_image rayfold_core)
+target_link_libraries(rayfold_infer PUBLIC rayfold_gpu rayfold_scene rayfold_image rayfold_core PRIVATE rayfold_shader_constants)

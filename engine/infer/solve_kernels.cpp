@@ -1,8 +1,10 @@
 #include "engine/infer/solve_kernels.h"
 
 #include <algorithm>
+#include <cstddef>
 
 #include "engine/core/error.h"
+#include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold {
 namespace {
@@ -11,28 +13,56 @@ constexpr auto kStorage = vk::DescriptorType::eStorageBuffer;
 // Vulkan guarantees 65535 workgroups per dimension; longer dispatches are split.
 constexpr uint32_t kMaxGroups = 65535;
 
+namespace shader = glsl::solve;
+
+// The kernels' push constants, mirroring the structs of shaders/include/solve.glsl; the asserts
+// state the offsets GLSL gives them (std430), and each size is where the last member ends.
 struct MultiplyParams {
   uint32_t first_row;
   uint32_t row_count;
   uint32_t group_offset;
 };
+static_assert(sizeof(MultiplyParams) == 12);
+static_assert(offsetof(MultiplyParams, first_row) == 0);
+static_assert(offsetof(MultiplyParams, row_count) == 4);
+static_assert(offsetof(MultiplyParams, group_offset) == 8);
+
 struct CombineParams {
   glm::vec4 a;
   glm::vec4 b;
   uint32_t count;
   uint32_t group_offset;
 };
+static_assert(sizeof(CombineParams) == 40);
+static_assert(offsetof(CombineParams, a) == 0);
+static_assert(offsetof(CombineParams, b) == 16);
+static_assert(offsetof(CombineParams, count) == 32);
+static_assert(offsetof(CombineParams, group_offset) == 36);
+
 struct DiagonalParams {
   float a;
   float b;
   uint32_t count;
   uint32_t group_offset;
 };
+static_assert(sizeof(DiagonalParams) == 16);
+static_assert(offsetof(DiagonalParams, a) == 0);
+static_assert(offsetof(DiagonalParams, b) == 4);
+static_assert(offsetof(DiagonalParams, count) == 8);
+static_assert(offsetof(DiagonalParams, group_offset) == 12);
+
 struct DotParams {
   uint32_t count;
   uint32_t group_offset;
   uint32_t weighted;
 };
+static_assert(sizeof(DotParams) == 12);
+static_assert(offsetof(DotParams, count) == 0);
+static_assert(offsetof(DotParams, group_offset) == 4);
+static_assert(offsetof(DotParams, weighted) == 8);
+
+static_assert(DeviceSparseMatrix::kSliceHeight == shader::kSliceHeight);
+static_assert(SolveKernels::kDotBlock == shader::kVectorGroupSize * shader::kDotPerInvocation);
 
 // Calls dispatch(first_group, groups) for pieces of at most kMaxGroups workgroups.
 template <typename Dispatch>
@@ -62,7 +92,7 @@ void SolveKernels::multiply(const vk::raii::CommandBuffer& cmd, const DeviceSpar
                             .storage_buffer(2, chunk.weights)
                             .storage_buffer(3, x)
                             .storage_buffer(4, y));
-    split_dispatch(groups_for(chunk.row_count, 64), [&](uint32_t first, uint32_t groups) {
+    split_dispatch(groups_for(chunk.row_count, shader::kMultiplyGroupSize), [&](uint32_t first, uint32_t groups) {
       multiply_.push_constants(cmd, MultiplyParams{chunk.first_row, chunk.row_count, first});
       cmd.dispatch(groups, 1, 1);
     });
@@ -72,7 +102,7 @@ void SolveKernels::multiply(const vk::raii::CommandBuffer& cmd, const DeviceSpar
 void SolveKernels::combine(const vk::raii::CommandBuffer& cmd, glm::vec4 a, const gpu::Buffer& x, glm::vec4 b,
                            const gpu::Buffer& y, uint32_t count) const {
   combine_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, x).storage_buffer(1, y));
-  split_dispatch(groups_for(count, 256), [&](uint32_t first, uint32_t groups) {
+  split_dispatch(groups_for(count, shader::kVectorGroupSize), [&](uint32_t first, uint32_t groups) {
     combine_.push_constants(cmd, CombineParams{a, b, count, first});
     cmd.dispatch(groups, 1, 1);
   });
@@ -81,7 +111,7 @@ void SolveKernels::combine(const vk::raii::CommandBuffer& cmd, glm::vec4 a, cons
 void SolveKernels::add_diagonal(const vk::raii::CommandBuffer& cmd, const gpu::Buffer& d, float a, const gpu::Buffer& t,
                                 float b, const gpu::Buffer& w, const gpu::Buffer& y, uint32_t count) const {
   diagonal_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, d).storage_buffer(1, t).storage_buffer(2, w).storage_buffer(3, y));
-  split_dispatch(groups_for(count, 256), [&](uint32_t first, uint32_t groups) {
+  split_dispatch(groups_for(count, shader::kVectorGroupSize), [&](uint32_t first, uint32_t groups) {
     diagonal_.push_constants(cmd, DiagonalParams{a, b, count, first});
     cmd.dispatch(groups, 1, 1);
   });

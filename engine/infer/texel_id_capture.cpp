@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 
 #include <glm/mat4x4.hpp>
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
+#include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold {
 namespace {
@@ -17,10 +19,17 @@ using gpu::FilterMode;
 
 constexpr vk::Format kColorFormat = vk::Format::eR32G32B32A32Sfloat;
 
+// Mirrors shaders/include/capture_compact.glsl; the asserts state the offsets GLSL gives it.
 struct CompactParams {
   uint32_t width;             // of the whole target: pixel indices are y·width + x
   uint32_t x0, y0, w, h;      // the rectangle to scan
 };
+static_assert(sizeof(CompactParams) == 20);
+static_assert(offsetof(CompactParams, width) == 0);
+static_assert(offsetof(CompactParams, x0) == 4);
+static_assert(offsetof(CompactParams, y0) == 8);
+static_assert(offsetof(CompactParams, w) == 12);
+static_assert(offsetof(CompactParams, h) == 16);
 
 // The pixels the object can cover: its vertices' projections, widened by two pixels for the
 // rasterizer's and the filter's reach, clamped to the target. The whole target when a vertex
@@ -268,7 +277,8 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
       target.color(0).transition(cmd, vk::ImageLayout::eGeneral);
       compact_pipeline_.bind(cmd, gpu::DescriptorWrites().storage_image(0, target.color(0)).storage_buffer(1, entries).storage_buffer(2, counters));
       compact_pipeline_.push_constants(cmd, compact);
-      cmd.dispatch((compact.w + 7) / 8, (compact.h + 7) / 8, 1);
+      constexpr uint32_t group = glsl::capture_compact::kGroupSize;
+      cmd.dispatch((compact.w + group - 1) / group, (compact.h + group - 1) / group, 1);
       gpu::barrier_to_host(cmd);
     });
     ++renderings;

@@ -1,6 +1,7 @@
 #include "engine/infer/visibility.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <limits>
 
 #include "engine/core/error.h"
@@ -8,11 +9,16 @@
 namespace rayfold {
 namespace {
 
+// Mirrors the block of shaders/include/triangle_id.glsl (the asserts state the offsets GLSL gives
+// it). The block ends at byte 68; the struct pads it to the 80 bytes the pipeline declares.
 struct TriangleIdPush {
   glm::mat4 clip_from_object;
   uint32_t first_triangle;
   uint32_t padding[3];
 };
+static_assert(sizeof(TriangleIdPush) == 80);
+static_assert(offsetof(TriangleIdPush, clip_from_object) == 0);
+static_assert(offsetof(TriangleIdPush, first_triangle) == 64);
 
 gpu::GraphicsPipelineDesc triangle_id_pipeline() {
   return {.vertex_shader = "triangle_id.vert",

@@ -1,3 +1,4 @@
+#include <cstddef>
 #include <random>
 
 #include "engine/core/error.h"
@@ -5,12 +6,23 @@
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/gpu_image.h"
 #include "engine/gpu/pipeline.h"
+#include "shaders/constants.h"  // generated from shaders/include/*.glsl
 #include "tests/gpu/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {
 
 using test::VulkanTest;
+
+// Mirrors shaders/include/scale_add.glsl; the asserts state the offsets GLSL gives it.
+struct ScaleAddParams {
+  uint32_t count;
+  float a, b;
+};
+static_assert(sizeof(ScaleAddParams) == 12);
+static_assert(offsetof(ScaleAddParams, count) == 0);
+static_assert(offsetof(ScaleAddParams, a) == 4);
+static_assert(offsetof(ScaleAddParams, b) == 8);
 
 TEST_F(VulkanTest, LavapipeIsSelectedWithValidationOn) {
   EXPECT_TRUE(context().info().is_cpu());
@@ -30,16 +42,13 @@ TEST_F(VulkanTest, ComputeRoundTripOfOneMillionFloats) {
   gpu::Buffer output(context(), n * sizeof(float), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::DeviceLocal);
   input.upload(context(), std::span<const float>(x));
 
-  struct Params {
-    uint32_t count;
-    float a, b;
-  } params{n, 2.0f, 1.0f};
+  const ScaleAddParams params{n, 2.0f, 1.0f};
   gpu::ComputePipeline pipeline(context(), "scale_add.comp",
-                                {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer}, sizeof(Params));
+                                {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer}, sizeof(ScaleAddParams));
   context().submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
     pipeline.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, input).storage_buffer(1, output));
     pipeline.push_constants(cmd, params);
-    cmd.dispatch((n + 255) / 256, 1, 1);
+    cmd.dispatch((n + glsl::scale_add::kGroupSize - 1) / glsl::scale_add::kGroupSize, 1, 1);
   });
   const auto y = output.download<float>(context(), n);
   // 2x is exact, so y = 2x + 1 has one rounding with or without a fused multiply-add.

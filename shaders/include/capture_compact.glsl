@@ -1,0 +1,8 @@
+// capture_compact.comp's interface, mirrored by engine/infer/texel_id_capture.cpp
+// (CompactParams, with static_asserts on its layout; kGroupSize through the generated
+// shaders/constants.h).
+
+const uint kGroupSize = 8;  // local size in x and y
+
+// width: the whole target's (pixel indices are y·width + x); (x0, y0, w, h): the rectangle to scan.
+layout(push_constant) uniform Params { uint width; uint x0; uint y0; uint w; uint h; } params;
