@@ -1,7 +1,7 @@
 # tests/bench: filled in by its owner
 
 # rayfold-bench-solve: the texture solver's product bandwidth and CG iterations.
-add_executable(rayfold-bench-solve solve_bench.cpp ../solve/synthetic_matrix.cpp)
+add_executable(rayfold-bench-solve solve_bench.cpp ../support/synthetic_matrix.cpp)
 target_link_libraries(rayfold-bench-solve PRIVATE rayfold_engine nlohmann_json::nlohmann_json)
 add_dependencies(rayfold-bench-solve rayfold_shaders)
 
@@ -23,7 +23,7 @@ add_dependencies(test_bench_infer rayfold-bench-infer)
 
 # rayfold-bench-codec: rate–distortion curves of the level codecs and their single-thread encode,
 # entropy decode and dequantize + inverse DCT throughput. Its smoke run (tiny images) is a test.
-add_executable(rayfold-bench-codec codec_bench.cpp ../codec/synthetic_levels.cpp)
+add_executable(rayfold-bench-codec codec_bench.cpp ../support/synthetic_levels.cpp)
 target_include_directories(rayfold-bench-codec PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(rayfold-bench-codec PRIVATE rayfold_codec rayfold_core nlohmann_json::nlohmann_json)
 rayfold_add_test(test_bench_codec SOURCES codec_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)

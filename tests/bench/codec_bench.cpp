@@ -26,7 +26,7 @@
 #include "engine/core/file_io.h"
 #include "engine/core/program.h"
 #include "engine/image/exr.h"
-#include "tests/codec/synthetic_levels.h"
+#include "tests/support/synthetic_levels.h"
 
 namespace rayfold {
 namespace {

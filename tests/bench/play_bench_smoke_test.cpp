@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "engine/core/file_io.h"
-#include "tests/player/test_content.h"
+#include "tests/support/test_content.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {

@@ -28,7 +28,7 @@
 #include "engine/infer/device_sparse_matrix.h"
 #include "engine/infer/least_squares.h"
 #include "engine/infer/solve_kernels.h"
-#include "tests/solve/synthetic_matrix.h"
+#include "tests/support/synthetic_matrix.h"
 
 namespace rayfold {
 namespace {

@@ -20,8 +20,8 @@
 #include "engine/infer/texel_id_capture.h"
 #include "engine/infer/min_area_rectangle.h"
 #include "engine/infer/visibility.h"
-#include "tests/gpu/vulkan_fixture.h"
-#include "tests/infer/test_meshes.h"
+#include "tests/support/test_meshes.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

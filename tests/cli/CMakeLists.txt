@@ -1,11 +1,11 @@
-rayfold_add_test(test_cli SOURCES cli_test.cpp ../scene/gltf_writer.cpp LABELS vulkan
+rayfold_add_test(test_cli SOURCES cli_test.cpp ../support/gltf_writer.cpp LABELS vulkan
   LIBS draco::draco nlohmann_json::nlohmann_json)
 add_dependencies(test_cli rayfold-compile rayfold-play)
 
 # Whole compile stages through the program: slower, so they carry their own label.
 rayfold_add_test(test_render SOURCES render_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_render rayfold-compile)
-rayfold_add_test(test_infer SOURCES infer_test.cpp ../scene/gltf_writer.cpp LABELS e2e
+rayfold_add_test(test_infer SOURCES infer_test.cpp ../support/gltf_writer.cpp LABELS e2e
   LIBS draco::draco nlohmann_json::nlohmann_json)
 add_dependencies(test_infer rayfold-compile)
 rayfold_add_test(test_encode SOURCES encode_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)

@@ -18,7 +18,7 @@
 #include "engine/core/file_io.h"
 #include "engine/image/exr_mipmap.h"
 #include "engine/scene/parameter_space.h"
-#include "tests/player/test_content.h"
+#include "tests/support/test_content.h"
 #include "tests/support/test_paths.h"
 #include "tests/support/tiny_space.h"
 

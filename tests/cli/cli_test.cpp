@@ -9,7 +9,7 @@
 
 #include "engine/core/file_io.h"
 #include "engine/image/png.h"
-#include "tests/scene/gltf_writer.h"
+#include "tests/support/gltf_writer.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {

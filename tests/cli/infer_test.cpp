@@ -12,7 +12,7 @@
 
 #include "engine/core/file_io.h"
 #include "engine/image/exr_mipmap.h"
-#include "tests/scene/gltf_writer.h"
+#include "tests/support/gltf_writer.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {

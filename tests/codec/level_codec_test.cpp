@@ -13,7 +13,7 @@
 #include "engine/codec/level_codec.h"
 #include "engine/codec/range_coder.h"
 #include "engine/core/error.h"
-#include "tests/codec/synthetic_levels.h"
+#include "tests/support/synthetic_levels.h"
 
 namespace rayfold::codec {
 namespace {

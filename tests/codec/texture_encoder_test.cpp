@@ -12,7 +12,7 @@
 #include "engine/codec/laplacian_pyramid.h"
 #include "engine/codec/texture_decoder.h"
 #include "engine/codec/texture_encoder.h"
-#include "tests/codec/synthetic_levels.h"
+#include "tests/support/synthetic_levels.h"
 
 namespace rayfold::codec {
 namespace {

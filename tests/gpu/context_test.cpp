@@ -7,7 +7,7 @@
 #include "engine/gpu/gpu_image.h"
 #include "engine/gpu/pipeline.h"
 #include "shaders/constants.h"  // generated from shaders/include/*.glsl
-#include "tests/gpu/vulkan_fixture.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

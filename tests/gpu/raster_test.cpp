@@ -15,7 +15,7 @@
 #include "engine/gpu/pipeline.h"
 #include "engine/gpu/render_target.h"
 #include "engine/gpu/sampler.h"
-#include "tests/gpu/vulkan_fixture.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

@@ -16,9 +16,9 @@
 #include "engine/image/exr.h"
 #include "engine/scene/parameter_space.h"
 #include "engine/trace/gold_layers.h"
-#include "tests/gpu/vulkan_fixture.h"
-#include "tests/support/test_paths.h"
 #include "tests/support/shared_sample.h"
+#include "tests/support/test_paths.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

@@ -1,2 +1,2 @@
-rayfold_add_test(test_capture SOURCES capture_check.cpp capture_test.cpp capture_wrap_test.cpp forward_mapping_test.cpp test_meshes.cpp
+rayfold_add_test(test_capture SOURCES capture_check.cpp capture_test.cpp capture_wrap_test.cpp forward_mapping_test.cpp ../support/test_meshes.cpp
   LABELS vulkan)

@@ -10,8 +10,8 @@
 
 #include "engine/infer/display_filter.h"
 #include "engine/infer/texel_id_capture.h"
-#include "tests/gpu/vulkan_fixture.h"
 #include "tests/infer/capture_check.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

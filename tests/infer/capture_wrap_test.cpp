@@ -12,9 +12,9 @@
 #include <glm/gtc/quaternion.hpp>
 
 #include "engine/infer/texel_id_capture.h"
-#include "tests/gpu/vulkan_fixture.h"
 #include "tests/infer/capture_check.h"
-#include "tests/infer/test_meshes.h"
+#include "tests/support/test_meshes.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

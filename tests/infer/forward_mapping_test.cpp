@@ -6,7 +6,7 @@
 
 #include "engine/image/metrics.h"
 #include "engine/infer/texel_id_capture.h"
-#include "tests/gpu/vulkan_fixture.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

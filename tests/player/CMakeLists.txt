@@ -1,8 +1,3 @@
-# The tiny compiled pack the player tests share (built once by rayfold-compile all).
-add_library(rayfold_player_test_content STATIC test_content.cpp)
-target_include_directories(rayfold_player_test_content PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rayfold_player_test_content PUBLIC rayfold_core rayfold_test_support nlohmann_json::nlohmann_json)
-
 # The window front end on a virtual X server (xvfb-run, installed by scripts/setup.sh): the
 # presented frame matches the headless one; damaged packs and missing displays fail in one line.
 rayfold_add_test(test_player_window SOURCES window_test.cpp LABELS e2e LIBS rayfold_player_test_content)
@@ -18,6 +13,6 @@ add_dependencies(test_play_cli rayfold-play rayfold-compile)
 
 # A user's own scene end to end: .gltf with side-car or embedded files, an object that leaves
 # the frame for part of its block (rayfold-compile all, inspect, rayfold-play).
-rayfold_add_test(test_real_scene SOURCES real_scene_test.cpp ../scene/gltf_writer.cpp LABELS e2e
+rayfold_add_test(test_real_scene SOURCES real_scene_test.cpp ../support/gltf_writer.cpp LABELS e2e
   LIBS rayfold_player draco::draco nlohmann_json::nlohmann_json)
 add_dependencies(test_real_scene rayfold-compile rayfold-play)

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "player/level_cache.h"
-#include "tests/gpu/vulkan_fixture.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold::player {
 namespace {

@@ -12,7 +12,7 @@
 #include "engine/core/file_io.h"
 #include "engine/image/png.h"
 #include "player/trajectory.h"
-#include "tests/player/test_content.h"
+#include "tests/support/test_content.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {

@@ -18,8 +18,8 @@
 #include "player/level_decoder.h"
 #include "player/player.h"
 #include "player/texture_builder.h"
-#include "tests/gpu/vulkan_fixture.h"
-#include "tests/player/test_content.h"
+#include "tests/support/test_content.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold::player {
 namespace {

@@ -21,9 +21,9 @@
 #include "engine/image/png.h"
 #include "engine/scene/parameter_space.h"
 #include "player/player.h"
-#include "tests/gpu/vulkan_fixture.h"
-#include "tests/scene/gltf_writer.h"
+#include "tests/support/gltf_writer.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold::player {
 namespace {

@@ -14,7 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "engine/image/png.h"
-#include "tests/player/test_content.h"
+#include "tests/support/test_content.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {

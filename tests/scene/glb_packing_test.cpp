@@ -14,8 +14,8 @@
 #include "engine/image/png.h"
 #include "engine/scene/glb_packing.h"
 #include "engine/scene/scene.h"
-#include "tests/scene/gltf_writer.h"
 #include "tests/support/expect_error.h"
+#include "tests/support/gltf_writer.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {

@@ -10,7 +10,7 @@
 #include "engine/core/error.h"
 #include "engine/scene/parameter_space.h"
 #include "tests/support/expect_error.h"
-#include "tests/scene/gltf_writer.h"
+#include "tests/support/gltf_writer.h"
 #include "tests/support/test_paths.h"
 #include "tests/support/shared_sample.h"
 

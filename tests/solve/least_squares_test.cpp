@@ -15,8 +15,8 @@
 #include "engine/core/error.h"
 #include "engine/infer/least_squares.h"
 #include "engine/infer/regularized_system.h"
-#include "tests/gpu/vulkan_fixture.h"
-#include "tests/solve/synthetic_matrix.h"
+#include "tests/support/synthetic_matrix.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

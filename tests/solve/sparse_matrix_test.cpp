@@ -12,8 +12,8 @@
 #include "engine/infer/device_sparse_matrix.h"
 #include "engine/infer/regularized_system.h"
 #include "engine/infer/solve_kernels.h"
-#include "tests/gpu/vulkan_fixture.h"
-#include "tests/solve/synthetic_matrix.h"
+#include "tests/support/synthetic_matrix.h"
+#include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
 namespace {

@@ -6,7 +6,7 @@
 
 #include "engine/core/error.h"
 #include "engine/scene/scene.h"
-#include "tests/scene/gltf_writer.h"
+#include "tests/support/gltf_writer.h"
 #include "tests/support/test_paths.h"
 
 namespace rayfold {

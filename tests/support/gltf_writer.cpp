@@ -1,4 +1,4 @@
-#include "tests/scene/gltf_writer.h"
+#include "tests/support/gltf_writer.h"
 
 #include <cmath>
 #include <cstring>

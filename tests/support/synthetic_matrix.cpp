@@ -1,4 +1,4 @@
-#include "tests/solve/synthetic_matrix.h"
+#include "tests/support/synthetic_matrix.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tests/codec/synthetic_levels.h"
+#include "tests/support/synthetic_levels.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tests/infer/test_meshes.h"
+#include "tests/support/test_meshes.h"
 
 #include <cmath>
 #include <numbers>

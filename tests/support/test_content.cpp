@@ -1,4 +1,4 @@
-#include "tests/player/test_content.h"
+#include "tests/support/test_content.h"
 
 #include "tests/support/test_paths.h"
 #include "tests/support/tiny_space.h"
