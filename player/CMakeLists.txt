@@ -17,7 +17,7 @@ target_include_directories(rayfold_player PUBLIC ${PROJECT_SOURCE_DIR})
 # "Layering"); the glass stage will bring Embree to it through trace, on purpose, when it comes.
 target_link_libraries(rayfold_player
   PUBLIC rayfold_codec rayfold_gpu rayfold_scene rayfold_image rayfold_core nlohmann_json::nlohmann_json
-  PRIVATE glfw)
+  PRIVATE glfw rayfold_shader_constants)
 add_dependencies(rayfold_player rayfold_shaders)
 
 add_executable(rayfold-play main.cpp)
