@@ -1,6 +1,9 @@
+# The constants of shaders/include/*.glsl for the C++ that dispatches these shaders.
+rayfold_shader_constants(TARGET rayfold_shader_constants)
+
 rayfold_add_shaders(TARGET rayfold_shaders SOURCES
-  capture.frag
-  capture.vert
+  object_textured.frag
+  object_chart.vert
   capture_compact.comp
   dct_inverse.comp
   display_filter.comp
