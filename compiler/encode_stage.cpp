@@ -30,7 +30,9 @@
 #include "engine/core/file_io.h"
 #include "engine/core/log.h"
 #include "engine/core/progress.h"
+#include "engine/core/timing.h"
 #include "engine/image/exr_mipmap.h"
+#include "engine/image/metrics.h"
 #include "engine/infer/chart_mip_chain.h"
 #include "engine/scene/glb_packing.h"
 #include "engine/scene/parameter_space.h"
@@ -42,8 +44,6 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using codec::Layer;
-
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 fs::path texture_path(const fs::path& work, size_t sample, const std::string& object, Layer layer) {
   return sample_paths(work, sample).dir / "textures" / fmt::format("{}.{}.exr", object, codec::to_string(layer));
@@ -429,7 +429,7 @@ class EncodeStage {
       progress.advance();
     }
     progress.finish();
-    const auto pooled = [&](double e) { return e > 0 ? 10.0 * std::log10(255.0 * 255.0 * values / e) : INFINITY; };
+    const auto pooled = [&](double e) { return pooled_psnr_db(e, values, 255.0); };
     section["psnr_db"] = pooled(sse[0]);
     section["inferred_psnr_db"] = pooled(sse[1]);
     section["inferred_rebuilt_mips_psnr_db"] = pooled(sse[2]);

@@ -30,6 +30,7 @@
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
 #include "engine/core/log.h"
+#include "engine/image/metrics.h"
 #include "engine/image/png.h"
 #include "engine/scene/parameter_space.h"
 
@@ -62,7 +63,6 @@ struct PlayedRun {
   double mean_psnr_db = 0, pooled_psnr_db = 0, min_psnr_db = 0;
 };
 
-double psnr_of_mse(double mse) { return mse > 0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : INFINITY; }
 
 json db_json(double db) { return std::isfinite(db) ? json(db) : json("inf"); }
 
@@ -227,7 +227,7 @@ class ReportStage {
       run.frames.push_back(std::move(f));
     }
     run.mean_psnr_db = sum_db / double(count);  // ∞ when any frame equals its gold frame
-    run.pooled_psnr_db = psnr_of_mse(sse / (double(count) * double(width_) * double(height_) * 3));
+    run.pooled_psnr_db = psnr_db(sse / (double(count) * double(width_) * double(height_) * 3), 255.0);
     return run;
   }
 

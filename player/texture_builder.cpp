@@ -1,6 +1,7 @@
 #include "player/texture_builder.h"
 
 #include "engine/core/error.h"
+#include "engine/infer/chart_mip_chain.h"
 
 namespace rayfold::player {
 namespace {
@@ -22,11 +23,6 @@ struct DecimateParams {
 };
 
 constexpr vk::BufferUsageFlags kStorage = vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth;
-
-uint32_t used_size(uint32_t used, uint32_t level) {
-  const uint64_t step = uint64_t{1} << level;
-  return uint32_t(std::max<uint64_t>(1, (uint64_t{used} + step - 1) / step));
-}
 
 uint32_t groups(uint32_t n, uint32_t size) { return (n + size - 1) / size; }
 
@@ -105,9 +101,9 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
     const uint32_t cw = gpu::mip_size(w, l), ch = gpu::mip_size(h, l);
     const uint32_t coarse_offset = offset + fine_w * fine_h;
     decimate_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, t.chain));
-    decimate_.push_constants(cmd, DecimateParams{offset, fine_w, used_size(chart.used_width, l - 1), used_size(chart.used_height, l - 1),
-                                                 coarse_offset, cw, ch, used_size(chart.used_width, l),
-                                                 used_size(chart.used_height, l)});
+    decimate_.push_constants(cmd, DecimateParams{offset, fine_w, used_mip_size(chart.used_width, l - 1), used_mip_size(chart.used_height, l - 1),
+                                                 coarse_offset, cw, ch, used_mip_size(chart.used_width, l),
+                                                 used_mip_size(chart.used_height, l)});
     cmd.dispatch(groups(cw, 16), groups(ch, 16), 1);
     gpu::barrier_compute_to_compute(cmd);
     offset = coarse_offset;

@@ -133,7 +133,7 @@ double psnr_8bit(std::span<const uint8_t> a, std::span<const uint8_t> b) {
     sum += d * d;
   }
   const double mse = sum / double(a.size());
-  return mse > 0 ? 10.0 * std::log10(255.0 * 255.0 / mse) : INFINITY;
+  return psnr_db(mse, 255.0);
 }
 
 }  // namespace rayfold::codec

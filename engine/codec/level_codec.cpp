@@ -131,6 +131,4 @@ std::vector<double> quality_ladder(LevelCodec codec) {
   return ladder;
 }
 
-double psnr_from_mse(double mse) { return mse > 0.0 ? 10.0 * std::log10(1.0 / mse) : std::numeric_limits<double>::infinity(); }
-
 }  // namespace rayfold::codec

@@ -59,9 +59,6 @@ LevelImage decode_level_body(std::span<const uint8_t> body, LevelCodec codec, ui
 // The whole stream of such a body: its header put back, for decoders that take streams.
 std::vector<uint8_t> level_stream_of_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height);
 
-// PSNR with peak 1: 10·log10(1/mse); +infinity for mse 0.
-double psnr_from_mse(double mse);
-
 // --- The shared stream header (used by the codecs) ---
 struct LevelHeader {
   LevelCodec codec = LevelCodec::Dct;

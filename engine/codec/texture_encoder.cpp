@@ -9,13 +9,13 @@
 #include "engine/codec/level_codec.h"
 #include "engine/core/error.h"
 #include "engine/core/thread_pool.h"
+#include "engine/core/timing.h"
 #include "engine/image/color.h"
 
 namespace rayfold::codec {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 size_t leaf_count(const BlockSource& s) {
   size_t n = 1;

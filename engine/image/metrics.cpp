@@ -60,9 +60,12 @@ double masked_mse(const Image& a, const Image& b, const Image& coverage, float c
   return weighted_mean_error(a, b, [&](size_t i) { return pc[i].a >= coverage_threshold ? 1.0 : 0.0; });
 }
 
-double psnr_db(double mse, double peak) {
-  if (mse == 0.0) return std::numeric_limits<double>::infinity();
-  return 10.0 * std::log10(peak * peak / mse);
+// peak²·1 / mse is exactly peak² / mse, so both forms share one formula.
+double psnr_db(double mse, double peak) { return pooled_psnr_db(mse, 1.0, peak); }
+
+double pooled_psnr_db(double squared_error, double values, double peak) {
+  if (squared_error == 0.0) return std::numeric_limits<double>::infinity();
+  return 10.0 * std::log10(peak * peak * values / squared_error);
 }
 
 double psnr_db(const Image& a, const Image& b, double peak) { return psnr_db(mse(a, b), peak); }

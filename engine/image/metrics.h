@@ -17,8 +17,12 @@ double weighted_mse(const Image& a, const Image& b, const Image& weights);
 // (docs/design.md, "Gold rendering and segmentation").
 double masked_mse(const Image& a, const Image& b, const Image& coverage, float coverage_threshold);
 
-// 10·log10(peak² / mse); +infinity for identical images (mse == 0).
+// 10·log10(peak² / mse); +infinity for identical images (mse == 0). The one PSNR every
+// figure uses, so figures of one kind compare across programs.
 double psnr_db(double mse, double peak = 1.0);
+// The same of a squared error summed over `values` values, 10·log10(peak²·values / squared_error):
+// pooled figures divide once, as they always have, so their bits stay those of earlier reports.
+double pooled_psnr_db(double squared_error, double values, double peak = 1.0);
 double psnr_db(const Image& a, const Image& b, double peak = 1.0);
 
 }  // namespace rayfold

@@ -7,6 +7,7 @@
 #include "engine/core/error.h"
 #include "engine/core/log.h"
 #include "engine/core/thread_pool.h"
+#include "engine/core/timing.h"
 #include "engine/infer/cgls_solver.h"
 
 namespace rayfold {
@@ -100,7 +101,7 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
   result.relative_residual = solver.relative_residual(y);
   log::debug("texture solve: {} texels, {} rows, {} nonzeros: {} iterations in {} passes, {:.2f} s", texels, system.matrix.rows,
              system.matrix.nonzeros(), result.iterations, result.range_passes,
-             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+             seconds_since(start));
   result.texels = std::move(x);
   return result;
 }

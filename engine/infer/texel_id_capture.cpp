@@ -9,6 +9,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
+#include "engine/core/timing.h"
 
 namespace rayfold {
 namespace {
@@ -364,7 +365,7 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
     stats->spacing_x = base.sx;
     stats->spacing_y = base.sy;
     stats->level_spacing = base.level_spacing;
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats->seconds = seconds_since(start);
   }
   return A;
 }

@@ -15,6 +15,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/thread_pool.h"
+#include "engine/core/timing.h"
 #include "engine/trace/bsdf.h"
 #include "engine/trace/camera.h"
 #include "engine/trace/embree_scene.h"
@@ -444,7 +445,7 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
     stats->secondary_rays = secondary;
     stats->shadow_rays = shadow;
     stats->threads = pool.size();
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats->seconds = seconds_since(start);
   }
   return layers;
 }

@@ -26,6 +26,7 @@
 #include "engine/core/file_io.h"
 #include "engine/core/program.h"
 #include "engine/image/exr.h"
+#include "engine/image/metrics.h"
 #include "tests/codec/synthetic_levels.h"
 
 namespace rayfold {
@@ -114,7 +115,7 @@ int run(const Options& options) {
       const std::vector<codec::RatePoint> curve = codec::rate_distortion_curve(image, codec, ladder);
       nlohmann::json points = nlohmann::json::array();
       for (const codec::RatePoint& p : curve) {
-        const double psnr = codec::psnr_from_mse(p.mse);
+        const double psnr = psnr_db(p.mse);
         nlohmann::json point = {{"quality", p.quality}, {"bytes", p.bytes}, {"bits_per_texel", 8.0 * double(p.bytes) / texels},
                                 {"mse", p.mse}, {"psnr_db", std::isfinite(psnr) ? psnr : 999.0}};
         if (codec == LevelCodec::Dct) point["estimated_bytes"] = codec::estimate_dct_bytes(image, p.quality);

@@ -24,6 +24,7 @@
 #include "engine/core/file_io.h"
 #include "engine/core/log.h"
 #include "engine/core/program.h"
+#include "engine/image/metrics.h"
 #include "tests/bench/bench_commands.h"
 #include "engine/scene/parameter_space.h"
 #include "engine/trace/gold_layers.h"
@@ -106,7 +107,7 @@ class VideoBaseline {
     return p;
   }
 
-  double psnr(double sse) const { return sse > 0 ? 10.0 * std::log10(255.0 * 255.0 * values_ / sse) : INFINITY; }
+  double psnr(double sse) const { return pooled_psnr_db(sse, values_, 255.0); }
 
   // PSNR at exactly `target` bytes: the QPs whose sizes bracket it (bisection on QP, sizes fall
   // as QP rises), PSNR interpolated linearly in log bytes between them.

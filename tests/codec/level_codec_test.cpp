@@ -13,6 +13,7 @@
 #include "engine/codec/level_codec.h"
 #include "engine/codec/range_coder.h"
 #include "engine/core/error.h"
+#include "engine/image/metrics.h"
 #include "tests/codec/synthetic_levels.h"
 
 namespace rayfold::codec {
@@ -62,7 +63,7 @@ TEST(LevelCodec, HighestQualityRoundTripsAbove50dB) {
       const LevelImage decoded = decode_level(stream);
       ASSERT_EQ(decoded.width, image.width);
       ASSERT_EQ(decoded.height, image.height);
-      EXPECT_GE(psnr_from_mse(mean_squared_error(image, decoded)), 50.0) << to_string(codec);
+      EXPECT_GE(psnr_db(mean_squared_error(image, decoded)), 50.0) << to_string(codec);
     }
   }
 }
@@ -76,7 +77,7 @@ TEST(LevelCodec, AnySizeWorks) {
         const LevelImage decoded = decode_level(encode_level(image, codec, 24.0));
         ASSERT_EQ(decoded.width, s[0]);
         ASSERT_EQ(decoded.height, s[1]);
-        EXPECT_GE(psnr_from_mse(mean_squared_error(image, decoded)), 45.0);
+        EXPECT_GE(psnr_db(mean_squared_error(image, decoded)), 45.0);
         const LevelImage coarse = decode_level(encode_level(image, codec, 0.0));
         ASSERT_EQ(coarse.width, s[0]);
         ASSERT_EQ(coarse.height, s[1]);
