@@ -1,15 +1,16 @@
 // `rayfold-compile infer`: for every object, lighting layer and parameter sample, the texture
 // whose rasterized picture matches the gold layer best (docs/design.md, "Charts" to "Least squares"). Per parameter
-// block: charts from all its selected samples; per sample and object: the rendering matrix by
-// texel identifiers at the supersampled resolution, filtered to display pixels; then the solves.
-// The specular layer is solved per sample, the diffuse layer once per value of the non-view
-// parameters from every viewpoint of the block stacked (eq. 3.7). The unit of work that is
-// skipped when up to date is that diffuse group: its samples' textures and statistics.
+// block: charts from all its selected samples; then, one diffuse group at a time, the engine's
+// TextureInference (engine/infer/texture_inference.h) observes every object at every sample and
+// solves. This stage reads the gold layers, traces the ray-traced baseline (trace and infer meet
+// here), writes the textures and keeps the statistics: the unit of work that is skipped when up
+// to date is that diffuse group, its samples' textures and statistics.
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 
@@ -25,13 +26,11 @@
 #include "engine/core/hash.h"
 #include "engine/core/log.h"
 #include "engine/core/progress.h"
+#include "engine/core/timing.h"
 #include "engine/image/exr_mipmap.h"
 #include "engine/image/metrics.h"
 #include "engine/infer/chart.h"
-#include "engine/infer/display_filter.h"
-#include "engine/infer/forward_mapping.h"
-#include "engine/infer/least_squares.h"
-#include "engine/infer/texel_id_capture.h"
+#include "engine/infer/texture_inference.h"
 #include "engine/scene/parameter_space.h"
 #include "engine/trace/gold_layers.h"
 #include "engine/trace/gold_renderer.h"
@@ -49,11 +48,10 @@ constexpr int64_t kInferVersion = 4;
 // Largest texture side: a chart's texels with their MIP chain must fit one storage binding.
 constexpr uint32_t kMaxTextureSize = 2048;
 
-const char* const kLayers[] = {"diffuse", "specular"};
-enum Method { LeastSquares, ForwardMapping, RaytracedTexture, kMethods };
-const char* const kMethodNames[] = {"least_squares", "forward_mapping", "raytraced_texture"};
-
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+// Names in files and the report, in InferredLayer and InferenceMethod order.
+const char* const kLayers[kInferredLayers] = {"diffuse", "specular"};
+const char* const kMethodNames[kInferenceMethods] = {"least_squares", "forward_mapping", "raytraced_texture"};
+constexpr size_t kRaytraced = size_t(InferenceMethod::RaytracedTexture);
 
 // A parameter block of one of the staggered block grids.
 struct BlockId {
@@ -61,62 +59,29 @@ struct BlockId {
   size_t index = 0;
 };
 
-// Sums over samples of one object's layer; groups add up into the report.
-struct LayerStats {
-  double squared_error[kMethods] = {};  // over every row and colour channel
-  double values = 0;                    // rows × 3
-  double traced_values = 0;             // rows × 3 the ray-traced baseline was evaluated over
-  int64_t samples = 0;                  // samples that gave rows
-  int64_t renderings = 0;               // capture passes over those samples
-  int64_t solves = 0;
-  int64_t cg_iterations = 0;
-  uint32_t texture_width = 0, texture_height = 0;
+json fit_json(const LayerFit& s) {
+  return {{"squared_error", s.squared_error}, {"values", s.values},   {"traced_values", s.traced_values}, {"samples", s.samples},
+          {"renderings", s.renderings},       {"solves", s.solves},   {"cg_iterations", s.cg_iterations},
+          {"texture", {s.texture_width, s.texture_height}}};
+}
 
-  void add_errors(const RenderingMatrix& a, std::span<const glm::vec3> b, Method method, std::span<const glm::vec3> x) {
-    const std::vector<glm::vec3> ax = a.multiply(x);
-    double sum = 0;
-    for (size_t r = 0; r < ax.size(); ++r) {
-      const glm::dvec3 d = glm::dvec3(ax[r]) - glm::dvec3(b[r]);
-      sum += glm::dot(d, d);
-    }
-    squared_error[method] += sum;
-    if (method == LeastSquares) values += 3.0 * double(ax.size());
-    if (method == RaytracedTexture) traced_values += 3.0 * double(ax.size());
-  }
-  void merge(const LayerStats& o) {
-    for (int m = 0; m < kMethods; ++m) squared_error[m] += o.squared_error[m];
-    values += o.values;
-    traced_values += o.traced_values;
-    samples += o.samples;
-    renderings += o.renderings;
-    solves += o.solves;
-    cg_iterations += o.cg_iterations;
-    texture_width = std::max(texture_width, o.texture_width);
-    texture_height = std::max(texture_height, o.texture_height);
-  }
-  json to_json() const {
-    return {{"squared_error", squared_error}, {"values", values},   {"traced_values", traced_values}, {"samples", samples},
-            {"renderings", renderings},       {"solves", solves},   {"cg_iterations", cg_iterations},
-            {"texture", {texture_width, texture_height}}};
-  }
-  static LayerStats from_json(const json& j) {
-    LayerStats s;
-    for (int m = 0; m < kMethods; ++m) s.squared_error[m] = j.at("squared_error").at(m).get<double>();
-    s.values = j.at("values").get<double>();
-    s.traced_values = j.at("traced_values").get<double>();
-    s.samples = j.at("samples").get<int64_t>();
-    s.renderings = j.at("renderings").get<int64_t>();
-    s.solves = j.at("solves").get<int64_t>();
-    s.cg_iterations = j.at("cg_iterations").get<int64_t>();
-    s.texture_width = j.at("texture").at(0).get<uint32_t>();
-    s.texture_height = j.at("texture").at(1).get<uint32_t>();
-    return s;
-  }
-};
+LayerFit fit_from_json(const json& j) {
+  LayerFit s;
+  for (size_t m = 0; m < kInferenceMethods; ++m) s.squared_error[m] = j.at("squared_error").at(m).get<double>();
+  s.values = j.at("values").get<double>();
+  s.traced_values = j.at("traced_values").get<double>();
+  s.samples = j.at("samples").get<int64_t>();
+  s.renderings = j.at("renderings").get<int64_t>();
+  s.solves = j.at("solves").get<int64_t>();
+  s.cg_iterations = j.at("cg_iterations").get<int64_t>();
+  s.texture_width = j.at("texture").at(0).get<uint32_t>();
+  s.texture_height = j.at("texture").at(1).get<uint32_t>();
+  return s;
+}
 
 // What one diffuse group (or a whole run) measured.
 struct GroupStats {
-  std::map<std::string, std::map<std::string, LayerStats>> objects;  // object → layer → stats
+  std::map<std::string, std::map<std::string, LayerFit>> objects;  // object → layer → sums
   int64_t samples = 0;
   double capture_seconds = 0, solve_seconds = 0, baseline_seconds = 0;
   int64_t imported_samples = 0;  // gold layers imported from another renderer
@@ -142,7 +107,7 @@ struct GroupStats {
               {"unseen", unseen},
               {"objects", json::object()}};
     for (const auto& [object, layers] : objects)
-      for (const auto& [layer, stats] : layers) j["objects"][object][layer] = stats.to_json();
+      for (const auto& [layer, stats] : layers) j["objects"][object][layer] = fit_json(stats);
     return j;
   }
   static GroupStats from_json(const json& j) {
@@ -154,7 +119,7 @@ struct GroupStats {
     g.baseline_seconds = j.at("baseline_seconds").get<double>();
     g.unseen = j.at("unseen").get<std::map<std::string, std::set<size_t>>>();
     for (const auto& [object, layers] : j.at("objects").items())
-      for (const auto& [layer, stats] : layers.items()) g.objects[object][layer] = LayerStats::from_json(stats);
+      for (const auto& [layer, stats] : layers.items()) g.objects[object][layer] = fit_from_json(stats);
     return g;
   }
 };
@@ -190,43 +155,6 @@ std::vector<Image> texture_levels(const TexelLayout& layout, std::span<const glm
   }
   return levels;
 }
-
-std::vector<glm::vec3> rgb(std::span<const glm::vec4> texels) {
-  std::vector<glm::vec3> out(texels.size());
-  for (size_t i = 0; i < texels.size(); ++i) out[i] = glm::vec3(texels[i]);
-  return out;
-}
-
-// Level 0 of a traced texture (alpha: the fraction of the texel on the surface), every other
-// level and every texel off the surface filled as for forward mapping.
-std::vector<glm::vec3> traced_texels(const Image& traced, const TexelLayout& layout) {
-  std::vector<glm::vec4> texels(layout.texel_count(), glm::vec4(0.0f));
-  for (uint32_t y = 0; y < layout.height; ++y)
-    for (uint32_t x = 0; x < layout.width; ++x) texels[layout.column(0, x, y)] = traced.at(int(x), int(y));
-  fill_and_build_mips(texels, layout);
-  return rgb(texels);
-}
-
-// Layers are linear radiance, not LDR: the range penalty's top is the largest value the gold
-// layer holds in the rows being fit (at least 1), so it stops overshoot without clipping.
-SolveSettings with_range_of(SolveSettings settings, std::span<const std::span<const glm::vec3>> targets) {
-  float top = 1.0f;
-  for (const auto& rows : targets)
-    for (const glm::vec3& b : rows) top = std::max({top, b.x, b.y, b.z});
-  settings.range_max = top;
-  return settings;
-}
-
-// One object's view of one sample: its display-resolution matrix over the pixels the gold
-// coverage lets constrain it, and the segmented layers at those rows.
-struct ObjectView {
-  RenderingMatrix matrix;
-  RenderingMatrix bilinear;  // level 0 at display resolution, for the forward-mapping baseline
-  std::vector<glm::vec3> target[2];  // diffuse, specular
-  Image segmented[2];
-  size_t sample = 0;
-  int renderings = 0;
-};
 
 class InferStage {
  public:
@@ -346,14 +274,13 @@ class InferStage {
     return {stats, skipped};
   }
 
-  // What all groups of a block share: its charts, the scene with their branch cuts, the capture
-  // built on it, and the warm starts carried from one solve to the next.
+  // What all groups of a block share: its charts, the scene with their branch cuts, and the
+  // inference on it (which carries warm starts from one group's solves to the next).
   struct BlockWork {
     BlockId block;
     std::vector<std::optional<Chart>> charts;  // none: no selected sample of the block sees it
     Scene cut_scene;
-    std::unique_ptr<TexelIdCapture> capture;
-    std::vector<std::vector<glm::vec3>> warm[2];  // per layer and object
+    std::unique_ptr<TextureInference> inference;
   };
 
   BlockWork prepare_block(BlockId block, const std::vector<size_t>& samples, const fs::path& dir) {
@@ -403,23 +330,13 @@ class InferStage {
                                                      {"first", range.first},
                                                      {"count", range.count},
                                                      {"charts", charts}}.dump(1) + "\n");
-    work.capture = std::make_unique<TexelIdCapture>(context_, work.cut_scene);
-    for (auto& w : work.warm) w.resize(scene_.objects.size());
+    const InferenceSettings inference{.filter = options_.filter,
+                                      .supersampling = supersampling_,
+                                      .coverage_threshold = options_.coverage_threshold,
+                                      .tolerance = options_.tolerance,
+                                      .forward_mapping = options_.baselines};
+    work.inference = std::make_unique<TextureInference>(context_, work.cut_scene, work.charts, width_, height_, inference);
     return work;
-  }
-
-  CaptureRequest request_for(size_t object, const Chart& chart, gpu::FilterMode filter, uint32_t w, uint32_t h) const {
-    CaptureRequest r;
-    r.object = object;
-    r.texture_width = chart.width;
-    r.texture_height = chart.height;
-    r.filter = filter;
-    r.image_width = w;
-    r.image_height = h;
-    r.uv_transform = chart.uv_to_texture;
-    r.address_u = chart.wraps_u ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp;
-    r.address_v = chart.wraps_v ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp;
-    return r;
   }
 
   // An object seen by a block but covering no pixel enough at one of its samples gets a marker
@@ -442,13 +359,7 @@ class InferStage {
 
   GroupStats run_group(BlockWork& work, const std::vector<size_t>& samples) {
     GroupStats stats;
-    const size_t objects = scene_.objects.size();
-    std::vector<std::vector<ObjectView>> views(objects);  // per object, the group's viewpoints
-    const PixelFilter pixel_filter;
-    const DisplayFilterSettings display{.supersampling = supersampling_, .coverage_threshold = options_.coverage_threshold};
-    SolveSettings solve;
-    solve.tolerance = options_.tolerance;
-
+    double traced_seconds = 0;
     for (size_t s : samples) {
       const SamplePaths paths = sample_paths(options_.work_dir, s);
       Scene posed = work.cut_scene;
@@ -464,111 +375,49 @@ class InferStage {
         throw bad_input("gold layers are {}x{}, the space asks for {}x{}", gold.width, gold.height, width_, height_)
             .in_file(paths.gold.string());
 
-      for (size_t o = 0; o < objects; ++o) {
+      for (size_t o = 0; o < scene_.objects.size(); ++o) {
         if (!work.charts[o]) continue;
-        const Chart& chart = *work.charts[o];
         const std::string& name = scene_.objects[o].name;
         const ObjectLayers* layers = gold.find(name);
         if (!layers) throw bad_input("gold layers have no object '{}'", name).in_file(paths.gold.string());
-
-        auto start = Clock::now();
-        CaptureStats capture_stats;
-        const RenderingMatrix supersampled = work.capture->capture(
-            posed, camera, request_for(o, chart, options_.filter, width_ * supersampling_, height_ * supersampling_),
-            &capture_stats);
-        std::vector<bool> constrains(size_t{width_} * height_, false);
-        for (size_t p = 0; p < constrains.size(); ++p) constrains[p] = layers->coverage.pixels()[p].x >= options_.coverage_threshold;
-        ObjectView view;
-        view.matrix = keep_rows(filter_to_display(supersampled, pixel_filter, display), constrains);
-        view.sample = s;
-        view.renderings = int(capture_stats.renderings);
-        stats.capture_seconds += seconds_since(start);
-        if (view.matrix.rows() == 0) {  // seen by the block, but too little of any pixel at this sample
-          stats.unseen[name].insert(s);
+        if (!work.inference->observe(o, posed, camera, {layers->coverage, layers->diffuse, layers->specular}, s)) {
+          stats.unseen[name].insert(s);  // seen by the block, but too little of any pixel at this sample
           mark_unseen(s, name);
           continue;
         }
-        const Image* layer_images[2] = {&layers->diffuse, &layers->specular};
-        for (int l = 0; l < 2; ++l) {
-          view.segmented[l] = segment_layer(*layer_images[l], layers->coverage, options_.coverage_threshold);
-          view.target[l] = row_values(view.matrix, view.segmented[l]);
+        if (options_.baselines && !imported) {
+          const auto start = Clock::now();
+          const TracedTexture traced = trace_texture(posed, camera, o, *work.charts[o], s);
+          work.inference->measure_traced(o, traced.diffuse, traced.specular);
+          traced_seconds += seconds_since(start);
         }
-        const TexelLayout& layout = view.matrix.texels;
-        for (int l = 0; l < 2; ++l) {
-          LayerStats& ls = stats.objects[name][kLayers[l]];
-          ls.samples += 1;
-          ls.renderings += view.renderings;
-          ls.texture_width = layout.width;
-          ls.texture_height = layout.height;
-        }
-
-        // The specular layer depends on the viewpoint: one solve per sample.
-        start = Clock::now();
-        const SolveResult specular =
-            solve_textures(context_, view.matrix, view.target[1], with_range_of(solve, std::vector<std::span<const glm::vec3>>{view.target[1]}), work.warm[1][o]);
-        stats.solve_seconds += seconds_since(start);
-        work.warm[1][o] = specular.texels;
-        LayerStats& ls = stats.objects[name]["specular"];
-        ls.solves += 1;
-        ls.cg_iterations += specular.iterations;
-        ls.add_errors(view.matrix, view.target[1], LeastSquares, specular.texels);
-        write_texture(s, name, "specular", layout, specular.texels, work.block);
-
-        if (options_.baselines) {
-          start = Clock::now();
-          add_baselines(*work.capture, posed, camera, o, chart, view, !imported, stats.objects[name]);
-          stats.baseline_seconds += seconds_since(start);
-        }
-        views[o].push_back(std::move(view));
       }
       ++stats.samples;
       progress_->advance();
     }
 
-    // The diffuse layer is view-independent: one solve from every viewpoint of the group.
-    for (size_t o = 0; o < objects; ++o) {
-      if (views[o].empty()) continue;
-      const std::string& name = scene_.objects[o].name;
-      std::vector<Observation> observations;
-      std::vector<std::span<const glm::vec3>> targets;
-      for (const ObjectView& v : views[o]) {
-        observations.push_back({&v.matrix, v.target[0]});
-        targets.push_back(v.target[0]);
+    const GroupTextures group = work.inference->solve_group();
+    stats.capture_seconds = group.seconds.capture;
+    stats.solve_seconds = group.seconds.solve;
+    stats.baseline_seconds = group.seconds.baselines + traced_seconds;
+    for (const ObjectTextures& textures : group.objects) {
+      const std::string& name = scene_.objects[textures.object].name;
+      for (size_t i = 0; i < textures.samples.size(); ++i) {
+        write_texture(textures.samples[i], name, "specular", textures.layout, textures.specular[i], work.block);
+        write_texture(textures.samples[i], name, "diffuse", textures.layout, textures.diffuse, work.block);
       }
-      const auto start = Clock::now();
-      const SolveResult diffuse = solve_textures(context_, observations, with_range_of(solve, targets), work.warm[0][o]);
-      stats.solve_seconds += seconds_since(start);
-      work.warm[0][o] = diffuse.texels;
-      LayerStats& ls = stats.objects[name]["diffuse"];
-      ls.solves += 1;
-      ls.cg_iterations += diffuse.iterations;
-      for (const ObjectView& v : views[o]) {
-        ls.add_errors(v.matrix, v.target[0], LeastSquares, diffuse.texels);
-        write_texture(v.sample, name, "diffuse", v.matrix.texels, diffuse.texels, work.block);
-      }
-      if (options_.baselines) {
-        const auto baseline_start = Clock::now();
-        forward_diffuse(views[o], ls);
-        stats.baseline_seconds += seconds_since(baseline_start);
-      }
+      for (size_t l = 0; l < kInferredLayers; ++l) stats.objects[name][kLayers[l]] = textures.fit[l];
     }
     // Objects of this grid that no sample of the block sees have no chart and no texture.
-    for (size_t o = 0; o < objects; ++o)
+    for (size_t o = 0; o < scene_.objects.size(); ++o)
       if (!work.charts[o] && space_.stagger_of_object(o) == work.block.stagger)
         stats.unseen[scene_.objects[o].name].insert(samples.begin(), samples.end());
     return stats;
   }
 
-  // The two baselines (docs/design.md, "Baselines"), evaluated through the same matrix as the solve.
-  // The diffuse layer's forward mapping is the group's (forward_diffuse below), like its solve.
-  void add_baselines(TexelIdCapture& capture, const Scene& posed, const Camera& camera, size_t o, const Chart& chart,
-                     ObjectView& view, bool traced_baseline, std::map<std::string, LayerStats>& stats) {
-    const TexelLayout& layout = view.matrix.texels;
-    // Forward mapping reads where texels land off a bilinear matrix at display resolution.
-    view.bilinear = capture.capture(posed, camera, request_for(o, chart, gpu::FilterMode::Bilinear, width_, height_));
-    stats["specular"].add_errors(view.matrix, view.target[1], ForwardMapping,
-                                 rgb(forward_map(view.bilinear, view.segmented[1], layout)));
-    if (!traced_baseline) return;
+  // The ray-traced baseline (docs/design.md, "Baselines"): our renderer's transport traced
+  // straight into the object's chart texture at this sample.
+  TracedTexture trace_texture(const Scene& posed, const Camera& camera, size_t o, const Chart& chart, size_t sample) const {
     TextureTraceRequest trace;
     trace.object = o;
     trace.width = chart.width;
@@ -576,20 +425,9 @@ class InferStage {
     for (const glm::vec2& uv : posed.objects[o].mesh.uvs) trace.texture_coordinates.push_back(chart.uv_to_texture * glm::vec3(uv, 1.0f));
     trace.eye = glm::vec3(glm::inverse(posed.view_matrix(camera))[3]);
     trace.samples_per_texel = options_.baseline_spp;
-    trace.seed = view.sample;
+    trace.seed = sample;
     trace.threads = options_.threads;
-    const TracedTexture traced = trace_into_texture(posed, trace, GoldRenderSettings());
-    const Image* traced_layers[2] = {&traced.diffuse, &traced.specular};
-    for (int l = 0; l < 2; ++l)
-      stats[kLayers[l]].add_errors(view.matrix, view.target[l], RaytracedTexture, traced_texels(*traced_layers[l], layout));
-  }
-
-  // One view-independent forward-mapped texture from every viewpoint of the group.
-  static void forward_diffuse(std::span<const ObjectView> views, LayerStats& stats) {
-    std::vector<ForwardView> sources;
-    for (const ObjectView& v : views) sources.push_back({&v.bilinear, &v.segmented[0]});
-    const std::vector<glm::vec3> texels = rgb(forward_map(sources, views.front().matrix.texels));
-    for (const ObjectView& v : views) stats.add_errors(v.matrix, v.target[0], ForwardMapping, texels);
+    return trace_into_texture(posed, trace, GoldRenderSettings());
   }
 
   // One line per object however many samples: a camera path through a room leaves walls out
@@ -617,12 +455,12 @@ class InferStage {
   // PSNR per method over what it was evaluated on; no error at all (a black layer inferred
   // black) has no finite PSNR: null. The ray-traced baseline is left out where it was not
   // evaluated (imported gold frames).
-  json method_psnrs(const LayerStats& s) const {
+  json method_psnrs(const LayerFit& s) const {
     json psnr = json::object();
-    for (int m = 0; m < kMethods; ++m) {
-      if (m != LeastSquares && !options_.baselines) continue;
-      const double values = m == RaytracedTexture ? s.traced_values : s.values;
-      if (m == RaytracedTexture && values == 0 && s.values > 0) continue;
+    for (size_t m = 0; m < kInferenceMethods; ++m) {
+      if (m != size_t(InferenceMethod::LeastSquares) && !options_.baselines) continue;
+      const double values = m == kRaytraced ? s.traced_values : s.values;
+      if (m == kRaytraced && values == 0 && s.values > 0) continue;
       const double db = values > 0 ? psnr_db(s.squared_error[m] / values) : 0.0;
       psnr[kMethodNames[m]] = std::isfinite(db) ? json(db) : json(nullptr);
     }
@@ -642,7 +480,7 @@ class InferStage {
                                   {"texture", {s.texture_width, s.texture_height}}};
       }
     // Pooled over every object and layer: the error of the whole inferred picture.
-    LayerStats pooled;
+    LayerFit pooled;
     for (const auto& [object, layers] : total.objects)
       for (const auto& [layer, s] : layers) pooled.merge(s);
     json section = {{"samples", samples_.size()},

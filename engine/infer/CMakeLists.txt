@@ -9,6 +9,7 @@ add_library(rayfold_infer STATIC
   solve_kernels.cpp
   sparse_matrix.cpp
   texel_id_capture.cpp
+  texture_inference.cpp
   chart.cpp
   chart_mip_chain.cpp
   min_area_rectangle.cpp

@@ -1,2 +1,3 @@
 rayfold_add_test(test_capture SOURCES capture_check.cpp capture_test.cpp capture_wrap_test.cpp forward_mapping_test.cpp test_meshes.cpp
+  texture_inference_test.cpp ../trace/test_scenes.cpp
   LABELS vulkan)
