@@ -92,10 +92,13 @@ TEST_F(TextureInferenceTest, LeastSquaresBeatsBothBaselinesOnEveryLayer) {
   EXPECT_EQ(floor.fit[size_t(InferredLayer::Diffuse)].solves, 1);
   EXPECT_EQ(floor.fit[size_t(InferredLayer::Specular)].solves, 2);
 
-  // Measured (lavapipe, 48×36 at 2× supersampling, 64 gold paths per pixel, 16 per texel):
-  // diffuse: least squares ? dB, forward mapping ? dB, ray-traced texture ? dB;
-  // specular: least squares ? dB, forward mapping ? dB, ray-traced texture ? dB.
+  // Measured (lavapipe; 48×36 at 2× supersampling, 64 gold paths per pixel, 16 per
+  // texel), PSNR with peak 1 (the layers are dim, the specular one very much so):
+  //   diffuse:  least squares 56.98 dB, forward mapping 41.83 dB, ray-traced texture 48.98 dB;
+  //   specular: least squares 87.00 dB, forward mapping 66.00 dB, ray-traced texture 64.35 dB.
+  // The margins asserted are about half the measured gains.
   const char* const names[] = {"diffuse", "specular"};
+  const double over_forward[] = {7.0, 10.0}, over_traced[] = {4.0, 10.0};
   for (size_t l = 0; l < kInferredLayers; ++l) {
     const LayerFit& fit = floor.fit[l];
     const auto& e = fit.squared_error;
@@ -108,8 +111,8 @@ TEST_F(TextureInferenceTest, LeastSquaresBeatsBothBaselinesOnEveryLayer) {
     EXPECT_EQ(fit.samples, 2);
     EXPECT_EQ(fit.traced_values, fit.values);
     EXPECT_TRUE(std::isfinite(least_squares));
-    EXPECT_GT(least_squares, forward + 1.0) << forward;
-    EXPECT_GT(least_squares, traced + 1.0) << traced;
+    EXPECT_GT(least_squares, forward + over_forward[l]) << least_squares << " dB vs. " << forward << " dB";
+    EXPECT_GT(least_squares, traced + over_traced[l]) << least_squares << " dB vs. " << traced << " dB";
   }
 }
 
