@@ -10,6 +10,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
+#include "engine/core/timing.h"
 #include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold {
@@ -377,7 +378,7 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
     stats->spacing_x = grid.sx;
     stats->spacing_y = grid.sy;
     stats->level_spacing = grid.level_spacing;
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats->seconds = seconds_since(start);
   }
   return A;
 }

@@ -16,7 +16,7 @@
 #include "engine/trace/bsdf.h"
 #include "engine/trace/gold_renderer.h"
 #include "tests/support/expect_error.h"
-#include "tests/trace/test_scenes.h"
+#include "tests/support/test_scenes.h"
 
 namespace rayfold {
 namespace {

@@ -16,7 +16,7 @@
 #include "engine/core/error.h"
 #include "engine/trace/gold_renderer.h"
 #include "engine/trace/texture_tracer.h"
-#include "tests/trace/test_scenes.h"
+#include "tests/support/test_scenes.h"
 
 namespace rayfold {
 namespace {

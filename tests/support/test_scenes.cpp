@@ -1,4 +1,4 @@
-#include "tests/trace/test_scenes.h"
+#include "tests/support/test_scenes.h"
 
 #include <cmath>
 #include <numbers>
