@@ -27,6 +27,7 @@
 #include "engine/core/log.h"
 #include "engine/core/progress.h"
 #include "engine/core/timing.h"
+#include "engine/gpu/chart_mip_chain.h"
 #include "engine/gpu/object_raster.h"
 #include "engine/image/exr_mipmap.h"
 #include "engine/image/metrics.h"
@@ -145,7 +146,9 @@ json chart_json(const std::string& name, const Chart& c) {
 }
 
 // A solved or baseline texture as the MIP images of its layout.
-std::vector<Image> texture_levels(const TexelLayout& layout, std::span<const glm::vec3> texels) {
+// A texture's MIP chain as the EXR stores it: the layout's levels, and below them (bilinear
+// filtering solves level 0 alone) the chain rebuilt from level 0 as encode and the player rebuild it.
+std::vector<Image> texture_levels(const TexelLayout& layout, std::span<const glm::vec3> texels, const Chart& chart) {
   std::vector<Image> levels;
   for (uint32_t l = 0; l < layout.levels; ++l) {
     Image level(static_cast<int>(layout.level_width(l)), static_cast<int>(layout.level_height(l)));
@@ -154,6 +157,7 @@ std::vector<Image> texture_levels(const TexelLayout& layout, std::span<const glm
         level.at(int(x), int(y)) = glm::vec4(texels[layout.column(l, x, y)], 1.0f);
     levels.push_back(std::move(level));
   }
+  if (layout.levels == 1) return gpu::build_used_region_mips(levels[0], chart.used_width, chart.used_height);
   return levels;
 }
 
@@ -349,10 +353,10 @@ class InferStage {
   }
 
   void write_texture(size_t sample, const std::string& object, const char* layer, const TexelLayout& layout,
-                     std::span<const glm::vec3> texels, BlockId block) {
+                     const Chart& chart, std::span<const glm::vec3> texels, BlockId block) {
     fs::remove(sample_paths(options_.work_dir, sample).dir / "textures" / fmt::format("{}.unseen", object));
     MipmapExr file;
-    file.levels = texture_levels(layout, texels);
+    file.levels = texture_levels(layout, texels, chart);
     file.attributes = {{"object", object}, {"layer", layer}, {"sample", std::to_string(sample)},
                        {"stagger", std::to_string(block.stagger)}, {"block", std::to_string(block.index)}, {"filter", gpu::to_string(options_.filter)}};
     write_mipmap_exr(sample_paths(options_.work_dir, sample).dir / "textures" / fmt::format("{}.{}.exr", object, layer), file);
@@ -403,9 +407,10 @@ class InferStage {
     stats.baseline_seconds = group.seconds.baselines + traced_seconds;
     for (const ObjectTextures& textures : group.objects) {
       const std::string& name = scene_.objects[textures.object].name;
+      const Chart& chart = *work.charts[textures.object];
       for (size_t i = 0; i < textures.samples.size(); ++i) {
-        write_texture(textures.samples[i], name, "specular", textures.layout, textures.specular[i], work.block);
-        write_texture(textures.samples[i], name, "diffuse", textures.layout, textures.diffuse, work.block);
+        write_texture(textures.samples[i], name, "specular", textures.layout, chart, textures.specular[i], work.block);
+        write_texture(textures.samples[i], name, "diffuse", textures.layout, chart, textures.diffuse, work.block);
       }
       for (size_t l = 0; l < kInferredLayers; ++l) stats.objects[name][kLayers[l]] = textures.fit[l];
     }

@@ -179,6 +179,29 @@ TEST_F(Infer, SecondRunSkipsEverythingAndKeepsTheFiles) {
   EXPECT_EQ(report["infer"]["objects"], report_["infer"]["objects"]);
 }
 
+// Bilinear filtering reads level 0 alone, so only level 0 is solved; the file still holds the
+// whole chain, rebuilt below it by the 2×2 box that encode and the player rebuild with.
+TEST_F(Infer, BilinearTexturesAreLevelZeroWithTheChainRebuiltBelowIt) {
+  const test::ScratchDir dir;
+  const fs::path work = dir / "work";
+  fs::copy(work_, work, fs::copy_options::recursive);
+  fs::remove_all(work / "blocks");
+  for (const auto& sample : fs::directory_iterator(work / "samples")) fs::remove_all(sample.path() / "textures");
+  std::string output;
+  ASSERT_EQ(test::run_command(compile() + " infer " + space_ + " --work " + work.string() + " --filter bilinear --no-baselines",
+                              &output), 0) << output;
+  const json report = json::parse(read_text_file(work / "report.json"));
+  EXPECT_EQ(report["infer"]["filter"].get<std::string>(), "bilinear");
+  const MipmapExr t = read_mipmap_exr(work / "samples" / "0" / "textures" / "floor.diffuse.exr");
+  ASSERT_GE(t.levels.size(), 2u);
+  const int w = t.levels[0].width(), h = t.levels[0].height();
+  EXPECT_EQ(t.levels.size(), size_t(std::log2(std::max(w, h))) + 1);
+  // Texel (0, 0) of level 1 is the mean of the 2×2 texels of level 0 above it (the floor's used
+  // region starts at the corner and spans more than one texel), to float rounding.
+  const glm::vec4 mean = 0.25f * (t.levels[0].at(0, 0) + t.levels[0].at(1, 0) + t.levels[0].at(0, 1) + t.levels[0].at(1, 1));
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(t.levels[1].at(0, 0)[c], mean[c], 1e-6f * std::max(1.0f, std::abs(mean[c])));
+}
+
 TEST(InferInput, RefusesAWorkDirectoryWithoutGoldLayersAndWritesNothing) {
   test::ScratchDir dir;
   const std::string space = write_scene(dir).string();
