@@ -19,8 +19,7 @@ void MeshData::append(const MeshData& other) {
   for (uint32_t index : other.indices) indices.push_back(base + index);
 }
 
-MeshData make_plane(glm::vec3 origin, glm::vec3 edge_s, glm::vec3 edge_t, int cells_s, int cells_t,
-                    const UvPatch& uv) {
+MeshData make_plane(glm::vec3 origin, glm::vec3 edge_s, glm::vec3 edge_t, int cells_s, int cells_t, const UvPatch& uv) {
   if (cells_s < 1 || cells_t < 1) throw internal_error("make_plane: {}×{} cells", cells_s, cells_t);
   MeshData mesh;
   const glm::vec3 normal = glm::normalize(glm::cross(edge_s, edge_t));
@@ -65,12 +64,12 @@ MeshData make_box(glm::vec3 size, float max_edge) {
   // Neighbours in the layout share an edge on the box, so texture seams only run where the
   // cross is cut open.
   const Face faces[] = {
-      {-px, pz, py, Z, Y, 0.0f, Z},       // -X: its right edge meets +Z
-      {pz, px, py, X, Y, Z, Z},           // +Z, the centre of the cross
-      {px, -pz, py, Z, Y, Z + X, Z},      // +X
+      {-px, pz, py, Z, Y, 0.0f, Z},        // -X: its right edge meets +Z
+      {pz, px, py, X, Y, Z, Z},            // +Z, the centre of the cross
+      {px, -pz, py, Z, Y, Z + X, Z},       // +X
       {-pz, -px, py, X, Y, 2 * Z + X, Z},  // -Z
-      {py, px, -pz, X, Z, Z, 0.0f},       // +Y, folded up from the top edge of +Z
-      {-py, px, pz, X, Z, Z, Z + Y},      // -Y, folded down from the bottom edge of +Z
+      {py, px, -pz, X, Z, Z, 0.0f},        // +Y, folded up from the top edge of +Z
+      {-py, px, pz, X, Z, Z, Z + Y},       // -Y, folded down from the bottom edge of +Z
   };
 
   MeshData box;
@@ -91,8 +90,7 @@ MeshData make_box(glm::vec3 size, float max_edge) {
   return box;
 }
 
-MeshData make_surface_of_revolution(std::span<const glm::vec2> profile, int segments,
-                                    float crease_deg) {
+MeshData make_surface_of_revolution(std::span<const glm::vec2> profile, int segments, float crease_deg) {
   const size_t n = profile.size();
   if (n < 2 || segments < 3) {
     throw internal_error("surface of revolution: {} profile points, {} segments", n, segments);
@@ -153,8 +151,7 @@ MeshData make_surface_of_revolution(std::span<const glm::vec2> profile, int segm
       ring_below[i] = emit_ring(i, segment_normal[i - 1]);
       ring_above[i] = emit_ring(i, segment_normal[i]);
     } else {
-      ring_below[i] = ring_above[i] =
-          emit_ring(i, glm::normalize(segment_normal[i - 1] + segment_normal[i]));
+      ring_below[i] = ring_above[i] = emit_ring(i, glm::normalize(segment_normal[i - 1] + segment_normal[i]));
     }
   }
 

@@ -37,8 +37,7 @@ struct UvPatch {
 
 // A flat rectangle from `origin` spanned by `edge_s` and `edge_t`, split into cells_s × cells_t
 // quads. It faces along cross(edge_s, edge_t).
-MeshData make_plane(glm::vec3 origin, glm::vec3 edge_s, glm::vec3 edge_t, int cells_s, int cells_t,
-                    const UvPatch& uv);
+MeshData make_plane(glm::vec3 origin, glm::vec3 edge_s, glm::vec3 edge_t, int cells_s, int cells_t, const UvPatch& uv);
 
 // An axis-aligned box centred on the origin with flat-shaded faces no coarser than max_edge,
 // unwrapped as a cross: the four sides in a row (-X, +Z, +X, -Z), +Y above the +Z face and -Y
@@ -49,8 +48,7 @@ MeshData make_box(glm::vec3 size, float max_edge);
 // the solid lies on the left (e.g. bottom centre → outer rim → up → top centre); points on the
 // axis become poles. Normals are smoothed between profile segments meeting at less than
 // crease_deg and split otherwise. u = angle / 2π, v = 1 − (arc length along the profile) / total.
-MeshData make_surface_of_revolution(std::span<const glm::vec2> profile, int segments,
-                                    float crease_deg);
+MeshData make_surface_of_revolution(std::span<const glm::vec2> profile, int segments, float crease_deg);
 
 // Samples a centripetal Catmull-Rom spline through `knots` with `per_span` points per span,
 // returning the curve from the first knot to the last (inclusive), for smooth lathe profiles.

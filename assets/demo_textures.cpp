@@ -4,12 +4,12 @@
 #include <cmath>
 #include <numbers>
 
+#include <stb_image_write.h>
 #include <glm/common.hpp>
 #include <glm/exponential.hpp>
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
-#include <stb_image_write.h>
 
 #include "engine/core/error.h"
 
@@ -182,8 +182,7 @@ std::vector<uint8_t> encode_png(const Rgb8Image& image) {
     const auto* bytes = static_cast<const uint8_t*>(data);
     out->insert(out->end(), bytes, bytes + size);
   };
-  if (!stbi_write_png_to_func(append, &png, image.width, image.height, 3, image.pixels.data(),
-                              image.width * 3)) {
+  if (!stbi_write_png_to_func(append, &png, image.width, image.height, 3, image.pixels.data(), image.width * 3)) {
     throw internal_error("PNG encoding of a {}×{} texture failed", image.width, image.height);
   }
   return png;

@@ -15,13 +15,13 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <tiny_gltf.h>
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
-#include <tiny_gltf.h>
 
 #include "assets/demo_meshes.h"
 #include "assets/demo_textures.h"
@@ -39,8 +39,8 @@ constexpr float kRoomBack = -2.5f, kRoomFront = 3.0f;  // deeper in front, behin
 constexpr float kWallHeight = 2.8f;
 constexpr float kRoomWidth = kRoomRight - kRoomLeft, kRoomDepth = kRoomFront - kRoomBack;
 constexpr float kWallLength = 2.0f * (kRoomWidth + kRoomDepth);  // once round the room
-constexpr float kCell = 0.5f;  // floor, wall and ceiling grid spacing
-constexpr float kTableTop = 0.77f;   // height of the table's upper surface
+constexpr float kCell = 0.5f;                                    // floor, wall and ceiling grid spacing
+constexpr float kTableTop = 0.77f;                               // height of the table's upper surface
 constexpr float kTopThickness = 0.04f;
 
 // The two parameters. Both placements in the file are the middle of their sweeps, since the
@@ -106,9 +106,7 @@ MeshData make_ceiling() {
                     cells(kRoomWidth) / 2, cells(kRoomDepth) / 2, uv);
 }
 
-MeshData make_table_top() {
-  return make_box({1.2f, kTopThickness, 0.8f}, 0.2f);
-}
+MeshData make_table_top() { return make_box({1.2f, kTopThickness, 0.8f}, 0.2f); }
 
 MeshData make_table_stand() {
   // A turned pedestal: a bevelled foot, a waisted column and a flared head that carries the top.
@@ -127,7 +125,7 @@ MeshData make_vase() {
   // A closed shell: the base, the outer wall up to a rolled lip, and a short inner neck that
   // ends in a plug, so the mirror has no open edges for rays to slip through.
   std::vector<glm::vec2> profile{{0.0f, 0.0f}, {0.046f, 0.0f}};
-  const glm::vec2 outer[] = {{0.050f, 0.006f}, {0.072f, 0.04f}, {0.088f, 0.10f}, {0.080f, 0.16f},
+  const glm::vec2 outer[] = {{0.050f, 0.006f}, {0.072f, 0.04f}, {0.088f, 0.10f},  {0.080f, 0.16f},
                              {0.052f, 0.215f}, {0.034f, 0.25f}, {0.033f, 0.275f}, {0.045f, 0.30f}};
   for (glm::vec2 p : sample_smooth_curve(outer, 2)) profile.push_back(p);
   const glm::vec2 lip_centre{0.0415f, 0.30f};
@@ -235,8 +233,8 @@ class GlbBuilder {
   }
 
   template <typename T>
-  int add_accessor(const std::vector<T>& values, int component_type, int type, int target,
-                   std::vector<double> min = {}, std::vector<double> max = {}) {
+  int add_accessor(const std::vector<T>& values, int component_type, int type, int target, std::vector<double> min = {},
+                   std::vector<double> max = {}) {
     tinygltf::Accessor accessor;
     accessor.bufferView = add_view(values.data(), values.size() * sizeof(T), target);
     accessor.componentType = component_type;
@@ -259,10 +257,10 @@ class GlbBuilder {
     primitive.material = material;
     primitive.attributes["POSITION"] = add_accessor(mesh.positions, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
                                                     TINYGLTF_TARGET_ARRAY_BUFFER, to_doubles(lo), to_doubles(hi));
-    primitive.attributes["NORMAL"] = add_accessor(mesh.normals, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
-                                                  TINYGLTF_TARGET_ARRAY_BUFFER);
-    primitive.attributes["TEXCOORD_0"] = add_accessor(mesh.uvs, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2,
-                                                      TINYGLTF_TARGET_ARRAY_BUFFER);
+    primitive.attributes["NORMAL"] =
+        add_accessor(mesh.normals, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, TINYGLTF_TARGET_ARRAY_BUFFER);
+    primitive.attributes["TEXCOORD_0"] =
+        add_accessor(mesh.uvs, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, TINYGLTF_TARGET_ARRAY_BUFFER);
     // Every demo mesh is small enough for 16-bit indices; larger ones fall back to 32 bits.
     if (mesh.vertex_count() <= 65535) {
       const std::vector<uint16_t> narrow(mesh.indices.begin(), mesh.indices.end());
@@ -393,8 +391,7 @@ int run(const std::filesystem::path& out_dir) {
   const int clamp = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE);
   const int wrap_around = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_REPEAT);  // u closes on lathe shapes
   const int floor_tex = glb.add_texture("floor_tiles", make_floor_texture(512, {kRoomWidth, kRoomDepth}, 0.5f), clamp);
-  const int wall_tex = glb.add_texture(
-      "wallpaper", make_wallpaper_texture(3072, 512, kWallLength, kWallHeight), clamp);
+  const int wall_tex = glb.add_texture("wallpaper", make_wallpaper_texture(3072, 512, kWallLength, kWallHeight), clamp);
   const int wood_tex = glb.add_texture("wood", make_wood_texture(512), wrap_around);
 
   // Materials: diffuse-ish textured surfaces, a near-perfect mirror, clear glass and plain paint
@@ -512,7 +509,8 @@ int run(const std::filesystem::path& out_dir) {
   write_file_atomic(out, bytes);
 
   std::string per_object;
-  for (const ObjectSummary& s : summary) per_object += fmt::format("{}{} {}", per_object.empty() ? "" : ", ", s.name, s.triangles);
+  for (const ObjectSummary& s : summary)
+    per_object += fmt::format("{}{} {}", per_object.empty() ? "" : ", ", s.name, s.triangles);
   fmt::print("{}: {} objects, {} triangles ({}), {} bytes\n", out.string(), summary.size(), triangles, per_object,
              bytes.size());
   return 0;

@@ -89,7 +89,10 @@ codec::BlockChart decimated(codec::BlockChart chart, uint32_t levels) {
 class EncodeStage {
  public:
   explicit EncodeStage(const GlobalOptions& global, const EncodeOptions& options)
-      : global_(global), options_(options), space_(ParameterSpace::load(options.space_file)), scene_(space_.load_scene()) {
+      : global_(global),
+        options_(options),
+        space_(ParameterSpace::load(options.space_file)),
+        scene_(space_.load_scene()) {
     if (options.ratio && options.bytes) throw usage_error("give --ratio or --bytes, not both");
     if (!options.ratio && !options.bytes) throw usage_error("give a target size: --ratio R or --bytes N");
     const ImageSettings& image = space_.image();
@@ -109,7 +112,8 @@ class EncodeStage {
     settings.threads = options_.threads;
     log::info("encode: {} blocks of {} objects, {} level-0 textures per layer; measuring rate-distortion curves",
               sources_.size(), scene_.objects.size(), space_.sample_count());
-    codec::TextureEncoder encoder(sources_, areas_, [&](size_t b, Layer l) { return load_leaves(b, l); }, settings);
+    codec::TextureEncoder encoder(
+        sources_, areas_, [&](size_t b, Layer l) { return load_leaves(b, l); }, settings);
 
     // Everything but the scene and the space counts against the target: the images, and the
     // metadata and container around them. The (compressed) metadata's size depends on which
@@ -117,8 +121,8 @@ class EncodeStage {
     codec::ContentPack pack = make_pack(encoder.structure());
     const uint64_t fixed = counted_bytes(pack);
     if (fixed >= target_bytes_)
-      throw bad_input("a target of {} bytes is smaller than the content's metadata alone ({} bytes): raise it", target_bytes_,
-                      fixed);
+      throw bad_input("a target of {} bytes is smaller than the content's metadata alone ({} bytes): raise it",
+                      target_bytes_, fixed);
     int64_t budget = int64_t(target_bytes_ - fixed);
     std::optional<std::pair<codec::EncodedTextures, codec::ContentPack>> best;
     uint64_t best_bytes = 0;
@@ -152,8 +156,8 @@ class EncodeStage {
     const codec::Rfpack written = codec::Rfpack::open(options_.out);
     const codec::PackSizes sizes = codec::pack_sizes(written);
     const uint64_t counted = sizes.file - sizes.scene - sizes.space;
-    log::info("encode: {} bytes ({} of textures and metadata, {:.1f}:1 against {} raw frame bytes), scene {} bytes", sizes.file,
-              counted, double(raw_bytes_) / double(counted), raw_bytes_, sizes.scene);
+    log::info("encode: {} bytes ({} of textures and metadata, {:.1f}:1 against {} raw frame bytes), scene {} bytes",
+              sizes.file, counted, double(raw_bytes_) / double(counted), raw_bytes_, sizes.scene);
 
     json section = {{"target_ratio", double(raw_bytes_) / double(target_bytes_)},
                     {"target_bytes", target_bytes_},
@@ -199,8 +203,8 @@ class EncodeStage {
       for (size_t b = 0; b < space_.block_count(stagger); ++b) {
         const fs::path file = block_dir(options_.work_dir, stagger, b) / "charts.json";
         if (!fs::exists(file))
-          throw bad_input("block {} of grid {} has no charts ({}): run `rayfold-compile infer` over every sample first", b,
-                          stagger, file.string());
+          throw bad_input("block {} of grid {} has no charts ({}): run `rayfold-compile infer` over every sample first",
+                          b, stagger, file.string());
         json charts;
         try {
           charts = json::parse(read_text_file(file));
@@ -238,8 +242,9 @@ class EncodeStage {
       const std::string mode = read_mipmap_exr(t).attributes["filter"];
       const gpu::FilterMode filter = gpu::parse_filter_mode(mode);
       if (i > 0 && filter != filter_)
-        throw bad_input("textures were inferred for {} and {} filtering: run `rayfold-compile infer` again with one --filter",
-                        gpu::to_string(filter_), mode);
+        throw bad_input(
+            "textures were inferred for {} and {} filtering: run `rayfold-compile infer` again with one --filter",
+            gpu::to_string(filter_), mode);
       filter_ = filter;
     }
     areas_.resize(scene_.objects.size());
@@ -254,8 +259,8 @@ class EncodeStage {
       const fs::path t = texture_path(options_.work_dir, sample, object, l);
       if (fs::exists(t)) continue;
       if (fs::exists(marker)) return true;
-      throw bad_input("sample {} has no inferred texture {}: run `rayfold-compile infer` over every sample first", sample,
-                      t.string());
+      throw bad_input("sample {} has no inferred texture {}: run `rayfold-compile infer` over every sample first",
+                      sample, t.string());
     }
     return false;
   }
@@ -299,7 +304,8 @@ class EncodeStage {
       const codec::BlockChart& chart = inferred_charts_[block];
       if (texture.levels.empty() || uint32_t(texture.levels[0].width()) != chart.width ||
           uint32_t(texture.levels[0].height()) != chart.height)
-        throw bad_input("texture is not the {}x{} of its chart: run `rayfold-compile infer` again", chart.width, chart.height)
+        throw bad_input("texture is not the {}x{} of its chart: run `rayfold-compile infer` again", chart.width,
+                        chart.height)
             .in_file(file.string());
       for (const glm::vec4& p : texture.levels[0].pixels())
         if (!std::isfinite(p.r) || !std::isfinite(p.g) || !std::isfinite(p.b))
@@ -308,7 +314,8 @@ class EncodeStage {
         leaves.push_back(level_of(texture.levels[0]));
         continue;
       }
-      const std::vector<Image> chain = gpu::build_used_region_mips(texture.levels[0], chart.used_width, chart.used_height);
+      const std::vector<Image> chain =
+          gpu::build_used_region_mips(texture.levels[0], chart.used_width, chart.used_height);
       const Image& level = chain[std::min<size_t>(options_.decimate, chain.size() - 1)];
       const codec::BlockChart& coded = sources_[block].chart;
       if (uint32_t(level.width()) != coded.width || uint32_t(level.height()) != coded.height)
@@ -375,8 +382,9 @@ class EncodeStage {
   // and, for reference, the same raster of the uncompressed inferred textures.
   void evaluate(const codec::Rfpack& pack, json& section) {
     const std::vector<size_t> samples =
-        options_.eval_samples.empty() ? parse_sample_list(fmt::format("0-{}", space_.sample_count() - 1), space_.sample_count())
-                                      : parse_sample_list(options_.eval_samples, space_.sample_count());
+        options_.eval_samples.empty()
+            ? parse_sample_list(fmt::format("0-{}", space_.sample_count() - 1), space_.sample_count())
+            : parse_sample_list(options_.eval_samples, space_.sample_count());
     gpu::Context context(global_.device);
     const codec::ContentInfo& info = pack.info();
     codec::ContentRaster raster(context, scene_, space_, info.filter);
@@ -402,7 +410,8 @@ class EncodeStage {
         // The references are the textures as inferred, in their own (undecimated) chart.
         codec::ObjectTexture full{&inferred_charts_[*block], *block, {}, {}};
         const MipmapExr d = read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Diffuse));
-        const MipmapExr sp = read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Specular));
+        const MipmapExr sp =
+            read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Specular));
         for (size_t l = 0; l < d.levels.size(); ++l) {
           codec::LevelImage level = level_of(d.levels[l]);
           const codec::LevelImage add = level_of(sp.levels.at(l));
@@ -423,7 +432,8 @@ class EncodeStage {
       const double inferred_db = codec::psnr_8bit(ceiling, reference);
       for (int k = 0; k < 3; ++k) {
         const auto& frame = k == 0 ? played : k == 1 ? ceiling : level0;
-        for (size_t i = 0; i < frame.size(); ++i) sse[k] += (double(frame[i]) - reference[i]) * (double(frame[i]) - reference[i]);
+        for (size_t i = 0; i < frame.size(); ++i)
+          sse[k] += (double(frame[i]) - reference[i]) * (double(frame[i]) - reference[i]);
       }
       values += double(reference.size());
       frames.push_back({{"sample", s}, {"psnr_db", db}, {"inferred_psnr_db", inferred_db}});
@@ -436,9 +446,11 @@ class EncodeStage {
     section["inferred_rebuilt_mips_psnr_db"] = pooled(sse[2]);
     section["evaluated_samples"] = samples.size();
     section["frames"] = frames;
-    log::info("encode: PSNR of the played frames vs. gold {:.2f} dB over {} frames (uncompressed inferred textures {:.2f} dB, "
-              "with MIP levels rebuilt from level 0 {:.2f} dB)",
-              pooled(sse[0]), samples.size(), pooled(sse[1]), pooled(sse[2]));
+    log::info(
+        "encode: PSNR of the played frames vs. gold {:.2f} dB over {} frames (uncompressed inferred textures {:.2f} "
+        "dB, "
+        "with MIP levels rebuilt from level 0 {:.2f} dB)",
+        pooled(sse[0]), samples.size(), pooled(sse[1]), pooled(sse[2]));
   }
 
   const GlobalOptions& global_;
@@ -448,8 +460,8 @@ class EncodeStage {
   std::vector<std::byte> scene_glb_;
   gpu::FilterMode filter_ = gpu::FilterMode::Anisotropic;
   uint64_t raw_bytes_ = 0, target_bytes_ = 0;
-  std::vector<codec::BlockSource> sources_;              // charts decimated as coded
-  std::vector<codec::BlockChart> inferred_charts_;       // per source, the chart as inferred
+  std::vector<codec::BlockSource> sources_;         // charts decimated as coded
+  std::vector<codec::BlockChart> inferred_charts_;  // per source, the chart as inferred
   std::vector<std::vector<size_t>> block_samples_;  // per source, its samples in block order
   std::vector<double> areas_;
 };

@@ -126,11 +126,14 @@ GoldLayers import_cycles(const ExrPart& part, const std::string& view, ImportCon
   layers.combined = combined;
   layers.background = Image(part.width, part.height);
   for (size_t o = 0; o < names.size(); ++o)
-    layers.objects.push_back({.name = names[o], .coverage = std::move(coverage[o]),
-                              .diffuse = Image(part.width, part.height), .specular = Image(part.width, part.height)});
+    layers.objects.push_back({.name = names[o],
+                              .coverage = std::move(coverage[o]),
+                              .diffuse = Image(part.width, part.height),
+                              .specular = Image(part.width, part.height)});
   for (size_t i = 0; i < combined.pixel_count(); ++i) {
     const glm::vec4 total = rgb(combined.pixels()[i]);
-    const glm::vec4 diffuse = rgb((diffuse_direct.pixels()[i] + diffuse_indirect.pixels()[i]) * diffuse_color.pixels()[i]);
+    const glm::vec4 diffuse =
+        rgb((diffuse_direct.pixels()[i] + diffuse_indirect.pixels()[i]) * diffuse_color.pixels()[i]);
     const glm::vec4 specular = rgb(total - diffuse);
     float covered = 0.0f;
     for (ObjectLayers& o : layers.objects) {
@@ -149,7 +152,8 @@ GoldLayers import_cycles(const ExrPart& part, const std::string& view, ImportCon
 // <object>.diffuse / <object>.specular and background (docs/layers.md has the rules).
 GoldLayers import_plain(const ExrPart& part, const std::vector<std::string>& names) {
   const auto has_any = [&](const std::string& prefix, std::string_view letters) {
-    return std::any_of(letters.begin(), letters.end(), [&](char l) { return part.find_channel(prefix + "." + l) != nullptr; });
+    return std::any_of(letters.begin(), letters.end(),
+                       [&](char l) { return part.find_channel(prefix + "." + l) != nullptr; });
   };
   const auto optional_rgb = [&](const std::string& prefix) -> std::optional<Image> {
     if (!has_any(prefix, "RGB")) return std::nullopt;
@@ -174,7 +178,8 @@ GoldLayers import_plain(const ExrPart& part, const std::vector<std::string>& nam
   for (size_t o = 0; o < names.size(); ++o) {
     std::optional<Image> diffuse = optional_rgb(names[o] + ".diffuse");
     std::optional<Image> specular = optional_rgb(names[o] + ".specular");
-    ObjectLayers& object = layers.objects.emplace_back(ObjectLayers{.name = names[o], .coverage = std::move(coverage[o]),
+    ObjectLayers& object = layers.objects.emplace_back(ObjectLayers{.name = names[o],
+                                                                    .coverage = std::move(coverage[o]),
                                                                     .diffuse = Image(part.width, part.height),
                                                                     .specular = Image(part.width, part.height)});
     for (size_t i = 0; i < combined.pixel_count(); ++i) {
@@ -217,7 +222,8 @@ GoldLayers import_sample(const SourceSample& source, const Hash128& key, ImportC
     if (file.parts.size() != 1) throw bad_input("expected a single-part EXR, not {} parts", file.parts.size());
     const ExrPart& part = file.parts[0];
     if (part.width != image.width || part.height != image.height)
-      throw bad_input("image is {}x{}, but the space's image is {}x{}", part.width, part.height, image.width, image.height);
+      throw bad_input("image is {}x{}, but the space's image is {}x{}", part.width, part.height, image.width,
+                      image.height);
     GoldLayers layers;
     if (const std::optional<std::string> view = cycles_view_layer(part)) {
       layers = import_cycles(part, *view, context);
@@ -268,7 +274,8 @@ int run_import(const ImportOptions& options) {
   std::vector<Hash128> keys;
   std::vector<bool> up_to_date;
   for (const SourceSample& source : sources) {
-    keys.push_back(fs::is_regular_file(source.file) ? import_key(source.file, context.names, width, height) : Hash128{});
+    keys.push_back(fs::is_regular_file(source.file) ? import_key(source.file, context.names, width, height)
+                                                    : Hash128{});
     const SamplePaths paths = sample_paths(options.work_dir, source.index);
     up_to_date.push_back(fs::is_regular_file(source.file) && is_up_to_date(paths.gold, paths.gold_key, keys.back()));
   }

@@ -62,9 +62,10 @@ struct BlockId {
 };
 
 json fit_json(const LayerFit& s) {
-  return {{"squared_error", s.squared_error}, {"values", s.values},   {"traced_values", s.traced_values}, {"samples", s.samples},
-          {"renderings", s.renderings},       {"solves", s.solves},   {"cg_iterations", s.cg_iterations},
-          {"texture", {s.texture_width, s.texture_height}}};
+  return {{"squared_error", s.squared_error}, {"values", s.values},
+          {"traced_values", s.traced_values}, {"samples", s.samples},
+          {"renderings", s.renderings},       {"solves", s.solves},
+          {"cg_iterations", s.cg_iterations}, {"texture", {s.texture_width, s.texture_height}}};
 }
 
 LayerFit fit_from_json(const json& j) {
@@ -164,7 +165,9 @@ std::vector<Image> texture_levels(const TexelLayout& layout, std::span<const glm
 class InferStage {
  public:
   InferStage(const GlobalOptions& global, const InferOptions& options)
-      : options_(options), space_(ParameterSpace::load(options.space_file)), scene_(space_.load_scene()),
+      : options_(options),
+        space_(ParameterSpace::load(options.space_file)),
+        scene_(space_.load_scene()),
         context_(global.device) {
     const ImageSettings& image = space_.image();
     width_ = static_cast<uint32_t>(image.width);
@@ -251,7 +254,8 @@ class InferStage {
       h.add(block_key);
       for (size_t s : members) h.add(static_cast<int64_t>(s));
       const size_t g = groups.size();
-      groups.push_back({g, members, h.finish(), dir / fmt::format("group-{}.json", g), dir / fmt::format("group-{}.key", g)});
+      groups.push_back(
+          {g, members, h.finish(), dir / fmt::format("group-{}.json", g), dir / fmt::format("group-{}.key", g)});
     }
 
     GroupStats stats;
@@ -334,13 +338,16 @@ class InferStage {
                                                      {"block", block.index},
                                                      {"first", range.first},
                                                      {"count", range.count},
-                                                     {"charts", charts}}.dump(1) + "\n");
+                                                     {"charts", charts}}
+                                                        .dump(1) +
+                                                    "\n");
     const InferenceSettings inference{.filter = options_.filter,
                                       .supersampling = supersampling_,
                                       .coverage_threshold = options_.coverage_threshold,
                                       .tolerance = options_.tolerance,
                                       .forward_mapping = options_.baselines};
-    work.inference = std::make_unique<TextureInference>(context_, work.cut_scene, work.charts, width_, height_, inference);
+    work.inference =
+        std::make_unique<TextureInference>(context_, work.cut_scene, work.charts, width_, height_, inference);
     return work;
   }
 
@@ -357,9 +364,14 @@ class InferStage {
     fs::remove(sample_paths(options_.work_dir, sample).dir / "textures" / fmt::format("{}.unseen", object));
     MipmapExr file;
     file.levels = texture_levels(layout, texels, chart);
-    file.attributes = {{"object", object}, {"layer", layer}, {"sample", std::to_string(sample)},
-                       {"stagger", std::to_string(block.stagger)}, {"block", std::to_string(block.index)}, {"filter", gpu::to_string(options_.filter)}};
-    write_mipmap_exr(sample_paths(options_.work_dir, sample).dir / "textures" / fmt::format("{}.{}.exr", object, layer), file);
+    file.attributes = {{"object", object},
+                       {"layer", layer},
+                       {"sample", std::to_string(sample)},
+                       {"stagger", std::to_string(block.stagger)},
+                       {"block", std::to_string(block.index)},
+                       {"filter", gpu::to_string(options_.filter)}};
+    write_mipmap_exr(sample_paths(options_.work_dir, sample).dir / "textures" / fmt::format("{}.{}.exr", object, layer),
+                     file);
   }
 
   GroupStats run_group(BlockWork& work, const std::vector<size_t>& samples) {
@@ -423,12 +435,14 @@ class InferStage {
 
   // The ray-traced baseline (docs/design.md, "Baselines"): our renderer's transport traced
   // straight into the object's chart texture at this sample.
-  TracedTexture trace_texture(const Scene& posed, const Camera& camera, size_t o, const Chart& chart, size_t sample) const {
+  TracedTexture trace_texture(const Scene& posed, const Camera& camera, size_t o, const Chart& chart,
+                              size_t sample) const {
     TextureTraceRequest trace;
     trace.object = o;
     trace.width = chart.width;
     trace.height = chart.height;
-    for (const glm::vec2& uv : posed.objects[o].mesh.uvs) trace.texture_coordinates.push_back(chart.mapping.uv_to_texture * glm::vec3(uv, 1.0f));
+    for (const glm::vec2& uv : posed.objects[o].mesh.uvs)
+      trace.texture_coordinates.push_back(chart.mapping.uv_to_texture * glm::vec3(uv, 1.0f));
     trace.eye = glm::vec3(glm::inverse(posed.view_matrix(camera))[3]);
     trace.samples_per_texel = options_.baseline_spp;
     trace.seed = sample;
@@ -445,8 +459,9 @@ class InferStage {
       if (list.size() == samples_.size())
         notes.push_back(fmt::format("object '{}' is seen by no sample: it has no texture", object));
       else
-        notes.push_back(fmt::format("object '{}' covers no pixel enough at {} of {} samples ({}): it has no texture there",
-                                    object, list.size(), samples_.size(), format_sample_list(list)));
+        notes.push_back(
+            fmt::format("object '{}' covers no pixel enough at {} of {} samples ({}): it has no texture there", object,
+                        list.size(), samples_.size(), format_sample_list(list)));
     }
     return notes;
   }
@@ -499,17 +514,20 @@ class InferStage {
                     {"tolerance", options_.tolerance},
                     {"baseline_samples_per_texel", options_.baselines ? options_.baseline_spp : 0},
                     {"seconds_per_sample",
-                     {{"capture", total.capture_seconds / n}, {"solve", total.solve_seconds / n}, {"baselines", total.baseline_seconds / n}}},
+                     {{"capture", total.capture_seconds / n},
+                      {"solve", total.solve_seconds / n},
+                      {"baselines", total.baseline_seconds / n}}},
                     {"objects", objects},
                     {"unseen", unseen_lists(total)},
                     {"notes", unseen_notes(total)}};
     if (options_.baselines && total.imported_samples > 0)
       section["not_applicable"] = {
           {"raytraced_texture",
-           fmt::format("{} of {} samples have gold frames imported from another renderer: tracing ours into the texture "
-                       "would measure the two renderers' difference, not inference{}",
-                       total.imported_samples, total.samples,
-                       total.imported_samples < total.samples ? " (its PSNR covers the other samples only)" : "")}};
+           fmt::format(
+               "{} of {} samples have gold frames imported from another renderer: tracing ours into the texture "
+               "would measure the two renderers' difference, not inference{}",
+               total.imported_samples, total.samples,
+               total.imported_samples < total.samples ? " (its PSNR covers the other samples only)" : "")}};
     // Against the gold render's cost per sample, when this work directory rendered it.
     const json report = read_report(options_.work_dir);
     if (report.contains("render") && report["render"].value("seconds_per_sample", 0.0) > 0) {

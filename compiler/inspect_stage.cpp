@@ -45,8 +45,8 @@ int run_inspect(const std::filesystem::path& file) {
       }
     }
     if (!unseen.empty())
-      fmt::print("  {} is unseen (no texture coded) at {} samples inside its blocks: {}\n", info.objects[o], unseen.size(),
-                 format_sample_list(unseen));
+      fmt::print("  {} is unseen (no texture coded) at {} samples inside its blocks: {}\n", info.objects[o],
+                 unseen.size(), format_sample_list(unseen));
   }
   return 0;
 }

@@ -10,7 +10,8 @@
 int main(int argc, char** argv) {
   using namespace rayfold;
   return run_program("rayfold-compile", [&] {
-    CLI::App app{"Compiles ray-traced parameterized image spaces into textures a rasterizer replays.", "rayfold-compile"};
+    CLI::App app{"Compiles ray-traced parameterized image spaces into textures a rasterizer replays.",
+                 "rayfold-compile"};
     cli::CommonOptions common;
     cli::add_common_options(app, common);
     app.require_subcommand(1);
@@ -28,15 +29,18 @@ int main(int argc, char** argv) {
     preview->add_option("--height", preview_options.height, "Image height (default: the space's)");
 
     compiler::RenderOptions render_options;
-    auto* render = app.add_subcommand("render", "Ray trace gold-standard layers for every parameter sample (resumable)");
+    auto* render =
+        app.add_subcommand("render", "Ray trace gold-standard layers for every parameter sample (resumable)");
     render->add_option("SPACE", render_options.space_file, "space.json")->required();
     render->add_option("--work", render_options.work_dir, "Work directory")->required();
     render->add_option("--samples", render_options.samples, "Samples to render, e.g. 0-15,40 (default: all)");
-    render->add_option("--spp", render_options.spp, "Samples per pixel (default: the space's)")->check(CLI::PositiveNumber);
+    render->add_option("--spp", render_options.spp, "Samples per pixel (default: the space's)")
+        ->check(CLI::PositiveNumber);
     render->add_option("--threads", render_options.threads, "Worker threads (default: all cores)");
 
     compiler::ImportOptions import_options;
-    auto* import = app.add_subcommand("import", "Import layered EXRs rendered elsewhere (Blender Cycles, plain layout)");
+    auto* import =
+        app.add_subcommand("import", "Import layered EXRs rendered elsewhere (Blender Cycles, plain layout)");
     import->add_option("SPACE", import_options.space_file, "space.json")->required();
     import->add_option("--work", import_options.work_dir, "Work directory")->required();
     import->add_option("--from", import_options.from_dir, "Folder of per-sample EXRs")->required();
@@ -46,35 +50,46 @@ int main(int argc, char** argv) {
     compiler::InferOptions infer_options;
     std::string infer_filter = "anisotropic";
     bool no_baselines = false;
-    auto* infer = app.add_subcommand("infer", "Infer the textures a rasterizer reproduces the gold layers with (resumable)");
+    auto* infer =
+        app.add_subcommand("infer", "Infer the textures a rasterizer reproduces the gold layers with (resumable)");
     infer->add_option("SPACE", infer_options.space_file, "space.json")->required();
-    infer->add_option("--work", infer_options.work_dir, "Work directory (with gold layers from render or import)")->required();
+    infer->add_option("--work", infer_options.work_dir, "Work directory (with gold layers from render or import)")
+        ->required();
     infer->add_option("--samples", infer_options.samples, "Samples to infer (default: all)");
-    infer->add_option("--filter", infer_filter, "Texture filter: bilinear, trilinear or anisotropic")->capture_default_str();
-    infer->add_option("--coverage-threshold", infer_options.coverage_threshold, "Gold coverage a constraining pixel needs")
+    infer->add_option("--filter", infer_filter, "Texture filter: bilinear, trilinear or anisotropic")
+        ->capture_default_str();
+    infer
+        ->add_option("--coverage-threshold", infer_options.coverage_threshold,
+                     "Gold coverage a constraining pixel needs")
         ->capture_default_str()
         ->check(CLI::Range(0.01f, 1.0f));
-    infer->add_option("--max-texels-per-pixel", infer_options.max_texels_per_pixel,
-                      "Halve a chart's resolution while its used texels exceed this many per covered pixel")
+    infer
+        ->add_option("--max-texels-per-pixel", infer_options.max_texels_per_pixel,
+                     "Halve a chart's resolution while its used texels exceed this many per covered pixel")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
-    infer->add_option("--tolerance", infer_options.tolerance, "Solver tolerance (relative residual of the normal equations)")
+    infer
+        ->add_option("--tolerance", infer_options.tolerance,
+                     "Solver tolerance (relative residual of the normal equations)")
         ->capture_default_str()
         ->check(CLI::Range(1e-7f, 0.5f));
     infer->add_flag("--no-baselines", no_baselines, "Skip the forward-mapping and ray-traced-texture comparisons");
     infer->add_option("--baseline-spp", infer_options.baseline_spp, "Paths per texel of the ray-traced baseline")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
-    infer->add_option("--threads", infer_options.threads, "Worker threads of the ray-traced baseline (default: all cores)");
+    infer->add_option("--threads", infer_options.threads,
+                      "Worker threads of the ray-traced baseline (default: all cores)");
 
     compiler::EncodeOptions encode_options;
     std::string encode_codec = "dct";
     bool uniform = false, no_evaluate = false;
     const auto add_encode_options = [&](CLI::App* sub) {
       sub->add_option("-o,--out", encode_options.out, "The .rfpack to write")->required();
-      sub->add_option("--ratio", encode_options.ratio, "Target compression ratio against the raw gold frames (w·h·3 bytes each)")
+      sub->add_option("--ratio", encode_options.ratio,
+                      "Target compression ratio against the raw gold frames (w·h·3 bytes each)")
           ->check(CLI::PositiveNumber);
-      sub->add_option("--bytes", encode_options.bytes, "Target size in bytes instead of a ratio")->check(CLI::PositiveNumber);
+      sub->add_option("--bytes", encode_options.bytes, "Target size in bytes instead of a ratio")
+          ->check(CLI::PositiveNumber);
       sub->add_option("--codec", encode_codec, "Level-image codec: dct or wavelet")->capture_default_str();
       sub->add_option("--alpha", encode_options.alpha, "No object's MSE above alpha times the mean (0: no cap)")
           ->capture_default_str()
@@ -82,8 +97,9 @@ int main(int argc, char** argv) {
       sub->add_flag("--uniform", uniform, "Halve every dimension at every pyramid level (no adaptive schedules)");
       sub->add_flag("--combine-layers", encode_options.combine_layers,
                     "Code diffuse + specular as one layer (to measure what separate layers gain)");
-      sub->add_option("--decimate", encode_options.decimate,
-                      "Code the textures at 1/2^N of their inferred resolution per axis (faster decoding, lower quality)")
+      sub->add_option(
+             "--decimate", encode_options.decimate,
+             "Code the textures at 1/2^N of their inferred resolution per axis (faster decoding, lower quality)")
           ->capture_default_str()
           ->check(CLI::Range(0, 16));
       sub->add_flag("--no-evaluate", no_evaluate, "Skip rasterizing the decoded content against the gold frames");
@@ -103,14 +119,18 @@ int main(int argc, char** argv) {
     add_encode_options(all);
 
     std::filesystem::path inspect_file;
-    auto* inspect = app.add_subcommand("inspect", "Print what an .rfpack holds and its sizes per object, layer and level");
+    auto* inspect =
+        app.add_subcommand("inspect", "Print what an .rfpack holds and its sizes per object, layer and level");
     inspect->add_option("PACK", inspect_file, "content.rfpack")->required();
 
     compiler::ReportOptions report_options;
-    auto* report = app.add_subcommand("report", "One self-contained HTML page on headless playback runs against the gold frames");
+    auto* report =
+        app.add_subcommand("report", "One self-contained HTML page on headless playback runs against the gold frames");
     report->add_option("SPACE", report_options.space_file, "space.json")->required();
     report->add_option("--work", report_options.work_dir, "Work directory (with the gold renders)")->required();
-    report->add_option("--play", report_options.play_dirs, "A `rayfold-play --headless --out` folder (repeat for several packs)")
+    report
+        ->add_option("--play", report_options.play_dirs,
+                     "A `rayfold-play --headless --out` folder (repeat for several packs)")
         ->required()
         ->take_all();
     report->add_option("-o,--out", report_options.out, "The HTML file to write")->required();

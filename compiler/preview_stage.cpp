@@ -33,7 +33,8 @@ int run_preview(const GlobalOptions& global, const PreviewOptions& options) {
     space.apply(scene, sample);
     const Camera& camera = scene.cameras.at(static_cast<size_t>(space.camera_index()));
     const auto start = std::chrono::steady_clock::now();
-    const Image image = raster.render_preview(scene, camera, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
+    const Image image =
+        raster.render_preview(scene, camera, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     total_ms += ms;
     const std::string name = fmt::format("preview_{:04}.png", sample);

@@ -98,17 +98,19 @@ int run_render(const RenderOptions& options) {
   if (skipped) log::info("render: {} sample{} already up to date, skipped", skipped, skipped == 1 ? "" : "s");
 
   const double per_sample = rendered ? total.seconds / static_cast<double>(rendered) : 0.0;
-  const double per_core = total.seconds > 0 ? static_cast<double>(total.total_rays()) / total.seconds / total.threads : 0.0;
-  nlohmann::json section = {{"samples", samples.size()},
-                            {"rendered", rendered},
-                            {"skipped", skipped},
-                            {"width", settings.width},
-                            {"height", settings.height},
-                            {"samples_per_pixel", settings.samples_per_pixel},
-                            {"threads", total.threads},
-                            {"seconds_per_sample", per_sample},
-                            {"rays", {{"primary", total.primary_rays}, {"secondary", total.secondary_rays}, {"shadow", total.shadow_rays}}},
-                            {"rays_per_second_per_core", per_core}};
+  const double per_core =
+      total.seconds > 0 ? static_cast<double>(total.total_rays()) / total.seconds / total.threads : 0.0;
+  nlohmann::json section = {
+      {"samples", samples.size()},
+      {"rendered", rendered},
+      {"skipped", skipped},
+      {"width", settings.width},
+      {"height", settings.height},
+      {"samples_per_pixel", settings.samples_per_pixel},
+      {"threads", total.threads},
+      {"seconds_per_sample", per_sample},
+      {"rays", {{"primary", total.primary_rays}, {"secondary", total.secondary_rays}, {"shadow", total.shadow_rays}}},
+      {"rays_per_second_per_core", per_core}};
   // A run that only skipped keeps the timing of the run that did the work.
   if (rendered == 0) {
     const nlohmann::json previous = read_report(options.work_dir);

@@ -44,7 +44,7 @@ constexpr int kReportDataVersion = 1;
 
 struct PlayedFrame {
   size_t frame = 0, sample = 0;
-  json point;                          // continuous sample index per dimension, as the player gave it
+  json point;  // continuous sample index per dimension, as the player gave it
   double ms = 0;
   std::map<std::string, double> extra;  // the player's other per-frame figures (stage times ...)
   double mse = 0, psnr_db = 0;
@@ -62,7 +62,6 @@ struct PlayedRun {
   std::vector<PlayedFrame> frames;
   double mean_psnr_db = 0, pooled_psnr_db = 0, min_psnr_db = 0;
 };
-
 
 json db_json(double db) { return std::isfinite(db) ? json(db) : json("inf"); }
 
@@ -119,7 +118,8 @@ T field(const json& j, const char* key, const fs::path& file) {
 
 class ReportStage {
  public:
-  explicit ReportStage(const ReportOptions& options) : options_(options), space_(ParameterSpace::load(options.space_file)) {
+  explicit ReportStage(const ReportOptions& options)
+      : options_(options), space_(ParameterSpace::load(options.space_file)) {
     if (options.play_dirs.empty()) throw usage_error("give at least one --play DIR");
     width_ = space_.image().width;
     height_ = space_.image().height;
@@ -132,8 +132,8 @@ class ReportStage {
     if (options_.out.has_parent_path()) fs::create_directories(options_.out.parent_path());
     write_text_file_atomic(options_.out, html);
     for (const PlayedRun& run : runs_)
-      log::info("report: {} — {:.1f}:1, mean PSNR {} dB over {} frames, {:.2f} ms per frame", run.dir.string(), run.ratio,
-                db_text(run.mean_psnr_db), run.frames.size(), run.timing.value("avg_ms", 0.0));
+      log::info("report: {} — {:.1f}:1, mean PSNR {} dB over {} frames, {:.2f} ms per frame", run.dir.string(),
+                run.ratio, db_text(run.mean_psnr_db), run.frames.size(), run.timing.value("avg_ms", 0.0));
     log::info("report: {} ({} bytes)", options_.out.string(), html.size());
     return 0;
   }
@@ -167,9 +167,9 @@ class ReportStage {
     std::vector<uint32_t> samples;
     for (const Dimension& d : space_.dimensions()) samples.push_back(uint32_t(d.samples));
     if (info.frame_width != uint32_t(width_) || info.frame_height != uint32_t(height_) || info.samples != samples)
-      throw bad_input("the pack holds {}x{} frames over {} samples, not content of {} ({}x{}, {} samples)", info.frame_width,
-                      info.frame_height, fmt::join(info.samples, "×"), options_.space_file.string(), width_, height_,
-                      fmt::join(samples, "×"))
+      throw bad_input("the pack holds {}x{} frames over {} samples, not content of {} ({}x{}, {} samples)",
+                      info.frame_width, info.frame_height, fmt::join(info.samples, "×"), options_.space_file.string(),
+                      width_, height_, fmt::join(samples, "×"))
           .in_file(run.pack.string());
     run.sizes = codec::pack_sizes(pack);
     run.counted = run.sizes.file - run.sizes.scene - run.sizes.space;
@@ -180,14 +180,17 @@ class ReportStage {
     run.blocks = info.blocks.size();
     run.images = info.images.size();
 
-    const int width = field<int>(run.timing, "width", timing_file), height = field<int>(run.timing, "height", timing_file);
+    const int width = field<int>(run.timing, "width", timing_file),
+              height = field<int>(run.timing, "height", timing_file);
     if (width != width_ || height != height_)
-      throw bad_input("played at {}x{}; the gold frames are {}x{} (play without --size)", width, height, width_, height_)
+      throw bad_input("played at {}x{}; the gold frames are {}x{} (play without --size)", width, height, width_,
+                      height_)
           .in_file(timing_file.string());
     const json per_frame = field<json>(run.timing, "per_frame", timing_file);
     const size_t count = field<size_t>(run.timing, "frames", timing_file);
     if (!per_frame.is_array() || per_frame.size() != count || count == 0)
-      throw bad_input("timing.json's per_frame has {} entries for {} frames", per_frame.is_array() ? per_frame.size() : 0, count)
+      throw bad_input("timing.json's per_frame has {} entries for {} frames",
+                      per_frame.is_array() ? per_frame.size() : 0, count)
           .in_file(timing_file.string());
 
     double sse = 0, sum_db = 0;
@@ -197,7 +200,8 @@ class ReportStage {
       PlayedFrame f;
       f.frame = i;
       try {
-        if (entry.at("frame").get<size_t>() != i) throw bad_input("per_frame[{}] is frame {}", i, entry.at("frame").get<size_t>());
+        if (entry.at("frame").get<size_t>() != i)
+          throw bad_input("per_frame[{}] is frame {}", i, entry.at("frame").get<size_t>());
         f.sample = entry.at("sample").get<size_t>();
         f.ms = entry.at("ms").get<double>();
         f.point = entry.value("point", json::array());
@@ -240,7 +244,8 @@ class ReportStage {
       throw e.in_file(file.string());
     }
     if (image.width() != width_ || image.height() != height_)
-      throw bad_input("played frame is {}x{}, not the {}x{} of the gold frames", image.width(), image.height(), width_, height_)
+      throw bad_input("played frame is {}x{}, not the {}x{} of the gold frames", image.width(), image.height(), width_,
+                      height_)
           .in_file(file.string());
     std::vector<uint8_t> rgb(image.pixel_count() * 3);
     for (size_t p = 0; p < image.pixel_count(); ++p)
@@ -250,7 +255,8 @@ class ReportStage {
 
   const std::vector<uint8_t>& gold_frame(size_t sample, float gamma) {
     auto it = gold_.find({sample, gamma});
-    if (it == gold_.end()) it = gold_.emplace(std::make_pair(sample, gamma), gold_display_frame(options_.work_dir, sample, gamma)).first;
+    if (it == gold_.end())
+      it = gold_.emplace(std::make_pair(sample, gamma), gold_display_frame(options_.work_dir, sample, gamma)).first;
     return it->second;
   }
 
@@ -258,7 +264,8 @@ class ReportStage {
 
   std::string page() const {
     std::string h;
-    h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>Rayfold playback report</title>\n";
+    h += "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>Rayfold playback "
+         "report</title>\n";
     h += "<style>\n"
          "body{font-family:system-ui,sans-serif;margin:2em;color:#222}\n"
          "table{border-collapse:collapse;margin:0.5em 0 1.5em}\n"
@@ -274,8 +281,10 @@ class ReportStage {
          "</style>\n</head>\n<body>\n";
     h += "<h1>Rayfold playback report</h1>\n";
     h += fmt::format(
-        "<p>Space <code>{}</code> ({}×{} frames, {} samples: {}), gold renders from <code>{}</code>. Compression ratios are "
-        "against the raw gold frames ({}×{}×3 bytes × {} samples = {} bytes) and count the whole pack except the scene and "
+        "<p>Space <code>{}</code> ({}×{} frames, {} samples: {}), gold renders from <code>{}</code>. Compression "
+        "ratios are "
+        "against the raw gold frames ({}×{}×3 bytes × {} samples = {} bytes) and count the whole pack except the scene "
+        "and "
         "the space, as <code>rayfold-compile encode</code> does. PSNR is over 8-bit RGB display frames, peak 255, each "
         "played frame against the gold frame of its nearest sample.</p>\n",
         escape(options_.space_file.string()), width_, height_, space_.sample_count(), escape(dimension_text()),
@@ -285,7 +294,8 @@ class ReportStage {
     h += "<h2>Sizes</h2>\n" + sizes_table();
     h += inference_table();
     h += frames_table(runs_.front());
-    for (size_t p = 0; (p = h.find("<table>", p)) != std::string::npos; p += 30) h.replace(p, 7, "<div class=\"wide\"><table>");
+    for (size_t p = 0; (p = h.find("<table>", p)) != std::string::npos; p += 30)
+      h.replace(p, 7, "<div class=\"wide\"><table>");
     for (size_t p = 0; (p = h.find("</table>", p)) != std::string::npos; p += 14) h.replace(p, 8, "</table></div>");
     h += "<script type=\"application/json\" id=\"rayfold-report\">\n";
     std::string data = report_data().dump(1);
@@ -305,20 +315,23 @@ class ReportStage {
       if (!psnr.contains(method)) return "n/a";
       return psnr[method].is_number() ? fmt::format("{:.2f}", psnr[method].get<double>()) : std::string("exact");
     };
-    std::string h = "<h2>Inference</h2>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">layer</th>"
-                    "<th>least squares dB</th><th>forward mapping dB</th><th>ray-traced texture dB</th><th>texture</th></tr>\n";
+    std::string h =
+        "<h2>Inference</h2>\n<table>\n<tr><th class=\"l\">object</th><th class=\"l\">layer</th>"
+        "<th>least squares dB</th><th>forward mapping dB</th><th>ray-traced texture dB</th><th>texture</th></tr>\n";
     for (const auto& [object, layers] : infer["objects"].items())
       for (const auto& [layer, l] : layers.items()) {
         const json psnr = l.value("psnr_db", json::object());
         const json texture = l.value("texture", json::array());
-        h += fmt::format("<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-                         escape(object), escape(layer), cell(psnr, methods[0]), cell(psnr, methods[1]),
-                         cell(psnr, methods[2]), texture.size() == 2 ? fmt::format("{}×{}", texture[0].dump(), texture[1].dump()) : "");
+        h += fmt::format(
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(object), escape(layer), cell(psnr, methods[0]), cell(psnr, methods[1]), cell(psnr, methods[2]),
+            texture.size() == 2 ? fmt::format("{}×{}", texture[0].dump(), texture[1].dump()) : "");
       }
     h += "</table>\n<p>PSNR of each rasterized texture against its segmented gold layer (linear radiance, peak 1), "
          "through the same rendering matrices.";
     if (infer.contains("not_applicable") && infer["not_applicable"].contains("raytraced_texture"))
-      h += " Ray-traced texture: not applicable — " + escape(infer["not_applicable"]["raytraced_texture"].get<std::string>()) + ".";
+      h += " Ray-traced texture: not applicable — " +
+           escape(infer["not_applicable"]["raytraced_texture"].get<std::string>()) + ".";
     h += "</p>\n";
     for (const json& note : infer.value("notes", json::array()))
       if (note.is_string()) h += "<p>Note: " + escape(note.get<std::string>()) + "</p>\n";
@@ -346,18 +359,20 @@ class ReportStage {
 
   std::string summary_table() const {
     const std::vector<std::string> stages = stage_keys();
-    std::string h = "<h2>Runs</h2>\n<table>\n<tr><th class=\"l\">played</th><th class=\"l\">pack</th><th>ratio</th>"
-                    "<th>counted bytes</th><th>file bytes</th><th>frames</th><th>mean PSNR dB</th><th>pooled PSNR dB</th>"
-                    "<th>worst-frame PSNR dB</th><th>avg ms</th><th>median ms</th><th>worst ms</th>";
+    std::string h =
+        "<h2>Runs</h2>\n<table>\n<tr><th class=\"l\">played</th><th class=\"l\">pack</th><th>ratio</th>"
+        "<th>counted bytes</th><th>file bytes</th><th>frames</th><th>mean PSNR dB</th><th>pooled PSNR dB</th>"
+        "<th>worst-frame PSNR dB</th><th>avg ms</th><th>median ms</th><th>worst ms</th>";
     for (const std::string& s : stages) h += "<th>" + escape(s) + "</th>";
     h += "<th class=\"l\">cache</th></tr>\n";
     for (const PlayedRun& run : runs_) {
       h += fmt::format(
-          "<tr><td class=\"l\"><code>{}</code></td><td class=\"l\"><code>{}</code></td><td>{:.1f}:1</td><td>{}</td><td>{}</td>"
+          "<tr><td class=\"l\"><code>{}</code></td><td "
+          "class=\"l\"><code>{}</code></td><td>{:.1f}:1</td><td>{}</td><td>{}</td>"
           "<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
-          escape(run.dir.string()), escape(run.pack.string()), run.ratio, run.counted, run.sizes.file, run.frames.size(),
-          db_text(run.mean_psnr_db), db_text(run.pooled_psnr_db), db_text(run.min_psnr_db), ms_of(run.timing, "avg_ms"),
-          ms_of(run.timing, "median_ms"), ms_of(run.timing, "worst_ms"));
+          escape(run.dir.string()), escape(run.pack.string()), run.ratio, run.counted, run.sizes.file,
+          run.frames.size(), db_text(run.mean_psnr_db), db_text(run.pooled_psnr_db), db_text(run.min_psnr_db),
+          ms_of(run.timing, "avg_ms"), ms_of(run.timing, "median_ms"), ms_of(run.timing, "worst_ms"));
       const json stage_times = run.timing.value("stages", json::object());
       for (const std::string& s : stages) h += "<td>" + ms_of(stage_times, s) + "</td>";
       std::vector<std::string> cache;
@@ -373,20 +388,24 @@ class ReportStage {
   std::string sizes_table() const {
     size_t levels = 0;
     for (const PlayedRun& run : runs_) levels = std::max(levels, run.sizes.per_level.size());
-    std::string h = "<table>\n<tr><th class=\"l\">pack</th><th>objects</th><th>blocks</th><th>images</th><th>diffuse</th>"
-                    "<th>specular</th>";
+    std::string h =
+        "<table>\n<tr><th class=\"l\">pack</th><th>objects</th><th>blocks</th><th>images</th><th>diffuse</th>"
+        "<th>specular</th>";
     for (size_t l = 0; l < levels; ++l) h += fmt::format("<th>level {}{}</th>", l, l == 0 ? " (top)" : "");
     h += "<th>metadata</th><th>counted</th><th>scene</th><th>space</th><th>file</th></tr>\n";
     for (const PlayedRun& run : runs_) {
-      h += fmt::format("<tr><td class=\"l\"><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
-                       escape(run.pack.string()), run.objects, run.blocks, run.images, run.sizes.per_layer[0],
-                       run.sizes.per_layer[1]);
+      h +=
+          fmt::format("<tr><td class=\"l\"><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
+                      escape(run.pack.string()), run.objects, run.blocks, run.images, run.sizes.per_layer[0],
+                      run.sizes.per_layer[1]);
       for (size_t l = 0; l < levels; ++l)
         h += l < run.sizes.per_level.size() ? fmt::format("<td>{}</td>", run.sizes.per_level[l]) : "<td>–</td>";
-      h += fmt::format("<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", run.sizes.info + run.sizes.overhead,
-                       run.counted, run.sizes.scene, run.sizes.space, run.sizes.file);
+      h += fmt::format("<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                       run.sizes.info + run.sizes.overhead, run.counted, run.sizes.scene, run.sizes.space,
+                       run.sizes.file);
     }
-    h += "</table>\n<p>Bytes. Layers and levels count the coded level images (levels from the top of the parameter-space "
+    h += "</table>\n<p>Bytes. Layers and levels count the coded level images (levels from the top of the "
+         "parameter-space "
          "pyramids); metadata is the content info and the container; counted = images + metadata, what the ratio is "
          "against.</p>\n";
     return h;
@@ -416,37 +435,45 @@ class ReportStage {
     const auto px = [&](double log_ratio) { return left + (log_ratio - x_lo) / (x_hi - x_lo) * (W - left - right); };
     const auto py = [&](double db) { return top + (y_hi - std::min(db, y_hi)) / (y_hi - y_lo) * (H - top - bottom); };
 
-    std::string s = fmt::format("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" "
-                                "font-family=\"sans-serif\" font-size=\"12\">\n",
-                                W, H, W, H);
+    std::string s = fmt::format(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" "
+        "font-family=\"sans-serif\" font-size=\"12\">\n",
+        W, H, W, H);
     s += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>\n", left, top,
                      W - left - right, H - top - bottom);
     for (double y = y_lo; y <= y_hi + 1e-9; y += y_step)
-      s += fmt::format("<line x1=\"{0:.1f}\" x2=\"{1:.1f}\" y1=\"{2:.1f}\" y2=\"{2:.1f}\" stroke=\"#eee\"/>"
-                       "<text x=\"{3:.1f}\" y=\"{4:.1f}\" text-anchor=\"end\">{5:g}</text>\n",
-                       left, W - right, py(y), left - 6, py(y) + 4, y);
+      s += fmt::format(
+          "<line x1=\"{0:.1f}\" x2=\"{1:.1f}\" y1=\"{2:.1f}\" y2=\"{2:.1f}\" stroke=\"#eee\"/>"
+          "<text x=\"{3:.1f}\" y=\"{4:.1f}\" text-anchor=\"end\">{5:g}</text>\n",
+          left, W - right, py(y), left - 6, py(y) + 4, y);
     for (double x = x_lo; x <= x_hi + 1e-9; x += 1)
-      s += fmt::format("<line x1=\"{0:.1f}\" x2=\"{0:.1f}\" y1=\"{1:.1f}\" y2=\"{2:.1f}\" stroke=\"#eee\"/>"
-                       "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4:g}:1</text>\n",
-                       px(x), top, H - bottom, H - bottom + 16, std::exp2(x));
+      s += fmt::format(
+          "<line x1=\"{0:.1f}\" x2=\"{0:.1f}\" y1=\"{1:.1f}\" y2=\"{2:.1f}\" stroke=\"#eee\"/>"
+          "<text x=\"{0:.1f}\" y=\"{3:.1f}\" text-anchor=\"middle\">{4:g}:1</text>\n",
+          px(x), top, H - bottom, H - bottom + 16, std::exp2(x));
     s += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" text-anchor=\"middle\">compression ratio (log scale)</text>\n",
                      left + (W - left - right) / 2, H - 10);
-    s += fmt::format("<text x=\"14\" y=\"{:.1f}\" text-anchor=\"middle\" transform=\"rotate(-90 14 {:.1f})\">mean played PSNR "
-                     "vs. gold (dB)</text>\n",
-                     top + (H - top - bottom) / 2, top + (H - top - bottom) / 2);
+    s += fmt::format(
+        "<text x=\"14\" y=\"{:.1f}\" text-anchor=\"middle\" transform=\"rotate(-90 14 {:.1f})\">mean played PSNR "
+        "vs. gold (dB)</text>\n",
+        top + (H - top - bottom) / 2, top + (H - top - bottom) / 2);
     std::vector<const PlayedRun*> sorted;
     for (const PlayedRun& run : runs_) sorted.push_back(&run);
-    std::stable_sort(sorted.begin(), sorted.end(), [](const PlayedRun* a, const PlayedRun* b) { return a->ratio < b->ratio; });
+    std::stable_sort(sorted.begin(), sorted.end(),
+                     [](const PlayedRun* a, const PlayedRun* b) { return a->ratio < b->ratio; });
     std::vector<std::string> points;
-    for (const PlayedRun* run : sorted) points.push_back(fmt::format("{:.1f},{:.1f}", px(std::log2(run->ratio)), py(run->mean_psnr_db)));
+    for (const PlayedRun* run : sorted)
+      points.push_back(fmt::format("{:.1f},{:.1f}", px(std::log2(run->ratio)), py(run->mean_psnr_db)));
     if (points.size() > 1)
-      s += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"#36c\" stroke-width=\"1.5\"/>\n", fmt::join(points, " "));
+      s += fmt::format("<polyline points=\"{}\" fill=\"none\" stroke=\"#36c\" stroke-width=\"1.5\"/>\n",
+                       fmt::join(points, " "));
     for (const PlayedRun* run : sorted) {
       const double x = px(std::log2(run->ratio)), y = py(run->mean_psnr_db);
-      s += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"4\" fill=\"#36c\"><title>{}: {:.1f}:1, {} dB</title></circle>"
-                       "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{} dB</text>\n",
-                       x, y, escape(run->dir.filename().string()), run->ratio, db_text(run->mean_psnr_db), x + 7, y - 6,
-                       db_text(run->mean_psnr_db));
+      s += fmt::format(
+          "<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"4\" fill=\"#36c\"><title>{}: {:.1f}:1, {} dB</title></circle>"
+          "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{} dB</text>\n",
+          x, y, escape(run->dir.filename().string()), run->ratio, db_text(run->mean_psnr_db), x + 7, y - 6,
+          db_text(run->mean_psnr_db));
     }
     s += "</svg>\n";
     return s;
@@ -456,23 +483,26 @@ class ReportStage {
     std::set<std::string> extra_keys;
     for (const PlayedFrame& f : run.frames)
       for (const auto& [key, value] : f.extra) extra_keys.insert(key);
-    std::string h = fmt::format("<h2>Frames of <code>{}</code></h2>\n<table>\n<tr><th>frame</th><th>sample</th><th>point</th>"
-                                "<th class=\"l\">gold</th><th class=\"l\">played</th><th>PSNR dB</th><th>ms</th>",
-                                escape(run.dir.string()));
+    std::string h = fmt::format(
+        "<h2>Frames of <code>{}</code></h2>\n<table>\n<tr><th>frame</th><th>sample</th><th>point</th>"
+        "<th class=\"l\">gold</th><th class=\"l\">played</th><th>PSNR dB</th><th>ms</th>",
+        escape(run.dir.string()));
     for (const std::string& k : extra_keys) h += "<th>" + escape(k) + "</th>";
     h += "</tr>\n";
     const int zoom = width_ < 320 ? 2 : 1;  // small frames shown at twice their size, pixels kept sharp
     for (const PlayedFrame& f : run.frames) {
       std::vector<std::string> point;
-      for (const json& v : f.point) point.push_back(v.is_number() ? fmt::format("{:.2f}", v.get<double>()) : escape(v.dump()));
-      h += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"l\"><img alt=\"gold frame of sample {}\" width=\"{}\" "
-                       "height=\"{}\" src=\"{}\"></td><td class=\"l\"><img alt=\"played frame {}\" width=\"{}\" height=\"{}\" "
-                       "src=\"{}\"></td><td>{}</td><td>{:.2f}</td>",
-                       f.frame, f.sample, fmt::join(point, ", "), f.sample, width_ * zoom, height_ * zoom,
-                       png_data_uri(gold_.at({f.sample, run.gamma}), width_, height_), f.frame, width_ * zoom, height_ * zoom,
-                       png_data_uri(f.played, width_, height_), db_text(f.psnr_db), f.ms);
+      for (const json& v : f.point)
+        point.push_back(v.is_number() ? fmt::format("{:.2f}", v.get<double>()) : escape(v.dump()));
+      h += fmt::format(
+          "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"l\"><img alt=\"gold frame of sample {}\" width=\"{}\" "
+          "height=\"{}\" src=\"{}\"></td><td class=\"l\"><img alt=\"played frame {}\" width=\"{}\" height=\"{}\" "
+          "src=\"{}\"></td><td>{}</td><td>{:.2f}</td>",
+          f.frame, f.sample, fmt::join(point, ", "), f.sample, width_ * zoom, height_ * zoom,
+          png_data_uri(gold_.at({f.sample, run.gamma}), width_, height_), f.frame, width_ * zoom, height_ * zoom,
+          png_data_uri(f.played, width_, height_), db_text(f.psnr_db), f.ms);
       for (const std::string& k : extra_keys)
-        h += !f.extra.count(k)                              ? std::string("<td>–</td>")
+        h += !f.extra.count(k)                            ? std::string("<td>–</td>")
              : f.extra.at(k) == std::floor(f.extra.at(k)) ? fmt::format("<td>{:.0f}</td>", f.extra.at(k))
                                                           : fmt::format("<td>{:.2f}</td>", f.extra.at(k));
       h += "</tr>\n";
@@ -486,7 +516,8 @@ class ReportStage {
     for (const PlayedRun& run : runs_) {
       json frames = json::array();
       for (const PlayedFrame& f : run.frames)
-        frames.push_back({{"frame", f.frame}, {"sample", f.sample}, {"psnr_db", db_json(f.psnr_db)}, {"mse", f.mse}, {"ms", f.ms}});
+        frames.push_back(
+            {{"frame", f.frame}, {"sample", f.sample}, {"psnr_db", db_json(f.psnr_db)}, {"mse", f.mse}, {"ms", f.ms}});
       runs.push_back({{"dir", run.dir.string()},
                       {"pack", run.pack.string()},
                       {"file_bytes", run.sizes.file},

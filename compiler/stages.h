@@ -23,8 +23,8 @@ int run_space(const std::filesystem::path& space_file);
 struct PreviewOptions {
   std::filesystem::path space_file;
   std::filesystem::path out_dir;
-  std::string samples = "0";           // a sample list, e.g. "0-3,9"
-  std::optional<int> width, height;    // default: the space's image size
+  std::string samples = "0";         // a sample list, e.g. "0-3,9"
+  std::optional<int> width, height;  // default: the space's image size
 };
 // `preview`: rasterizes the scene at parameter samples to PNGs and writes preview.json.
 int run_preview(const GlobalOptions& global, const PreviewOptions& options);
@@ -32,9 +32,9 @@ int run_preview(const GlobalOptions& global, const PreviewOptions& options);
 struct RenderOptions {
   std::filesystem::path space_file;
   std::filesystem::path work_dir;
-  std::string samples;               // empty: every sample of the space
-  std::optional<int> spp;            // default: the space's samples_per_pixel
-  unsigned threads = 0;              // 0: all cores
+  std::string samples;     // empty: every sample of the space
+  std::optional<int> spp;  // default: the space's samples_per_pixel
+  unsigned threads = 0;    // 0: all cores
 };
 // `render`: gold-standard layers of each sample into DIR/samples/<i>/gold.exr, skipping
 // samples already rendered with the same inputs; adds the `render` section to DIR/report.json.
@@ -54,14 +54,14 @@ int run_import(const ImportOptions& options);
 struct InferOptions {
   std::filesystem::path space_file;
   std::filesystem::path work_dir;
-  std::string samples;                                     // empty: every sample of the space
-  gpu::FilterMode filter = gpu::FilterMode::Anisotropic;   // the sampler the player will use
-  float coverage_threshold = 0.5f;                         // gold coverage a pixel needs to be a constraint
-  double max_texels_per_pixel = 4.0;                       // resolution cap: used texels per covered pixel
-  float tolerance = 1e-3f;                                 // CG's relative normal-equations residual
-  bool baselines = true;                                   // forward mapping and ray-traced textures too
-  int baseline_spp = 16;                                   // paths per texel of the ray-traced baseline
-  unsigned threads = 0;                                    // for the ray-traced baseline; 0: all cores
+  std::string samples;                                    // empty: every sample of the space
+  gpu::FilterMode filter = gpu::FilterMode::Anisotropic;  // the sampler the player will use
+  float coverage_threshold = 0.5f;                        // gold coverage a pixel needs to be a constraint
+  double max_texels_per_pixel = 4.0;                      // resolution cap: used texels per covered pixel
+  float tolerance = 1e-3f;                                // CG's relative normal-equations residual
+  bool baselines = true;                                  // forward mapping and ray-traced textures too
+  int baseline_spp = 16;                                  // paths per texel of the ray-traced baseline
+  unsigned threads = 0;                                   // for the ray-traced baseline; 0: all cores
 };
 // `infer`: charts per block, rendering matrices per object and sample, and the least-squares
 // textures of every layer into DIR/samples/<i>/textures/<object>.<layer>.exr (resumable per

@@ -34,10 +34,11 @@ FrameRenderer::FrameRenderer(gpu::Context& context, gpu::FilterMode filter, int 
       supersampling_(std::max(1, supersampling)),
       gamma_(gamma),
       depth_pipeline_(context, gpu::object_raster_pipeline("depth_only.frag", true, {})),
-      color_pipeline_(context, gpu::object_raster_pipeline("object_textured.frag", false, {vk::DescriptorType::eCombinedImageSampler})),
+      color_pipeline_(context, gpu::object_raster_pipeline("object_textured.frag", false,
+                                                           {vk::DescriptorType::eCombinedImageSampler})),
       display_filter_(context, "display_filter.comp",
-                      {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer,
-                       vk::DescriptorType::eStorageBuffer},
+                      {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageImage,
+                       vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
                       sizeof(DisplayFilterParams)) {
   for (int v = 0; v < 2; ++v)
     for (int u = 0; u < 2; ++u)
@@ -56,8 +57,8 @@ FrameRenderer::FrameRenderer(gpu::Context& context, gpu::FilterMode filter, int 
       const float dx = (footprint_first_ + i + 0.5f) / s - 0.5f, dy = (footprint_first_ + j + 0.5f) / s - 0.5f;
       w[size_t(j) * footprint_size_ + i] = pixel_filter.weight({dx, dy});
     }
-  weights_ = gpu::Buffer(context, w.size() * sizeof(float), vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth,
-                         gpu::MemoryUse::DeviceLocal);
+  weights_ = gpu::Buffer(context, w.size() * sizeof(float),
+                         vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth, gpu::MemoryUse::DeviceLocal);
   weights_.upload(context, std::span<const float>(w));
 }
 
@@ -76,14 +77,18 @@ void FrameRenderer::resize(uint32_t width, uint32_t height) {
   height_ = height;
   const uint32_t s = uint32_t(supersampling_);
   target_.emplace(context_, width * s, height * s, std::vector<vk::Format>{vk::Format::eR32G32B32A32Sfloat}, true);
-  display_ = gpu::GpuImage(context_, gpu::ImageDesc{.format = vk::Format::eR8G8B8A8Unorm, .width = width, .height = height,
-                                                    .usage = vk::ImageUsageFlagBits::eStorage | vk::ImageUsageFlagBits::eSampled |
-                                                             vk::ImageUsageFlagBits::eTransferSrc});
-  linear_ = gpu::Buffer(context_, size_t{width} * height * 16, vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth,
-                        gpu::MemoryUse::DeviceLocal);
+  display_ = gpu::GpuImage(context_,
+                           gpu::ImageDesc{.format = vk::Format::eR8G8B8A8Unorm,
+                                          .width = width,
+                                          .height = height,
+                                          .usage = vk::ImageUsageFlagBits::eStorage | vk::ImageUsageFlagBits::eSampled |
+                                                   vk::ImageUsageFlagBits::eTransferSrc});
+  linear_ = gpu::Buffer(context_, size_t{width} * height * 16,
+                        vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth, gpu::MemoryUse::DeviceLocal);
 }
 
-void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& clip_from_world, const std::vector<DrawItem>& items) {
+void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& clip_from_world,
+                           const std::vector<DrawItem>& items) {
   gpu::RenderTarget& target = *target_;
   // Depth of the whole scene first, so each object colours only the pixels where it is visible.
   target.begin(cmd);
@@ -99,8 +104,10 @@ void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& 
     if (!item.texture) continue;
     const gpu::ChartMapping& mapping = item.chart->mapping;
     const vk::raii::Sampler& sampler = samplers_[size_t(mapping.wraps_u) + 2 * size_t(mapping.wraps_v)];
-    color_pipeline_.bind(cmd, gpu::DescriptorWrites().sampled_image(0, *item.texture, *sampler), target.width(), target.height());
-    color_pipeline_.push_constants(cmd, gpu::object_push_constants(clip_from_world * item.object_to_world, mapping.uv_to_texture));
+    color_pipeline_.bind(cmd, gpu::DescriptorWrites().sampled_image(0, *item.texture, *sampler), target.width(),
+                         target.height());
+    color_pipeline_.push_constants(cmd, gpu::object_push_constants(clip_from_world * item.object_to_world,
+                                                                   mapping.uv_to_texture));
     item.geometry->draw(cmd, 0);
   }
   target.end(cmd);
@@ -112,8 +119,8 @@ void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& 
                                 .storage_image(1, display_)
                                 .storage_buffer(2, weights_)
                                 .storage_buffer(3, linear_));
-  display_filter_.push_constants(cmd, DisplayFilterParams{width_, height_, supersampling_, footprint_first_, footprint_size_,
-                                                          1.0f / gamma_});
+  display_filter_.push_constants(cmd, DisplayFilterParams{width_, height_, supersampling_, footprint_first_,
+                                                          footprint_size_, 1.0f / gamma_});
   constexpr uint32_t group = glsl::display_filter::kGroupSize;
   cmd.dispatch((width_ + group - 1) / group, (height_ + group - 1) / group, 1);
   display_.transition(cmd, vk::ImageLayout::eTransferSrcOptimal);

@@ -40,7 +40,7 @@ class FrameRenderer {
   // Records the frame: `clip_from_world` of the camera at this size's aspect ratio.
   void record(const vk::raii::CommandBuffer& cmd, const glm::mat4& clip_from_world, const std::vector<DrawItem>& items);
 
-  gpu::GpuImage& display() { return display_; }   // RGBA8, gamma-encoded
+  gpu::GpuImage& display() { return display_; }          // RGBA8, gamma-encoded
   const gpu::Buffer& linear() const { return linear_; }  // RGBA32F display pixels, row-major
 
  private:

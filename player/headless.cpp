@@ -55,12 +55,17 @@ int play_headless(const PlaybackContent& content, const gpu::ContextOptions& dev
     const FrameStats s = player.render(points[i], i + 1 < points.size() ? &points[i + 1] : nullptr);
     stats.push_back(s);
     if (options.write_frames) {
-      write_png(options.out / fmt::format("frame-{:04}.png", i), rgb8_image(player.read_rgb8(), player.width(), player.height()),
-                PngEncoding::Linear);
+      write_png(options.out / fmt::format("frame-{:04}.png", i),
+                rgb8_image(player.read_rgb8(), player.width(), player.height()), PngEncoding::Linear);
       if (options.exr) write_exr_rgba(options.out / fmt::format("frame-{:04}.exr", i), player.read_linear());
     }
-    json f = {{"frame", i}, {"point", points[i]}, {"sample", s.sample}, {"ms", s.total_ms}, {"stages", stage_json(s)},
-              {"images_decoded", s.images_decoded}, {"images_reused", s.images_reused}};
+    json f = {{"frame", i},
+              {"point", points[i]},
+              {"sample", s.sample},
+              {"ms", s.total_ms},
+              {"stages", stage_json(s)},
+              {"images_decoded", s.images_decoded},
+              {"images_reused", s.images_reused}};
     per_frame.push_back(std::move(f));
     log::debug("frame {}: {:.2f} ms, {} images decoded", i, s.total_ms, s.images_decoded);
   }
@@ -79,23 +84,27 @@ int play_headless(const PlaybackContent& content, const gpu::ContextOptions& dev
   const size_t n = sorted.size();
   const double median = n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]);
   const CacheCounters& cache = player.cache().counters();
-  const json timing = {
-      {"pack", content.pack.path().string()},
-      {"device", context.info().name},
-      {"width", player.width()},
-      {"height", player.height()},
-      {"frames", n},
-      {"predecoded", options.predecoded},
-      {"blend", settings.blend},
-      {"avg_ms", std::accumulate(ms.begin(), ms.end(), 0.0) / double(n)},
-      {"median_ms", median},
-      {"worst_ms", sorted.back()},
-      {"stages", stage_json(mean)},
-      {"cache",
-       {{"decodes", cache.decodes}, {"hits", cache.hits}, {"expired", cache.expired}, {"evicted", cache.evicted},
-        {"peak_bytes", cache.peak_bytes}, {"lifetime_frames", settings.cache.lifetime_frames},
-        {"lifetime_growth", settings.cache.lifetime_growth}, {"memory_bound", settings.cache.memory_bound}}},
-      {"per_frame", per_frame}};
+  const json timing = {{"pack", content.pack.path().string()},
+                       {"device", context.info().name},
+                       {"width", player.width()},
+                       {"height", player.height()},
+                       {"frames", n},
+                       {"predecoded", options.predecoded},
+                       {"blend", settings.blend},
+                       {"avg_ms", std::accumulate(ms.begin(), ms.end(), 0.0) / double(n)},
+                       {"median_ms", median},
+                       {"worst_ms", sorted.back()},
+                       {"stages", stage_json(mean)},
+                       {"cache",
+                        {{"decodes", cache.decodes},
+                         {"hits", cache.hits},
+                         {"expired", cache.expired},
+                         {"evicted", cache.evicted},
+                         {"peak_bytes", cache.peak_bytes},
+                         {"lifetime_frames", settings.cache.lifetime_frames},
+                         {"lifetime_growth", settings.cache.lifetime_growth},
+                         {"memory_bound", settings.cache.memory_bound}}},
+                       {"per_frame", per_frame}};
   write_text_file_atomic(options.out / "timing.json", timing.dump(2) + "\n");
   log::info("played {} frames: {:.2f} ms average, {:.2f} ms worst; frames and timing.json in {}", n,
             timing["avg_ms"].get<double>(), sorted.back(), options.out.string());

@@ -12,10 +12,10 @@ namespace rayfold::player {
 
 struct HeadlessOptions {
   std::string trajectory = "diagonal";  // "diagonal" or a trajectory file (trajectory.h)
-  size_t frames = 0;                    // 0: the diagonal visits each sample of the longest dimension; a file as written
-  std::filesystem::path out;            // frame-0000.png, …, timing.json
-  bool exr = false;                     // also frame-0000.exr: linear radiance
-  bool predecoded = false;              // decode every texture first, then time drawing only
+  size_t frames = 0;          // 0: the diagonal visits each sample of the longest dimension; a file as written
+  std::filesystem::path out;  // frame-0000.png, …, timing.json
+  bool exr = false;           // also frame-0000.exr: linear radiance
+  bool predecoded = false;    // decode every texture first, then time drawing only
   bool write_frames = true;
 };
 

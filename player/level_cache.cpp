@@ -8,7 +8,9 @@ double LevelCache::lifetime(uint32_t level_from_leaf) const {
   return settings_.lifetime_frames * std::pow(settings_.lifetime_growth, double(level_from_leaf));
 }
 
-bool LevelCache::expired(const Entry& e, uint64_t frame) const { return double(frame - e.last_used) > lifetime(e.level); }
+bool LevelCache::expired(const Entry& e, uint64_t frame) const {
+  return double(frame - e.last_used) > lifetime(e.level);
+}
 
 void LevelCache::begin_frame(uint64_t frame) {
   frame_ = frame;

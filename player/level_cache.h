@@ -16,17 +16,17 @@
 namespace rayfold::player {
 
 struct CacheSettings {
-  double lifetime_frames = 20;  // L
-  double lifetime_growth = 4;   // F
+  double lifetime_frames = 20;              // L
+  double lifetime_growth = 4;               // F
   size_t memory_bound = size_t{256} << 20;  // bytes of decoded images kept
 };
 
 struct CacheCounters {
-  size_t decodes = 0;    // images inserted (each a decode)
+  size_t decodes = 0;  // images inserted (each a decode)
   size_t hits = 0;
-  size_t expired = 0;    // evicted at the end of their lifetime
-  size_t evicted = 0;    // evicted early for the memory bound
-  size_t bytes = 0;      // held now
+  size_t expired = 0;  // evicted at the end of their lifetime
+  size_t evicted = 0;  // evicted early for the memory bound
+  size_t bytes = 0;    // held now
   size_t peak_bytes = 0;
 };
 

@@ -35,8 +35,9 @@ LevelDecoder::LevelDecoder(gpu::Context& context, const codec::Rfpack& pack, uns
     : context_(context),
       pack_(pack),
       pool_(threads),
-      inverse_dct_(context, "dct_inverse.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
-                   sizeof(InverseDctParams)) {}
+      inverse_dct_(context, "dct_inverse.comp",
+                   {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer}, sizeof(InverseDctParams)) {
+}
 
 LevelDecoder::~LevelDecoder() { cancel_except({}); }
 
@@ -45,7 +46,8 @@ LevelDecoder::Staged LevelDecoder::stage(uint32_t image) const {
   const std::span<const uint8_t> body = pack_.image(image);
   auto staging = [&](size_t words) {
     return gpu::Buffer(context_, std::max<size_t>(words, 1) * 4,
-                       vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload);
+                       vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferSrc,
+                       gpu::MemoryUse::Upload);
   };
   Staged s;
   s.width = entry.width;
@@ -54,7 +56,8 @@ LevelDecoder::Staged LevelDecoder::stage(uint32_t image) const {
     const codec::DctCoefficients k =
         codec::entropy_decode_dct(codec::level_stream_of_body(body, entry.codec, entry.width, entry.height));
     if (k.width != entry.width || k.height != entry.height)
-      throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", image, k.width, k.height, entry.width, entry.height);
+      throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", image, k.width, k.height, entry.width,
+                      entry.height);
     s.dct = true;
     s.blocks_x = k.blocks_x;
     s.blocks_y = k.blocks_y;
@@ -65,11 +68,12 @@ LevelDecoder::Staged LevelDecoder::stage(uint32_t image) const {
     return s;
   }
   // An empty stream is an image the allocation dropped: zero everywhere.
-  const codec::LevelImage texels = body.empty() ? codec::LevelImage(entry.width, entry.height)
-                                                : codec::decode_level_body(body, entry.codec, entry.width, entry.height);
+  const codec::LevelImage texels = body.empty()
+                                       ? codec::LevelImage(entry.width, entry.height)
+                                       : codec::decode_level_body(body, entry.codec, entry.width, entry.height);
   if (texels.width != entry.width || texels.height != entry.height)
-    throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", image, texels.width, texels.height, entry.width,
-                    entry.height);
+    throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", image, texels.width, texels.height,
+                    entry.width, entry.height);
   s.upload = staging(texels.rgb.size());
   std::memcpy(s.upload.mapped(), texels.rgb.data(), texels.rgb.size() * 4);
   return s;
@@ -106,7 +110,8 @@ double LevelDecoder::finish_entropy(const std::vector<uint32_t>& images) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
-std::vector<gpu::Buffer> LevelDecoder::record_decode(const vk::raii::CommandBuffer& cmd, const std::vector<uint32_t>& images) {
+std::vector<gpu::Buffer> LevelDecoder::record_decode(const vk::raii::CommandBuffer& cmd,
+                                                     const std::vector<uint32_t>& images) {
   std::vector<gpu::Buffer> out;
   for (uint32_t image : images) {
     const Staged& s = *staged_.at(image);
@@ -117,7 +122,8 @@ std::vector<gpu::Buffer> LevelDecoder::record_decode(const vk::raii::CommandBuff
       inverse_dct_.push_constants(cmd, InverseDctParams{s.width, s.height, s.blocks_x, 0, s.steps_offset});
       cmd.dispatch(s.blocks_x, s.blocks_y, 1);
     } else {
-      cmd.copyBuffer(s.upload.handle(), decoded.handle(), vk::BufferCopy{.srcOffset = 0, .dstOffset = 0, .size = floats * 4});
+      cmd.copyBuffer(s.upload.handle(), decoded.handle(),
+                     vk::BufferCopy{.srcOffset = 0, .dstOffset = 0, .size = floats * 4});
     }
     out.push_back(std::move(decoded));
   }

@@ -42,7 +42,7 @@ class LevelDecoder {
  private:
   // An image's GPU input, staged by a worker thread.
   struct Staged {
-    gpu::Buffer upload;      // DCT: coefficients then the 3·64 steps (32-bit words); wavelet: RGB floats
+    gpu::Buffer upload;  // DCT: coefficients then the 3·64 steps (32-bit words); wavelet: RGB floats
     bool dct = false;
     uint32_t width = 0, height = 0, blocks_x = 0, blocks_y = 0;
     uint32_t steps_offset = 0;  // in words

@@ -22,8 +22,8 @@ int list_devices(const gpu::ContextOptions& options) {
   const gpu::Context context(options);
   for (const auto& d : context.available_devices()) {
     const bool chosen = d.name == context.info().name;
-    fmt::print("{} {} ({}), Vulkan {}.{}, {}anisotropic filtering, storage binding {} MiB\n", chosen ? "*" : " ", d.name,
-               vk::to_string(d.type), VK_API_VERSION_MAJOR(d.api_version), VK_API_VERSION_MINOR(d.api_version),
+    fmt::print("{} {} ({}), Vulkan {}.{}, {}anisotropic filtering, storage binding {} MiB\n", chosen ? "*" : " ",
+               d.name, vk::to_string(d.type), VK_API_VERSION_MAJOR(d.api_version), VK_API_VERSION_MINOR(d.api_version),
                d.anisotropy ? "" : "no ", d.max_storage_range >> 20);
   }
   return 0;
@@ -53,11 +53,14 @@ int main(int argc, char** argv) {
     size_t cache_mib = settings.cache.memory_bound >> 20;
     app.add_option("pack", pack, "Compiled content (.rfpack)");
     app.add_flag("--headless", headless, "Render without a display: frames and timing.json into --out");
-    app.add_option("--trajectory", replay.trajectory, "diagonal, or a file of points (one sample index per dimension per line)");
-    app.add_option("--frames", replay.frames, "Frames to play (headless: 0 = one per sample of the longest dimension; window: 0 = until closed)");
+    app.add_option("--trajectory", replay.trajectory,
+                   "diagonal, or a file of points (one sample index per dimension per line)");
+    app.add_option("--frames", replay.frames,
+                   "Frames to play (headless: 0 = one per sample of the longest dimension; window: 0 = until closed)");
     app.add_option("--out", replay.out, "Headless: the directory for frame-NNNN.png and timing.json");
     app.add_flag("--exr", exr, "Headless: also write linear frame-NNNN.exr");
-    app.add_flag("--predecoded", predecoded, "Headless: decode every texture first and time drawing only (benchmark baseline)");
+    app.add_flag("--predecoded", predecoded,
+                 "Headless: decode every texture first and time drawing only (benchmark baseline)");
     app.add_option("--size", size, "Display size WIDTHxHEIGHT (default: the content's frame size)");
     app.add_option("--supersampling", settings.supersampling,
                    "Raster samples per display pixel and axis (default: the space's, which the reference raster uses)")
@@ -65,7 +68,8 @@ int main(int argc, char** argv) {
     app.add_flag("--blend", settings.blend, "Blend the samples around the point instead of showing the nearest");
     app.add_option("--start", start, "Window: the first point, sample indices per dimension (e.g. 2,0.5)");
     app.add_option("--capture", window.capture, "Window: write the last presented frame to this PNG");
-    app.add_option("--lifetime", settings.cache.lifetime_frames, "Cache: frames a leaf-level image lives after its last use (L)")
+    app.add_option("--lifetime", settings.cache.lifetime_frames,
+                   "Cache: frames a leaf-level image lives after its last use (L)")
         ->check(CLI::PositiveNumber);
     app.add_option("--lifetime-growth", settings.cache.lifetime_growth, "Cache: lifetime factor per pyramid level (F)")
         ->check(CLI::Range(1.0, 1e6));

@@ -48,7 +48,8 @@ std::vector<TextRect> layout_text(std::string_view text, int32_t x, int32_t y, u
     const Vertex& b = vertices[static_cast<size_t>(q) * 4 + 2];
     const auto x0 = static_cast<int32_t>(std::lround(a.x)), y0 = static_cast<int32_t>(std::lround(a.y));
     const auto x1 = static_cast<int32_t>(std::lround(b.x)), y1 = static_cast<int32_t>(std::lround(b.y));
-    rects.push_back({x + x0 * s, y + y0 * s, static_cast<uint32_t>((x1 - x0) * s), static_cast<uint32_t>((y1 - y0) * s)});
+    rects.push_back(
+        {x + x0 * s, y + y0 * s, static_cast<uint32_t>((x1 - x0) * s), static_cast<uint32_t>((y1 - y0) * s)});
   }
   return rects;
 }
@@ -80,18 +81,19 @@ void TextOverlay::record(const vk::raii::CommandBuffer& cmd, vk::Image image, vk
     const int32_t y1 = std::min(r.y + static_cast<int32_t>(r.height), static_cast<int32_t>(extent.height));
     for (int32_t ty = y0; ty < y1; ty += static_cast<int32_t>(kTile))
       for (int32_t tx = x0; tx < x1; tx += static_cast<int32_t>(kTile))
-        regions.push_back(vk::BufferImageCopy{
-            .bufferOffset = colour_offset,
-            .bufferRowLength = kTile,
-            .bufferImageHeight = kTile,
-            .imageSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
-            .imageOffset = {tx, ty, 0},
-            .imageExtent = {static_cast<uint32_t>(std::min<int32_t>(x1 - tx, kTile)),
-                            static_cast<uint32_t>(std::min<int32_t>(y1 - ty, kTile)), 1}});
+        regions.push_back(
+            vk::BufferImageCopy{.bufferOffset = colour_offset,
+                                .bufferRowLength = kTile,
+                                .bufferImageHeight = kTile,
+                                .imageSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
+                                .imageOffset = {tx, ty, 0},
+                                .imageExtent = {static_cast<uint32_t>(std::min<int32_t>(x1 - tx, kTile)),
+                                                static_cast<uint32_t>(std::min<int32_t>(y1 - ty, kTile)), 1}});
   };
   // All shadows first, then all glyphs: copies in one command may not overlap each other's
   // destination (the order of overlapping regions is undefined), so they go in two commands.
-  for (TextRect r : glyphs) add({r.x + static_cast<int32_t>(scale), r.y + static_cast<int32_t>(scale), r.width, r.height}, 0);
+  for (TextRect r : glyphs)
+    add({r.x + static_cast<int32_t>(scale), r.y + static_cast<int32_t>(scale), r.width, r.height}, 0);
   const size_t shadows = regions.size();
   for (const TextRect& r : glyphs) add(r, kTileBytes);
 

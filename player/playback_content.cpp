@@ -15,7 +15,8 @@ PlaybackContent PlaybackContent::open(const std::filesystem::path& path) {
     if (info.objects.size() != scene.objects.size())
       throw bad_input("the content has {} objects, its scene {}", info.objects.size(), scene.objects.size());
     if (info.samples.size() != space.dimensions().size())
-      throw bad_input("the content has {} parameter dimensions, its space {}", info.samples.size(), space.dimensions().size());
+      throw bad_input("the content has {} parameter dimensions, its space {}", info.samples.size(),
+                      space.dimensions().size());
     for (size_t d = 0; d < info.samples.size(); ++d)
       if (int(info.samples[d]) != space.dimensions()[d].samples)
         throw bad_input("dimension {} has {} samples in the content, {} in its space", d, info.samples[d],

@@ -18,7 +18,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double ms_since(Clock::time_point start) { return std::chrono::duration<double, std::milli>(Clock::now() - start).count(); }
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
 
 // One level image a texture needs, with its level counted from the leaves (for the lifetime).
 struct LevelUse {
@@ -51,14 +53,17 @@ struct Player::Impl {
         cache(s.cache),
         decoder(c, content.pack, s.decode_threads),
         builder(c, info.filter, info.gamma),
-        renderer(c, info.filter, s.supersampling > 0 ? s.supersampling : content.space.image().supersampling, info.gamma),
+        renderer(c, info.filter, s.supersampling > 0 ? s.supersampling : content.space.image().supersampling,
+                 info.gamma),
         command_pool(c.device(), vk::CommandPoolCreateInfo{.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
                                                            .queueFamilyIndex = c.queue_family()}),
         fence(c.device(), vk::FenceCreateInfo{}),
-        timestamps(c.device(), vk::QueryPoolCreateInfo{.queryType = vk::QueryType::eTimestamp, .queryCount = kStampCount}) {
-    vk::raii::CommandBuffers buffers(c.device(), vk::CommandBufferAllocateInfo{.commandPool = *command_pool,
-                                                                              .level = vk::CommandBufferLevel::ePrimary,
-                                                                              .commandBufferCount = 1});
+        timestamps(c.device(),
+                   vk::QueryPoolCreateInfo{.queryType = vk::QueryType::eTimestamp, .queryCount = kStampCount}) {
+    vk::raii::CommandBuffers buffers(c.device(),
+                                     vk::CommandBufferAllocateInfo{.commandPool = *command_pool,
+                                                                   .level = vk::CommandBufferLevel::ePrimary,
+                                                                   .commandBufferCount = 1});
     command_buffer = std::move(buffers.front());
     pose_scene = content.scene;
     for (Object& o : pose_scene.objects) o.mesh = Mesh{};  // posing needs the nodes only
@@ -77,9 +82,11 @@ struct Player::Impl {
     const gpu::DeviceInfo& device = context.info();
     for (const codec::ObjectBlock& b : info.blocks) {
       const uint64_t w = b.chart.width, h = b.chart.height;
-      if (w > device.max_image_dimension_2d || h > device.max_image_dimension_2d || w * h * 16 * 4 / 3 > device.max_storage_range)
+      if (w > device.max_image_dimension_2d || h > device.max_image_dimension_2d ||
+          w * h * 16 * 4 / 3 > device.max_storage_range)
         throw bad_input("object '{}' has a {}x{} texture, beyond what {} holds ({} per side, {} MiB per buffer)",
-                        info.objects.at(b.object), w, h, device.name, device.max_image_dimension_2d, device.max_storage_range >> 20)
+                        info.objects.at(b.object), w, h, device.name, device.max_image_dimension_2d,
+                        device.max_storage_range >> 20)
             .in_file(content.pack.path().string());
     }
   }
@@ -131,8 +138,8 @@ struct Player::Impl {
   // renormalized (a texture is only defined within one chart).
   std::vector<ObjectPlan> plan(const ParameterPoint& point) const {
     const std::vector<uint32_t> nearest = nearest_sample(point, info.samples);
-    std::vector<WeightedSample> around = settings.blend ? blend_samples(point, info.samples)
-                                                        : std::vector<WeightedSample>{{nearest, 1.0}};
+    std::vector<WeightedSample> around =
+        settings.blend ? blend_samples(point, info.samples) : std::vector<WeightedSample>{{nearest, 1.0}};
     std::vector<ObjectPlan> plans(content.scene.objects.size());
     for (size_t o = 0; o < plans.size(); ++o) {
       ObjectPlan& p = plans[o];
@@ -164,7 +171,8 @@ struct Player::Impl {
 
   // Looks up every level image of the plans in the cache; decodes the missing ones into it
   // (recording their GPU half into `cmd`). Returns the images decoded.
-  std::vector<uint32_t> fetch_levels(const vk::raii::CommandBuffer& cmd, const std::vector<ObjectPlan>& plans, FrameStats& stats) {
+  std::vector<uint32_t> fetch_levels(const vk::raii::CommandBuffer& cmd, const std::vector<ObjectPlan>& plans,
+                                     FrameStats& stats) {
     std::map<uint32_t, uint32_t> level_of;
     for (const ObjectPlan& p : plans)
       for (const auto& s : p.samples)
@@ -178,13 +186,15 @@ struct Player::Impl {
     decoder.cancel_except(missing);
     stats.entropy_decode_ms = decoder.finish_entropy(missing);
     std::vector<gpu::Buffer> decoded = decoder.record_decode(cmd, missing);
-    for (size_t i = 0; i < missing.size(); ++i) cache.insert(missing[i], level_of.at(missing[i]), std::move(decoded[i]));
+    for (size_t i = 0; i < missing.size(); ++i)
+      cache.insert(missing[i], level_of.at(missing[i]), std::move(decoded[i]));
     stats.images_decoded = uint32_t(missing.size());
     return missing;
   }
 
   // Records every object's texture from the cached level images into `out`.
-  void build_textures(const vk::raii::CommandBuffer& cmd, const std::vector<ObjectPlan>& plans, std::vector<ObjectTexture>& out) {
+  void build_textures(const vk::raii::CommandBuffer& cmd, const std::vector<ObjectPlan>& plans,
+                      std::vector<ObjectTexture>& out) {
     for (size_t o = 0; o < plans.size(); ++o) {
       const ObjectPlan& p = plans[o];
       if (!p.block) continue;
@@ -204,7 +214,8 @@ struct Player::Impl {
     }
   }
 
-  std::vector<DrawItem> draw_items(const std::vector<ObjectPlan>& plans, const std::vector<ObjectTexture>& object_textures) {
+  std::vector<DrawItem> draw_items(const std::vector<ObjectPlan>& plans,
+                                   const std::vector<ObjectTexture>& object_textures) {
     std::vector<DrawItem> items;
     for (size_t o = 0; o < plans.size(); ++o) {
       DrawItem item;
@@ -232,7 +243,8 @@ struct Player::Impl {
 
   glm::mat4 clip_from_world() const {
     const Camera& camera = pose_scene.cameras.at(size_t(content.space.camera_index()));
-    return pose_scene.projection_matrix(camera, float(renderer.width()) / float(renderer.height())) * pose_scene.view_matrix(camera);
+    return pose_scene.projection_matrix(camera, float(renderer.width()) / float(renderer.height())) *
+           pose_scene.view_matrix(camera);
   }
 
   size_t sample_key(const ParameterPoint& point) const {
@@ -274,10 +286,12 @@ struct Player::Impl {
       for (uint32_t image : images_of(plan(*next)))
         if (!cache.contains(image)) decoder.prefetch(image);
 
-    if (context.device().waitForFences(*fence, true, UINT64_MAX) != vk::Result::eSuccess) throw internal_error("frame fence");
+    if (context.device().waitForFences(*fence, true, UINT64_MAX) != vk::Result::eSuccess)
+      throw internal_error("frame fence");
     context.device().resetFences(*fence);
-    const auto [result, ticks] = timestamps.getResults<uint64_t>(0, kStampCount, kStampCount * sizeof(uint64_t), sizeof(uint64_t),
-                                                                 vk::QueryResultFlagBits::e64 | vk::QueryResultFlagBits::eWait);
+    const auto [result, ticks] =
+        timestamps.getResults<uint64_t>(0, kStampCount, kStampCount * sizeof(uint64_t), sizeof(uint64_t),
+                                        vk::QueryResultFlagBits::e64 | vk::QueryResultFlagBits::eWait);
     const double tick_ms = double(context.info().timestamp_period_ns) * 1e-6;
     stats.gpu_decode_ms = double(ticks[kDecoded] - ticks[kStart]) * tick_ms;
     stats.additions_ms = double(ticks[kTextured] - ticks[kDecoded]) * tick_ms;
@@ -335,9 +349,13 @@ Player::Player(gpu::Context& context, const PlaybackContent& content, const Play
 
 Player::~Player() = default;
 
-FrameStats Player::render(const ParameterPoint& point, const ParameterPoint* next) { return impl_->render(point, next); }
+FrameStats Player::render(const ParameterPoint& point, const ParameterPoint* next) {
+  return impl_->render(point, next);
+}
 void Player::predecode(const std::vector<ParameterPoint>& points) { impl_->predecode(points); }
-void Player::resize(uint32_t width, uint32_t height) { impl_->renderer.resize(std::max(width, 1u), std::max(height, 1u)); }
+void Player::resize(uint32_t width, uint32_t height) {
+  impl_->renderer.resize(std::max(width, 1u), std::max(height, 1u));
+}
 uint32_t Player::width() const { return impl_->renderer.width(); }
 uint32_t Player::height() const { return impl_->renderer.height(); }
 gpu::GpuImage& Player::display_image() { return impl_->renderer.display(); }

@@ -23,10 +23,10 @@ namespace rayfold::player {
 
 struct PlayerSettings {
   uint32_t width = 0, height = 0;  // display size; 0: the content's frame size
-  int supersampling = 0;           // raster samples per display pixel and axis; 0: the space's (as the reference raster)
-  bool blend = false;              // multilinear blend of the samples around the point
+  int supersampling = 0;  // raster samples per display pixel and axis; 0: the space's (as the reference raster)
+  bool blend = false;     // multilinear blend of the samples around the point
   CacheSettings cache;
-  unsigned decode_threads = 0;     // entropy-decoding threads; 0: one per core
+  unsigned decode_threads = 0;  // entropy-decoding threads; 0: one per core
 };
 
 // Milliseconds of one frame by stage. CPU stages are wall time on the calling thread; GPU stages

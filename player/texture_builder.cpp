@@ -63,9 +63,11 @@ TextureBuilder::TextureBuilder(gpu::Context& context, gpu::FilterMode filter, fl
     : context_(context),
       filter_(filter),
       gamma_(gamma),
-      add_(context, "level_add.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer}, sizeof(AddParams)),
+      add_(context, "level_add.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
+           sizeof(AddParams)),
       compose_(context, "texture_compose.comp",
-               std::vector<vk::DescriptorType>(2 * kComposeLevels + 1, vk::DescriptorType::eStorageBuffer), sizeof(ComposeParams)),
+               std::vector<vk::DescriptorType>(2 * kComposeLevels + 1, vk::DescriptorType::eStorageBuffer),
+               sizeof(ComposeParams)),
       decimate_(context, "mip_decimate.comp", {vk::DescriptorType::eStorageBuffer}, sizeof(DecimateParams)),
       zero_(context, 16, kStorage, gpu::MemoryUse::DeviceLocal) {}
 
@@ -75,7 +77,7 @@ uint32_t TextureBuilder::levels_for(const codec::BlockChart& chart) const {
 }
 
 void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::BlockChart& chart,
-                                std::span<const TextureSource> sources, ObjectTexture& t) {
+                            std::span<const TextureSource> sources, ObjectTexture& t) {
   const uint32_t w = chart.width, h = chart.height, levels = levels_for(chart);
   if (t.width != w || t.height != h || t.levels != levels) {
     t = ObjectTexture{w, h, levels, {}, {}, {}};
@@ -84,9 +86,12 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
     size_t texels = 0;
     for (uint32_t l = 0; l < levels; ++l) texels += size_t{gpu::mip_size(w, l)} * gpu::mip_size(h, l);
     t.chain = gpu::Buffer(context_, texels * 16, kStorage, gpu::MemoryUse::DeviceLocal);
-    t.image = gpu::GpuImage(context_, gpu::ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat, .width = w, .height = h,
+    t.image = gpu::GpuImage(context_, gpu::ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat,
+                                                     .width = w,
+                                                     .height = h,
                                                      .mip_levels = levels,
-                                                     .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst});
+                                                     .usage = vk::ImageUsageFlagBits::eSampled |
+                                                              vk::ImageUsageFlagBits::eTransferDst});
   }
   const uint32_t count = w * h * 3;
   for (size_t k = 0; k < sources.size(); ++k) {
@@ -104,7 +109,9 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
       }
       in.assign(levels_of_layer.begin(), levels_of_layer.begin() + (kComposeLevels - 1));
       for (size_t l = kComposeLevels - 1; l < levels_of_layer.size(); ++l) {
-        add_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, *levels_of_layer[l]).storage_buffer(1, t.sums[size_t(layer)]));
+        add_.bind(
+            cmd,
+            gpu::DescriptorWrites().storage_buffer(0, *levels_of_layer[l]).storage_buffer(1, t.sums[size_t(layer)]));
         add_.push_constants(cmd, AddParams{count, l == kComposeLevels - 1 ? 1u : 0u});
         cmd.dispatch(groups(count, glsl::level_add::kGroupSize), 1, 1);
         gpu::barrier_compute_to_compute(cmd);
@@ -119,8 +126,9 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
       }
     writes.storage_buffer(2 * kComposeLevels, t.chain);
     compose_.bind(cmd, writes);
-    compose_.push_constants(cmd, ComposeParams{w, h, chart.used_width, chart.used_height, gamma_, sources[k].weight,
-                                               uint32_t(inputs[0].size()), uint32_t(inputs[1].size()), k == 0 ? 0u : 1u});
+    compose_.push_constants(cmd,
+                            ComposeParams{w, h, chart.used_width, chart.used_height, gamma_, sources[k].weight,
+                                          uint32_t(inputs[0].size()), uint32_t(inputs[1].size()), k == 0 ? 0u : 1u});
     cmd.dispatch(groups(w, glsl::texture_compose::kGroupSize), groups(h, glsl::texture_compose::kGroupSize), 1);
     gpu::barrier_compute_to_compute(cmd);
   }
@@ -132,8 +140,9 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
     const uint32_t cw = gpu::mip_size(w, l), ch = gpu::mip_size(h, l);
     const uint32_t coarse_offset = offset + fine_w * fine_h;
     decimate_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, t.chain));
-    decimate_.push_constants(cmd, DecimateParams{offset, fine_w, gpu::used_mip_size(chart.used_width, l - 1), gpu::used_mip_size(chart.used_height, l - 1),
-                                                 coarse_offset, cw, ch, gpu::used_mip_size(chart.used_width, l),
+    decimate_.push_constants(cmd, DecimateParams{offset, fine_w, gpu::used_mip_size(chart.used_width, l - 1),
+                                                 gpu::used_mip_size(chart.used_height, l - 1), coarse_offset, cw, ch,
+                                                 gpu::used_mip_size(chart.used_width, l),
                                                  gpu::used_mip_size(chart.used_height, l)});
     cmd.dispatch(groups(cw, glsl::mip_decimate::kGroupSize), groups(ch, glsl::mip_decimate::kGroupSize), 1);
     gpu::barrier_compute_to_compute(cmd);

@@ -39,8 +39,8 @@ class TextureBuilder {
   // MIP levels the filter reads for a chart of this size (the capture's TexelLayout).
   uint32_t levels_for(const codec::BlockChart& chart) const;
   // Records `texture` (re)made for `chart` as Σ_k weight_k · linear(sources[k]).
-  void record(const vk::raii::CommandBuffer& cmd, const codec::BlockChart& chart, std::span<const TextureSource> sources,
-                  ObjectTexture& texture);
+  void record(const vk::raii::CommandBuffer& cmd, const codec::BlockChart& chart,
+              std::span<const TextureSource> sources, ObjectTexture& texture);
 
  private:
   gpu::Context& context_;

@@ -27,7 +27,8 @@ std::vector<ParameterPoint> resample(const std::vector<ParameterPoint>& points, 
   std::vector<double> length(points.size(), 0.0);
   for (size_t i = 1; i < points.size(); ++i) {
     double d2 = 0;
-    for (size_t d = 0; d < points[i].size(); ++d) d2 += (points[i][d] - points[i - 1][d]) * (points[i][d] - points[i - 1][d]);
+    for (size_t d = 0; d < points[i].size(); ++d)
+      d2 += (points[i][d] - points[i - 1][d]) * (points[i][d] - points[i - 1][d]);
     length[i] = length[i - 1] + std::sqrt(d2);
   }
   std::vector<ParameterPoint> out;
@@ -38,7 +39,8 @@ std::vector<ParameterPoint> resample(const std::vector<ParameterPoint>& points, 
     const double span = length[segment] - length[segment - 1];
     const double t = span > 0 ? std::clamp((at - length[segment - 1]) / span, 0.0, 1.0) : 0.0;
     ParameterPoint p(points[0].size());
-    for (size_t d = 0; d < p.size(); ++d) p[d] = points[segment - 1][d] + t * (points[segment][d] - points[segment - 1][d]);
+    for (size_t d = 0; d < p.size(); ++d)
+      p[d] = points[segment - 1][d] + t * (points[segment][d] - points[segment - 1][d]);
     out.push_back(std::move(p));
   }
   return out;
@@ -78,7 +80,8 @@ std::vector<ParameterPoint> load_trajectory(const std::filesystem::path& path, s
     ParameterPoint& p = *parsed;
     if (p.empty()) continue;
     if (p.size() != samples.size())
-      throw bad_input("line {}: {} values, the content has {} dimensions", number, p.size(), samples.size()).in_file(path.string());
+      throw bad_input("line {}: {} values, the content has {} dimensions", number, p.size(), samples.size())
+          .in_file(path.string());
     for (size_t d = 0; d < p.size(); ++d)
       if (p[d] < 0 || p[d] > double(samples[d] - 1))
         throw bad_input("line {}: {} lies outside dimension {}'s samples 0…{}", number, p[d], d, samples[d] - 1)

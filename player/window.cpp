@@ -83,7 +83,8 @@ using WindowHandle = std::unique_ptr<GLFWwindow, decltype(&glfwDestroyWindow)>;
 WindowHandle open_window(uint32_t width, uint32_t height, const std::string& title) {
   glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);  // Vulkan draws, not OpenGL
   glfwWindowHint(GLFW_RESIZABLE, GLFW_TRUE);
-  GLFWwindow* window = glfwCreateWindow(static_cast<int>(width), static_cast<int>(height), title.c_str(), nullptr, nullptr);
+  GLFWwindow* window =
+      glfwCreateWindow(static_cast<int>(width), static_cast<int>(height), title.c_str(), nullptr, nullptr);
   if (!window) throw device_error("cannot open a window: {}", glfw_error());
   return WindowHandle(window, glfwDestroyWindow);
 }
@@ -148,7 +149,8 @@ std::vector<std::string> overlay_lines(const ParameterSpace& space, const Naviga
   lines.push_back(fmt::format("{:.1f} ms/frame  render {:.1f}", interval_ms, stats.total_ms));
   lines.push_back(fmt::format("entropy {:.1f} gpu {:.1f} add {:.1f} draw {:.1f}", stats.entropy_decode_ms,
                               stats.gpu_decode_ms, stats.additions_ms, stats.draw_ms));
-  lines.push_back(fmt::format("sample {}  decoded {} reused {}", stats.sample, stats.images_decoded, stats.images_reused));
+  lines.push_back(
+      fmt::format("sample {}  decoded {} reused {}", stats.sample, stats.images_decoded, stats.images_reused));
   if (blend || nav.autoplaying())
     lines.push_back(fmt::format("{}{}", blend ? "blend " : "", nav.autoplaying() ? "playing" : ""));
   return lines;
@@ -169,12 +171,14 @@ class WindowLoop {
         nav_(navigation),
         surface_(make_surface()),
         overlay_(context),
-        command_pool_(context.device(), vk::CommandPoolCreateInfo{.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
-                                                                  .queueFamilyIndex = context.queue_family()}),
-        command_buffer_(std::move(vk::raii::CommandBuffers(
-            context.device(), vk::CommandBufferAllocateInfo{.commandPool = *command_pool_,
-                                                            .level = vk::CommandBufferLevel::ePrimary,
-                                                            .commandBufferCount = 1})[0])),
+        command_pool_(context.device(),
+                      vk::CommandPoolCreateInfo{.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
+                                                .queueFamilyIndex = context.queue_family()}),
+        command_buffer_(
+            std::move(vk::raii::CommandBuffers(context.device(),
+                                               vk::CommandBufferAllocateInfo{.commandPool = *command_pool_,
+                                                                             .level = vk::CommandBufferLevel::ePrimary,
+                                                                             .commandBufferCount = 1})[0])),
         acquired_(context.device(), vk::SemaphoreCreateInfo{}),
         frame_done_(context.device(), vk::FenceCreateInfo{.flags = vk::FenceCreateFlagBits::eSignaled}) {
     glfwSetWindowUserPointer(window_, this);
@@ -259,7 +263,8 @@ class WindowLoop {
     const vk::Extent2D extent = swapchain_->extent();
     // The Player draws at the swapchain's size, so the blit below copies texels one to one.
     if (!player_) player_ = make_player();
-    if (player_->width() != extent.width || player_->height() != extent.height) player_->resize(extent.width, extent.height);
+    if (player_->width() != extent.width || player_->height() != extent.height)
+      player_->resize(extent.width, extent.height);
     if (!options_.capture.empty())
       capture_ = gpu::Buffer(context_, vk::DeviceSize{extent.width} * extent.height * 4,
                              vk::BufferUsageFlagBits::eTransferDst, gpu::MemoryUse::Readback);
@@ -320,7 +325,8 @@ class WindowLoop {
                   Stage::eBlit, Access::eTransferWrite);
 
     // Same size, nearest filtering: a copy that swaps R and B where the swapchain is BGRA.
-    const vk::Offset3D src_end{static_cast<int32_t>(display.desc().width), static_cast<int32_t>(display.desc().height), 1};
+    const vk::Offset3D src_end{static_cast<int32_t>(display.desc().width), static_cast<int32_t>(display.desc().height),
+                               1};
     const vk::Offset3D dst_end{static_cast<int32_t>(extent.width), static_cast<int32_t>(extent.height), 1};
     const vk::ImageBlit blit{.srcSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
                              .srcOffsets = std::array{vk::Offset3D{0, 0, 0}, src_end},
@@ -331,13 +337,13 @@ class WindowLoop {
 
     if (!options_.capture.empty()) {
       // Read back before the overlay, so the capture is the picture alone.
-      image_barrier(cmd, target, vk::ImageLayout::eTransferDstOptimal, vk::ImageLayout::eTransferSrcOptimal, Stage::eBlit,
-                    Access::eTransferWrite, Stage::eCopy, Access::eTransferRead);
+      image_barrier(cmd, target, vk::ImageLayout::eTransferDstOptimal, vk::ImageLayout::eTransferSrcOptimal,
+                    Stage::eBlit, Access::eTransferWrite, Stage::eCopy, Access::eTransferRead);
       cmd.copyImageToBuffer(target, vk::ImageLayout::eTransferSrcOptimal, capture_.handle(),
                             vk::BufferImageCopy{.imageSubresource = {vk::ImageAspectFlagBits::eColor, 0, 0, 1},
                                                 .imageExtent = {extent.width, extent.height, 1}});
-      image_barrier(cmd, target, vk::ImageLayout::eTransferSrcOptimal, vk::ImageLayout::eTransferDstOptimal, Stage::eCopy,
-                    {}, Stage::eCopy, Access::eTransferWrite);
+      image_barrier(cmd, target, vk::ImageLayout::eTransferSrcOptimal, vk::ImageLayout::eTransferDstOptimal,
+                    Stage::eCopy, {}, Stage::eCopy, Access::eTransferWrite);
       gpu::barrier_to_host(cmd);
       captured_ = true;
     }
@@ -480,7 +486,8 @@ class WindowLoop {
 };
 
 // The window's first size: asked for, else the Player's display size, else the content's frames.
-vk::Extent2D initial_size(const PlaybackContent& content, const PlayerSettings& settings, const WindowOptions& options) {
+vk::Extent2D initial_size(const PlaybackContent& content, const PlayerSettings& settings,
+                          const WindowOptions& options) {
   if (options.width > 0 && options.height > 0) return {options.width, options.height};
   if (settings.width > 0 && settings.height > 0) return {settings.width, settings.height};
   return {static_cast<uint32_t>(content.space.image().width), static_cast<uint32_t>(content.space.image().height)};
@@ -495,7 +502,8 @@ int play_in_window(const PlaybackContent& content, const gpu::ContextOptions& de
 
   GlfwSession glfw;
   const WindowHandle window =
-      open_window(size.width, size.height, fmt::format("rayfold-play \u2014 {}", content.pack.path().filename().string()));
+      open_window(size.width, size.height,
+                  fmt::format("rayfold-play \u2014 {}", content.pack.path().filename().string()));
   std::shared_ptr<gpu::ValidationLog> validation;
   int code = 0;
   {

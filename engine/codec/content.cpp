@@ -80,7 +80,8 @@ void check_consistency(const ContentInfo& info) {
   const size_t dims = info.samples.size();
   for (size_t d = 0; d < dims; ++d)
     if (info.samples[d] == 0) throw bad_input("content: dimension {} has 0 samples", d);
-  if (!std::isfinite(info.gamma) || info.gamma <= 0.0f) throw bad_input("content: gamma {} is not positive", info.gamma);
+  if (!std::isfinite(info.gamma) || info.gamma <= 0.0f)
+    throw bad_input("content: gamma {} is not positive", info.gamma);
   if (static_cast<unsigned>(info.filter) > static_cast<unsigned>(gpu::FilterMode::Anisotropic))
     throw bad_input("content: unknown filter mode {}", static_cast<unsigned>(info.filter));
 
@@ -122,7 +123,8 @@ void check_consistency(const ContentInfo& info) {
       if (block.unseen[i] >= leaves)
         throw bad_input("{}: unseen leaf {} of a block of {} samples", where, block.unseen[i], leaves);
       if (i > 0 && block.unseen[i] <= block.unseen[i - 1])
-        throw bad_input("{}: unseen leaves are not ascending ({} after {})", where, block.unseen[i], block.unseen[i - 1]);
+        throw bad_input("{}: unseen leaves are not ascending ({} after {})", where, block.unseen[i],
+                        block.unseen[i - 1]);
     }
     if (block.unseen.size() >= leaves) throw bad_input("{}: the object is unseen at every sample of the block", where);
 
@@ -165,12 +167,11 @@ void check_consistency(const ContentInfo& info) {
           used[i] = 1;
           if (e.block != b || e.layer != Layer(l) || e.level != k)
             throw bad_input("{}: level {} uses image {}, whose entry says block {}, {} level {}", layer_where, k, i,
-                            e.block, static_cast<unsigned>(e.layer) < kLayerCount ? to_string(e.layer) : "?",
-                            e.level);
+                            e.block, static_cast<unsigned>(e.layer) < kLayerCount ? to_string(e.layer) : "?", e.level);
           // Level images code the whole texture (the unused part is what regularization made it).
           if (e.width != block.chart.width || e.height != block.chart.height)
-            throw bad_input("{}: image {} is {}x{}, the chart {}x{}", layer_where, i, e.width, e.height, block.chart.width,
-                            block.chart.height);
+            throw bad_input("{}: image {} is {}x{}, the chart {}x{}", layer_where, i, e.width, e.height,
+                            block.chart.width, block.chart.height);
         }
       }
     }

@@ -65,11 +65,11 @@ struct ImageEntry {
 };
 
 struct ContentInfo {
-  uint32_t frame_width = 0, frame_height = 0;  // the space's image size
-  std::vector<uint32_t> samples;               // parameter samples per dimension
-  float gamma = 2.2f;                          // images code x^(1/gamma); decoders raise to gamma
+  uint32_t frame_width = 0, frame_height = 0;             // the space's image size
+  std::vector<uint32_t> samples;                          // parameter samples per dimension
+  float gamma = 2.2f;                                     // images code x^(1/gamma); decoders raise to gamma
   gpu::FilterMode filter = gpu::FilterMode::Anisotropic;  // the sampler the textures were inferred for
-  std::vector<std::string> objects;            // scene object names, in scene order
+  std::vector<std::string> objects;                       // scene object names, in scene order
   std::vector<ObjectBlock> blocks;
   std::vector<ImageEntry> images;
 };

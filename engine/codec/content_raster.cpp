@@ -23,7 +23,8 @@ Image to_image(const LevelImage& level) {
 
 }  // namespace
 
-ContentRaster::ContentRaster(gpu::Context& context, const Scene& scene, const ParameterSpace& space, gpu::FilterMode filter)
+ContentRaster::ContentRaster(gpu::Context& context, const Scene& scene, const ParameterSpace& space,
+                             gpu::FilterMode filter)
     : context_(context), scene_(scene), space_(space), filter_(filter) {}
 
 ContentRaster::~ContentRaster() = default;

@@ -27,9 +27,9 @@ namespace rayfold::codec {
 // of the lighting layers), or the full MIP chain as inference wrote it.
 struct ObjectTexture {
   const BlockChart* chart = nullptr;
-  size_t block = 0;                 // identifies the chart for caching the cut geometry
-  LevelImage level0;                // used when `levels` is empty: MIPs rebuilt by decimation
-  std::vector<LevelImage> levels;   // optional full chain, level 0 first
+  size_t block = 0;                // identifies the chart for caching the cut geometry
+  LevelImage level0;               // used when `levels` is empty: MIPs rebuilt by decimation
+  std::vector<LevelImage> levels;  // optional full chain, level 0 first
 };
 
 class ContentRaster {

@@ -25,17 +25,25 @@ constexpr float kAcRounding = 0.5f;
 constexpr double kDcZeroThreshold = 0.6;
 constexpr float kCoWeight = 1.2247449f;  // √(3/2)
 
-constexpr std::array<uint8_t, 64> kZigZag = {
-    0,  1,  8,  16, 9,  2,  3,  10, 17, 24, 32, 25, 18, 11, 4,  5,  12, 19, 26, 33, 40, 48,
-    41, 34, 27, 20, 13, 6,  7,  14, 21, 28, 35, 42, 49, 56, 57, 50, 43, 36, 29, 22, 15, 23,
-    30, 37, 44, 51, 58, 59, 52, 45, 38, 31, 39, 46, 53, 60, 61, 54, 47, 55, 62, 63};
+constexpr std::array<uint8_t, 64> kZigZag = {0,  1,  8,  16, 9,  2,  3,  10, 17, 24, 32, 25, 18, 11, 4,  5,
+                                             12, 19, 26, 33, 40, 48, 41, 34, 27, 20, 13, 6,  7,  14, 21, 28,
+                                             35, 42, 49, 56, 57, 50, 43, 36, 29, 22, 15, 23, 30, 37, 44, 51,
+                                             58, 59, 52, 45, 38, 31, 39, 46, 53, 60, 61, 54, 47, 55, 62, 63};
 
 // Frequency band of a zig-zag index: contexts share statistics within a band.
 constexpr int kBands = 11;
 constexpr std::array<uint8_t, 64> kBand = [] {
   std::array<uint8_t, 64> b{};
   for (int i = 0; i < 64; ++i)
-    b[i] = uint8_t(i <= 3 ? std::max(i - 1, 0) : i <= 5 ? 3 : i <= 9 ? 4 : i <= 14 ? 5 : i <= 20 ? 6 : i <= 27 ? 7 : i <= 35 ? 8 : i <= 44 ? 9 : 10);
+    b[i] = uint8_t(i <= 3    ? std::max(i - 1, 0)
+                   : i <= 5  ? 3
+                   : i <= 9  ? 4
+                   : i <= 14 ? 5
+                   : i <= 20 ? 6
+                   : i <= 27 ? 7
+                   : i <= 35 ? 8
+                   : i <= 44 ? 9
+                             : 10);
   return b;
 }();
 constexpr int coarse_band(int band) { return band < 3 ? 0 : band < 6 ? 1 : band < 8 ? 2 : 3; }
@@ -240,11 +248,13 @@ struct CountSink {
 };
 
 void check_finite(const LevelImage& image) {
-  if (image.width == 0 || image.height == 0) throw bad_input("cannot code an empty {}x{} level image", image.width, image.height);
+  if (image.width == 0 || image.height == 0)
+    throw bad_input("cannot code an empty {}x{} level image", image.width, image.height);
   if (image.width > kMaxLevelSide || image.height > kMaxLevelSide)
     throw bad_input("level image {}x{} exceeds the largest side {}", image.width, image.height, kMaxLevelSide);
   if (image.rgb.size() != image.texels() * 3)
-    throw bad_input("level image {}x{} has {} values, expected {}", image.width, image.height, image.rgb.size(), image.texels() * 3);
+    throw bad_input("level image {}x{} has {} values, expected {}", image.width, image.height, image.rgb.size(),
+                    image.texels() * 3);
   for (float v : image.rgb)
     if (!std::isfinite(v)) throw bad_input("level image has a non-finite value");
 }
@@ -287,7 +297,7 @@ DctCoefficients quantize_dct(const LevelImage& image, double quality) {
           const uint32_t x = std::min(bx * 8 + i, image.width - 1);
           const float* p = &image.rgb[(size_t{y} * image.width + x) * 3];
           const float r = p[0], g = p[1], b = p[2];
-          channel[0][j * 8 + i] = 0.25f * r + 0.5f * g + 0.25f * b;  // Y
+          channel[0][j * 8 + i] = 0.25f * r + 0.5f * g + 0.25f * b;   // Y
           channel[1][j * 8 + i] = 0.5f * r - 0.5f * b;                // Co
           channel[2][j * 8 + i] = -0.25f * r + 0.5f * g - 0.25f * b;  // Cg
         }
@@ -298,7 +308,8 @@ DctCoefficients quantize_dct(const LevelImage& image, double quality) {
         forward_dct(channel[c], coefficient);
         for (int z = 1; z < 64; ++z) {
           const float x = std::fabs(coefficient[z]) * inverse[c];
-          const int32_t m = x < kAcZeroThreshold ? 0 : std::min(int32_t(std::min(x + kAcRounding, 1.0e9f)), kMaxDctMagnitude);
+          const int32_t m =
+              x < kAcZeroThreshold ? 0 : std::min(int32_t(std::min(x + kAcRounding, 1.0e9f)), kMaxDctMagnitude);
           out[c * 64 + z] = coefficient[z] < 0.0f ? -m : m;
         }
         // The DC is quantized as its residual from the decoder's prediction, with a dead zone: at
@@ -308,10 +319,8 @@ DctCoefficients quantize_dct(const LevelImage& image, double quality) {
         int64_t prediction = 0;
         if (bx > 0 && by > 0)
           prediction = predict_dc(dc_at(block - 1), dc_at(block - k.blocks_x), dc_at(block - k.blocks_x - 1));
-        else if (bx > 0)
-          prediction = dc_at(block - 1);
-        else if (by > 0)
-          prediction = dc_at(block - k.blocks_x);
+        else if (bx > 0) prediction = dc_at(block - 1);
+        else if (by > 0) prediction = dc_at(block - k.blocks_x);
         const double residual = std::clamp(double(coefficient[0]) * inverse[c] - double(prediction), -2.0e9, 2.0e9);
         const double r = std::fabs(residual) < kDcZeroThreshold ? 0.0 : std::round(residual);
         out[c * 64] = clamp_magnitude(prediction + int64_t(r));

@@ -66,15 +66,17 @@ Shift step_of(const Shift& coarse, const Shift& fine) {
 }
 
 // The Gaussian level `take` halvings above `images` (grid updated to the parent's).
-std::vector<LevelImage> reduce(std::vector<LevelImage> images, std::vector<uint32_t>& grid, std::span<const uint8_t> take) {
+std::vector<LevelImage> reduce(std::vector<LevelImage> images, std::vector<uint32_t>& grid,
+                               std::span<const uint8_t> take) {
   for (size_t d = 0; d < grid.size(); ++d)
     for (int h = 0; h < take[d]; ++h) images = halve(images, grid, d);
   return images;
 }
 
 // images -= parent replicated to the images' grid: the detail level.
-void subtract_parent(std::vector<LevelImage>& images, std::span<const uint32_t> grid, const std::vector<LevelImage>& parent,
-                     std::span<const uint32_t> parent_grid, std::span<const uint8_t> take) {
+void subtract_parent(std::vector<LevelImage>& images, std::span<const uint32_t> grid,
+                     const std::vector<LevelImage>& parent, std::span<const uint32_t> parent_grid,
+                     std::span<const uint8_t> take) {
   for (size_t c = 0; c < images.size(); ++c) {
     std::vector<uint32_t> cell = unflatten(c, grid);
     for (size_t d = 0; d < grid.size(); ++d) cell[d] >>= take[d];
@@ -92,7 +94,8 @@ uint8_t halvings_to_one(uint32_t count) {
 
 std::vector<uint32_t> level_grid(std::span<const uint32_t> count, std::span<const uint8_t> shift) {
   std::vector<uint32_t> grid(count.size());
-  for (size_t d = 0; d < count.size(); ++d) grid[d] = static_cast<uint32_t>((uint64_t{count[d]} + (uint64_t{1} << shift[d]) - 1) >> shift[d]);
+  for (size_t d = 0; d < count.size(); ++d)
+    grid[d] = static_cast<uint32_t>((uint64_t{count[d]} + (uint64_t{1} << shift[d]) - 1) >> shift[d]);
   return grid;
 }
 
@@ -185,10 +188,8 @@ LevelImage reconstruct_leaf(std::span<const uint32_t> count, std::span<const Shi
   LevelImage sum;
   for (size_t k = 0; k < schedule.size(); ++k) {
     const LevelImage& image = image_of(k, level_cell(count, schedule[k], leaf));
-    if (k == 0)
-      sum = image;
-    else
-      accumulate(sum, image, 1.0f);
+    if (k == 0) sum = image;
+    else accumulate(sum, image, 1.0f);
   }
   return sum;
 }

@@ -49,7 +49,8 @@ std::span<const uint8_t> level_stream_body(std::span<const uint8_t> stream) {
   return stream.subspan(read_level_header(stream, header));
 }
 
-std::vector<uint8_t> level_stream_of_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height) {
+std::vector<uint8_t> level_stream_of_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width,
+                                          uint32_t height) {
   std::vector<uint8_t> stream;
   stream.reserve(body.size() + 8);
   write_level_header(stream, {.codec = codec, .version = 1, .width = width, .height = height});
@@ -108,7 +109,8 @@ LevelImage decode_level(std::span<const uint8_t> stream) {
   throw bad_input("level stream has an unknown codec");
 }
 
-std::vector<RatePoint> rate_distortion_curve(const LevelImage& image, LevelCodec codec, std::span<const double> qualities) {
+std::vector<RatePoint> rate_distortion_curve(const LevelImage& image, LevelCodec codec,
+                                             std::span<const double> qualities) {
   std::vector<RatePoint> curve;
   curve.reserve(qualities.size());
   for (double q : qualities) {

@@ -40,7 +40,8 @@ struct RatePoint {
   size_t bytes = 0;
   double mse = 0.0;  // per value, against the input
 };
-std::vector<RatePoint> rate_distortion_curve(const LevelImage& image, LevelCodec codec, std::span<const double> qualities);
+std::vector<RatePoint> rate_distortion_curve(const LevelImage& image, LevelCodec codec,
+                                             std::span<const double> qualities);
 // DCT: 16 qualities 0, 2, …, 30, from a few dozen bytes (DC only or nothing) to ≈ 72 dB.
 // Wavelet: 13 qualities 11 … 15, 16, 18, …, 30, from the bare J2K headers (≈ 200 bytes) to ≈ 77 dB.
 std::vector<double> quality_ladder(LevelCodec codec);
@@ -57,7 +58,8 @@ size_t estimate_dct_bytes(const LevelImage& image, double quality);
 std::span<const uint8_t> level_stream_body(std::span<const uint8_t> stream);
 LevelImage decode_level_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height);
 // The whole stream of such a body: its header put back, for decoders that take streams.
-std::vector<uint8_t> level_stream_of_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width, uint32_t height);
+std::vector<uint8_t> level_stream_of_body(std::span<const uint8_t> body, LevelCodec codec, uint32_t width,
+                                          uint32_t height);
 
 // --- The shared stream header (used by the codecs) ---
 struct LevelHeader {

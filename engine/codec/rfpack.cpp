@@ -79,7 +79,7 @@ class InfoWriter {
     bytes_.insert(bytes_.end(), b, b + 4);
   }
   void f32(float v) { u32(std::bit_cast<uint32_t>(v)); }  // the bits, so every float round-trips
-  void varint(uint64_t v) {  // LEB128: image sizes, most of them a byte or two
+  void varint(uint64_t v) {                               // LEB128: image sizes, most of them a byte or two
     do {
       bytes_.push_back(uint8_t((v & 0x7f) | (v >= 0x80 ? 0x80 : 0)));
       v >>= 7;
@@ -175,7 +175,8 @@ class InfoReader {
   uint32_t count(size_t min_bytes, const char* what) {
     const uint32_t n = u32();
     if (n > (bytes_.size() - pos_) / min_bytes)
-      throw bad_input("content info: {} {} cannot fit in the {} bytes left of its chunk", n, what, bytes_.size() - pos_);
+      throw bad_input("content info: {} {} cannot fit in the {} bytes left of its chunk", n, what,
+                      bytes_.size() - pos_);
     return n;
   }
   std::string text() {
@@ -199,7 +200,8 @@ class InfoReader {
 
 // Cells of a pyramid level, saturating at `limit` (more is out of range anyway).
 uint64_t level_cells(const std::vector<uint32_t>& count, const std::vector<uint8_t>& shift, uint64_t limit) {
-  if (shift.size() != count.size()) throw bad_input("content info: a level has {} shifts for {} dimensions", shift.size(), count.size());
+  if (shift.size() != count.size())
+    throw bad_input("content info: a level has {} shifts for {} dimensions", shift.size(), count.size());
   uint64_t cells = 1;
   for (size_t d = 0; d < count.size(); ++d) {
     if (shift[d] > 32) throw bad_input("content info: a level shift of {} is absurd", shift[d]);
@@ -293,7 +295,8 @@ ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& i
         for (uint64_t c = 0; c < cells; ++c) {
           const uint64_t i = uint64_t{level.first_image} + c;
           if (i >= info.images.size())
-            throw bad_input("content info: block {} {} level {} names image {} of {}", b, to_string(Layer(l)), k, i, info.images.size());
+            throw bad_input("content info: block {} {} level {} names image {} of {}", b, to_string(Layer(l)), k, i,
+                            info.images.size());
           if (named[i]) throw bad_input("content info: image {} belongs to two pyramid cells", i);
           named[i] = true;
           ImageEntry& e = info.images[i];
@@ -456,8 +459,8 @@ ChunkTablePlace check_header(std::span<const uint8_t> file) {
   if (version > kRfpackVersion)
     throw bad_input(".rfpack version {} is newer than this build reads ({})", version, kRfpackVersion);
   if (version < kOldestRfpackVersion)
-    throw bad_input(".rfpack version {} is older than this build reads ({}): run `rayfold-compile encode` again", version,
-                    kRfpackVersion);
+    throw bad_input(".rfpack version {} is older than this build reads ({}): run `rayfold-compile encode` again",
+                    version, kRfpackVersion);
   if (xxh64(h, kHeaderChecksumOffset) != load_u64(h + kHeaderChecksumOffset))
     throw bad_input("the .rfpack header fails its checksum");
   if (load_u32(h + 12) != kHeaderSize || load_u32(h + 36) != 0 || load_u64(h + 48) != 0)
@@ -506,9 +509,8 @@ void check_regions(std::span<const uint8_t> file, const ChunkTablePlace& place, 
   const uint32_t count = place.count;
   std::vector<Region> regions{{0, kHeaderSize, -1}, {place.offset, place.offset + uint64_t{count} * kEntrySize, -2}};
   for (uint32_t i = 0; i < count; ++i) regions.push_back({chunks[i].offset, chunks[i].offset + chunks[i].size, i});
-  std::sort(regions.begin(), regions.end(), [](const Region& a, const Region& b) {
-    return a.begin != b.begin ? a.begin < b.begin : a.end < b.end;
-  });
+  std::sort(regions.begin(), regions.end(),
+            [](const Region& a, const Region& b) { return a.begin != b.begin ? a.begin < b.begin : a.end < b.end; });
   auto name = [&](int64_t r) {
     return r == -1   ? std::string("the header")
            : r == -2 ? std::string("the chunk table")
@@ -687,8 +689,7 @@ std::string describe(const Rfpack& pack) {
   const ContentInfo& info = pack.info();
   std::string out = fmt::format(
       ".rfpack version {}: {} bytes, {} chunks; images {} ({} images), scene {}, space {}, info {}, overhead {}\n",
-      kRfpackVersion, s.file, pack.chunks().size(), s.images, info.images.size(), s.scene, s.space, s.info,
-      s.overhead);
+      kRfpackVersion, s.file, pack.chunks().size(), s.images, info.images.size(), s.scene, s.space, s.info, s.overhead);
   out += fmt::format("content: {}x{} frames, samples", info.frame_width, info.frame_height);
   for (uint32_t n : info.samples) out += fmt::format(" {}", n);
   out += fmt::format(", gamma {}, filter {}, {} objects, {} blocks\n", info.gamma, gpu::to_string(info.filter),

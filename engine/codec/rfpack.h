@@ -79,7 +79,7 @@ class Rfpack {
   size_t size_ = 0;
   ContentInfo info_;
   std::vector<RfpackChunk> chunks_;
-  size_t space_ = 0, scene_ = 0;  // indices into chunks_
+  size_t space_ = 0, scene_ = 0;                  // indices into chunks_
   std::vector<std::span<const uint8_t>> images_;  // image i in its pyramid's chunk
 };
 

@@ -24,8 +24,8 @@ std::vector<size_t> convex_hull(std::span<const RatePoint> curve) {
       const RatePoint& b = curve[hull.back()];
       const RatePoint& c = curve[i];
       // b lies on or above the chord a–c: it is never the best point for any slope.
-      const double cross = (double(b.bytes) - double(a.bytes)) * (c.mse - a.mse) -
-                           (b.mse - a.mse) * (double(c.bytes) - double(a.bytes));
+      const double cross =
+          (double(b.bytes) - double(a.bytes)) * (c.mse - a.mse) - (b.mse - a.mse) * (double(c.bytes) - double(a.bytes));
       if (cross > 0) break;
       hull.pop_back();
     }

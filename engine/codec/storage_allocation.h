@@ -29,14 +29,14 @@ struct AllocationSettings {
 };
 
 struct Allocation {
-  std::vector<size_t> choice;      // per item: index into its curve
+  std::vector<size_t> choice;  // per item: index into its curve
   size_t bytes = 0;
-  double lambda = 0;               // the common slope of the first pass (weighted MSE per byte)
-  std::vector<double> group_mse;   // per group: Σ share · mse of the chosen points
-  double mean_group_mse = 0;       // mean of group_mse over groups with items, after the first pass
+  double lambda = 0;                    // the common slope of the first pass (weighted MSE per byte)
+  std::vector<double> group_mse;        // per group: Σ share · mse of the chosen points
+  double mean_group_mse = 0;            // mean of group_mse over groups with items, after the first pass
   std::vector<uint32_t> capped_groups;  // groups the second pass gave their own slope
-  bool cap_met = true;             // false when the budget cannot bring every group under the cap
-  size_t upgrades_after_search = 0;  // hull steps bought with what the λ search left of the budget
+  bool cap_met = true;                  // false when the budget cannot bring every group under the cap
+  size_t upgrades_after_search = 0;     // hull steps bought with what the λ search left of the budget
 };
 
 Allocation allocate_storage(std::span<const AllocationItem> items, const AllocationSettings& settings);

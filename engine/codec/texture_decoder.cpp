@@ -27,11 +27,11 @@ const LevelImage& TextureDecoder::level_image(size_t index) {
   if (it != decoded_.end()) return it->second;
   const ImageEntry& entry = info_.images.at(index);
   const std::span<const uint8_t> bytes = stream_(index);
-  LevelImage image =
-      bytes.empty() ? LevelImage(entry.width, entry.height) : decode_level_body(bytes, entry.codec, entry.width, entry.height);
+  LevelImage image = bytes.empty() ? LevelImage(entry.width, entry.height)
+                                   : decode_level_body(bytes, entry.codec, entry.width, entry.height);
   if (image.width != entry.width || image.height != entry.height)
-    throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", index, image.width, image.height, entry.width,
-                    entry.height);
+    throw bad_input("level image {} decodes to {}x{}, the content says {}x{}", index, image.width, image.height,
+                    entry.width, entry.height);
   ++images_decoded_;
   return decoded_.emplace(index, std::move(image)).first->second;
 }

@@ -63,14 +63,15 @@ std::vector<LevelImage> coded_leaves(const LeafLoader& load, const BlockSource& 
                                      float gamma) {
   std::vector<LevelImage> leaves = load(block, layer);
   if (leaves.size() != leaf_count(source))
-    throw internal_error("block {} layer {}: {} textures for {} samples", block, to_string(layer), leaves.size(), leaf_count(source));
+    throw internal_error("block {} layer {}: {} textures for {} samples", block, to_string(layer), leaves.size(),
+                         leaf_count(source));
   const std::vector<bool> seen = seen_leaves(source);
   for (size_t i = 0; i < leaves.size(); ++i) {
     LevelImage& leaf = leaves[i];
     if (!seen[i]) continue;
     if (leaf.width != source.chart.width || leaf.height != source.chart.height)
-      throw internal_error("block {}: a {}x{} texture for a {}x{} chart", block, leaf.width, leaf.height, source.chart.width,
-                           source.chart.height);
+      throw internal_error("block {}: a {}x{} texture for a {}x{} chart", block, leaf.width, leaf.height,
+                           source.chart.width, source.chart.height);
     for (float& v : leaf.rgb) v = gamma_encode(std::max(v, 0.0f), gamma);
   }
   for (size_t i = 0; i < leaves.size(); ++i)
@@ -125,10 +126,12 @@ double energy(const LevelImage& image) {
 
 }  // namespace
 
-TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<const double> object_area, LeafLoader load,
-                               const EncodeSettings& settings)
-    : sources_(sources.begin(), sources.end()), object_area_(object_area.begin(), object_area.end()),
-      load_(std::move(load)), settings_(settings) {
+TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<const double> object_area,
+                               LeafLoader load, const EncodeSettings& settings)
+    : sources_(sources.begin(), sources.end()),
+      object_area_(object_area.begin(), object_area.end()),
+      load_(std::move(load)),
+      settings_(settings) {
   std::vector<size_t> object_leaves(object_area_.size(), 0);
   for (size_t b = 0; b < sources_.size(); ++b) {
     if (sources_[b].object >= object_area_.size())
@@ -170,7 +173,8 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
         }
         // The pack stores streams without their level header (level_codec.h): count what it stores.
         std::vector<uint8_t> header;
-        write_level_header(header, {.codec = settings_.codec, .version = 1, .width = image.width, .height = image.height});
+        write_level_header(header,
+                           {.codec = settings_.codec, .version = 1, .width = image.width, .height = image.height});
         for (RatePoint p : rate_distortion_curve(image, settings_.codec, ladder)) {
           p.bytes -= header.size();
           item.curve.push_back(p);
@@ -206,7 +210,8 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
   out_.streams.resize(out_.images.size());
 }
 
-std::vector<Shift> TextureEncoder::schedule_for(std::span<const LevelImage> leaves, std::span<const uint32_t> count) const {
+std::vector<Shift> TextureEncoder::schedule_for(std::span<const LevelImage> leaves,
+                                                std::span<const uint32_t> count) const {
   // Dimensions along which every leaf is the same — the diffuse layer along a viewpoint
   // dimension — stay collapsed until one last level, whose detail is zero and is never coded:
   // the other dimensions get the pyramid they would get alone, and nothing is stored twice.
@@ -215,11 +220,12 @@ std::vector<Shift> TextureEncoder::schedule_for(std::span<const LevelImage> leav
   for (size_t d = 0; d < count.size(); ++d)
     if (constant[d]) varying[d] = 1;
   const std::vector<LevelImage> kept = leaves_at_first_index(leaves, count, constant);
-  std::vector<Shift> schedule =
-      settings_.adaptive
-          ? adaptive_schedule(kept, varying,
-                              [&](const LevelImage& image) { return estimate_dct_bytes(image, settings_.search_quality); })
-          : uniform_schedule(varying);
+  std::vector<Shift> schedule = settings_.adaptive
+                                    ? adaptive_schedule(kept, varying,
+                                                        [&](const LevelImage& image) {
+                                                          return estimate_dct_bytes(image, settings_.search_quality);
+                                                        })
+                                    : uniform_schedule(varying);
   bool collapsed = false;
   for (Shift& level : schedule)
     for (size_t d = 0; d < count.size(); ++d)
@@ -257,7 +263,8 @@ EncodedTextures TextureEncoder::code(size_t budget_bytes) {
         const std::span<const uint8_t> body = level_stream_body(stream);
         out.streams[i].assign(body.begin(), body.end());
         if (out.streams[i].size() != point.bytes)
-          throw internal_error("level image {} coded to {} bytes, {} when measured", i, out.streams[i].size(), point.bytes);
+          throw internal_error("level image {} coded to {} bytes, {} when measured", i, out.streams[i].size(),
+                               point.bytes);
       }
   });
   out.code_seconds = seconds_since(start);

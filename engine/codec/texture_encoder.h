@@ -33,11 +33,11 @@ struct BlockSource {
 
 struct EncodeSettings {
   LevelCodec codec = LevelCodec::Dct;
-  double alpha = 1.25;       // the per-object MSE cap of the allocation's second pass
-  float gamma = 2.2f;        // code x^(1/gamma) (thesis 4.6)
-  bool adaptive = true;      // greedy adaptive schedules, else uniform halving
+  double alpha = 1.25;         // the per-object MSE cap of the allocation's second pass
+  float gamma = 2.2f;          // code x^(1/gamma) (thesis 4.6)
+  bool adaptive = true;        // greedy adaptive schedules, else uniform halving
   double search_quality = 16;  // the quantizer the adaptive search compares schedules at
-  unsigned threads = 0;      // 0: all cores
+  unsigned threads = 0;        // 0: all cores
 };
 
 // The linear level-0 textures of one block and layer, one per sample in block order (row-major
@@ -45,11 +45,11 @@ struct EncodeSettings {
 using LeafLoader = std::function<std::vector<LevelImage>(size_t block, Layer layer)>;
 
 struct EncodedTextures {
-  std::vector<ObjectBlock> blocks;             // with pyramids; in the order of the sources
+  std::vector<ObjectBlock> blocks;  // with pyramids; in the order of the sources
   std::vector<ImageEntry> images;
-  std::vector<std::vector<uint8_t>> streams;   // per image; empty: the image is zero
-  Allocation allocation;                       // over every level image, in image order
-  std::vector<double> object_mse;              // the allocation's estimate per object (gamma domain)
+  std::vector<std::vector<uint8_t>> streams;  // per image; empty: the image is zero
+  Allocation allocation;                      // over every level image, in image order
+  std::vector<double> object_mse;             // the allocation's estimate per object (gamma domain)
   double measure_seconds = 0, allocate_seconds = 0, code_seconds = 0;
 };
 
@@ -68,7 +68,8 @@ class TextureEncoder {
   EncodedTextures code(size_t budget_bytes);
 
  private:
-  std::vector<std::vector<uint8_t>> schedule_for(std::span<const LevelImage> leaves, std::span<const uint32_t> count) const;
+  std::vector<std::vector<uint8_t>> schedule_for(std::span<const LevelImage> leaves,
+                                                 std::span<const uint32_t> count) const;
 
   std::vector<BlockSource> sources_;
   std::vector<double> object_area_;
@@ -76,7 +77,7 @@ class TextureEncoder {
   EncodeSettings settings_;
   std::vector<std::pair<size_t, Layer>> units_;
   std::vector<std::vector<std::vector<uint8_t>>> schedules_;  // per unit, the pyramid's level shifts
-  std::vector<AllocationItem> items_;                          // per image
+  std::vector<AllocationItem> items_;                         // per image
   EncodedTextures out_;
 };
 

@@ -120,11 +120,13 @@ int resolutions_for(uint32_t width, uint32_t height) {
 double wavelet_target_psnr(double quality) { return 3.01 * std::clamp(quality, kMinQuality, kMaxQuality) - 13.3; }
 
 std::vector<uint8_t> encode_wavelet(const LevelImage& image, double quality) {
-  if (image.width == 0 || image.height == 0) throw bad_input("cannot code an empty {}x{} level image", image.width, image.height);
+  if (image.width == 0 || image.height == 0)
+    throw bad_input("cannot code an empty {}x{} level image", image.width, image.height);
   if (image.width > kMaxLevelSide || image.height > kMaxLevelSide)
     throw bad_input("level image {}x{} exceeds the largest side {}", image.width, image.height, kMaxLevelSide);
   if (image.rgb.size() != image.texels() * 3)
-    throw bad_input("level image {}x{} has {} values, expected {}", image.width, image.height, image.rgb.size(), image.texels() * 3);
+    throw bad_input("level image {}x{} has {} values, expected {}", image.width, image.height, image.rgb.size(),
+                    image.texels() * 3);
   float peak = 0.0f;
   for (float v : image.rgb) {
     if (!std::isfinite(v)) throw bad_input("level image has a non-finite value");
@@ -173,7 +175,8 @@ std::vector<uint8_t> encode_wavelet(const LevelImage& image, double quality) {
   if (!codec) throw internal_error("OpenJPEG could not create an encoder");
   set_handlers(codec.get(), messages);
   if (!opj_setup_encoder(codec.get(), &cp, j2k_image.get()))
-    throw internal_error("OpenJPEG rejected the encoder set-up for {}x{}: {}", image.width, image.height, messages.last_error);
+    throw internal_error("OpenJPEG rejected the encoder set-up for {}x{}: {}", image.width, image.height,
+                         messages.last_error);
   WriteBuffer buffer;
   StreamPtr stream(opj_stream_create(1 << 16, OPJ_FALSE));
   if (!stream) throw internal_error("OpenJPEG could not create an output stream");
@@ -183,11 +186,13 @@ std::vector<uint8_t> encode_wavelet(const LevelImage& image, double quality) {
   opj_stream_set_seek_function(stream.get(), seek_write);
   if (!opj_start_compress(codec.get(), j2k_image.get(), stream.get()) || !opj_encode(codec.get(), stream.get()) ||
       !opj_end_compress(codec.get(), stream.get()))
-    throw internal_error("OpenJPEG failed to encode a {}x{} level image: {}", image.width, image.height, messages.last_error);
+    throw internal_error("OpenJPEG failed to encode a {}x{} level image: {}", image.width, image.height,
+                         messages.last_error);
   stream.reset();  // flushes
 
   std::vector<uint8_t> out;
-  write_level_header(out, {.codec = LevelCodec::Wavelet, .version = kVersion, .width = image.width, .height = image.height});
+  write_level_header(out,
+                     {.codec = LevelCodec::Wavelet, .version = kVersion, .width = image.width, .height = image.height});
   write_f32(out, scale_f);
   out.insert(out.end(), buffer.data.begin(), buffer.data.end());
   return out;

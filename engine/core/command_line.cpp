@@ -9,7 +9,8 @@ namespace rayfold::cli {
 
 void add_common_options(CLI::App& app, CommonOptions& options) {
   app.set_help_all_flag("--help-all", "Show help for every subcommand");
-  app.add_option("--device", options.device, "Vulkan device: auto, cpu (lavapipe) or gpu; RAYFOLD_DEVICE sets the default")
+  app.add_option("--device", options.device,
+                 "Vulkan device: auto, cpu (lavapipe) or gpu; RAYFOLD_DEVICE sets the default")
       ->check(CLI::IsMember({"auto", "cpu", "gpu"}))
       ->capture_default_str();
   app.add_option("--log-level", options.log_level, "debug, info, warn, error or off (RAYFOLD_LOG)")
@@ -32,8 +33,8 @@ int parse(CLI::App& app, int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::string message = e.what();
     // CLI11 reports "a subcommand is required" for a misspelt one; name what was typed instead.
-    if (const auto extra = app.remaining(); !extra.empty() && app.get_subcommands().empty() &&
-                                            extra.front().rfind('-', 0) != 0)
+    if (const auto extra = app.remaining();
+        !extra.empty() && app.get_subcommands().empty() && extra.front().rfind('-', 0) != 0)
       message = "unknown subcommand '" + extra.front() + "'";
     for (char& c : message)
       if (c == '\n') c = ' ';

@@ -14,7 +14,7 @@ struct CommonOptions {
   std::string device = "auto";  // auto|cpu|gpu, checked by gpu::parse_device_preference
   std::string log_level;        // empty: RAYFOLD_LOG or info
   bool verbose = false;
-  bool validation = false;      // Vulkan validation layer; errors become exit code 70
+  bool validation = false;  // Vulkan validation layer; errors become exit code 70
 };
 
 void add_common_options(CLI::App& app, CommonOptions& options);

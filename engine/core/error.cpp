@@ -12,8 +12,7 @@ int exit_code(ErrorKind kind) {
   return 70;
 }
 
-Error::Error(ErrorKind kind, std::string what)
-    : std::runtime_error(what), kind_(kind), what_(std::move(what)) {
+Error::Error(ErrorKind kind, std::string what) : std::runtime_error(what), kind_(kind), what_(std::move(what)) {
   refresh_message();
 }
 

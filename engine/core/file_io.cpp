@@ -20,8 +20,7 @@ std::vector<std::byte> read_file(const fs::path& path) {
   if (size < 0) throw bad_input("cannot determine file size").in_file(path.string());
   std::vector<std::byte> bytes(static_cast<size_t>(size));
   in.seekg(0);
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), size))
-    throw bad_input("read failed").in_file(path.string());
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) throw bad_input("read failed").in_file(path.string());
   return bytes;
 }
 

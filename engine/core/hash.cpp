@@ -37,9 +37,7 @@ Hasher& Hasher::add(std::span<const std::byte> bytes) {
 
 Hasher& Hasher::add(std::string_view text) { return add(std::as_bytes(std::span(text))); }
 
-Hasher& Hasher::add(int64_t value) {
-  return add(std::as_bytes(std::span(&value, 1)));
-}
+Hasher& Hasher::add(int64_t value) { return add(std::as_bytes(std::span(&value, 1))); }
 
 Hasher& Hasher::add(double value) {
   const uint64_t bits = std::bit_cast<uint64_t>(value);

@@ -47,8 +47,7 @@ Level parse_level(std::string_view name) {
 void write(Level level, std::string_view message) {
   static constexpr const char* prefix[] = {"debug: ", "", "warning: ", "error: ", ""};
   std::lock_guard lock(output_mutex());
-  std::fprintf(stderr, "%s%.*s\n", prefix[static_cast<int>(level)], static_cast<int>(message.size()),
-               message.data());
+  std::fprintf(stderr, "%s%.*s\n", prefix[static_cast<int>(level)], static_cast<int>(message.size()), message.data());
 }
 
 }  // namespace rayfold::log

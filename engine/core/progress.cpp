@@ -51,8 +51,8 @@ void ProgressBar::draw_locked(bool final) {
     std::string bar(filled, '#');
     bar.resize(width, '.');
     std::fprintf(stderr, "\r%s [%s] %llu/%llu%s %.1fs %s\033[K", label_.c_str(), bar.c_str(),
-                 static_cast<unsigned long long>(done_), static_cast<unsigned long long>(total_),
-                 unit.c_str(), seconds, detail_.c_str());
+                 static_cast<unsigned long long>(done_), static_cast<unsigned long long>(total_), unit.c_str(), seconds,
+                 detail_.c_str());
     if (final) std::fputc('\n', stderr);
     std::fflush(stderr);
     return;

@@ -87,7 +87,9 @@ void require_validation_layer(const vk::raii::Context& loader) {
   bool found = false;
   for (const auto& layer : loader.enumerateInstanceLayerProperties())
     found = found || std::strcmp(layer.layerName.data(), kValidationLayer) == 0;
-  if (!found) throw device_error("validation requested but {} is not installed (package vulkan-validationlayers)", kValidationLayer);
+  if (!found)
+    throw device_error("validation requested but {} is not installed (package vulkan-validationlayers)",
+                       kValidationLayer);
 }
 
 // Warnings and errors of every kind go to `log`.
@@ -112,8 +114,11 @@ vk::raii::Instance create_instance(const vk::raii::Context& loader, const std::v
   }
   for (const std::string& e : window_extensions) extensions.push_back(e.c_str());
 
-  const vk::ApplicationInfo app{.pApplicationName = "Rayfold", .applicationVersion = 1, .pEngineName = "Rayfold",
-                                .engineVersion = 1, .apiVersion = VK_API_VERSION_1_3};
+  const vk::ApplicationInfo app{.pApplicationName = "Rayfold",
+                                .applicationVersion = 1,
+                                .pEngineName = "Rayfold",
+                                .engineVersion = 1,
+                                .apiVersion = VK_API_VERSION_1_3};
   // Chaining the messenger info into instance creation also catches messages from
   // vkCreateInstance/vkDestroyInstance themselves.
   vk::InstanceCreateInfo instance_info{.pApplicationInfo = &app,
@@ -155,7 +160,8 @@ ChosenDevice choose_physical_device(const vk::raii::Instance& instance, DevicePr
 }
 
 // One queue that does graphics, compute and transfer (and presents, for a window): all we need.
-uint32_t choose_queue_family(const vk::raii::Instance& instance, const vk::raii::PhysicalDevice& device, const DeviceInfo& info,
+uint32_t choose_queue_family(const vk::raii::Instance& instance, const vk::raii::PhysicalDevice& device,
+                             const DeviceInfo& info,
                              const std::function<bool(vk::Instance, vk::PhysicalDevice, uint32_t)>& presentation) {
   const auto families = device.getQueueFamilyProperties();
   for (uint32_t i = 0; i < families.size(); ++i) {
@@ -169,15 +175,17 @@ uint32_t choose_queue_family(const vk::raii::Instance& instance, const vk::raii:
 
 // The logical device with the features and extensions the engine uses, one queue of
 // `queue_family`; VK_KHR_swapchain too for presentation.
-vk::raii::Device create_device(const vk::raii::PhysicalDevice& physical_device, const DeviceInfo& info, uint32_t queue_family,
-                               bool presentation) {
+vk::raii::Device create_device(const vk::raii::PhysicalDevice& physical_device, const DeviceInfo& info,
+                               uint32_t queue_family, bool presentation) {
   const auto supported = physical_device.getFeatures2<vk::PhysicalDeviceFeatures2, vk::PhysicalDeviceVulkan12Features,
                                                       vk::PhysicalDeviceVulkan13Features>();
   const auto& s13 = supported.get<vk::PhysicalDeviceVulkan13Features>();
   if (!s13.dynamicRendering || !s13.synchronization2)
     throw device_error("device '{}' lacks dynamic rendering or synchronization2", info.name);
 
-  vk::StructureChain<vk::PhysicalDeviceFeatures2, vk::PhysicalDeviceVulkan12Features, vk::PhysicalDeviceVulkan13Features> enabled;
+  vk::StructureChain<vk::PhysicalDeviceFeatures2, vk::PhysicalDeviceVulkan12Features,
+                     vk::PhysicalDeviceVulkan13Features>
+      enabled;
   auto& f = enabled.get<vk::PhysicalDeviceFeatures2>().features;
   f.samplerAnisotropy = supported.get<vk::PhysicalDeviceFeatures2>().features.samplerAnisotropy;
   f.shaderInt64 = supported.get<vk::PhysicalDeviceFeatures2>().features.shaderInt64;
@@ -204,12 +212,15 @@ vk::raii::Device create_device(const vk::raii::PhysicalDevice& physical_device, 
   }
 
   const float priority = 1.0f;
-  const vk::DeviceQueueCreateInfo queue_info{.queueFamilyIndex = queue_family, .queueCount = 1, .pQueuePriorities = &priority};
-  return vk::raii::Device(physical_device, vk::DeviceCreateInfo{.pNext = &enabled.get<vk::PhysicalDeviceFeatures2>(),
-                                                                .queueCreateInfoCount = 1,
-                                                                .pQueueCreateInfos = &queue_info,
-                                                                .enabledExtensionCount = static_cast<uint32_t>(device_extensions.size()),
-                                                                .ppEnabledExtensionNames = device_extensions.data()});
+  const vk::DeviceQueueCreateInfo queue_info{.queueFamilyIndex = queue_family,
+                                             .queueCount = 1,
+                                             .pQueuePriorities = &priority};
+  return vk::raii::Device(physical_device,
+                          vk::DeviceCreateInfo{.pNext = &enabled.get<vk::PhysicalDeviceFeatures2>(),
+                                               .queueCreateInfoCount = 1,
+                                               .pQueueCreateInfos = &queue_info,
+                                               .enabledExtensionCount = static_cast<uint32_t>(device_extensions.size()),
+                                               .ppEnabledExtensionNames = device_extensions.data()});
 }
 
 }  // namespace
@@ -261,9 +272,10 @@ Context::Context(const ContextOptions& options) {
     queue_family_ = choose_queue_family(instance_, physical_device_, info_, options.presentation);
     device_ = create_device(physical_device_, info_, queue_family_, static_cast<bool>(options.presentation));
     queue_ = vk::raii::Queue(device_, queue_family_, 0);
-    command_pool_ = vk::raii::CommandPool(
-        device_, vk::CommandPoolCreateInfo{.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
-                                           .queueFamilyIndex = queue_family_});
+    command_pool_ =
+        vk::raii::CommandPool(device_,
+                              vk::CommandPoolCreateInfo{.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
+                                                        .queueFamilyIndex = queue_family_});
     allocator_ = std::make_unique<DeviceAllocator>(device_, physical_device_);
   } catch (const vk::SystemError& e) {
     throw device_error("Vulkan initialisation failed ({} device): {}", preference_name(preference), e.what());

@@ -54,8 +54,8 @@ struct DeviceInfo {
   uint32_t api_version;
   bool anisotropy = false;
   float max_anisotropy = 1.0f;
-  uint64_t max_storage_range = 0;      // bytes one storage binding may cover (128 MiB on lavapipe)
-  uint64_t max_allocation_size = 0;    // bytes one vkAllocateMemory may ask for
+  uint64_t max_storage_range = 0;    // bytes one storage binding may cover (128 MiB on lavapipe)
+  uint64_t max_allocation_size = 0;  // bytes one vkAllocateMemory may ask for
   uint32_t max_image_dimension_2d = 0;
   uint32_t max_compute_workgroup_invocations = 0;
   float timestamp_period_ns = 0.0f;

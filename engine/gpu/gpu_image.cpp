@@ -43,9 +43,11 @@ GpuImage::GpuImage(Context& context, const ImageDesc& desc) : desc_(desc) {
     throw internal_error("{} MIP levels requested for a {}x{} image", desc.mip_levels, desc.width, desc.height);
   if (desc.cube && desc.width != desc.height) throw internal_error("cube map faces must be square");
 
-  const vk::ImageUsageFlags usage = desc.usage | vk::ImageUsageFlagBits::eTransferSrc | vk::ImageUsageFlagBits::eTransferDst;
+  const vk::ImageUsageFlags usage =
+      desc.usage | vk::ImageUsageFlagBits::eTransferSrc | vk::ImageUsageFlagBits::eTransferDst;
   image_ = vk::raii::Image(context.device(),
-                           vk::ImageCreateInfo{.flags = desc.cube ? vk::ImageCreateFlagBits::eCubeCompatible : vk::ImageCreateFlags{},
+                           vk::ImageCreateInfo{.flags = desc.cube ? vk::ImageCreateFlagBits::eCubeCompatible
+                                                                  : vk::ImageCreateFlags{},
                                                .imageType = vk::ImageType::e2D,
                                                .format = desc.format,
                                                .extent = {desc.width, desc.height, 1},
@@ -56,19 +58,21 @@ GpuImage::GpuImage(Context& context, const ImageDesc& desc) : desc_(desc) {
                                                .usage = usage,
                                                .sharingMode = vk::SharingMode::eExclusive,
                                                .initialLayout = vk::ImageLayout::eUndefined});
-  allocation_ = context.allocator().allocate(image_.getMemoryRequirements(), MemoryUse::DeviceLocal, /*linear_resource=*/false);
+  allocation_ =
+      context.allocator().allocate(image_.getMemoryRequirements(), MemoryUse::DeviceLocal, /*linear_resource=*/false);
   image_.bindMemory(allocation_.memory(), allocation_.offset());
 
   view_ = vk::raii::ImageView(context.device(),
                               vk::ImageViewCreateInfo{.image = *image_,
-                                                      .viewType = desc.cube ? vk::ImageViewType::eCube : vk::ImageViewType::e2D,
+                                                      .viewType =
+                                                          desc.cube ? vk::ImageViewType::eCube : vk::ImageViewType::e2D,
                                                       .format = desc.format,
                                                       .subresourceRange = {aspect(), 0, desc.mip_levels, 0, layers()}});
-  attachment_view_ = vk::raii::ImageView(context.device(),
-                                         vk::ImageViewCreateInfo{.image = *image_,
-                                                                 .viewType = vk::ImageViewType::e2D,
-                                                                 .format = desc.format,
-                                                                 .subresourceRange = {aspect(), 0, 1, 0, 1}});
+  attachment_view_ =
+      vk::raii::ImageView(context.device(), vk::ImageViewCreateInfo{.image = *image_,
+                                                                    .viewType = vk::ImageViewType::e2D,
+                                                                    .format = desc.format,
+                                                                    .subresourceRange = {aspect(), 0, 1, 0, 1}});
 }
 
 void GpuImage::transition(const vk::raii::CommandBuffer& cmd, vk::ImageLayout layout) {
@@ -76,7 +80,8 @@ void GpuImage::transition(const vk::raii::CommandBuffer& cmd, vk::ImageLayout la
   const vk::ImageMemoryBarrier2 barrier{.srcStageMask = vk::PipelineStageFlagBits2::eAllCommands,
                                         .srcAccessMask = vk::AccessFlagBits2::eMemoryWrite,
                                         .dstStageMask = vk::PipelineStageFlagBits2::eAllCommands,
-                                        .dstAccessMask = vk::AccessFlagBits2::eMemoryRead | vk::AccessFlagBits2::eMemoryWrite,
+                                        .dstAccessMask =
+                                            vk::AccessFlagBits2::eMemoryRead | vk::AccessFlagBits2::eMemoryWrite,
                                         .oldLayout = layout_,
                                         .newLayout = layout,
                                         .srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED,
@@ -91,13 +96,15 @@ void GpuImage::upload_level(Context& context, uint32_t level, uint32_t layer, st
   const uint32_t w = mip_size(desc_.width, level), h = mip_size(desc_.height, level);
   const size_t expected = size_t{w} * h * bytes_per_texel(desc_.format);
   if (level >= desc_.mip_levels || layer >= layers() || texels.size() != expected)
-    throw internal_error("upload to level {} layer {}: {} bytes given, {} expected", level, layer, texels.size(), expected);
+    throw internal_error("upload to level {} layer {}: {} bytes given, {} expected", level, layer, texels.size(),
+                         expected);
   Buffer staging(context, texels.size(), vk::BufferUsageFlagBits::eTransferSrc, MemoryUse::Upload);
   staging.upload(context, texels);
   context.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
     transition(cmd, vk::ImageLayout::eTransferDstOptimal);
     cmd.copyBufferToImage(staging.handle(), *image_, vk::ImageLayout::eTransferDstOptimal,
-                          vk::BufferImageCopy{.imageSubresource = {aspect(), level, layer, 1}, .imageExtent = {w, h, 1}});
+                          vk::BufferImageCopy{.imageSubresource = {aspect(), level, layer, 1},
+                                              .imageExtent = {w, h, 1}});
     transition(cmd, vk::ImageLayout::eShaderReadOnlyOptimal);
   });
 }
@@ -115,7 +122,8 @@ std::vector<std::byte> GpuImage::download_level(Context& context, uint32_t level
     const vk::ImageLayout previous = layout_ == vk::ImageLayout::eUndefined ? vk::ImageLayout::eGeneral : layout_;
     transition(cmd, vk::ImageLayout::eTransferSrcOptimal);
     cmd.copyImageToBuffer(*image_, vk::ImageLayout::eTransferSrcOptimal, staging.handle(),
-                          vk::BufferImageCopy{.imageSubresource = {aspect(), level, layer, 1}, .imageExtent = {w, h, 1}});
+                          vk::BufferImageCopy{.imageSubresource = {aspect(), level, layer, 1},
+                                              .imageExtent = {w, h, 1}});
     transition(cmd, previous);
     barrier_to_host(cmd);
   });

@@ -126,7 +126,8 @@ Allocation DeviceAllocator::allocate(const vk::MemoryRequirements& requirements,
   const vk::DeviceSize new_size = std::max(block_size_, size);
   vk::raii::DeviceMemory memory = nullptr;
   try {
-    memory = vk::raii::DeviceMemory(device_, vk::MemoryAllocateInfo{.allocationSize = new_size, .memoryTypeIndex = type});
+    memory =
+        vk::raii::DeviceMemory(device_, vk::MemoryAllocateInfo{.allocationSize = new_size, .memoryTypeIndex = type});
   } catch (const vk::SystemError& e) {
     throw device_error("cannot allocate {} MiB of device memory: {}", new_size >> 20, e.what());
   }
@@ -151,7 +152,8 @@ Allocation DeviceAllocator::allocate(const vk::MemoryRequirements& requirements,
 void DeviceAllocator::free_range(uint32_t b, vk::DeviceSize offset, vk::DeviceSize size) {
   std::lock_guard lock(mutex_);
   auto& free = blocks_[b]->free;
-  auto at = std::lower_bound(free.begin(), free.end(), offset, [](const Range& r, vk::DeviceSize o) { return r.offset < o; });
+  auto at =
+      std::lower_bound(free.begin(), free.end(), offset, [](const Range& r, vk::DeviceSize o) { return r.offset < o; });
   at = free.insert(at, Range{offset, size});
   // Coalesce with the neighbours so the block does not fragment into slivers.
   if (at + 1 != free.end() && at->offset + at->size == (at + 1)->offset) {

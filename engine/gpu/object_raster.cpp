@@ -6,7 +6,8 @@ ObjectPushConstants object_push_constants(const glm::mat4& clip_from_object, con
   return {clip_from_object, glm::vec4(m[0][0], m[1][0], m[2][0], 0), glm::vec4(m[0][1], m[1][1], m[2][1], 0)};
 }
 
-GraphicsPipelineDesc object_raster_pipeline(const std::string& fragment, bool depth_write, std::vector<vk::DescriptorType> bindings) {
+GraphicsPipelineDesc object_raster_pipeline(const std::string& fragment, bool depth_write,
+                                            std::vector<vk::DescriptorType> bindings) {
   return GraphicsPipelineDesc{.vertex_shader = "object_chart.vert",
                               .fragment_shader = fragment,
                               .color_formats = {kObjectRasterFormat},
@@ -27,8 +28,10 @@ Mesh with_branch_cut(const Mesh& mesh, const ChartMapping& mapping) {
   return cut;
 }
 
-GpuImage upload_texture(Context& context, uint32_t width, uint32_t height, uint32_t levels, std::span<const glm::vec4> texels) {
-  GpuImage image(context, ImageDesc{.format = kObjectRasterFormat, .width = width, .height = height, .mip_levels = levels});
+GpuImage upload_texture(Context& context, uint32_t width, uint32_t height, uint32_t levels,
+                        std::span<const glm::vec4> texels) {
+  GpuImage image(context,
+                 ImageDesc{.format = kObjectRasterFormat, .width = width, .height = height, .mip_levels = levels});
   size_t offset = 0;
   for (uint32_t m = 0; m < levels; ++m) {
     const size_t count = size_t{mip_size(width, m)} * mip_size(height, m);
@@ -42,24 +45,28 @@ ObjectRaster::ObjectRaster(Context& context, const Scene& scene)
     : context_(context),
       geometry_(context, scene),
       depth_pipeline_(context, object_raster_pipeline("depth_only.frag", true, {})),
-      textured_pipeline_(context, object_raster_pipeline("object_textured.frag", false, {vk::DescriptorType::eCombinedImageSampler})) {}
+      textured_pipeline_(context, object_raster_pipeline("object_textured.frag", false,
+                                                         {vk::DescriptorType::eCombinedImageSampler})) {}
 
 void ObjectRaster::render_depth(const Scene& scene, const glm::mat4& clip_from_world, RenderTarget& target) {
   context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
     target.begin(cmd);
     depth_pipeline_.bind(cmd, DescriptorWrites(), target.width(), target.height());
     for (size_t i = 0; i < scene.objects.size(); ++i) {
-      depth_pipeline_.push_constants(cmd, object_push_constants(clip_from_world * scene.object_to_world(scene.objects[i])));
+      depth_pipeline_.push_constants(cmd,
+                                     object_push_constants(clip_from_world * scene.object_to_world(scene.objects[i])));
       geometry_.draw(cmd, i);
     }
     target.end(cmd);
   });
 }
 
-void ObjectRaster::record_textured(const vk::raii::CommandBuffer& cmd, const Scene& scene, const glm::mat4& clip_from_world,
-                                   size_t object, const glm::mat3x2& uv_to_texture, const GpuImage& texture,
-                                   const vk::raii::Sampler& sampler, RenderTarget& target, std::optional<vk::Rect2D> area) {
-  const ObjectPushConstants push = object_push_constants(clip_from_world * scene.object_to_world(scene.objects[object]), uv_to_texture);
+void ObjectRaster::record_textured(const vk::raii::CommandBuffer& cmd, const Scene& scene,
+                                   const glm::mat4& clip_from_world, size_t object, const glm::mat3x2& uv_to_texture,
+                                   const GpuImage& texture, const vk::raii::Sampler& sampler, RenderTarget& target,
+                                   std::optional<vk::Rect2D> area) {
+  const ObjectPushConstants push =
+      object_push_constants(clip_from_world * scene.object_to_world(scene.objects[object]), uv_to_texture);
   target.begin_over_depth(cmd, {0, 0, 0, 0}, area);
   textured_pipeline_.bind(cmd, DescriptorWrites().sampled_image(0, texture, *sampler), target.width(), target.height());
   if (area) cmd.setScissor(0, *area);
@@ -69,8 +76,8 @@ void ObjectRaster::record_textured(const vk::raii::CommandBuffer& cmd, const Sce
 }
 
 Image ObjectRaster::render_textured(const Scene& scene, const glm::mat4& clip_from_world, size_t object,
-                                    const glm::mat3x2& uv_to_texture, const GpuImage& texture, const vk::raii::Sampler& sampler,
-                                    uint32_t width, uint32_t height) {
+                                    const glm::mat3x2& uv_to_texture, const GpuImage& texture,
+                                    const vk::raii::Sampler& sampler, uint32_t width, uint32_t height) {
   RenderTarget target(context_, width, height, {kObjectRasterFormat}, true);
   render_depth(scene, clip_from_world, target);
   context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {

@@ -56,7 +56,8 @@ Mesh with_branch_cut(const Mesh& mesh, const ChartMapping& mapping);
 
 // An RGBA32F texture of `levels` MIP levels from `texels`: level 0 first, each level row-major at
 // its mip_size.
-GpuImage upload_texture(Context& context, uint32_t width, uint32_t height, uint32_t levels, std::span<const glm::vec4> texels);
+GpuImage upload_texture(Context& context, uint32_t width, uint32_t height, uint32_t levels,
+                        std::span<const glm::vec4> texels);
 
 // A scene's objects on the device with the depth pre-pass and the textured pipeline.
 class ObjectRaster {
@@ -69,11 +70,13 @@ class ObjectRaster {
   // pre-pass, the colour cleared to 0 first; `area` limits the pass to a rectangle.
   void record_textured(const vk::raii::CommandBuffer& cmd, const Scene& scene, const glm::mat4& clip_from_world,
                        size_t object, const glm::mat3x2& uv_to_texture, const GpuImage& texture,
-                       const vk::raii::Sampler& sampler, RenderTarget& target, std::optional<vk::Rect2D> area = std::nullopt);
+                       const vk::raii::Sampler& sampler, RenderTarget& target,
+                       std::optional<vk::Rect2D> area = std::nullopt);
   // The depth pre-pass, then `object` textured, read back: the sampler's output where the object
   // is the visible surface, 0 elsewhere.
-  Image render_textured(const Scene& scene, const glm::mat4& clip_from_world, size_t object, const glm::mat3x2& uv_to_texture,
-                        const GpuImage& texture, const vk::raii::Sampler& sampler, uint32_t width, uint32_t height);
+  Image render_textured(const Scene& scene, const glm::mat4& clip_from_world, size_t object,
+                        const glm::mat3x2& uv_to_texture, const GpuImage& texture, const vk::raii::Sampler& sampler,
+                        uint32_t width, uint32_t height);
 
  private:
   Context& context_;

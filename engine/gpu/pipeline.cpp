@@ -16,17 +16,21 @@ DescriptorWrites& DescriptorWrites::uniform_buffer(uint32_t binding, const Buffe
 }
 
 DescriptorWrites& DescriptorWrites::sampled_image(uint32_t binding, const GpuImage& image, vk::Sampler sampler) {
-  entries_.push_back({binding, vk::DescriptorType::eCombinedImageSampler, {},
+  entries_.push_back({binding,
+                      vk::DescriptorType::eCombinedImageSampler,
+                      {},
                       {sampler, image.view(), vk::ImageLayout::eShaderReadOnlyOptimal}});
   return *this;
 }
 
 DescriptorWrites& DescriptorWrites::storage_image(uint32_t binding, const GpuImage& image) {
-  entries_.push_back({binding, vk::DescriptorType::eStorageImage, {}, {nullptr, image.view(), vk::ImageLayout::eGeneral}});
+  entries_.push_back(
+      {binding, vk::DescriptorType::eStorageImage, {}, {nullptr, image.view(), vk::ImageLayout::eGeneral}});
   return *this;
 }
 
-void DescriptorWrites::push(const vk::raii::CommandBuffer& cmd, vk::PipelineBindPoint point, vk::PipelineLayout layout) const {
+void DescriptorWrites::push(const vk::raii::CommandBuffer& cmd, vk::PipelineBindPoint point,
+                            vk::PipelineLayout layout) const {
   if (entries_.empty()) return;
   std::vector<vk::WriteDescriptorSet> writes;
   writes.reserve(entries_.size());
@@ -46,29 +50,31 @@ PipelineInterface::PipelineInterface(const Context& context, const std::vector<v
     : stages_(stages), push_constant_bytes_(push_constant_bytes) {
   std::vector<vk::DescriptorSetLayoutBinding> layout_bindings;
   for (uint32_t i = 0; i < bindings.size(); ++i)
-    layout_bindings.push_back({.binding = i, .descriptorType = bindings[i], .descriptorCount = 1, .stageFlags = stages});
+    layout_bindings.push_back(
+        {.binding = i, .descriptorType = bindings[i], .descriptorCount = 1, .stageFlags = stages});
   set_layout_ = vk::raii::DescriptorSetLayout(
-      context.device(), vk::DescriptorSetLayoutCreateInfo{.flags = vk::DescriptorSetLayoutCreateFlagBits::ePushDescriptorKHR,
-                                                          .bindingCount = static_cast<uint32_t>(layout_bindings.size()),
-                                                          .pBindings = layout_bindings.data()});
+      context.device(),
+      vk::DescriptorSetLayoutCreateInfo{.flags = vk::DescriptorSetLayoutCreateFlagBits::ePushDescriptorKHR,
+                                        .bindingCount = static_cast<uint32_t>(layout_bindings.size()),
+                                        .pBindings = layout_bindings.data()});
   const vk::PushConstantRange range{.stageFlags = stages, .offset = 0, .size = push_constant_bytes};
   const vk::DescriptorSetLayout set = *set_layout_;
-  layout_ = vk::raii::PipelineLayout(context.device(),
-                                     vk::PipelineLayoutCreateInfo{.setLayoutCount = 1,
-                                                                  .pSetLayouts = &set,
-                                                                  .pushConstantRangeCount = push_constant_bytes ? 1u : 0u,
-                                                                  .pPushConstantRanges = &range});
+  layout_ = vk::raii::PipelineLayout(context.device(), vk::PipelineLayoutCreateInfo{.setLayoutCount = 1,
+                                                                                    .pSetLayouts = &set,
+                                                                                    .pushConstantRangeCount =
+                                                                                        push_constant_bytes ? 1u : 0u,
+                                                                                    .pPushConstantRanges = &range});
 }
 
 ComputePipeline::ComputePipeline(const Context& context, const std::string& shader,
                                  const std::vector<vk::DescriptorType>& bindings, uint32_t push_constant_bytes)
     : interface_(context, bindings, vk::ShaderStageFlagBits::eCompute, push_constant_bytes) {
   const vk::raii::ShaderModule module = make_shader_module(context.device(), shader);
-  pipeline_ = vk::raii::Pipeline(
-      context.device(), nullptr,
-      vk::ComputePipelineCreateInfo{
-          .stage = {.stage = vk::ShaderStageFlagBits::eCompute, .module = *module, .pName = "main"},
-          .layout = interface_.layout()});
+  pipeline_ = vk::raii::Pipeline(context.device(), nullptr,
+                                 vk::ComputePipelineCreateInfo{.stage = {.stage = vk::ShaderStageFlagBits::eCompute,
+                                                                         .module = *module,
+                                                                         .pName = "main"},
+                                                               .layout = interface_.layout()});
 }
 
 void ComputePipeline::bind(const vk::raii::CommandBuffer& cmd, const DescriptorWrites& writes) const {
@@ -85,13 +91,15 @@ GraphicsPipeline::GraphicsPipeline(const Context& context, const GraphicsPipelin
       {.stage = vk::ShaderStageFlagBits::eVertex, .module = *vertex, .pName = "main"},
       {.stage = vk::ShaderStageFlagBits::eFragment, .module = *fragment, .pName = "main"}};
 
-  const vk::VertexInputBindingDescription vertex_binding{.binding = 0, .stride = desc.vertex_stride,
+  const vk::VertexInputBindingDescription vertex_binding{.binding = 0,
+                                                         .stride = desc.vertex_stride,
                                                          .inputRate = vk::VertexInputRate::eVertex};
-  const vk::PipelineVertexInputStateCreateInfo vertex_input{
-      .vertexBindingDescriptionCount = desc.vertex_stride ? 1u : 0u,
-      .pVertexBindingDescriptions = &vertex_binding,
-      .vertexAttributeDescriptionCount = static_cast<uint32_t>(desc.attributes.size()),
-      .pVertexAttributeDescriptions = desc.attributes.data()};
+  const vk::PipelineVertexInputStateCreateInfo vertex_input{.vertexBindingDescriptionCount =
+                                                                desc.vertex_stride ? 1u : 0u,
+                                                            .pVertexBindingDescriptions = &vertex_binding,
+                                                            .vertexAttributeDescriptionCount =
+                                                                static_cast<uint32_t>(desc.attributes.size()),
+                                                            .pVertexAttributeDescriptions = desc.attributes.data()};
   const vk::PipelineInputAssemblyStateCreateInfo assembly{.topology = vk::PrimitiveTopology::eTriangleList};
   const vk::PipelineViewportStateCreateInfo viewport{.viewportCount = 1, .scissorCount = 1};
   const vk::PipelineRasterizationStateCreateInfo raster{.polygonMode = vk::PolygonMode::eFill,
@@ -106,13 +114,15 @@ GraphicsPipeline::GraphicsPipeline(const Context& context, const GraphicsPipelin
   const std::vector<vk::PipelineColorBlendAttachmentState> blend(
       desc.color_formats.size(),
       vk::PipelineColorBlendAttachmentState{.blendEnable = VK_FALSE,
-                                            .colorWriteMask = vk::ColorComponentFlagBits::eR | vk::ColorComponentFlagBits::eG |
-                                                              vk::ColorComponentFlagBits::eB | vk::ColorComponentFlagBits::eA});
+                                            .colorWriteMask =
+                                                vk::ColorComponentFlagBits::eR | vk::ColorComponentFlagBits::eG |
+                                                vk::ColorComponentFlagBits::eB | vk::ColorComponentFlagBits::eA});
   const vk::PipelineColorBlendStateCreateInfo blending{.attachmentCount = static_cast<uint32_t>(blend.size()),
                                                        .pAttachments = blend.data()};
   const vk::DynamicState dynamic_states[] = {vk::DynamicState::eViewport, vk::DynamicState::eScissor};
   const vk::PipelineDynamicStateCreateInfo dynamic{.dynamicStateCount = 2, .pDynamicStates = dynamic_states};
-  const vk::PipelineRenderingCreateInfo rendering{.colorAttachmentCount = static_cast<uint32_t>(desc.color_formats.size()),
+  const vk::PipelineRenderingCreateInfo rendering{.colorAttachmentCount =
+                                                      static_cast<uint32_t>(desc.color_formats.size()),
                                                   .pColorAttachmentFormats = desc.color_formats.data(),
                                                   .depthAttachmentFormat = desc.depth_format};
   pipeline_ = vk::raii::Pipeline(context.device(), nullptr,

@@ -35,8 +35,8 @@ class DescriptorWrites {
 // Descriptor set layout + pipeline layout shared by both pipeline kinds.
 class PipelineInterface {
  public:
-  PipelineInterface(const Context& context, const std::vector<vk::DescriptorType>& bindings, vk::ShaderStageFlags stages,
-                    uint32_t push_constant_bytes);
+  PipelineInterface(const Context& context, const std::vector<vk::DescriptorType>& bindings,
+                    vk::ShaderStageFlags stages, uint32_t push_constant_bytes);
   vk::PipelineLayout layout() const { return *layout_; }
   vk::ShaderStageFlags stages() const { return stages_; }
   uint32_t push_constant_bytes() const { return push_constant_bytes_; }

@@ -11,15 +11,22 @@ bool is_integer(vk::Format f) { return f == vk::Format::eR32Uint || f == vk::For
 
 }  // namespace
 
-RenderTarget::RenderTarget(Context& context, uint32_t width, uint32_t height, std::vector<vk::Format> color_formats, bool depth)
+RenderTarget::RenderTarget(Context& context, uint32_t width, uint32_t height, std::vector<vk::Format> color_formats,
+                           bool depth)
     : width_(width), height_(height), color_formats_(std::move(color_formats)) {
   for (vk::Format f : color_formats_)
-    colors_.emplace_back(context, ImageDesc{.format = f, .width = width, .height = height,
-                                            .usage = vk::ImageUsageFlagBits::eColorAttachment | vk::ImageUsageFlagBits::eSampled |
-                                                     vk::ImageUsageFlagBits::eStorage});
+    colors_.emplace_back(context,
+                         ImageDesc{.format = f,
+                                   .width = width,
+                                   .height = height,
+                                   .usage = vk::ImageUsageFlagBits::eColorAttachment |
+                                            vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eStorage});
   if (depth)
-    depth_.emplace(context, ImageDesc{.format = vk::Format::eD32Sfloat, .width = width, .height = height,
-                                      .usage = vk::ImageUsageFlagBits::eDepthStencilAttachment | vk::ImageUsageFlagBits::eSampled});
+    depth_.emplace(context, ImageDesc{.format = vk::Format::eD32Sfloat,
+                                      .width = width,
+                                      .height = height,
+                                      .usage = vk::ImageUsageFlagBits::eDepthStencilAttachment |
+                                               vk::ImageUsageFlagBits::eSampled});
 }
 
 void RenderTarget::begin(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear) {
@@ -39,10 +46,8 @@ void RenderTarget::begin_rendering(const vk::raii::CommandBuffer& cmd, bool clea
   for (size_t i = 0; i < colors_.size(); ++i) {
     colors_[i].transition(cmd, vk::ImageLayout::eColorAttachmentOptimal);
     vk::ClearValue value;
-    if (is_integer(color_formats_[i]))
-      value.color = vk::ClearColorValue(std::array<uint32_t, 4>{0, 0, 0, 0});
-    else
-      value.color = vk::ClearColorValue(clear_color);
+    if (is_integer(color_formats_[i])) value.color = vk::ClearColorValue(std::array<uint32_t, 4>{0, 0, 0, 0});
+    else value.color = vk::ClearColorValue(clear_color);
     attachments.push_back({.imageView = colors_[i].attachment_view(),
                            .imageLayout = vk::ImageLayout::eColorAttachmentOptimal,
                            .loadOp = clear_colors ? vk::AttachmentLoadOp::eClear : vk::AttachmentLoadOp::eLoad,

@@ -13,7 +13,8 @@ namespace rayfold::gpu {
 
 class RenderTarget {
  public:
-  RenderTarget(Context& context, uint32_t width, uint32_t height, std::vector<vk::Format> color_formats, bool depth = true);
+  RenderTarget(Context& context, uint32_t width, uint32_t height, std::vector<vk::Format> color_formats,
+               bool depth = true);
 
   uint32_t width() const { return width_; }
   uint32_t height() const { return height_; }
@@ -37,8 +38,8 @@ class RenderTarget {
   std::vector<float> read_depth(Context& context);
 
  private:
-  void begin_rendering(const vk::raii::CommandBuffer& cmd, bool clear_colors, bool clear_depth, std::array<float, 4> clear_color,
-                       std::optional<vk::Rect2D> area = std::nullopt);
+  void begin_rendering(const vk::raii::CommandBuffer& cmd, bool clear_colors, bool clear_depth,
+                       std::array<float, 4> clear_color, std::optional<vk::Rect2D> area = std::nullopt);
 
   uint32_t width_;
   uint32_t height_;

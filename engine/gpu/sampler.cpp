@@ -18,7 +18,8 @@ vk::raii::Sampler make_sampler(const Context& context, FilterMode mode, AddressM
   return make_sampler(context, mode, address, address, max_anisotropy);
 }
 
-vk::raii::Sampler make_sampler(const Context& context, FilterMode mode, AddressMode u, AddressMode v, float max_anisotropy) {
+vk::raii::Sampler make_sampler(const Context& context, FilterMode mode, AddressMode u, AddressMode v,
+                               float max_anisotropy) {
   const bool anisotropic = mode == FilterMode::Anisotropic;
   if (anisotropic && !context.info().anisotropy)
     throw device_error("device '{}' has no anisotropic filtering", context.info().name);
@@ -36,7 +37,8 @@ vk::raii::Sampler make_sampler(const Context& context, FilterMode mode, AddressM
                             .addressModeW = vk_address(u),
                             .mipLodBias = 0.0f,
                             .anisotropyEnable = anisotropic ? VK_TRUE : VK_FALSE,
-                            .maxAnisotropy = anisotropic ? std::min(max_anisotropy, context.info().max_anisotropy) : 1.0f,
+                            .maxAnisotropy =
+                                anisotropic ? std::min(max_anisotropy, context.info().max_anisotropy) : 1.0f,
                             .compareEnable = VK_FALSE,
                             .minLod = 0.0f,
                             .maxLod = mipmapped ? VK_LOD_CLAMP_NONE : 0.0f,

@@ -9,8 +9,6 @@
 
 namespace rayfold::gpu {
 
-
-
 enum class AddressMode { Clamp, Repeat };
 
 // The same addressing along both texture axes.

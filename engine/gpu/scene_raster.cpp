@@ -62,7 +62,8 @@ GpuImage upload_texture(Context& context, const Image& image) {
 }  // namespace
 
 SceneRaster::SceneRaster(Context& context, const Scene& scene) : context_(context), geometry_(context, scene) {
-  for (const Texture& t : scene.textures) textures_.push_back(upload_texture(context, t.srgb ? srgb_to_linear(t.image) : t.image));
+  for (const Texture& t : scene.textures)
+    textures_.push_back(upload_texture(context, t.srgb ? srgb_to_linear(t.image) : t.image));
   white_ = upload_texture(context, Image(1, 1, glm::vec4(1.0f)));
   sampler_ = make_sampler(context, FilterMode::Bilinear, AddressMode::Repeat);
 }
@@ -71,17 +72,17 @@ Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint
   if (scene.objects.size() != geometry_.object_count()) throw internal_error("SceneRaster used with a different scene");
   const vk::Format format = vk::Format::eR32G32B32A32Sfloat;
   RenderTarget target(context_, width, height, {format}, true);
-  const GraphicsPipeline pipeline(
-      context_, GraphicsPipelineDesc{
-                    .vertex_shader = "scene_preview.vert",
-                    .fragment_shader = "scene_preview.frag",
-                    .color_formats = {format},
-                    .depth_format = vk::Format::eD32Sfloat,
-                    .vertex_stride = SceneGeometry::vertex_stride(),
-                    .attributes = SceneGeometry::vertex_attributes(),
-                    .bindings = {vk::DescriptorType::eUniformBuffer, vk::DescriptorType::eUniformBuffer,
-                                 vk::DescriptorType::eCombinedImageSampler},
-                    .push_constant_bytes = sizeof(PreviewObject)});
+  const GraphicsPipeline pipeline(context_,
+                                  GraphicsPipelineDesc{.vertex_shader = "scene_preview.vert",
+                                                       .fragment_shader = "scene_preview.frag",
+                                                       .color_formats = {format},
+                                                       .depth_format = vk::Format::eD32Sfloat,
+                                                       .vertex_stride = SceneGeometry::vertex_stride(),
+                                                       .attributes = SceneGeometry::vertex_attributes(),
+                                                       .bindings = {vk::DescriptorType::eUniformBuffer,
+                                                                    vk::DescriptorType::eUniformBuffer,
+                                                                    vk::DescriptorType::eCombinedImageSampler},
+                                                       .push_constant_bytes = sizeof(PreviewObject)});
 
   const glm::mat4 view = scene.view_matrix(camera);
   const glm::mat4 projection = scene.projection_matrix(camera, static_cast<float>(width) / static_cast<float>(height));
@@ -117,7 +118,8 @@ Image SceneRaster::render_preview(const Scene& scene, const Camera& camera, uint
     for (size_t i = 0; i < scene.objects.size(); ++i) {
       const Object& object = scene.objects[i];
       const Material& m = scene.material_of(object);
-      const GpuImage& texture = m.base_color_texture >= 0 ? textures_.at(static_cast<size_t>(m.base_color_texture)) : white_;
+      const GpuImage& texture =
+          m.base_color_texture >= 0 ? textures_.at(static_cast<size_t>(m.base_color_texture)) : white_;
       pipeline.bind(cmd,
                     DescriptorWrites()
                         .uniform_buffer(0, frame_buffer)
@@ -138,16 +140,14 @@ std::vector<uint32_t> SceneRaster::render_object_ids(const Scene& scene, const C
   if (scene.objects.size() != geometry_.object_count()) throw internal_error("SceneRaster used with a different scene");
   const vk::Format format = vk::Format::eR32Uint;
   RenderTarget target(context_, width, height, {format}, true);
-  const GraphicsPipeline pipeline(
-      context_, GraphicsPipelineDesc{
-                    .vertex_shader = "scene_preview.vert",
-                    .fragment_shader = "object_id.frag",
-                    .color_formats = {format},
-                    .depth_format = vk::Format::eD32Sfloat,
-                    .vertex_stride = SceneGeometry::vertex_stride(),
-                    .attributes = SceneGeometry::vertex_attributes(),
-                    .bindings = {vk::DescriptorType::eUniformBuffer},
-                    .push_constant_bytes = sizeof(PreviewObject)});
+  const GraphicsPipeline pipeline(context_, GraphicsPipelineDesc{.vertex_shader = "scene_preview.vert",
+                                                                 .fragment_shader = "object_id.frag",
+                                                                 .color_formats = {format},
+                                                                 .depth_format = vk::Format::eD32Sfloat,
+                                                                 .vertex_stride = SceneGeometry::vertex_stride(),
+                                                                 .attributes = SceneGeometry::vertex_attributes(),
+                                                                 .bindings = {vk::DescriptorType::eUniformBuffer},
+                                                                 .push_constant_bytes = sizeof(PreviewObject)});
 
   // One small uniform buffer per object holds its id (object_id.frag says why not a push constant).
   std::vector<Buffer> id_buffers;

@@ -36,7 +36,8 @@ const std::vector<uint32_t>& load_spirv(const std::string& name) {
 
 vk::raii::ShaderModule make_shader_module(const vk::raii::Device& device, const std::string& name) {
   const auto& words = load_spirv(name);
-  return vk::raii::ShaderModule(device, vk::ShaderModuleCreateInfo{.codeSize = words.size() * 4, .pCode = words.data()});
+  return vk::raii::ShaderModule(device,
+                                vk::ShaderModuleCreateInfo{.codeSize = words.size() * 4, .pCode = words.data()});
 }
 
 }  // namespace rayfold::gpu

@@ -47,7 +47,8 @@ const std::string* attribute(const ExrPart& part, const std::string& key, std::s
 
 uint32_t parse_hex_id(const std::string& name, const nlohmann::json& value, const std::string& layer) {
   if (!value.is_string())
-    throw bad_input("Cryptomatte '{}' manifest: the id of '{}' must be a hex string, not {}", layer, name, value.dump());
+    throw bad_input("Cryptomatte '{}' manifest: the id of '{}' must be a hex string, not {}", layer, name,
+                    value.dump());
   const std::string hex = value.get<std::string>();
   if (hex.empty() || hex.size() > 8 || hex.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
     throw bad_input("Cryptomatte '{}' manifest: the id of '{}' must be 8 hex digits, not '{}'", layer, name, hex);
@@ -140,8 +141,8 @@ Cryptomatte find_cryptomatte(const ExrPart& part) {
   const std::string* manifest_text = attribute(part, result.key, "manifest");
   if (!manifest_text) {
     if (attribute(part, result.key, "manif_file"))
-      throw bad_input("Cryptomatte '{}' keeps its manifest in a sidecar file, which is not supported; embed it in the EXR",
-                      layer);
+      throw bad_input(
+          "Cryptomatte '{}' keeps its manifest in a sidecar file, which is not supported; embed it in the EXR", layer);
     throw bad_input("Cryptomatte '{}' has no manifest (attribute 'cryptomatte/{}/manifest')", layer, result.key);
   }
 
@@ -180,10 +181,12 @@ std::vector<Image> decode_cryptomatte_coverage(const ExrPart& part, const Crypto
     if (it == cryptomatte.manifest.end())
       throw bad_input("Cryptomatte manifest has no object '{}'", names[o]).for_object(names[o]);
     if (const auto [other, fresh] = object_of_id.emplace(it->second, o); !fresh)
-      throw bad_input("objects '{}' and '{}' have the same Cryptomatte id {:08x}", names[other->second], names[o], it->second);
+      throw bad_input("objects '{}' and '{}' have the same Cryptomatte id {:08x}", names[other->second], names[o],
+                      it->second);
   }
 
-  std::vector<std::vector<float>> coverage(names.size(), std::vector<float>(static_cast<size_t>(part.width) * part.height, 0.0f));
+  std::vector<std::vector<float>> coverage(names.size(),
+                                           std::vector<float>(static_cast<size_t>(part.width) * part.height, 0.0f));
   for (const std::string& rank : cryptomatte.ranks) {
     const std::array<const ExrChannel*, 4> channels = rank_channels(part, rank);
     if (!channels[0]) throw bad_input("Cryptomatte rank layer '{}' lacks some of its channels r, g, b, a", rank);

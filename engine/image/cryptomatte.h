@@ -28,9 +28,9 @@ uint32_t cryptomatte_float_bits(uint32_t hash);
 uint32_t cryptomatte_id(std::string_view name);
 
 struct Cryptomatte {
-  std::string key;                  // the attribute key, e.g. "542cafa"
-  std::string layer;                // the channel prefix, e.g. "ViewLayer.CryptoObject"
-  std::vector<std::string> ranks;   // the rank layers in order: "<layer>00", "<layer>01", …
+  std::string key;                           // the attribute key, e.g. "542cafa"
+  std::string layer;                         // the channel prefix, e.g. "ViewLayer.CryptoObject"
+  std::vector<std::string> ranks;            // the rank layers in order: "<layer>00", "<layer>01", …
   std::map<std::string, uint32_t> manifest;  // name → id as float bits (exponent rule applied)
   // Manifest entries whose hash is not murmur3 of their name: ids still match pixels, but
   // the file was not made by a Cryptomatte we understand, so callers warn.

@@ -36,8 +36,9 @@ constexpr int64_t kMaxFloatsPerPart = int64_t{1} << 30;
 // Header attributes that describe the file's structure rather than its content.
 bool is_structural_attribute(std::string_view name) {
   static const std::set<std::string_view> names = {
-      "channels",  "compression",        "dataWindow",        "displayWindow", "lineOrder", "pixelAspectRatio",
-      "screenWindowCenter", "screenWindowWidth", "tiles", "name", "type", "version", "chunkCount"};
+      "channels",           "compression",       "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
+      "screenWindowCenter", "screenWindowWidth", "tiles",      "name",          "type",      "version",
+      "chunkCount"};
   return names.contains(name);
 }
 
@@ -72,8 +73,8 @@ ExrPart read_part(Imf::MultiPartInputFile& file, int index) {
   const int64_t data_height = int64_t{data.max.y} - data.min.y + 1;
   if (width < 1 || height < 1 || width * height > kMaxPixelsPerPart || data_width < 1 || data_height < 1 ||
       data_width * data_height > kMaxPixelsPerPart)
-    throw bad_input("EXR part {} has an invalid or oversized window ({}x{} display, {}x{} data)", index, width,
-                    height, data_width, data_height);
+    throw bad_input("EXR part {} has an invalid or oversized window ({}x{} display, {}x{} data)", index, width, height,
+                    data_width, data_height);
 
   ExrPart part;
   part.name = header.hasName() ? header.name() : std::string();
@@ -132,7 +133,8 @@ ExrPart read_part(Imf::MultiPartInputFile& file, int index) {
 
 void check_finite(const ExrPart& part, int index) {
   for (const ExrChannel& channel : part.channels) {
-    const auto bad = std::find_if(channel.pixels.begin(), channel.pixels.end(), [](float v) { return !std::isfinite(v); });
+    const auto bad =
+        std::find_if(channel.pixels.begin(), channel.pixels.end(), [](float v) { return !std::isfinite(v); });
     if (bad == channel.pixels.end()) continue;
     const auto offset = static_cast<size_t>(bad - channel.pixels.begin());
     const size_t width = static_cast<size_t>(part.width);
@@ -163,7 +165,8 @@ void validate_for_writing(const ExrFile& file) {
       if (part.name.empty()) throw internal_error("EXR {} needs a name in a multi-part file", where);
       if (!part_names.insert(part.name).second) throw internal_error("EXR part name '{}' is used twice", part.name);
     }
-    if (part.width < 1 || part.height < 1) throw internal_error("EXR {} has size {}x{}", where, part.width, part.height);
+    if (part.width < 1 || part.height < 1)
+      throw internal_error("EXR {} has size {}x{}", where, part.width, part.height);
     // All parts share one display window; OpenEXR refuses a multi-part file where they differ.
     const ExrPart& first = file.parts[0];
     if (part.width != first.width || part.height != first.height)
@@ -209,7 +212,8 @@ Imf::FrameBuffer make_frame_buffer(const ExrPart& part) {
 }  // namespace
 
 const ExrChannel* ExrPart::find_channel(std::string_view full_name) const {
-  const auto it = std::find_if(channels.begin(), channels.end(), [&](const ExrChannel& c) { return c.name == full_name; });
+  const auto it =
+      std::find_if(channels.begin(), channels.end(), [&](const ExrChannel& c) { return c.name == full_name; });
   return it == channels.end() ? nullptr : &*it;
 }
 
@@ -245,7 +249,8 @@ Image ExrPart::layer_rgba(std::string_view prefix, std::string_view letters) con
     // The channels directly in this layer: "<prefix>.<letter>" with no further '.'.
     std::vector<std::string> suffixes;
     for (const ExrChannel& c : channels) {
-      if (!prefix.empty() && !(c.name.size() > prefix.size() + 1 && c.name.starts_with(prefix) && c.name[prefix.size()] == '.'))
+      if (!prefix.empty() &&
+          !(c.name.size() > prefix.size() + 1 && c.name.starts_with(prefix) && c.name[prefix.size()] == '.'))
         continue;
       const std::string suffix = prefix.empty() ? c.name : c.name.substr(prefix.size() + 1);
       if (suffix.find('.') == std::string::npos) suffixes.push_back(suffix);

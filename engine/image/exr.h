@@ -86,8 +86,7 @@ void write_exr(const std::filesystem::path& path, const ExrFile& file,
 
 // A layer of the first part as RGBA, by ExrPart::layer_rgba's rules (default: the unprefixed
 // R, G, B[, A] or single channel of an ordinary RGBA file).
-Image read_exr_rgba(const std::filesystem::path& path, std::string_view layer = {},
-                    const ExrReadOptions& options = {});
+Image read_exr_rgba(const std::filesystem::path& path, std::string_view layer = {}, const ExrReadOptions& options = {});
 // A single-part file with channels R, G, B, A.
 void write_exr_rgba(const std::filesystem::path& path, const Image& image,
                     ExrCompression compression = ExrCompression::Zip);

@@ -116,7 +116,8 @@ void write_mipmap_exr(const fs::path& path, const MipmapExr& texture, bool write
 
 MipmapExr read_mipmap_exr(const fs::path& path) {
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw bad_input("cannot read MIP-mapped EXR: no such file").in_file(path.string());
+  if (!fs::is_regular_file(path, ec))
+    throw bad_input("cannot read MIP-mapped EXR: no such file").in_file(path.string());
   MipmapExr texture;
   try {
     Imf::MultiPartInputFile file(path.c_str());

@@ -15,8 +15,9 @@ namespace rayfold {
 
 // A texture with its MIP chain as one tiled OpenEXR file (MIPMAP_LEVELS, ROUND_DOWN, 32-bit float), level 0 first.
 struct MipmapExr {
-  std::vector<Image> levels;                           // level l is max(1, w>>l) × max(1, h>>l); the chain goes down to 1×1
-  std::map<std::string, std::string> attributes;       // string header attributes (keys without any prefix; stored as "rayfold/<key>")
+  std::vector<Image> levels;  // level l is max(1, w>>l) × max(1, h>>l); the chain goes down to 1×1
+  std::map<std::string, std::string>
+      attributes;  // string header attributes (keys without any prefix; stored as "rayfold/<key>")
 };
 
 // Channels "R","G","B" (and "A" when write_alpha), ZIP-compressed (lossless). Atomic: the file is

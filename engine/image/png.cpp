@@ -73,7 +73,8 @@ Image decode_image_bytes(std::span<const std::byte> bytes, bool decode_srgb) {
     const auto floats = image.floats();
     for (size_t i = 0; i < floats.size(); ++i) floats[i] = static_cast<float>(decoded.get()[i]) / 65535.0f;
   } else {
-    std::unique_ptr<stbi_uc, StbiFree> decoded(stbi_load_from_memory(data, size, &width, &height, &channels_in_file, 4));
+    std::unique_ptr<stbi_uc, StbiFree> decoded(
+        stbi_load_from_memory(data, size, &width, &height, &channels_in_file, 4));
     if (!decoded) throw bad_input("cannot decode image: {}", stbi_failure_reason());
     image = Image(width, height);
     const auto floats = image.floats();

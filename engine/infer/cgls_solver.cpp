@@ -63,7 +63,8 @@ void CglsSolver::set_penalty(std::span<const glm::vec3> weight, std::span<const 
   penalty_weight_host_.assign(weight.begin(), weight.end());
   penalty_target_host_.assign(target.begin(), target.end());
   if (!has_penalty_) return;
-  if (weight.size() != texels_ || target.size() != texels_) throw internal_error("a penalty of {} weights for {} texels", weight.size(), texels_);
+  if (weight.size() != texels_ || target.size() != texels_)
+    throw internal_error("a penalty of {} weights for {} texels", weight.size(), texels_);
   if (penalty_weight_.size() == 0) {
     penalty_weight_ = make_device_vector(context_, texels_);
     penalty_target_ = make_device_vector(context_, texels_);

@@ -55,12 +55,12 @@ class CglsSolver {
   CgForm form_;
   SolveKernels kernels_;
   uint32_t texels_ = 0;
-  uint32_t rows_ = 0;  // rows of M (LeastSquares) or texels (NormalMatrix)
-  std::vector<glm::dvec3> mt_rhs_;  // Mᵀ·rhs on the CPU, for the reference norms
+  uint32_t rows_ = 0;                          // rows of M (LeastSquares) or texels (NormalMatrix)
+  std::vector<glm::dvec3> mt_rhs_;             // Mᵀ·rhs on the CPU, for the reference norms
   std::optional<DeviceSparseMatrix> forward_;  // M or MᵀM
   std::optional<DeviceSparseMatrix> adjoint_;  // Mᵀ (LeastSquares only)
-  gpu::Buffer rhs_;  // rhs (LeastSquares) or Mᵀ·rhs (NormalMatrix)
-  gpu::Buffer x_, p_, z_, q_, r_;  // r_: the data residual rhs − Mx (LeastSquares only)
+  gpu::Buffer rhs_;                            // rhs (LeastSquares) or Mᵀ·rhs (NormalMatrix)
+  gpu::Buffer x_, p_, z_, q_, r_;              // r_: the data residual rhs − Mx (LeastSquares only)
   gpu::Buffer penalty_weight_, penalty_target_;
   std::vector<glm::vec3> penalty_weight_host_, penalty_target_host_;
   bool has_penalty_ = false;

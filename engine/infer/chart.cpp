@@ -339,9 +339,9 @@ std::optional<double> branch_cut_position(std::vector<glm::dvec2> intervals, dou
 
 // What the block's samples showed of one object.
 struct ChartBuilder::Observations {
-  std::vector<uint32_t> pixels;          // per triangle: covered pixels summed over the samples
-  std::vector<uint8_t> seen_whole;       // per triangle: wholly inside the frustum in a sample that saw it
-  std::vector<glm::vec2> clipped_points; // uv of the on-screen parts of visible triangles cut by the frustum
+  std::vector<uint32_t> pixels;           // per triangle: covered pixels summed over the samples
+  std::vector<uint8_t> seen_whole;        // per triangle: wholly inside the frustum in a sample that saw it
+  std::vector<glm::vec2> clipped_points;  // uv of the on-screen parts of visible triangles cut by the frustum
   std::vector<EdgeObservation> edges;
   // Per covered pixel centre (degenerate triangles left out): the uv-space metric
   // P = (∂pixel/∂uv)ᵀ(∂pixel/∂uv) as (P00, P01, P11); for a chart c = A·uv the texel→pixel
@@ -353,7 +353,10 @@ struct ChartBuilder::Observations {
 };
 
 ChartBuilder::ChartBuilder(gpu::Context& context, const Scene& base_scene, uint32_t image_width, uint32_t image_height)
-    : scene_(base_scene), image_width_(image_width), image_height_(image_height), raster_(context, base_scene),
+    : scene_(base_scene),
+      image_width_(image_width),
+      image_height_(image_height),
+      raster_(context, base_scene),
       objects_(base_scene.objects.size()) {
   if (image_width == 0 || image_height == 0) throw internal_error("chart image size {}x{}", image_width, image_height);
   for (const Object& object : base_scene.objects)
@@ -389,7 +392,8 @@ void ChartBuilder::add_sample(const Scene& posed, const Camera& camera) {
   std::vector<Seen> seen;
   std::vector<uint32_t> slot_of(numbering.first.back(), UINT32_MAX);
   std::vector<dmat4> clip_from_object(posed.objects.size());
-  for (size_t i = 0; i < posed.objects.size(); ++i) clip_from_object[i] = clip_from_world * dmat4(posed.object_to_world(posed.objects[i]));
+  for (size_t i = 0; i < posed.objects.size(); ++i)
+    clip_from_object[i] = clip_from_world * dmat4(posed.object_to_world(posed.objects[i]));
 
   for (uint32_t py = 0; py < H; ++py)
     for (uint32_t px = 0; px < W; ++px) {
@@ -409,7 +413,8 @@ void ChartBuilder::add_sample(const Scene& posed, const Camera& camera) {
           corners[k] = dvec3(s.corners[k].clip.x, s.corners[k].clip.y, s.corners[k].clip.w);
         }
         double scale = 0;
-        for (int k = 0; k < 3; ++k) scale = std::max({scale, std::abs(corners[k].x), std::abs(corners[k].y), std::abs(corners[k].z)});
+        for (int k = 0; k < 3; ++k)
+          scale = std::max({scale, std::abs(corners[k].x), std::abs(corners[k].y), std::abs(corners[k].z)});
         const double det = glm::determinant(corners);
         if (std::abs(det) > 1e-14 * scale * scale * scale && !degenerate_uv(mesh, s.primitive)) {
           s.inverse = glm::inverse(corners);
@@ -446,7 +451,8 @@ void ChartBuilder::add_sample(const Scene& posed, const Camera& camera) {
     if (!o) o = std::make_unique<Observations>(scene_.objects[s.object].mesh.triangle_count());
     o->pixels[s.primitive] += s.pixels;
     o->covered_pixels += s.pixels;
-    const bool whole = inside_frustum(s.corners[0].clip) && inside_frustum(s.corners[1].clip) && inside_frustum(s.corners[2].clip);
+    const bool whole =
+        inside_frustum(s.corners[0].clip) && inside_frustum(s.corners[1].clip) && inside_frustum(s.corners[2].clip);
     const std::vector<ClipVertex> part = whole ? std::vector<ClipVertex>{} : clip_triangle(s.corners);
     // A triangle that covers pixels but clips to nothing (rounding) counts whole, to be safe.
     if (whole || part.empty()) o->seen_whole[s.primitive] = 1;

@@ -60,9 +60,9 @@ struct Chart {
   // pixel of the block, at the final resolution: above the bound only through reduction_exponent
   // or max_texture_size.
   double max_singular_value = 0.0;
-  size_t visible_triangles = 0;   // 0: no sample sees the object; the caller skips it
+  size_t visible_triangles = 0;     // 0: no sample sees the object; the caller skips it
   size_t degenerate_triangles = 0;  // visible, without texture area: outside the stretch bound
-  size_t covered_pixels = 0;      // summed over the block's samples
+  size_t covered_pixels = 0;        // summed over the block's samples
 };
 
 // Rule: a dimension wraps when the mesh closes on itself across it, i.e. at least two vertex
@@ -110,6 +110,7 @@ class ChartBuilder {
 
 // One object's chart from a block given as posed copies of the scene.
 Chart compute_chart(gpu::Context& context, const Scene& base_scene, size_t object, std::span<const Scene> posed_block,
-                    const Camera& camera, uint32_t image_width, uint32_t image_height, const ChartSettings& settings = {});
+                    const Camera& camera, uint32_t image_width, uint32_t image_height,
+                    const ChartSettings& settings = {});
 
 }  // namespace rayfold

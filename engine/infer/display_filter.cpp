@@ -9,8 +9,8 @@
 #include "engine/core/error.h"
 
 namespace rayfold {
-RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& filter, const DisplayFilterSettings& settings,
-                                  std::vector<float>* coverage) {
+RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& filter,
+                                  const DisplayFilterSettings& settings, std::vector<float>* coverage) {
   const int s = settings.supersampling;
   if (s < 1 || A.image_width % s || A.image_height % s)
     throw internal_error("capture size {}x{} is not a multiple of supersampling {}", A.image_width, A.image_height, s);

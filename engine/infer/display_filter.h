@@ -14,8 +14,8 @@
 namespace rayfold {
 
 struct DisplayFilterSettings {
-  int supersampling = 2;           // capture resolution / display resolution, per axis
-  float coverage_threshold = 0.5f; // rows whose filtered coverage is below this are dropped
+  int supersampling = 2;            // capture resolution / display resolution, per axis
+  float coverage_threshold = 0.5f;  // rows whose filtered coverage is below this are dropped
 };
 
 // `coverage`, if given, receives the filtered coverage of every display pixel (row-major).

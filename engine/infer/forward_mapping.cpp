@@ -22,8 +22,8 @@ double lanczos(double x, int a) {
 
 // Level `to` (half size) from level `from` by averaging the defined texels of each 2×2 block
 // (alpha = fraction defined, colour premultiplied by it while averaging).
-void downsample(const std::vector<glm::vec4>& texels, const TexelLayout& layout, uint32_t from, std::vector<glm::vec4>& out,
-                uint32_t to) {
+void downsample(const std::vector<glm::vec4>& texels, const TexelLayout& layout, uint32_t from,
+                std::vector<glm::vec4>& out, uint32_t to) {
   const uint32_t fw = layout.level_width(from), fh = layout.level_height(from);
   const uint32_t tw = layout.level_width(to), th = layout.level_height(to);
   for (uint32_t y = 0; y < th; ++y)
@@ -61,7 +61,8 @@ void fill_and_build_mips(std::vector<glm::vec4>& texels, const TexelLayout& layo
       }
   }
   // Level 0 is now complete; the coarser levels are its box-filtered versions.
-  for (uint32_t x = 0; x < layout.level_width(0) * layout.level_height(0); ++x) texels[x] = glm::vec4(glm::vec3(pyramid[x]), 1.0f);
+  for (uint32_t x = 0; x < layout.level_width(0) * layout.level_height(0); ++x)
+    texels[x] = glm::vec4(glm::vec3(pyramid[x]), 1.0f);
   for (uint32_t l = 1; l < layout.levels; ++l) downsample(texels, layout, l - 1, texels, l);
 }
 

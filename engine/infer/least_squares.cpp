@@ -16,7 +16,8 @@ namespace {
 void check_settings(const SolveSettings& s) {
   if (s.max_iterations < 0) throw bad_input("max_iterations {} is negative", s.max_iterations);
   if (!(s.tolerance >= 0.0f)) throw bad_input("solver tolerance {} is not ≥ 0", s.tolerance);
-  if (!(s.range_weight >= 0.0f) || !std::isfinite(s.range_weight)) throw bad_input("range weight {} is not ≥ 0", s.range_weight);
+  if (!(s.range_weight >= 0.0f) || !std::isfinite(s.range_weight))
+    throw bad_input("range weight {} is not ≥ 0", s.range_weight);
   if (!(s.range_max > 0.0f) || !std::isfinite(s.range_max)) throw bad_input("range maximum {} is not > 0", s.range_max);
   if (s.range_passes < 1) throw bad_input("range_passes {} is below 1", s.range_passes);
 }
@@ -24,8 +25,8 @@ void check_settings(const SolveSettings& s) {
 // Grows the range penalty's active set by the channels of x outside [0,top]: weight mu[i], target
 // the bound crossed. Channels stay in the set once in it, so the passes cannot cycle; one that
 // came back inside is still pulled to the bound it crossed, which keeps it in range.
-void grow_range_penalty(std::span<const glm::vec3> x, std::span<const float> mu, float top, std::vector<glm::vec3>& weight,
-                        std::vector<glm::vec3>& target) {
+void grow_range_penalty(std::span<const glm::vec3> x, std::span<const float> mu, float top,
+                        std::vector<glm::vec3>& weight, std::vector<glm::vec3>& target) {
   for (size_t i = 0; i < x.size(); ++i)
     for (int c = 0; c < 3; ++c) {
       if (x[i][c] > top) {
@@ -64,16 +65,19 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
 
   std::vector<glm::vec3> y(texels, glm::vec3(0.0f));
   if (!initial.empty()) {
-    if (initial.size() != texels) throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), texels);
+    if (initial.size() != texels)
+      throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), texels);
     for (size_t i = 0; i < texels; ++i)
-      if (std::isfinite(initial[i].x) && std::isfinite(initial[i].y) && std::isfinite(initial[i].z)) y[i] = initial[i] * scale[i];
+      if (std::isfinite(initial[i].x) && std::isfinite(initial[i].y) && std::isfinite(initial[i].z))
+        y[i] = initial[i] * scale[i];
   }
 
   SolveResult result;
   result.used_normal_matrix = settings.path == SolvePath::NormalMatrix ||
                               (settings.path == SolvePath::Auto && 2ull * system.matrix.rows > 4ull * texels);
   ThreadPool pool;
-  CglsSolver solver(context, scaled, system.rhs, result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares,
+  CglsSolver solver(context, scaled, system.rhs,
+                    result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares,
                     settings.matrix_chunk_bytes ? settings.matrix_chunk_bytes : context.info().max_storage_range, pool);
 
   // The range penalty μᵢ(xᵢ − tᵢ)² with μᵢ = range_weight·(MᵀM)ᵢᵢ is range_weight·(yᵢ − Dᵢtᵢ)²
@@ -86,7 +90,8 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
     const CglsSolver::Run run = solver.solve(y, settings.max_iterations, settings.tolerance);
     result.iterations += run.iterations;
     result.range_passes = pass + 1;
-    log::debug("texture solve pass {}: {} iterations, relative residual {:.3g}", pass, run.iterations, run.relative_residual);
+    log::debug("texture solve pass {}: {} iterations, relative residual {:.3g}", pass, run.iterations,
+               run.relative_residual);
     for (uint32_t i = 0; i < texels; ++i) x[i] = y[i] / scale[i];
     if (!settings.range) break;
     next_weight = weight;
@@ -99,8 +104,8 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
     solver.set_penalty(weight, scaled_target);
   }
   result.relative_residual = solver.relative_residual(y);
-  log::debug("texture solve: {} texels, {} rows, {} nonzeros: {} iterations in {} passes, {:.2f} s", texels, system.matrix.rows,
-             system.matrix.nonzeros(), result.iterations, result.range_passes,
+  log::debug("texture solve: {} texels, {} rows, {} nonzeros: {} iterations in {} passes, {:.2f} s", texels,
+             system.matrix.rows, system.matrix.nonzeros(), result.iterations, result.range_passes,
              seconds_since(start));
   result.texels = std::move(x);
   return result;

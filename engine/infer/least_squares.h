@@ -23,8 +23,8 @@ enum class SolvePath {
 };
 
 struct SolveSettings {
-  int max_iterations = 200;   // per range pass
-  float tolerance = 1e-4f;    // per channel: ‖Aᵀ(b − Ax)‖ / ‖Aᵀb‖ of the regularized system, Jacobi-scaled
+  int max_iterations = 200;  // per range pass
+  float tolerance = 1e-4f;   // per channel: ‖Aᵀ(b − Ax)‖ / ‖Aᵀb‖ of the regularized system, Jacobi-scaled
   float pyramid_weight = 0.01f;  // λ_p of eq. 3.9
   // Range: Σᵢ μᵢ·(max(0, xᵢ−1)² + max(0, −xᵢ)²) with μᵢ = range_weight·(AᵀA)ᵢᵢ of the
   // regularized system, so the pull to [0,1] is range_weight times the hold the data has on

@@ -21,14 +21,16 @@ void append_data_rows(const Observation& view, uint32_t texel_count, Regularized
   SparseMatrix& m = system.matrix;
   for (size_t r = 0; r < a.rows(); ++r) {
     for (uint32_t e = a.row_start[r]; e < a.row_start[r + 1]; ++e) {
-      if (a.column[e] >= texel_count) throw bad_input("a rendering matrix names texel {} of {}", a.column[e], texel_count);
+      if (a.column[e] >= texel_count)
+        throw bad_input("a rendering matrix names texel {} of {}", a.column[e], texel_count);
       if (!std::isfinite(a.weight[e])) throw bad_input("a rendering matrix holds a non-finite weight in row {}", r);
       m.column.push_back(a.column[e]);
       m.value.push_back(a.weight[e]);
     }
     m.end_row();
     const glm::vec3 b = view.pixels[r];
-    if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.z)) throw bad_input("target pixel {} is not finite", r);
+    if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.z))
+      throw bad_input("target pixel {} is not finite", r);
     system.rhs.push_back(b);
   }
 }
@@ -49,7 +51,8 @@ void append_pyramid_rows(float row_weight, RegularizedSystem& system) {
         entries.emplace_back(layout.column(level, x, y), row_weight);
         for (int j = 0; j < 2; ++j)
           for (int i = 0; i < 2; ++i)
-            entries.emplace_back(layout.column(level + 1, tx.index[i], ty.index[j]), -row_weight * tx.weight[i] * ty.weight[j]);
+            entries.emplace_back(layout.column(level + 1, tx.index[i], ty.index[j]),
+                                 -row_weight * tx.weight[i] * ty.weight[j]);
         std::sort(entries.begin(), entries.end());
         // Clamped taps land on one texel; merge them so every row lists a column once.
         for (size_t e = 0; e < entries.size(); ++e) {
@@ -90,9 +93,12 @@ RegularizedSystem build_regularized_system(std::span<const Observation> views, f
   }
   system.data_rows = system.matrix.rows;
   if (system.data_rows == 0) throw bad_input("no view covers a single pixel of the texture");
-  if (pyramid_weight < 0.0f || !std::isfinite(pyramid_weight)) throw bad_input("pyramid weight {} is not ≥ 0", pyramid_weight);
+  if (pyramid_weight < 0.0f || !std::isfinite(pyramid_weight))
+    throw bad_input("pyramid weight {} is not ≥ 0", pyramid_weight);
   if (pyramid_weight > 0.0f)
-    append_pyramid_rows(std::sqrt(pyramid_weight * static_cast<float>(system.data_rows) / static_cast<float>(texel_count)), system);
+    append_pyramid_rows(std::sqrt(pyramid_weight * static_cast<float>(system.data_rows) /
+                                  static_cast<float>(texel_count)),
+                        system);
   return system;
 }
 

@@ -23,8 +23,8 @@ struct Observation {
 
 struct RegularizedSystem {
   TexelLayout texels;
-  SparseMatrix matrix;          // data rows first, then pyramidal rows
-  std::vector<glm::vec3> rhs;   // a colour per row of matrix; zero on pyramidal rows
+  SparseMatrix matrix;         // data rows first, then pyramidal rows
+  std::vector<glm::vec3> rhs;  // a colour per row of matrix; zero on pyramidal rows
   uint32_t data_rows = 0;
 };
 

@@ -30,7 +30,8 @@ uint32_t TexelLayout::texel_count() const {
 }
 
 std::vector<float> RenderingMatrix::multiply(const std::vector<float>& x) const {
-  if (x.size() != texels.texel_count()) throw internal_error("A·x with {} values for {} texels", x.size(), texels.texel_count());
+  if (x.size() != texels.texel_count())
+    throw internal_error("A·x with {} values for {} texels", x.size(), texels.texel_count());
   std::vector<float> y(rows(), 0.0f);
   for (size_t r = 0; r < rows(); ++r) {
     double sum = 0.0;
@@ -41,7 +42,8 @@ std::vector<float> RenderingMatrix::multiply(const std::vector<float>& x) const 
 }
 
 std::vector<glm::vec3> RenderingMatrix::multiply(std::span<const glm::vec3> x) const {
-  if (x.size() != texels.texel_count()) throw internal_error("A·x with {} texels for {}", x.size(), texels.texel_count());
+  if (x.size() != texels.texel_count())
+    throw internal_error("A·x with {} texels for {}", x.size(), texels.texel_count());
   std::vector<glm::vec3> y(rows());
   for (size_t r = 0; r < rows(); ++r) {
     glm::dvec3 sum(0.0);
@@ -71,7 +73,8 @@ RenderingMatrix keep_rows(const RenderingMatrix& a, const std::vector<bool>& kee
 
 std::vector<glm::vec3> row_values(const RenderingMatrix& a, const Image& image) {
   if (image.width() != static_cast<int>(a.image_width) || image.height() != static_cast<int>(a.image_height))
-    throw internal_error("{}x{} image for a {}x{} matrix", image.width(), image.height(), a.image_width, a.image_height);
+    throw internal_error("{}x{} image for a {}x{} matrix", image.width(), image.height(), a.image_width,
+                         a.image_height);
   std::vector<glm::vec3> b(a.rows());
   for (size_t r = 0; r < a.rows(); ++r) b[r] = glm::vec3(image.pixels()[a.row_pixel[r]]);
   return b;

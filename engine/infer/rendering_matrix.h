@@ -32,7 +32,7 @@ struct TexelLayout {
 };
 
 struct RenderingMatrix {
-  uint32_t image_width = 0;   // the pixel grid the rows index
+  uint32_t image_width = 0;  // the pixel grid the rows index
   uint32_t image_height = 0;
   TexelLayout texels;
   std::vector<uint32_t> row_pixel;  // pixel index y·width + x of each row, ascending

@@ -67,7 +67,8 @@ static_assert(SolveKernels::kDotBlock == shader::kVectorGroupSize * shader::kDot
 // Calls dispatch(first_group, groups) for pieces of at most kMaxGroups workgroups.
 template <typename Dispatch>
 void split_dispatch(uint32_t total_groups, Dispatch&& dispatch) {
-  for (uint32_t first = 0; first < total_groups; first += kMaxGroups) dispatch(first, std::min(kMaxGroups, total_groups - first));
+  for (uint32_t first = 0; first < total_groups; first += kMaxGroups)
+    dispatch(first, std::min(kMaxGroups, total_groups - first));
 }
 
 uint32_t groups_for(uint32_t count, uint32_t group_size) { return (count + group_size - 1) / group_size; }
@@ -75,7 +76,8 @@ uint32_t groups_for(uint32_t count, uint32_t group_size) { return (count + group
 }  // namespace
 
 SolveKernels::SolveKernels(const gpu::Context& context)
-    : multiply_(context, "solve_multiply.comp", {kStorage, kStorage, kStorage, kStorage, kStorage}, sizeof(MultiplyParams)),
+    : multiply_(context, "solve_multiply.comp", {kStorage, kStorage, kStorage, kStorage, kStorage},
+                sizeof(MultiplyParams)),
       combine_(context, "solve_combine.comp", {kStorage, kStorage}, sizeof(CombineParams)),
       diagonal_(context, "solve_diagonal.comp", {kStorage, kStorage, kStorage, kStorage}, sizeof(DiagonalParams)),
       dot_(context, "solve_dot.comp", {kStorage, kStorage, kStorage, kStorage}, sizeof(DotParams)) {}
@@ -110,7 +112,8 @@ void SolveKernels::combine(const vk::raii::CommandBuffer& cmd, glm::vec4 a, cons
 
 void SolveKernels::add_diagonal(const vk::raii::CommandBuffer& cmd, const gpu::Buffer& d, float a, const gpu::Buffer& t,
                                 float b, const gpu::Buffer& w, const gpu::Buffer& y, uint32_t count) const {
-  diagonal_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, d).storage_buffer(1, t).storage_buffer(2, w).storage_buffer(3, y));
+  diagonal_.bind(
+      cmd, gpu::DescriptorWrites().storage_buffer(0, d).storage_buffer(1, t).storage_buffer(2, w).storage_buffer(3, y));
   split_dispatch(groups_for(count, shader::kVectorGroupSize), [&](uint32_t first, uint32_t groups) {
     diagonal_.push_constants(cmd, DiagonalParams{a, b, count, first});
     cmd.dispatch(groups, 1, 1);
@@ -135,16 +138,18 @@ void SolveKernels::dot_partials(const vk::raii::CommandBuffer& cmd, const gpu::B
 gpu::Buffer make_device_vector(gpu::Context& context, uint32_t count) {
   gpu::Buffer buffer(context, std::max<uint64_t>(count, 1) * sizeof(glm::vec4), vk::BufferUsageFlagBits::eStorageBuffer,
                      gpu::MemoryUse::DeviceLocal);
-  context.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { cmd.fillBuffer(buffer.handle(), 0, VK_WHOLE_SIZE, 0); });
+  context.submit_and_wait(
+      [&](const vk::raii::CommandBuffer& cmd) { cmd.fillBuffer(buffer.handle(), 0, VK_WHOLE_SIZE, 0); });
   return buffer;
 }
 
 void barrier_between_passes(const vk::raii::CommandBuffer& cmd) {
-  const vk::MemoryBarrier2 barrier{.srcStageMask = vk::PipelineStageFlagBits2::eTransfer | vk::PipelineStageFlagBits2::eComputeShader,
-                                   .srcAccessMask = vk::AccessFlagBits2::eTransferWrite | vk::AccessFlagBits2::eShaderWrite,
-                                   .dstStageMask = vk::PipelineStageFlagBits2::eComputeShader | vk::PipelineStageFlagBits2::eTransfer,
-                                   .dstAccessMask = vk::AccessFlagBits2::eShaderRead | vk::AccessFlagBits2::eShaderWrite |
-                                                    vk::AccessFlagBits2::eTransferRead | vk::AccessFlagBits2::eTransferWrite};
+  const vk::MemoryBarrier2 barrier{
+      .srcStageMask = vk::PipelineStageFlagBits2::eTransfer | vk::PipelineStageFlagBits2::eComputeShader,
+      .srcAccessMask = vk::AccessFlagBits2::eTransferWrite | vk::AccessFlagBits2::eShaderWrite,
+      .dstStageMask = vk::PipelineStageFlagBits2::eComputeShader | vk::PipelineStageFlagBits2::eTransfer,
+      .dstAccessMask = vk::AccessFlagBits2::eShaderRead | vk::AccessFlagBits2::eShaderWrite |
+                       vk::AccessFlagBits2::eTransferRead | vk::AccessFlagBits2::eTransferWrite};
   cmd.pipelineBarrier2(vk::DependencyInfo{.memoryBarrierCount = 1, .pMemoryBarriers = &barrier});
 }
 

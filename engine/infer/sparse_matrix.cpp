@@ -94,7 +94,8 @@ std::vector<glm::dvec3> multiply(const SparseMatrix& m, std::span<const glm::vec
   if (x.size() != m.columns) throw internal_error("M·x with {} values for {} columns", x.size(), m.columns);
   std::vector<glm::dvec3> y(m.rows, glm::dvec3(0.0));
   for (uint32_t r = 0; r < m.rows; ++r)
-    for (uint32_t e = m.row_start[r]; e < m.row_start[r + 1]; ++e) y[r] += double{m.value[e]} * glm::dvec3(x[m.column[e]]);
+    for (uint32_t e = m.row_start[r]; e < m.row_start[r + 1]; ++e)
+      y[r] += double{m.value[e]} * glm::dvec3(x[m.column[e]]);
   return y;
 }
 

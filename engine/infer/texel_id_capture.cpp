@@ -20,8 +20,8 @@ using gpu::FilterMode;
 
 // Mirrors shaders/include/capture_compact.glsl; the asserts state the offsets GLSL gives it.
 struct CompactParams {
-  uint32_t width;             // of the whole target: pixel indices are y·width + x
-  uint32_t x0, y0, w, h;      // the rectangle to scan
+  uint32_t width;         // of the whole target: pixel indices are y·width + x
+  uint32_t x0, y0, w, h;  // the rectangle to scan
 };
 static_assert(sizeof(CompactParams) == 20);
 static_assert(offsetof(CompactParams, width) == 0);
@@ -107,20 +107,23 @@ std::vector<glm::vec4> probe_texels(const TexelLayout& layout, const ProbeGrid& 
     int l = static_cast<int>(m);
     if (grid.level_spacing > 1) {
       const int r = static_cast<int>((m + grid.level_spacing - grid.phase) % grid.level_spacing);
-      if (r == 1) l = static_cast<int>(m) - 1;                                 // just above a probed level
+      if (r == 1) l = static_cast<int>(m) - 1;                                              // just above a probed level
       else if (r == static_cast<int>(grid.level_spacing) - 1) l = static_cast<int>(m) + 1;  // just below one
-      else if (r != 0) continue;                                               // touches no probed level
+      else if (r != 0) continue;                                                            // touches no probed level
       if (l < 0 || l >= static_cast<int>(layout.levels)) continue;
     }
-    const uint32_t lw = layout.level_width(static_cast<uint32_t>(l)), lh = layout.level_height(static_cast<uint32_t>(l));
+    const uint32_t lw = layout.level_width(static_cast<uint32_t>(l)),
+                   lh = layout.level_height(static_cast<uint32_t>(l));
     const uint32_t mw = layout.level_width(m), mh = layout.level_height(m);
     for (uint32_t y = 0; y < mh; ++y)
       for (uint32_t x = 0; x < mw; ++x) {
         // Texel centre in level l's texel coordinates.
         const double tx = (x + 0.5) * lw / mw - 0.5, ty = (y + 0.5) * lh / mh - 0.5;
-        const int gx = nearest_grid(tx, grid.sx, grid.ox, lw, grid.wrap_x), gy = nearest_grid(ty, grid.sy, grid.oy, lh, grid.wrap_y);
+        const int gx = nearest_grid(tx, grid.sx, grid.ox, lw, grid.wrap_x),
+                  gy = nearest_grid(ty, grid.sy, grid.oy, lh, grid.wrap_y);
         if (gx < 0 || gy < 0) continue;
-        const uint32_t id = layout.column(static_cast<uint32_t>(l), static_cast<uint32_t>(gx), static_cast<uint32_t>(gy));
+        const uint32_t id =
+            layout.column(static_cast<uint32_t>(l), static_cast<uint32_t>(gx), static_cast<uint32_t>(gy));
         const bool probed = static_cast<int>(m) == l && static_cast<int>(x) == gx && static_cast<int>(y) == gy;
         texels[layout.column(m, x, y)] = glm::vec4(probed ? 1.0f : 0.0f, static_cast<float>(id & 0xFFFFu),
                                                    static_cast<float>(id >> 16), static_cast<float>(check_code(id)));
@@ -147,7 +150,6 @@ std::vector<glm::vec4> moment_texels(const TexelLayout& layout, bool shift_x = f
   return texels;
 }
 
-
 // One (pixel, column, weight) entry of A as a probe pass found it.
 struct CaptureEntry {
   uint32_t pixel, column;
@@ -164,9 +166,10 @@ uint32_t axis_spacing(uint32_t minimum, const TexelLayout& layout, bool wraps, b
 // coordinates and squares; along a repeating axis also with the coordinates shifted half a
 // level, keeping per pixel the smaller variance (only a footprint across the seam differs, and
 // then only the shifted one is right). Those renders count in `renderings`.
-ProbeGrid choose_probe_grid(TexelIdCapture& capture, const Scene& scene, const Camera& camera, const CaptureRequest& request,
-                            const TexelLayout& layout, uint32_t& renderings) {
-  const bool wrap_x = request.address_u == gpu::AddressMode::Repeat, wrap_y = request.address_v == gpu::AddressMode::Repeat;
+ProbeGrid choose_probe_grid(TexelIdCapture& capture, const Scene& scene, const Camera& camera,
+                            const CaptureRequest& request, const TexelLayout& layout, uint32_t& renderings) {
+  const bool wrap_x = request.address_u == gpu::AddressMode::Repeat,
+             wrap_y = request.address_v == gpu::AddressMode::Repeat;
   auto spacing_x = [&](uint32_t s) { return axis_spacing(s, layout, wrap_x, true); };
   auto spacing_y = [&](uint32_t s) { return axis_spacing(s, layout, wrap_y, false); };
   ProbeGrid grid{};
@@ -210,8 +213,9 @@ ProbeGrid choose_probe_grid(TexelIdCapture& capture, const Scene& scene, const C
 // anisotropic passes would otherwise clear and compact the whole target each time.
 class ProbePasses {
  public:
-  ProbePasses(gpu::Context& context, gpu::ObjectRaster& raster, const gpu::ComputePipeline& compact_pipeline, const Scene& scene,
-              const glm::mat4& clip_from_world, const CaptureRequest& request, const TexelLayout& layout, gpu::RenderTarget& target)
+  ProbePasses(gpu::Context& context, gpu::ObjectRaster& raster, const gpu::ComputePipeline& compact_pipeline,
+              const Scene& scene, const glm::mat4& clip_from_world, const CaptureRequest& request,
+              const TexelLayout& layout, gpu::RenderTarget& target)
       : context_(context),
         raster_(raster),
         compact_pipeline_(compact_pipeline),
@@ -220,13 +224,15 @@ class ProbePasses {
         request_(request),
         layout_(layout),
         target_(target),
-        entries_(context, size_t{target.width()} * target.height() * sizeof(glm::uvec4), vk::BufferUsageFlagBits::eStorageBuffer,
-                 gpu::MemoryUse::Readback),
+        entries_(context, size_t{target.width()} * target.height() * sizeof(glm::uvec4),
+                 vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
         counters_(context, 2 * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
         sampler_(gpu::make_sampler(context, request.filter, request.address_u, request.address_v)) {
     const Object& object = scene.objects[request.object];
-    area_ = screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
-    compact_ = {target.width(), uint32_t(area_.offset.x), uint32_t(area_.offset.y), area_.extent.width, area_.extent.height};
+    area_ =
+        screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
+    compact_ = {target.width(), uint32_t(area_.offset.x), uint32_t(area_.offset.y), area_.extent.width,
+                area_.extent.height};
   }
 
   // Runs one pass, appending its entries to `found`; false if two neighbourhoods collided in
@@ -236,11 +242,13 @@ class ProbePasses {
     const uint32_t zero[2] = {0, 0};
     counters_.upload(context_, std::as_bytes(std::span(zero)));
     context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-      raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture, sampler_, target_,
-                              area_);
+      raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture, sampler_,
+                              target_, area_);
       target_.color(0).transition(cmd, vk::ImageLayout::eGeneral);
-      compact_pipeline_.bind(cmd,
-                             gpu::DescriptorWrites().storage_image(0, target_.color(0)).storage_buffer(1, entries_).storage_buffer(2, counters_));
+      compact_pipeline_.bind(cmd, gpu::DescriptorWrites()
+                                      .storage_image(0, target_.color(0))
+                                      .storage_buffer(1, entries_)
+                                      .storage_buffer(2, counters_));
       compact_pipeline_.push_constants(cmd, compact_);
       constexpr uint32_t group = glsl::capture_compact::kGroupSize;
       cmd.dispatch((compact_.w + group - 1) / group, (compact_.h + group - 1) / group, 1);
@@ -302,7 +310,8 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, ProbeGrid& grid,
 
 // The entries as A's rows, in a deterministic order whatever the device's atomics did: by pixel,
 // then column.
-RenderingMatrix compact_rows(std::vector<CaptureEntry> found, const TexelLayout& layout, uint32_t width, uint32_t height) {
+RenderingMatrix compact_rows(std::vector<CaptureEntry> found, const TexelLayout& layout, uint32_t width,
+                             uint32_t height) {
   std::sort(found.begin(), found.end(), [](const CaptureEntry& a, const CaptureEntry& b) {
     return a.pixel != b.pixel ? a.pixel < b.pixel : a.column < b.column;
   });
@@ -330,7 +339,8 @@ TexelIdCapture::TexelIdCapture(gpu::Context& context, const Scene& scene)
     : context_(context),
       raster_(context, scene),
       compact_pipeline_(context, "capture_compact.comp",
-                        {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
+                        {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer,
+                         vk::DescriptorType::eStorageBuffer},
                         sizeof(CompactParams)) {}
 
 TexelLayout TexelIdCapture::layout_for(const CaptureRequest& request) const {
@@ -347,9 +357,11 @@ TexelLayout TexelIdCapture::layout_for(const CaptureRequest& request) const {
 Image TexelIdCapture::render_textured(const Scene& scene, const Camera& camera, const CaptureRequest& request,
                                       const std::vector<glm::vec4>& texels) {
   const TexelLayout layout = layout_for(request);
-  if (texels.size() != layout.texel_count()) throw internal_error("{} texels given, {} expected", texels.size(), layout.texel_count());
+  if (texels.size() != layout.texel_count())
+    throw internal_error("{} texels given, {} expected", texels.size(), layout.texel_count());
   const glm::mat4 clip_from_world =
-      scene.projection_matrix(camera, float(request.image_width) / float(request.image_height)) * scene.view_matrix(camera);
+      scene.projection_matrix(camera, float(request.image_width) / float(request.image_height)) *
+      scene.view_matrix(camera);
   const gpu::GpuImage texture = gpu::upload_texture(context_, layout.width, layout.height, layout.levels, texels);
   const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
   return raster_.render_textured(scene, clip_from_world, request.object, request.uv_transform, texture, sampler,
@@ -359,7 +371,8 @@ Image TexelIdCapture::render_textured(const Scene& scene, const Camera& camera, 
 RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera, const CaptureRequest& request,
                                         CaptureStats* stats) {
   const auto start = std::chrono::steady_clock::now();
-  if (request.object >= scene.objects.size()) throw internal_error("capture of object {} of {}", request.object, scene.objects.size());
+  if (request.object >= scene.objects.size())
+    throw internal_error("capture of object {} of {}", request.object, scene.objects.size());
   const TexelLayout layout = layout_for(request);
   const uint32_t W = request.image_width, H = request.image_height;
   const glm::mat4 clip_from_world = scene.projection_matrix(camera, float(W) / float(H)) * scene.view_matrix(camera);

@@ -38,7 +38,7 @@ struct CaptureRequest {
   uint32_t texture_width = 64;
   uint32_t texture_height = 64;
   gpu::FilterMode filter = gpu::FilterMode::Trilinear;
-  uint32_t image_width = 640;   // the pixel grid of the rows (supersampled resolution)
+  uint32_t image_width = 640;  // the pixel grid of the rows (supersampled resolution)
   uint32_t image_height = 480;
   // Chart transform of texture coordinates: (u', v') = M·(u, v, 1). Identity by default.
   glm::mat3x2 uv_transform{1, 0, 0, 1, 0, 0};

@@ -97,10 +97,17 @@ struct TextureInference::View {
   size_t sample = 0;
 };
 
-TextureInference::TextureInference(gpu::Context& context, const Scene& cut_scene, std::vector<std::optional<Chart>> charts,
-                                   uint32_t width, uint32_t height, const InferenceSettings& settings)
-    : context_(context), capture_(std::make_unique<TexelIdCapture>(context, cut_scene)), charts_(std::move(charts)),
-      width_(width), height_(height), settings_(settings), views_(charts_.size()), fits_(charts_.size()) {
+TextureInference::TextureInference(gpu::Context& context, const Scene& cut_scene,
+                                   std::vector<std::optional<Chart>> charts, uint32_t width, uint32_t height,
+                                   const InferenceSettings& settings)
+    : context_(context),
+      capture_(std::make_unique<TexelIdCapture>(context, cut_scene)),
+      charts_(std::move(charts)),
+      width_(width),
+      height_(height),
+      settings_(settings),
+      views_(charts_.size()),
+      fits_(charts_.size()) {
   for (auto& w : warm_) w.resize(charts_.size());
 }
 
@@ -112,16 +119,18 @@ bool TextureInference::observe(size_t object, const Scene& posed, const Camera& 
     throw internal_error("texture inference of object {}, which has no chart in this block", object);
   const Chart& chart = *charts_[object];
   if (gold.coverage.width() != int(width_) || gold.coverage.height() != int(height_))
-    throw internal_error("gold coverage of {}x{} for a {}x{} display grid", gold.coverage.width(), gold.coverage.height(),
-                         width_, height_);
+    throw internal_error("gold coverage of {}x{} for a {}x{} display grid", gold.coverage.width(),
+                         gold.coverage.height(), width_, height_);
   const uint32_t s = uint32_t(std::max(1, settings_.supersampling));
 
   auto start = Clock::now();
   CaptureStats capture_stats;
-  const RenderingMatrix supersampled = capture_->capture(
-      posed, camera, request_for(object, chart, settings_.filter, width_ * s, height_ * s), &capture_stats);
+  const RenderingMatrix supersampled =
+      capture_->capture(posed, camera, request_for(object, chart, settings_.filter, width_ * s, height_ * s),
+                        &capture_stats);
   std::vector<bool> constrains(size_t{width_} * height_, false);
-  for (size_t p = 0; p < constrains.size(); ++p) constrains[p] = gold.coverage.pixels()[p].x >= settings_.coverage_threshold;
+  for (size_t p = 0; p < constrains.size(); ++p)
+    constrains[p] = gold.coverage.pixels()[p].x >= settings_.coverage_threshold;
   const DisplayFilterSettings display{.supersampling = settings_.supersampling,
                                       .coverage_threshold = settings_.coverage_threshold};
   View view;
@@ -143,7 +152,8 @@ bool TextureInference::observe(size_t object, const Scene& posed, const Camera& 
   if (settings_.forward_mapping) {
     // Forward mapping reads where texels land off a bilinear matrix at display resolution.
     start = Clock::now();
-    view.bilinear = capture_->capture(posed, camera, request_for(object, chart, gpu::FilterMode::Bilinear, width_, height_));
+    view.bilinear =
+        capture_->capture(posed, camera, request_for(object, chart, gpu::FilterMode::Bilinear, width_, height_));
     seconds_.baselines += seconds_since(start);
   }
   views_[object].push_back(std::move(view));
@@ -177,9 +187,10 @@ GroupTextures TextureInference::solve_group() {
     // The specular layer depends on the viewpoint: one solve per sample.
     for (const View& v : views) {
       const auto start = Clock::now();
-      SolveResult specular = solve_textures(context_, v.matrix, v.target[kSpecular],
-                                            with_range_of(solve, std::vector<std::span<const glm::vec3>>{v.target[kSpecular]}),
-                                            warm_[kSpecular][o]);
+      SolveResult specular =
+          solve_textures(context_, v.matrix, v.target[kSpecular],
+                         with_range_of(solve, std::vector<std::span<const glm::vec3>>{v.target[kSpecular]}),
+                         warm_[kSpecular][o]);
       seconds_.solve += seconds_since(start);
       warm_[kSpecular][o] = specular.texels;
       fit[kSpecular].solves += 1;
@@ -202,7 +213,8 @@ GroupTextures TextureInference::solve_group() {
     warm_[kDiffuse][o] = diffuse.texels;
     fit[kDiffuse].solves += 1;
     fit[kDiffuse].cg_iterations += diffuse.iterations;
-    for (const View& v : views) add_error(fit[kDiffuse], InferenceMethod::LeastSquares, v.matrix, v.target[kDiffuse], diffuse.texels);
+    for (const View& v : views)
+      add_error(fit[kDiffuse], InferenceMethod::LeastSquares, v.matrix, v.target[kDiffuse], diffuse.texels);
     out.diffuse = std::move(diffuse.texels);
 
     if (settings_.forward_mapping) {
@@ -214,7 +226,8 @@ GroupTextures TextureInference::solve_group() {
       std::vector<ForwardView> sources;
       for (const View& v : views) sources.push_back({&v.bilinear, &v.segmented[kDiffuse]});
       const std::vector<glm::vec3> texels = rgb(forward_map(sources, out.layout));
-      for (const View& v : views) add_error(fit[kDiffuse], InferenceMethod::ForwardMapping, v.matrix, v.target[kDiffuse], texels);
+      for (const View& v : views)
+        add_error(fit[kDiffuse], InferenceMethod::ForwardMapping, v.matrix, v.target[kDiffuse], texels);
       seconds_.baselines += seconds_since(baseline_start);
     }
     out.fit = fit;

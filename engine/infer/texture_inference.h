@@ -38,10 +38,10 @@ inline constexpr size_t kInferenceMethods = 3;
 // samples that saw it; the report's PSNRs and counts come from these sums.
 struct LayerFit {
   std::array<double, kInferenceMethods> squared_error = {};  // over every row and colour channel
-  double values = 0;         // rows × 3
-  double traced_values = 0;  // rows × 3 the ray-traced texture was measured over
-  int64_t samples = 0;       // samples that gave rows
-  int64_t renderings = 0;    // capture passes over those samples
+  double values = 0;                                         // rows × 3
+  double traced_values = 0;                                  // rows × 3 the ray-traced texture was measured over
+  int64_t samples = 0;                                       // samples that gave rows
+  int64_t renderings = 0;                                    // capture passes over those samples
   int64_t solves = 0;
   int64_t cg_iterations = 0;
   uint32_t texture_width = 0, texture_height = 0;

@@ -39,7 +39,8 @@ TriangleNumbering::TriangleNumbering(const Scene& scene) {
     first.push_back(static_cast<uint32_t>(count));
     count += object.mesh.triangle_count();
     // Ids are count + 1 in 32 bits, 0 meaning "none".
-    if (count >= std::numeric_limits<uint32_t>::max()) throw bad_input("scene has {} triangles, too many to number", count);
+    if (count >= std::numeric_limits<uint32_t>::max())
+      throw bad_input("scene has {} triangles, too many to number", count);
   }
   first.push_back(static_cast<uint32_t>(count));
 }
@@ -55,7 +56,8 @@ TriangleIdRaster::TriangleIdRaster(gpu::Context& context, const Scene& scene)
 
 TriangleIdImage TriangleIdRaster::render(const Scene& posed, const Camera& camera, uint32_t width, uint32_t height) {
   if (posed.objects.size() + 1 != numbering_.first.size())
-    throw internal_error("posed scene has {} objects, the raster {}", posed.objects.size(), numbering_.first.size() - 1);
+    throw internal_error("posed scene has {} objects, the raster {}", posed.objects.size(),
+                         numbering_.first.size() - 1);
   if (!target_ || target_->width() != width || target_->height() != height)
     target_.emplace(context_, width, height, std::vector<vk::Format>{vk::Format::eR32Uint}, true);
   const glm::mat4 clip_from_world =
@@ -65,7 +67,8 @@ TriangleIdImage TriangleIdRaster::render(const Scene& posed, const Camera& camer
     pipeline_.bind(cmd, gpu::DescriptorWrites(), width, height);
     for (size_t i = 0; i < posed.objects.size(); ++i) {
       pipeline_.push_constants(cmd, TriangleIdPush{clip_from_world * posed.object_to_world(posed.objects[i]),
-                                                   numbering_.first[i], {0, 0, 0}});
+                                                   numbering_.first[i],
+                                                   {0, 0, 0}});
       geometry_.draw(cmd, i);
     }
     target_->end(cmd);

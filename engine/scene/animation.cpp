@@ -43,19 +43,18 @@ glm::vec4 sample_channel(const AnimationChannel& channel, float t) {
   const float s = (t - times[k]) / dt;
 
   switch (channel.interpolation) {
-    case Interpolation::Step:
-      return finish(value(k));
+    case Interpolation::Step: return finish(value(k));
     case Interpolation::Linear:
       return rotation ? slerp(value(k), value(k + 1), s) : value(k) + s * (value(k + 1) - value(k));
     case Interpolation::CubicSpline: {
       // Hermite basis; tangents are stored per unit time, so they scale with the segment length.
       const glm::vec4 p0 = value(k);
-      const glm::vec4 m0 = dt * channel.values[3 * k + 2];        // out-tangent of key k
+      const glm::vec4 m0 = dt * channel.values[3 * k + 2];  // out-tangent of key k
       const glm::vec4 p1 = value(k + 1);
       const glm::vec4 m1 = dt * channel.values[3 * (k + 1) + 0];  // in-tangent of key k+1
       const float s2 = s * s, s3 = s2 * s;
-      return finish((2.0f * s3 - 3.0f * s2 + 1.0f) * p0 + (s3 - 2.0f * s2 + s) * m0 +
-                    (-2.0f * s3 + 3.0f * s2) * p1 + (s3 - s2) * m1);
+      return finish((2.0f * s3 - 3.0f * s2 + 1.0f) * p0 + (s3 - 2.0f * s2 + s) * m0 + (-2.0f * s3 + 3.0f * s2) * p1 +
+                    (s3 - s2) * m1);
     }
   }
   return finish(value(k));

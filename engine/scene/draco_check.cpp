@@ -90,8 +90,9 @@ class Checker {
       const json& primitives = member(mesh, "primitives");
       if (!primitives.is_array()) continue;
       const json& name = member(mesh, "name");
-      const std::string mesh_name =
-          name.is_string() && !name.get_ref<const std::string&>().empty() ? name.get<std::string>() : "mesh" + std::to_string(m);
+      const std::string mesh_name = name.is_string() && !name.get_ref<const std::string&>().empty()
+                                        ? name.get<std::string>()
+                                        : "mesh" + std::to_string(m);
       for (size_t p = 0; p < primitives.size(); ++p) {
         const json& ext = member(member(primitives[p], "extensions"), "KHR_draco_mesh_compression");
         if (ext.is_null()) continue;
@@ -127,9 +128,8 @@ class Checker {
     const std::optional<size_t> indices_index = index_into(member(prim, "indices"), *accessors_);
     if (!indices_index) throw fail("the primitive needs an in-range 'indices' accessor");
     const Accessor indices = read_accessor(*accessors_, *indices_index, "the indices");
-    if (indices.components != 1 ||
-        (indices.component_type != kUnsignedByte && indices.component_type != kUnsignedShort &&
-         indices.component_type != kUnsignedInt))
+    if (indices.components != 1 || (indices.component_type != kUnsignedByte &&
+                                    indices.component_type != kUnsignedShort && indices.component_type != kUnsignedInt))
       throw fail("the indices accessor must be unsigned byte, short or int scalars");
 
     const json& draco_attributes = member(ext, "attributes");
@@ -158,7 +158,8 @@ class Checker {
 
     // The bytes.
     const std::span<const unsigned char> buffer = buffer_bytes(*buffer_index);
-    if (*offset > buffer.size() || *length > buffer.size() - *offset) throw fail("the buffer view does not fit in its buffer");
+    if (*offset > buffer.size() || *length > buffer.size() - *offset)
+      throw fail("the buffer view does not fit in its buffer");
     const draco::Mesh& mesh = decode(*view_index, buffer.subspan(*offset, *length));
 
     // The decoded mesh against what the extension and the accessors promise.
@@ -179,7 +180,8 @@ class Checker {
     for (const Expected& e : expected) {
       const draco::PointAttribute* att = mesh.GetAttributeByUniqueId(e.id);
       if (!att)
-        throw fail(fmt::format("attribute '{}' refers to Draco attribute id {}, which the Draco mesh lacks", e.name, e.id));
+        throw fail(
+            fmt::format("attribute '{}' refers to Draco attribute id {}, which the Draco mesh lacks", e.name, e.id));
       if (att->num_components() != e.accessor.components)
         throw fail(fmt::format("attribute '{}' has {} components in the Draco mesh but {} in its accessor", e.name,
                                att->num_components(), e.accessor.components));
@@ -205,13 +207,15 @@ class Checker {
     draco::DecoderBuffer buffer;
     buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     const auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
-    if (!type.ok()) throw fail(fmt::format("the Draco data could not be decoded: {}", type.status().error_msg_string()));
+    if (!type.ok())
+      throw fail(fmt::format("the Draco data could not be decoded: {}", type.status().error_msg_string()));
     if (type.value() != draco::TRIANGULAR_MESH) throw fail("the Draco data is not a triangle mesh");
     std::unique_ptr<draco::Mesh> mesh;
     try {
       draco::Decoder decoder;
       auto result = decoder.DecodeMeshFromBuffer(&buffer);
-      if (!result.ok()) throw fail(fmt::format("the Draco data could not be decoded: {}", result.status().error_msg_string()));
+      if (!result.ok())
+        throw fail(fmt::format("the Draco data could not be decoded: {}", result.status().error_msg_string()));
       mesh = std::move(result).value();
     } catch (const std::bad_alloc&) {
       // A corrupt header can claim more points than memory holds.
@@ -237,7 +241,8 @@ class Checker {
       if (!in_.binary) throw bad_input("buffer {} has no 'uri'", index);
       if (in_.bin.empty()) throw bad_input("buffer {} is the GLB's BIN chunk, which is missing or malformed", index);
       if (*length > in_.bin.size())
-        throw bad_input("buffer {}'s byteLength {} exceeds the GLB's BIN chunk ({} bytes)", index, *length, in_.bin.size());
+        throw bad_input("buffer {}'s byteLength {} exceeds the GLB's BIN chunk ({} bytes)", index, *length,
+                        in_.bin.size());
       bytes = {reinterpret_cast<const unsigned char*>(in_.bin.data()), static_cast<size_t>(*length)};
     } else if (tinygltf::IsDataURI(uri)) {
       std::vector<unsigned char> data;
@@ -271,9 +276,9 @@ class Checker {
   const json* views_;
   const json* buffers_;
   const json* accessors_;
-  std::map<size_t, std::span<const unsigned char>> bytes_;         // buffer → its bytes
-  std::map<size_t, std::vector<unsigned char>> data_uris_;         // buffer → decoded data: URI
-  std::map<size_t, std::unique_ptr<draco::Mesh>> decoded_;         // buffer view → decoded mesh
+  std::map<size_t, std::span<const unsigned char>> bytes_;  // buffer → its bytes
+  std::map<size_t, std::vector<unsigned char>> data_uris_;  // buffer → decoded data: URI
+  std::map<size_t, std::unique_ptr<draco::Mesh>> decoded_;  // buffer view → decoded mesh
 };
 
 }  // namespace

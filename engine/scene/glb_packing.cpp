@@ -4,8 +4,8 @@
 #include <cstring>
 #include <string>
 
-#include <nlohmann/json.hpp>
 #include <tiny_gltf.h>  // declarations only: data: URIs decode as tinygltf decodes them
+#include <nlohmann/json.hpp>
 
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
@@ -17,7 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 using ordered_json = nlohmann::ordered_json;
 
-constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
+constexpr uint32_t kGlbMagic = 0x46546C67;   // "glTF"
 constexpr uint32_t kJsonChunk = 0x4E4F534A;  // "JSON"
 constexpr uint32_t kBinChunk = 0x004E4942;   // "BIN\0"
 

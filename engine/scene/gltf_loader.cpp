@@ -11,8 +11,8 @@
 #include <map>
 #include <set>
 
-#include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
+#include <nlohmann/json.hpp>
 
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
@@ -161,7 +161,8 @@ class ModelReader {
     const tinygltf::Buffer& buffer = model_.buffers[static_cast<size_t>(view.buffer)];
     const size_t element = static_cast<size_t>(components) * static_cast<size_t>(component_size);
     const size_t stride = tightly_packed || view.byteStride == 0 ? element : view.byteStride;
-    if (stride < element) throw bad_input("buffer view {} has a byte stride smaller than accessor {}'s elements", view_index, accessor);
+    if (stride < element)
+      throw bad_input("buffer view {} has a byte stride smaller than accessor {}'s elements", view_index, accessor);
     if (view.byteOffset > buffer.data.size() || view.byteLength > buffer.data.size() - view.byteOffset)
       throw bad_input("buffer view {} does not fit in its buffer", view_index);
     if (count == 0) return;
@@ -245,8 +246,8 @@ std::optional<double> number(const tinygltf::Value* object, const char* key) {
 // The extensions whose absence from a reader would make it misread the file; anything else in
 // extensionsRequired is refused.
 const std::set<std::string> kSupportedRequired = {"KHR_draco_mesh_compression", "KHR_mesh_quantization",
-                                                  "KHR_lights_punctual", "KHR_materials_transmission",
-                                                  "KHR_materials_ior", "KHR_materials_emissive_strength",
+                                                  "KHR_lights_punctual",        "KHR_materials_transmission",
+                                                  "KHR_materials_ior",          "KHR_materials_emissive_strength",
                                                   "KHR_materials_volume"};
 
 class Converter {
@@ -293,11 +294,13 @@ class Converter {
       if (!src.matrix.empty()) {
         if (src.matrix.size() != 16) throw bad_input("node matrix must have 16 numbers").for_object(node.name);
         glm::mat4 m;
-        for (int k = 0; k < 16; ++k) m[k / 4][k % 4] = static_cast<float>(src.matrix[static_cast<size_t>(k)]);  // column-major
+        for (int k = 0; k < 16; ++k)
+          m[k / 4][k % 4] = static_cast<float>(src.matrix[static_cast<size_t>(k)]);  // column-major
         node.matrix = m;
       } else {
         if (!src.translation.empty()) {
-          if (src.translation.size() != 3) throw bad_input("node translation must have 3 numbers").for_object(node.name);
+          if (src.translation.size() != 3)
+            throw bad_input("node translation must have 3 numbers").for_object(node.name);
           node.translation = glm::vec3(src.translation[0], src.translation[1], src.translation[2]);
         }
         if (!src.rotation.empty()) {
@@ -328,8 +331,8 @@ class Converter {
       m.name = src.name.empty() ? "material" + std::to_string(i) : src.name;
       const tinygltf::PbrMetallicRoughness& pbr = src.pbrMetallicRoughness;
       if (pbr.baseColorFactor.size() == 4)
-        m.base_color = glm::vec4(pbr.baseColorFactor[0], pbr.baseColorFactor[1], pbr.baseColorFactor[2],
-                                 pbr.baseColorFactor[3]);
+        m.base_color =
+            glm::vec4(pbr.baseColorFactor[0], pbr.baseColorFactor[1], pbr.baseColorFactor[2], pbr.baseColorFactor[3]);
       m.metallic = static_cast<float>(pbr.metallicFactor);
       m.roughness = static_cast<float>(pbr.roughnessFactor);
       m.base_color_texture = texture(pbr.baseColorTexture, m.name, "base colour");
@@ -343,10 +346,12 @@ class Converter {
       m.emissive_texture = texture(src.emissiveTexture, m.name, "emissive");
       if (auto t = number(find_extension(src.extensions, "KHR_materials_transmission"), "transmissionFactor"))
         m.transmission = static_cast<float>(*t);
-      if (auto ior = number(find_extension(src.extensions, "KHR_materials_ior"), "ior")) m.ior = static_cast<float>(*ior);
+      if (auto ior = number(find_extension(src.extensions, "KHR_materials_ior"), "ior"))
+        m.ior = static_cast<float>(*ior);
       if (const tinygltf::Value* volume = find_extension(src.extensions, "KHR_materials_volume")) {
         if (auto d = number(volume, "attenuationDistance")) {
-          if (!(*d > 0.0)) throw bad_input("KHR_materials_volume: attenuationDistance must be positive").for_object(m.name);
+          if (!(*d > 0.0))
+            throw bad_input("KHR_materials_volume: attenuationDistance must be positive").for_object(m.name);
           m.attenuation_distance = static_cast<float>(*d);
         }
         if (const tinygltf::Value* color = find_value(*volume, "attenuationColor")) {
@@ -371,8 +376,8 @@ class Converter {
     if (static_cast<size_t>(info.index) >= model_.textures.size())
       throw bad_input("{} texture {} does not exist", role, info.index).for_object(material);
     if (info.texCoord != 0)
-      log::warn("material '{}': the {} texture uses TEXCOORD_{}; Rayfold maps every texture with TEXCOORD_0",
-                material, role, info.texCoord);
+      log::warn("material '{}': the {} texture uses TEXCOORD_{}; Rayfold maps every texture with TEXCOORD_0", material,
+                role, info.texCoord);
     if (auto it = texture_index_.find(info.index); it != texture_index_.end()) return it->second;
     const tinygltf::Texture& src = model_.textures[static_cast<size_t>(info.index)];
     if (src.source < 0 || static_cast<size_t>(src.source) >= model_.images.size())
@@ -396,8 +401,8 @@ class Converter {
       float v[4];
       for (size_t k = 0; k < c; ++k) {
         const size_t at = (p * c + k) * bytes_per_channel;
-        const double raw = bytes_per_channel == 2 ? double(uint16_t(img.image[at] | (img.image[at + 1] << 8)))
-                                                  : double(img.image[at]);
+        const double raw =
+            bytes_per_channel == 2 ? double(uint16_t(img.image[at] | (img.image[at + 1] << 8))) : double(img.image[at]);
         v[k] = static_cast<float>(raw * scale);
       }
       if (c <= 2) px[p] = glm::vec4(v[0], v[0], v[0], c == 2 ? v[1] : 1.0f);
@@ -424,7 +429,8 @@ class Converter {
     std::vector<bool> active(scene_.nodes.size(), false);
     std::vector<int> stack;
     for (int r : roots) {
-      if (r < 0 || static_cast<size_t>(r) >= scene_.nodes.size()) throw bad_input("scene root node {} does not exist", r);
+      if (r < 0 || static_cast<size_t>(r) >= scene_.nodes.size())
+        throw bad_input("scene root node {} does not exist", r);
       stack.push_back(r);
     }
     while (!stack.empty()) {
@@ -441,7 +447,8 @@ class Converter {
       const std::string& name = scene_.nodes[i].name;
       if (src.mesh >= 0) add_objects(static_cast<int>(i), src);
       if (src.camera >= 0) add_camera(static_cast<int>(i), src.camera);
-      if (const tinygltf::Value* ext = find_extension(src.extensions, "KHR_lights_punctual")) add_light(static_cast<int>(i), *ext, src);
+      if (const tinygltf::Value* ext = find_extension(src.extensions, "KHR_lights_punctual"))
+        add_light(static_cast<int>(i), *ext, src);
       if (src.skin >= 0) log::warn("node '{}': skinning is ignored", name);
     }
     std::vector<std::string*> names;
@@ -516,8 +523,9 @@ class Converter {
       mesh.uvs.resize(n);
       for (size_t i = 0; i < n; ++i) mesh.uvs[i] = glm::vec2((*uvs)[2 * i], (*uvs)[2 * i + 1]);
     } else if (options_.require_texcoords) {
-      throw bad_input("mesh has no TEXCOORD_0, which Rayfold needs as the object's texture domain "
-                      "(unwrap it in the modelling tool and export UVs)");
+      throw bad_input(
+          "mesh has no TEXCOORD_0, which Rayfold needs as the object's texture domain "
+          "(unwrap it in the modelling tool and export UVs)");
     }
 
     if (prim.indices >= 0) {
@@ -581,13 +589,15 @@ class Converter {
 
   void add_camera(int node, int index) {
     const std::string& name = scene_.nodes[static_cast<size_t>(node)].name;
-    if (static_cast<size_t>(index) >= model_.cameras.size()) throw bad_input("camera {} does not exist", index).for_object(name);
+    if (static_cast<size_t>(index) >= model_.cameras.size())
+      throw bad_input("camera {} does not exist", index).for_object(name);
     const tinygltf::Camera& src = model_.cameras[static_cast<size_t>(index)];
     if (src.type != "perspective")
-      throw bad_input("camera type '{}' is not supported; Rayfold renders perspective cameras only", src.type).for_object(name);
+      throw bad_input("camera type '{}' is not supported; Rayfold renders perspective cameras only", src.type)
+          .for_object(name);
     const tinygltf::PerspectiveCamera& p = src.perspective;
-    if (!(p.yfov > 0.0 && p.yfov < 3.14159) || !(p.znear > 0.0) || p.zfar < 0.0 || (p.zfar > 0.0 && p.zfar <= p.znear) ||
-        p.aspectRatio < 0.0)
+    if (!(p.yfov > 0.0 && p.yfov < 3.14159) || !(p.znear > 0.0) || p.zfar < 0.0 ||
+        (p.zfar > 0.0 && p.zfar <= p.znear) || p.aspectRatio < 0.0)
       throw bad_input("camera has an invalid perspective (yfov {}, znear {}, zfar {}, aspectRatio {})", p.yfov, p.znear,
                       p.zfar, p.aspectRatio)
           .for_object(name);
@@ -659,7 +669,8 @@ class Converter {
         else if (ch.target_path == "scale") channel.path = AnimatedPath::Scale;
         else throw bad_input("animation channel path '{}' is not supported", ch.target_path).for_object(anim.name);
         if (ch.target_node < 0 || static_cast<size_t>(ch.target_node) >= scene_.nodes.size())
-          throw bad_input("animation channel targets node {}, which does not exist", ch.target_node).for_object(anim.name);
+          throw bad_input("animation channel targets node {}, which does not exist", ch.target_node)
+              .for_object(anim.name);
         if (scene_.nodes[static_cast<size_t>(ch.target_node)].matrix)
           throw bad_input("animation targets node '{}', whose transform is a matrix (glTF allows TRS only)",
                           scene_.nodes[static_cast<size_t>(ch.target_node)].name)
@@ -716,7 +727,7 @@ class Converter {
   ModelReader reader_;
   const SceneLoadOptions& options_;
   Scene scene_;
-  std::map<int, int> texture_index_;                // glTF texture → Scene::textures
+  std::map<int, int> texture_index_;                   // glTF texture → Scene::textures
   std::map<std::pair<int, size_t>, Mesh> mesh_cache_;  // (mesh, primitive) → converted
 };
 
@@ -745,7 +756,8 @@ Scene load_gltf_bytes(std::span<const std::byte> bytes, const std::string& base_
       } catch (const json::exception& e) {
         std::string what = e.what();
         // nlohmann prefixes "[json.exception.parse_error.101] "; the rest says where and why.
-        if (auto close = what.find("] "); what.starts_with("[json.") && close != std::string::npos) what.erase(0, close + 2);
+        if (auto close = what.find("] "); what.starts_with("[json.") && close != std::string::npos)
+          what.erase(0, close + 2);
         throw bad_input("not valid glTF JSON: {}", one_line(what));
       }
       if (!doc.is_object()) throw bad_input("not valid glTF: the JSON document is not an object");
@@ -753,8 +765,8 @@ Scene load_gltf_bytes(std::span<const std::byte> bytes, const std::string& base_
     }
 
     tinygltf::TinyGLTF gltf;
-    gltf.SetFsCallbacks({&tinygltf::FileExists, &tinygltf::ExpandFilePath, &read_checked_file, &tinygltf::WriteWholeFile,
-                         &checked_files});
+    gltf.SetFsCallbacks({&tinygltf::FileExists, &tinygltf::ExpandFilePath, &read_checked_file,
+                         &tinygltf::WriteWholeFile, &checked_files});
     tinygltf::Model model;
     std::string err, warn;
     const bool ok =

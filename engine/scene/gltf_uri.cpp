@@ -18,7 +18,8 @@ std::string urldecode(const std::string& s) {
     if (s[i] == '+') {
       out += ' ';
     } else if (s[i] == '%' && s.size() > i + 2) {
-      out += static_cast<char>((hex(static_cast<unsigned char>(s[i + 1])) << 4) | hex(static_cast<unsigned char>(s[i + 2])));
+      out += static_cast<char>((hex(static_cast<unsigned char>(s[i + 1])) << 4) |
+                               hex(static_cast<unsigned char>(s[i + 2])));
       i += 2;
     } else {
       out += s[i];

@@ -64,13 +64,13 @@ class Fields {
 
   int64_t integer(const char* key, int64_t min, int64_t max) const {
     const json& v = get(key);
-    const bool in_range = (v.is_number_unsigned() && v.get<uint64_t>() <= static_cast<uint64_t>(max) &&
-                           static_cast<int64_t>(v.get<uint64_t>()) >= min) ||
-                          (v.is_number_integer() && !v.is_number_unsigned() && v.get<int64_t>() >= min &&
-                           v.get<int64_t>() <= max);
+    const bool in_range =
+        (v.is_number_unsigned() && v.get<uint64_t>() <= static_cast<uint64_t>(max) &&
+         static_cast<int64_t>(v.get<uint64_t>()) >= min) ||
+        (v.is_number_integer() && !v.is_number_unsigned() && v.get<int64_t>() >= min && v.get<int64_t>() <= max);
     if (!in_range) {
-      const std::string bound = max == std::numeric_limits<int>::max() ? fmt::format(">= {}", min)
-                                                                        : fmt::format("from {} to {}", min, max);
+      const std::string bound =
+          max == std::numeric_limits<int>::max() ? fmt::format(">= {}", min) : fmt::format("from {} to {}", min, max);
       throw fail(fmt::format("{} must be an integer {}, not {}", field(key), bound, shown(v)));
     }
     return v.get<int64_t>();
@@ -81,7 +81,8 @@ class Fields {
 
   double number(const char* key) const {
     const json& v = get(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>())) throw fail(fmt::format("{} must be a number, not {}", field(key), shown(v)));
+    if (!v.is_number() || !std::isfinite(v.get<double>()))
+      throw fail(fmt::format("{} must be a number, not {}", field(key), shown(v)));
     return v.get<double>();
   }
 
@@ -94,9 +95,8 @@ class Fields {
 
   glm::vec3 vec3(const char* key) const {
     const json& v = get(key);
-    if (!v.is_array() || v.size() != 3 || !std::all_of(v.begin(), v.end(), [](const json& x) {
-          return x.is_number() && std::isfinite(x.get<double>());
-        }))
+    if (!v.is_array() || v.size() != 3 ||
+        !std::all_of(v.begin(), v.end(), [](const json& x) { return x.is_number() && std::isfinite(x.get<double>()); }))
       throw fail(fmt::format("{} must be an array of 3 numbers, not {}", field(key), shown(v)));
     return glm::vec3(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
   }
@@ -120,13 +120,12 @@ class Fields {
   const std::string& source_;
 };
 
-const std::vector<std::string> kTopLevel = {"version", "scene", "camera", "image", "samples_per_pixel", "block",
-                                            "stagger", "dimensions"};
+const std::vector<std::string> kTopLevel = {"version",           "scene", "camera",  "image",
+                                            "samples_per_pixel", "block", "stagger", "dimensions"};
 const std::vector<std::string> kKinds = {"animation", "camera_orbit", "light_pendulum", "node_rotation"};
 
 Dimension parse_dimension(const json& v, size_t index, const std::string& source) {
-  if (!v.is_object())
-    throw bad_input("dimensions[{}] must be an object, not {}", index, shown(v)).in_file(source);
+  if (!v.is_object()) throw bad_input("dimensions[{}] must be an object, not {}", index, shown(v)).in_file(source);
   Dimension d;
   {
     const Fields f(v, fmt::format("dimensions[{}]", index), "", source);
@@ -231,7 +230,8 @@ ParameterSpace ParameterSpace::parse(std::string_view text, const std::filesyste
     doc = json::parse(text, nullptr, true, /*ignore_comments=*/true);
   } catch (const json::exception& e) {
     std::string what = e.what();
-    if (auto close = what.find("] "); what.starts_with("[json.") && close != std::string::npos) what.erase(0, close + 2);
+    if (auto close = what.find("] "); what.starts_with("[json.") && close != std::string::npos)
+      what.erase(0, close + 2);
     throw bad_input("not valid JSON: {}", what).in_file(source_name);
   }
   if (!doc.is_object()) throw bad_input("a space file must be a JSON object").in_file(source_name);
@@ -283,7 +283,8 @@ ParameterSpace ParameterSpace::parse(std::string_view text, const std::filesyste
   }
   if (top.has("stagger")) {
     const json& stagger = top.get("stagger");
-    if (!stagger.is_boolean()) throw top.fail(fmt::format("field 'stagger' must be true or false, not {}", shown(stagger)));
+    if (!stagger.is_boolean())
+      throw top.fail(fmt::format("field 'stagger' must be true or false, not {}", shown(stagger)));
     space.block_grids_ = stagger.get<bool>() ? kBlockStaggers : 1;
   }
   // A block never exceeds its dimension: 8 over 4 samples is one block of 4.
@@ -429,9 +430,7 @@ void ParameterSpace::bind(const Scene& scene) {
           dim.start = scene.animations[static_cast<size_t>(target)].start_time;
           dim.end = scene.animations[static_cast<size_t>(target)].end_time;
           break;
-        case DimensionKind::CameraOrbit:
-          target = camera_index_;
-          break;
+        case DimensionKind::CameraOrbit: target = camera_index_; break;
         case DimensionKind::LightPendulum:
           for (size_t i = 0; i < scene.lights.size(); ++i)
             if (scene.lights[i].name == dim.target) target = static_cast<int>(i);
@@ -466,15 +465,9 @@ void ParameterSpace::classify_motion(const Scene& scene, size_t d) {
       for (const AnimationChannel& channel : animation.channels) moved.push_back(channel.node);
       break;
     }
-    case DimensionKind::CameraOrbit:
-      moved.push_back(scene.cameras[static_cast<size_t>(target)].node);
-      break;
-    case DimensionKind::LightPendulum:
-      moved.push_back(scene.lights[static_cast<size_t>(target)].node);
-      break;
-    case DimensionKind::NodeRotation:
-      moved.push_back(target);
-      break;
+    case DimensionKind::CameraOrbit: moved.push_back(scene.cameras[static_cast<size_t>(target)].node); break;
+    case DimensionKind::LightPendulum: moved.push_back(scene.lights[static_cast<size_t>(target)].node); break;
+    case DimensionKind::NodeRotation: moved.push_back(target); break;
   }
   std::vector<bool> below(scene.nodes.size(), false);
   std::vector<int> stack(moved.begin(), moved.end());
@@ -540,9 +533,7 @@ void ParameterSpace::apply_at(Scene& scene, std::span<const double> index) const
       const double v = dim.value_at(index[d]);
       const int target = target_index_[d];
       switch (dim.kind) {
-        case DimensionKind::Animation:
-          scene.apply_animation(dim.target, static_cast<float>(v));
-          break;
+        case DimensionKind::Animation: scene.apply_animation(dim.target, static_cast<float>(v)); break;
         case DimensionKind::CameraOrbit:
           rotate_about(scene, scene.cameras[static_cast<size_t>(target)].node, dim.center, dim.axis, v);
           break;

@@ -11,8 +11,7 @@ namespace rayfold {
 glm::mat4 Node::local() const {
   if (matrix) return *matrix;
   // glTF composes T·R·S, so scale applies first in the node's own frame.
-  return glm::translate(glm::mat4(1.0f), translation) * glm::mat4_cast(rotation) *
-         glm::scale(glm::mat4(1.0f), scale);
+  return glm::translate(glm::mat4(1.0f), translation) * glm::mat4_cast(rotation) * glm::scale(glm::mat4(1.0f), scale);
 }
 
 void Scene::update_world_transforms() {
@@ -70,7 +69,7 @@ glm::mat4 Scene::projection_matrix(const Camera& camera, float image_aspect) con
   const float n = camera.znear;
   glm::mat4 p(0.0f);  // glm is column-major: p[column][row]
   p[0][0] = f / aspect;
-  p[1][1] = -f;  // Vulkan's clip y points down the image
+  p[1][1] = -f;     // Vulkan's clip y points down the image
   p[2][3] = -1.0f;  // w = distance in front of the camera (view space looks down -Z)
   if (camera.zfar > 0.0f) {
     const float far = camera.zfar;

@@ -38,17 +38,17 @@ struct Texture {
 
 struct Material {
   std::string name;
-  glm::vec4 base_color{1.0f};      // linear
-  int base_color_texture = -1;     // index into Scene::textures
+  glm::vec4 base_color{1.0f};   // linear
+  int base_color_texture = -1;  // index into Scene::textures
   float metallic = 1.0f;
   float roughness = 1.0f;
-  float transmission = 0.0f;       // KHR_materials_transmission
-  float ior = 1.5f;                // KHR_materials_ior
+  float transmission = 0.0f;  // KHR_materials_transmission
+  float ior = 1.5f;           // KHR_materials_ior
   // KHR_materials_volume (thickness is a rasterizer's approximation and is not kept): light
   // travelling a distance d inside keeps attenuation_color^(d / attenuation_distance) (Beer).
   glm::vec3 attenuation_color{1.0f};  // linear
   float attenuation_distance = std::numeric_limits<float>::infinity();
-  glm::vec3 emissive{0.0f};        // linear radiance scale (factor × emissive_strength)
+  glm::vec3 emissive{0.0f};  // linear radiance scale (factor × emissive_strength)
   int emissive_texture = -1;
 
   bool is_emissive() const { return emissive.x > 0.0f || emissive.y > 0.0f || emissive.z > 0.0f; }
@@ -82,9 +82,9 @@ struct Light {
   int node = -1;
   LightType type = LightType::Point;
   glm::vec3 color{1.0f};
-  float intensity = 1.0f;       // W/sr (point, spot) or W/m^2 (directional): glTF cd or lux / 683
-  float range = 0.0f;           // 0 = infinite
-  float sphere_radius = 0.0f;   // extras.rayfold.sphere_light_radius; > 0 makes a spherical light
+  float intensity = 1.0f;      // W/sr (point, spot) or W/m^2 (directional): glTF cd or lux / 683
+  float range = 0.0f;          // 0 = infinite
+  float sphere_radius = 0.0f;  // extras.rayfold.sphere_light_radius; > 0 makes a spherical light
   float inner_cone = 0.0f;
   float outer_cone = 0.7853982f;
 };
@@ -92,10 +92,10 @@ struct Light {
 struct Camera {
   std::string name;
   int node = -1;
-  float yfov = 0.8f;            // radians
-  float aspect_ratio = 0.0f;    // 0 = use the image's
+  float yfov = 0.8f;          // radians
+  float aspect_ratio = 0.0f;  // 0 = use the image's
   float znear = 0.01f;
-  float zfar = 0.0f;            // 0 = infinite
+  float zfar = 0.0f;  // 0 = infinite
 };
 
 enum class Interpolation { Step, Linear, CubicSpline };
@@ -162,6 +162,7 @@ struct SceneLoadOptions {
 Scene load_gltf(const std::string& path, const SceneLoadOptions& options = {});
 // The same from bytes in memory (a .glb or .gltf); `base_dir` resolves external buffers. Errors
 // carry no file: the caller names where the bytes came from.
-Scene load_gltf_bytes(std::span<const std::byte> bytes, const std::string& base_dir, const SceneLoadOptions& options = {});
+Scene load_gltf_bytes(std::span<const std::byte> bytes, const std::string& base_dir,
+                      const SceneLoadOptions& options = {});
 
 }  // namespace rayfold

@@ -21,8 +21,8 @@
 #include "engine/trace/embree_scene.h"
 #include "engine/trace/lights.h"
 #include "engine/trace/sampling.h"
-#include "engine/trace/texture.h"
 #include "engine/trace/surface_tracer.h"
+#include "engine/trace/texture.h"
 
 namespace rayfold {
 namespace {

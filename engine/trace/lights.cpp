@@ -39,16 +39,10 @@ LightSet::LightSet(const Scene& scene, const EmbreeScene& geometry, const Textur
     const double strength = std::max(0.0f, luminance(p.intensity));
     double power = 0.0;
     switch (p.type) {
-      case LightType::Point:
-        power = 4.0 * kPi * strength;
-        break;
-      case LightType::Spot:
-        power = 2.0 * kPi * (1.0 - 0.5 * (p.cos_inner + p.cos_outer)) * strength;
-        break;
+      case LightType::Point: power = 4.0 * kPi * strength; break;
+      case LightType::Spot: power = 2.0 * kPi * (1.0 - 0.5 * (p.cos_inner + p.cos_outer)) * strength; break;
       // The power a directional light delivers into the scene's bounding sphere.
-      case LightType::Directional:
-        power = kPi * scene_radius * scene_radius * strength;
-        break;
+      case LightType::Directional: power = kPi * scene_radius * scene_radius * strength; break;
     }
     if (p.radius > 0.0f) sphere_lights_.push_back(static_cast<int>(punctual_.size()));
     punctual_.push_back(p);

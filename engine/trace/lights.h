@@ -26,12 +26,12 @@
 namespace rayfold {
 
 struct LightSample {
-  glm::vec3 radiance{0.0f};       // arriving radiance; for point lights I·window/d², directional E
-  glm::vec3 direction{0.0f};      // unit, from the shading point toward the light
-  glm::vec3 target{0.0f};         // the sampled point, for the shadow ray (unused when directional)
-  float pdf = 0.0f;               // solid-angle density × selection probability; selection probability alone for delta
-  bool delta = false;             // a point, spot or directional light: no BSDF sample can hit it
-  bool infinite = false;          // directional: the shadow ray runs to infinity
+  glm::vec3 radiance{0.0f};   // arriving radiance; for point lights I·window/d², directional E
+  glm::vec3 direction{0.0f};  // unit, from the shading point toward the light
+  glm::vec3 target{0.0f};     // the sampled point, for the shadow ray (unused when directional)
+  float pdf = 0.0f;           // solid-angle density × selection probability; selection probability alone for delta
+  bool delta = false;         // a point, spot or directional light: no BSDF sample can hit it
+  bool infinite = false;      // directional: the shadow ray runs to infinity
 };
 
 struct SphereLightHit {

@@ -39,13 +39,12 @@ class SurfaceTracer {
   // towards `eye`, as render_gold estimates it at a camera ray's first hit there: u_light and
   // u_bsdf are that vertex's stratified light and BSDF samples, `rng` supplies the rest.
   // Non-finite estimates come back as 0, as render_gold drops them.
-  SurfaceRadiance radiance(int object, int triangle, glm::vec2 barycentrics, glm::vec3 eye, Rng& rng,
-                           glm::vec2 u_light, glm::vec2 u_bsdf) const;
+  SurfaceRadiance radiance(int object, int triangle, glm::vec2 barycentrics, glm::vec3 eye, Rng& rng, glm::vec2 u_light,
+                           glm::vec2 u_bsdf) const;
 
  private:
   struct State;
   std::unique_ptr<State> state_;
 };
-
 
 }  // namespace rayfold

@@ -222,8 +222,7 @@ TracedTexture trace_into_texture(const Scene& scene, const TextureTraceRequest& 
           const glm::vec2 offset = stratified_2d(s, n, rng.uniform2());
           const glm::vec2 u_light =
               stratified_2d(permutation_element(s, samples, light_permutation), n, rng.uniform2());
-          const glm::vec2 u_bsdf =
-              stratified_2d(permutation_element(s, samples, bsdf_permutation), n, rng.uniform2());
+          const glm::vec2 u_bsdf = stratified_2d(permutation_element(s, samples, bsdf_permutation), n, rng.uniform2());
           const std::optional<std::pair<int, glm::vec2>> found = footprints.find(x, y, offset);
           if (!found) continue;
           ++hits;

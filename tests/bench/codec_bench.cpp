@@ -58,7 +58,8 @@ LevelImage detail_of(const LevelImage& image) {
       for (int c = 0; c < 3; ++c) {
         const uint32_t x0 = x & ~1u, y0 = y & ~1u;
         const uint32_t x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
-        const float mean = 0.25f * (image.at(x0, y0, c) + image.at(x1, y0, c) + image.at(x0, y1, c) + image.at(x1, y1, c));
+        const float mean =
+            0.25f * (image.at(x0, y0, c) + image.at(x1, y0, c) + image.at(x0, y1, c) + image.at(x1, y1, c));
         detail.at(x, y, c) = image.at(x, y, c) - mean;
       }
   return detail;
@@ -102,9 +103,11 @@ int run(const Options& options) {
   const std::vector<NamedImage> set = image_set(options);
   const int repeats = options.smoke ? 2 : 7;
   nlohmann::json images = nlohmann::json::array();
-  std::string table = "| image | codec | quality | bytes | bits/texel | PSNR dB |\n| --- | --- | ---: | ---: | ---: | ---: |\n";
+  std::string table =
+      "| image | codec | quality | bytes | bits/texel | PSNR dB |\n| --- | --- | ---: | ---: | ---: | ---: |\n";
   std::string speed =
-      "| image | codec | quality | bytes | encode Mtexel/s | decode Mtexel/s | entropy decode Mtexel/s | dequantize+IDCT Mtexel/s |\n"
+      "| image | codec | quality | bytes | encode Mtexel/s | decode Mtexel/s | entropy decode Mtexel/s | "
+      "dequantize+IDCT Mtexel/s |\n"
       "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |\n";
   for (const NamedImage& named : set) {
     const LevelImage& image = named.image;
@@ -116,8 +119,11 @@ int run(const Options& options) {
       nlohmann::json points = nlohmann::json::array();
       for (const codec::RatePoint& p : curve) {
         const double psnr = psnr_db(p.mse);
-        nlohmann::json point = {{"quality", p.quality}, {"bytes", p.bytes}, {"bits_per_texel", 8.0 * double(p.bytes) / texels},
-                                {"mse", p.mse}, {"psnr_db", std::isfinite(psnr) ? psnr : 999.0}};
+        nlohmann::json point = {{"quality", p.quality},
+                                {"bytes", p.bytes},
+                                {"bits_per_texel", 8.0 * double(p.bytes) / texels},
+                                {"mse", p.mse},
+                                {"psnr_db", std::isfinite(psnr) ? psnr : 999.0}};
         if (codec == LevelCodec::Dct) point["estimated_bytes"] = codec::estimate_dct_bytes(image, p.quality);
         points.push_back(point);
         table += fmt::format("| {} {}×{} | {} | {} | {} | {:.3f} | {:.2f} |\n", named.name, image.width, image.height,
@@ -150,7 +156,8 @@ int run(const Options& options) {
           split = fmt::format("| {:.1f} | {:.1f} |", texels / entropy / 1e6, texels / idct / 1e6);
         }
         speed += fmt::format("| {} {}×{} | {} | {} | {} | {:.1f} | {:.1f} {}\n", named.name, image.width, image.height,
-                             codec::to_string(codec), quality, stream.size(), texels / encode / 1e6, texels / decode / 1e6, split);
+                             codec::to_string(codec), quality, stream.size(), texels / encode / 1e6,
+                             texels / decode / 1e6, split);
         timings.push_back(timing);
       }
       codecs[codec::to_string(codec)] = {{"rate_distortion", points}, {"timing", timings}};
@@ -179,7 +186,9 @@ int main(int argc, char** argv) {
     Options options;
     CLI::App app{"Rate–distortion curves and decode throughput of the level codecs.", "rayfold-bench-codec"};
     app.add_option("--out", options.out, "directory of codec.json and codec.md")->capture_default_str();
-    app.add_option("--size", options.size, "side of the synthetic images")->capture_default_str()->check(CLI::Range(1u, codec::kMaxLevelSide));
+    app.add_option("--size", options.size, "side of the synthetic images")
+        ->capture_default_str()
+        ->check(CLI::Range(1u, codec::kMaxLevelSide));
     app.add_option("--input", options.inputs, "EXR textures to code instead of the synthetic set");
     app.add_flag("--smoke", options.smoke, "tiny sizes and few repeats (the smoke test)");
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;

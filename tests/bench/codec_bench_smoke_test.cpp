@@ -27,8 +27,10 @@ TEST(CodecBench, SmokeRunWritesTheResults) {
       EXPECT_GT(c.at("rate_distortion").back().at("psnr_db").get<double>(), 50.0);
       EXPECT_GT(c.at("timing").at(0).at("decode_texels_per_second").get<double>(), 0.0);
     }
-    EXPECT_GT(image.at("codecs").at("dct").at("timing").at(0).at("entropy_decode_texels_per_second").get<double>(), 0.0);
-    EXPECT_GT(image.at("codecs").at("dct").at("timing").at(0).at("dequantize_idct_texels_per_second").get<double>(), 0.0);
+    EXPECT_GT(image.at("codecs").at("dct").at("timing").at(0).at("entropy_decode_texels_per_second").get<double>(),
+              0.0);
+    EXPECT_GT(image.at("codecs").at("dct").at("timing").at(0).at("dequantize_idct_texels_per_second").get<double>(),
+              0.0);
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "codec.md"));
 }

@@ -25,9 +25,9 @@
 #include "engine/core/log.h"
 #include "engine/core/program.h"
 #include "engine/image/metrics.h"
-#include "tests/bench/bench_commands.h"
 #include "engine/scene/parameter_space.h"
 #include "engine/trace/gold_layers.h"
+#include "tests/bench/bench_commands.h"
 
 namespace rayfold {
 namespace {
@@ -52,13 +52,14 @@ using shell::run;
 
 struct VideoCodec {
   const char* name;
-  const char* encoder;   // ffmpeg -c:v
+  const char* encoder;  // ffmpeg -c:v
   const char* pix_fmt;
-  const char* format;    // raw elementary stream muxer: no container overhead in the bytes
+  const char* format;  // raw elementary stream muxer: no container overhead in the bytes
   int qp_min, qp_max;
   std::string args(int qp, size_t frames) const {
     if (std::string(encoder) == "libx265")
-      return fmt::format("-x265-params log-level=error:qp={}:keyint={}:min-keyint={}:scenecut=0", qp, frames + 1, frames + 1);
+      return fmt::format("-x265-params log-level=error:qp={}:keyint={}:min-keyint={}:scenecut=0", qp, frames + 1,
+                         frames + 1);
     return fmt::format("-qp {} -g {} -svtav1-params rc=0", qp, frames + 1);
   }
 };
@@ -93,12 +94,15 @@ class VideoBaseline {
         bytes.insert(bytes.end(), reinterpret_cast<const std::byte*>(frame.data()),
                      reinterpret_cast<const std::byte*>(frame.data()) + frame.size());
       write_file_atomic(raw, bytes);
-      run(fmt::format("ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgb24 -s {}x{} -r 30 -i {} -c:v {} -pix_fmt {} {} -f {} {}",
-                      width_, height_, quoted(raw), c.encoder, c.pix_fmt, c.args(qp, blocks_[b].size()), c.format, quoted(stream)));
-      run(fmt::format("ffmpeg -loglevel error -y -i {} -f rawvideo -pix_fmt rgb24 {}", quoted(stream), quoted(decoded)));
+      run(fmt::format(
+          "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgb24 -s {}x{} -r 30 -i {} -c:v {} -pix_fmt {} {} -f {} {}",
+          width_, height_, quoted(raw), c.encoder, c.pix_fmt, c.args(qp, blocks_[b].size()), c.format, quoted(stream)));
+      run(fmt::format("ffmpeg -loglevel error -y -i {} -f rawvideo -pix_fmt rgb24 {}", quoted(stream),
+                      quoted(decoded)));
       p.bytes += fs::file_size(stream);
       const std::vector<std::byte> back = read_file(decoded);
-      if (back.size() != bytes.size()) throw internal_error("{} decoded to {} bytes, {} expected", stream.string(), back.size(), bytes.size());
+      if (back.size() != bytes.size())
+        throw internal_error("{} decoded to {} bytes, {} expected", stream.string(), back.size(), bytes.size());
       for (size_t i = 0; i < back.size(); ++i) {
         const double d = double(uint8_t(back[i])) - double(uint8_t(bytes[i]));
         p.sse += d * d;
@@ -131,14 +135,16 @@ class VideoBaseline {
   json point_json(const VideoCodec& c, const VideoPoint& above, const VideoPoint& below, size_t target) const {
     double db = psnr(below.sse);
     if (above.bytes != below.bytes) {
-      const double t = (std::log(double(target)) - std::log(double(below.bytes))) / (std::log(double(above.bytes)) - std::log(double(below.bytes)));
+      const double t = (std::log(double(target)) - std::log(double(below.bytes))) /
+                       (std::log(double(above.bytes)) - std::log(double(below.bytes)));
       db = psnr(below.sse) + t * (psnr(above.sse) - psnr(below.sse));
     }
     return {{"codec", c.name},
             {"reachable", true},
             {"psnr_db", db},
-            {"bracket", {{{"qp", below.qp}, {"bytes", below.bytes}, {"psnr_db", psnr(below.sse)}},
-                         {{"qp", above.qp}, {"bytes", above.bytes}, {"psnr_db", psnr(above.sse)}}}}};
+            {"bracket",
+             {{{"qp", below.qp}, {"bytes", below.bytes}, {"psnr_db", psnr(below.sse)}},
+              {{"qp", above.qp}, {"bytes", above.bytes}, {"psnr_db", psnr(above.sse)}}}}};
   }
 
   std::vector<std::vector<std::vector<uint8_t>>> blocks_;
@@ -149,8 +155,8 @@ class VideoBaseline {
 
 // Each aligned block's gold frames as 8-bit display frames, in zig-zag order: along dimension
 // `fast` forth and back, stepping the others in between.
-std::vector<std::vector<std::vector<uint8_t>>> zigzag_blocks(const ParameterSpace& space, const fs::path& work, size_t fast,
-                                                             float gamma) {
+std::vector<std::vector<std::vector<uint8_t>>> zigzag_blocks(const ParameterSpace& space, const fs::path& work,
+                                                             size_t fast, float gamma) {
   std::vector<std::vector<std::vector<uint8_t>>> blocks;
   for (size_t b = 0; b < space.block_count(); ++b) {
     const ParameterSpace::BlockRange range = space.block_range(b);
@@ -173,7 +179,8 @@ std::vector<std::vector<std::vector<uint8_t>>> zigzag_blocks(const ParameterSpac
     }
     auto& frames = blocks.emplace_back();
     for (size_t s : order)
-      frames.push_back(codec::display_bytes(read_gold_layers(work / "samples" / std::to_string(s) / "gold.exr").combined, gamma));
+      frames.push_back(
+          codec::display_bytes(read_gold_layers(work / "samples" / std::to_string(s) / "gold.exr").combined, gamma));
   }
   return blocks;
 }
@@ -196,7 +203,8 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
                                       {"dct_uniform", "--uniform", false},
                                       {"dct_combined_layers", "--combine-layers", false}};
   json result = {{"benchmark", "encode"}, {"space", o.space.string()}, {"ratios", json::array()}};
-  std::vector<std::string> columns{"ratio", "bytes", "Rayfold DCT", "Rayfold wavelet", "uniform pyramid", "combined layers"};
+  std::vector<std::string> columns{"ratio",           "bytes",           "Rayfold DCT",
+                                   "Rayfold wavelet", "uniform pyramid", "combined layers"};
   if (o.video) {
     for (const VideoCodec& c : kVideoCodecs) columns.push_back(c.name);
     columns.push_back("Rayfold − best video");
@@ -221,8 +229,8 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
     for (const Variant& v : variants) {
       if (!v.main && !o.variants) continue;
       const fs::path pack = o.work / fmt::format("content-{}-{}.rfpack", ratio, v.name);
-      run(fmt::format("{}{} encode {} --work {} --ratio {} -o {} {}", quoted(compile), device, quoted(o.space), quoted(o.work),
-                      ratio, quoted(pack), v.flags));
+      run(fmt::format("{}{} encode {} --work {} --ratio {} -o {} {}", quoted(compile), device, quoted(o.space),
+                      quoted(o.work), ratio, quoted(pack), v.flags));
       const json encode = json::parse(read_text_file(o.work / "report.json")).at("encode");
       entry[v.name] = {{"psnr_db", encode.at("psnr_db")},
                        {"inferred_psnr_db", encode.at("inferred_psnr_db")},
@@ -243,7 +251,8 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
     if (entry.contains("dct_uniform"))
       entry["adaptive_mse_change"] = mse_from_psnr(rayfold) / mse_from_psnr(entry["dct_uniform"]["psnr_db"]) - 1.0;
     if (entry.contains("dct_combined_layers"))
-      entry["separate_layers_mse_change"] = mse_from_psnr(rayfold) / mse_from_psnr(entry["dct_combined_layers"]["psnr_db"]) - 1.0;
+      entry["separate_layers_mse_change"] =
+          mse_from_psnr(rayfold) / mse_from_psnr(entry["dct_combined_layers"]["psnr_db"]) - 1.0;
 
     if (o.video) {
       double best = -INFINITY;
@@ -260,7 +269,8 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
             p = {{"codec", c.name}, {"reachable", false}, {"error", e.what()}, {"smallest_bytes", 0}};
           }
           p["fast_dimension"] = fast;
-          if (best_order.is_null() || (p["reachable"] && (!best_order["reachable"] || p["psnr_db"] > best_order["psnr_db"])))
+          if (best_order.is_null() ||
+              (p["reachable"] && (!best_order["reachable"] || p["psnr_db"] > best_order["psnr_db"])))
             best_order = p;
         }
         videos.push_back(best_order);
@@ -268,7 +278,8 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
           best = std::max(best, best_order["psnr_db"].get<double>());
           row += fmt::format(" {:.2f} dB |", best_order["psnr_db"].get<double>());
         } else {
-          row += best_order.contains("error") ? " failed |" : fmt::format(" ≥ {} B |", best_order["smallest_bytes"].get<size_t>());
+          row += best_order.contains("error") ? " failed |"
+                                              : fmt::format(" ≥ {} B |", best_order["smallest_bytes"].get<size_t>());
         }
       }
       entry["video"] = videos;
@@ -279,8 +290,8 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
     table += row + "\n";
     result["ratios"].push_back(entry);
   }
-  const std::string summary = fmt::format("{}×{}, {} samples, PSNR of 8-bit frames vs. the gold frames\n\n", space.image().width,
-                                          space.image().height, space.sample_count());
+  const std::string summary = fmt::format("{}×{}, {} samples, PSNR of 8-bit frames vs. the gold frames\n\n",
+                                          space.image().width, space.image().height, space.sample_count());
   write_text_file_atomic(o.out, result.dump(2) + "\n");
   write_text_file_atomic(fs::path(o.out).replace_extension(".md"), summary + table);
   fmt::print("{}{}", summary, table);
@@ -293,8 +304,9 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
 int main(int argc, char** argv) {
   using namespace rayfold;
   return run_program("rayfold-bench-encode", [&] {
-    CLI::App app{"Compression figures: PSNR of played frames vs. gold at target ratios, against video codecs at equal bytes.",
-                 "rayfold-bench-encode"};
+    CLI::App app{
+        "Compression figures: PSNR of played frames vs. gold at target ratios, against video codecs at equal bytes.",
+        "rayfold-bench-encode"};
     cli::CommonOptions common;
     cli::add_common_options(app, common);
     BenchOptions o;

@@ -15,17 +15,19 @@ namespace {
 
 TEST(EncodeBench, TinyRunWritesItsFigures) {
   const test::ScratchDir dir;
-  const std::string space = R"({"version": 1, "scene": ")" + (test::source_dir() / "assets/demo/demo.glb").string() + R"(",
+  const std::string space =
+      R"({"version": 1, "scene": ")" + (test::source_dir() / "assets/demo/demo.glb").string() + R"(",
     "camera": "camera", "image": {"width": 48, "height": 36, "supersampling": 2}, "samples_per_pixel": 4, "block": [2, 2],
     "dimensions": [
       {"name": "view", "kind": "camera_orbit", "samples": 3, "center": [0, 0.8, 0], "axis": [0, 1, 0], "start_deg": -10, "end_deg": 10},
       {"name": "light", "kind": "light_pendulum", "samples": 2, "light": "swing", "pivot": [0, 2.7, 0], "axis": [0, 0, 1], "amplitude_deg": 35}]})";
   write_text_file_atomic(dir / "space.json", space);
   std::string output;
-  const int code = test::run_command(test::program("rayfold-bench-encode").string() + " --device cpu --validation --space " +
-                                         (dir / "space.json").string() + " --ratios 4,8 --no-video --work " +
-                                         (dir / "work").string() + " --out " + (dir / "out/encode.json").string(),
-                                     &output);
+  const int code =
+      test::run_command(test::program("rayfold-bench-encode").string() + " --device cpu --validation --space " +
+                            (dir / "space.json").string() + " --ratios 4,8 --no-video --work " +
+                            (dir / "work").string() + " --out " + (dir / "out/encode.json").string(),
+                        &output);
   ASSERT_EQ(code, 0) << output;
   const nlohmann::json report = nlohmann::json::parse(read_text_file(dir / "out/encode.json"));
   EXPECT_EQ(report["benchmark"], "encode");

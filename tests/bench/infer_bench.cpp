@@ -41,27 +41,36 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
   const fs::path compile = executable_directory() / "rayfold-compile";
   const std::string device = fmt::format(" --device {}{}", common.device, common.validation ? " --validation" : "");
   const std::string common_args = fmt::format("{} --work {} --samples {}", quoted(o.space), quoted(o.work), o.samples);
-  run(fmt::format("{}{} render {}{}", quoted(compile), device, common_args, o.spp ? fmt::format(" --spp {}", o.spp) : ""));
-  run(fmt::format("{}{} infer {} --filter {} --baseline-spp {}", quoted(compile), device, common_args, o.filter, o.baseline_spp));
+  run(fmt::format("{}{} render {}{}", quoted(compile), device, common_args,
+                  o.spp ? fmt::format(" --spp {}", o.spp) : ""));
+  run(fmt::format("{}{} infer {} --filter {} --baseline-spp {}", quoted(compile), device, common_args, o.filter,
+                  o.baseline_spp));
   const json report = json::parse(read_text_file(o.work / "report.json"));
   const json& infer = report.at("infer");
   const json& render = report.at("render");
 
   json objects = json::object();
-  std::string table = "| object | layer | texture | least squares | forward mapping | ray-traced texture | renderings | CG iterations |\n"
-                      "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  std::string table =
+      "| object | layer | texture | least squares | forward mapping | ray-traced texture | renderings | CG iterations "
+      "|\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const auto& [object, layers] : infer.at("objects").items())
     for (const auto& [layer, s] : layers.items()) {
       const json& p = s.at("psnr_db");
       // null: no error at all, e.g. the diffuse layer of a mirror is black and stays so.
       if (p.at("least_squares").is_null()) continue;
       const double ls = p.at("least_squares"), fm = p.at("forward_mapping"), rt = p.at("raytraced_texture");
-      objects[object][layer] = {{"psnr_db", p}, {"gain_over_forward_mapping_db", ls - fm}, {"gain_over_raytraced_texture_db", ls - rt}};
-      table += fmt::format("| {} | {} | {}×{} | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | {:.0f} | {:.0f} |\n", object, layer,
-                           s.at("texture").at(0).get<int>(), s.at("texture").at(1).get<int>(), ls, fm, ls - fm, rt, ls - rt,
-                           s.at("renderings_per_sample").get<double>(), s.at("cg_iterations").get<double>());
+      objects[object][layer] = {{"psnr_db", p},
+                                {"gain_over_forward_mapping_db", ls - fm},
+                                {"gain_over_raytraced_texture_db", ls - rt}};
+      table +=
+          fmt::format("| {} | {} | {}×{} | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | {:.0f} | {:.0f} |\n",
+                      object, layer, s.at("texture").at(0).get<int>(), s.at("texture").at(1).get<int>(), ls, fm,
+                      ls - fm, rt, ls - rt, s.at("renderings_per_sample").get<double>(),
+                      s.at("cg_iterations").get<double>());
     }
-  const double capture = infer.at("seconds_per_sample").at("capture"), solve = infer.at("seconds_per_sample").at("solve");
+  const double capture = infer.at("seconds_per_sample").at("capture"),
+               solve = infer.at("seconds_per_sample").at("solve");
   const double gold = render.at("seconds_per_sample");
   const json result = {{"benchmark", "infer"},
                        {"space", o.space.string()},
@@ -77,16 +86,16 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
                        {"objects", objects}};
   write_text_file_atomic(o.out, result.dump(2) + "\n");
   const json& pooled = infer.at("psnr_db");
-  table += fmt::format("| all | both | | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | | |\n", pooled.at("least_squares").get<double>(),
-                       pooled.at("forward_mapping").get<double>(),
+  table += fmt::format("| all | both | | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | | |\n",
+                       pooled.at("least_squares").get<double>(), pooled.at("forward_mapping").get<double>(),
                        pooled.at("least_squares").get<double>() - pooled.at("forward_mapping").get<double>(),
                        pooled.at("raytraced_texture").get<double>(),
                        pooled.at("least_squares").get<double>() - pooled.at("raytraced_texture").get<double>());
-  const std::string summary =
-      fmt::format("{}×{}, {} filtering, samples {}: capture {:.2f} s + solve {:.2f} s per sample = {:.0f}% of the gold render "
-                  "({:.1f} s at {} spp)\n\n",
-                  render.at("width").get<int>(), render.at("height").get<int>(), infer.at("filter").get<std::string>(), o.samples,
-                  capture, solve, 100 * (capture + solve) / gold, gold, render.at("samples_per_pixel").get<int>());
+  const std::string summary = fmt::format(
+      "{}×{}, {} filtering, samples {}: capture {:.2f} s + solve {:.2f} s per sample = {:.0f}% of the gold render "
+      "({:.1f} s at {} spp)\n\n",
+      render.at("width").get<int>(), render.at("height").get<int>(), infer.at("filter").get<std::string>(), o.samples,
+      capture, solve, 100 * (capture + solve) / gold, gold, render.at("samples_per_pixel").get<int>());
   write_text_file_atomic(fs::path(o.out).replace_extension(".md"), summary + table);
   fmt::print("{}{}", summary, table);
   return 0;
@@ -98,8 +107,9 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
 int main(int argc, char** argv) {
   using namespace rayfold;
   return run_program("rayfold-bench-infer", [&] {
-    CLI::App app{"Texture inference figures: PSNR against the baselines, capture and solve time against the gold render.",
-                 "rayfold-bench-infer"};
+    CLI::App app{
+        "Texture inference figures: PSNR against the baselines, capture and solve time against the gold render.",
+        "rayfold-bench-infer"};
     cli::CommonOptions common;
     cli::add_common_options(app, common);
     BenchOptions o;
@@ -107,7 +117,8 @@ int main(int argc, char** argv) {
     app.add_option("--samples", o.samples, "Samples to render and infer")->capture_default_str();
     app.add_option("--spp", o.spp, "Gold samples per pixel (default: the space's)");
     app.add_option("--filter", o.filter, "Texture filter")->capture_default_str();
-    app.add_option("--baseline-spp", o.baseline_spp, "Paths per texel of the ray-traced baseline")->capture_default_str();
+    app.add_option("--baseline-spp", o.baseline_spp, "Paths per texel of the ray-traced baseline")
+        ->capture_default_str();
     app.add_option("--work", o.work, "Work directory (reused between runs)")->capture_default_str();
     app.add_option("--out", o.out, "Result JSON (a .md beside it)")->capture_default_str();
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;

@@ -17,15 +17,17 @@ TEST(InferBench, TinyRunWritesItsFigures) {
   const test::ScratchDir dir;
   std::string output;
   const std::string space = (test::source_dir() / "assets/demo/space-small.json").string();
-  const int code = test::run_command(test::program("rayfold-bench-infer").string() + " --device cpu --validation --space " + space +
-                                         " --samples 0-1 --spp 4 --filter trilinear --baseline-spp 1 --work " +
-                                         (dir / "work").string() + " --out " + (dir / "out/infer.json").string(),
-                                     &output);
+  const int code =
+      test::run_command(test::program("rayfold-bench-infer").string() + " --device cpu --validation --space " + space +
+                            " --samples 0-1 --spp 4 --filter trilinear --baseline-spp 1 --work " +
+                            (dir / "work").string() + " --out " + (dir / "out/infer.json").string(),
+                        &output);
   ASSERT_EQ(code, 0) << output;
   const nlohmann::json report = nlohmann::json::parse(read_text_file(dir / "out/infer.json"));
   EXPECT_EQ(report["benchmark"], "infer");
   EXPECT_EQ(report["filter"], "trilinear");
-  for (const char* stage : {"capture", "solve", "gold_render"}) EXPECT_GT(report["seconds_per_sample"][stage].get<double>(), 0.0) << stage;
+  for (const char* stage : {"capture", "solve", "gold_render"})
+    EXPECT_GT(report["seconds_per_sample"][stage].get<double>(), 0.0) << stage;
   EXPECT_GT(report["fraction_of_gold_render"].get<double>(), 0.0);
   ASSERT_TRUE(report["objects"].contains("floor"));
   for (const char* key : {"gain_over_forward_mapping_db", "gain_over_raytraced_texture_db"})

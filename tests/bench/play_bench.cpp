@@ -11,8 +11,8 @@
 
 #include <algorithm>
 #include <memory>
-#include <set>
 #include <numeric>
+#include <set>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -78,11 +78,20 @@ Summary summarize(const std::vector<std::vector<FrameStats>>& runs) {
 }
 
 json to_json(const Summary& s) {
-  return {{"frames", s.frames},          {"avg_ms", s.avg_ms},         {"median_ms", s.median_ms},
-          {"worst_ms", s.worst_ms},      {"max_ms", s.max_ms},         {"startup_ms", s.startup_ms},
-          {"worst_over_avg", s.worst_ms / s.avg_ms}, {"fps_avg", 1000.0 / s.avg_ms}, {"fps_worst", 1000.0 / s.worst_ms},
-          {"stages", {{"entropy_decode_ms", s.entropy_ms}, {"gpu_decode_ms", s.gpu_decode_ms},
-                      {"additions_ms", s.additions_ms}, {"draw_ms", s.draw_ms}}},
+  return {{"frames", s.frames},
+          {"avg_ms", s.avg_ms},
+          {"median_ms", s.median_ms},
+          {"worst_ms", s.worst_ms},
+          {"max_ms", s.max_ms},
+          {"startup_ms", s.startup_ms},
+          {"worst_over_avg", s.worst_ms / s.avg_ms},
+          {"fps_avg", 1000.0 / s.avg_ms},
+          {"fps_worst", 1000.0 / s.worst_ms},
+          {"stages",
+           {{"entropy_decode_ms", s.entropy_ms},
+            {"gpu_decode_ms", s.gpu_decode_ms},
+            {"additions_ms", s.additions_ms},
+            {"draw_ms", s.draw_ms}}},
           {"images_decoded_per_frame", s.images_decoded}};
 }
 
@@ -135,8 +144,9 @@ class PackBench {
 int main(int argc, char** argv) {
   using namespace rayfold;
   return run_program("rayfold-bench-play", [&] {
-    CLI::App app{"Playback speed of compiled content: diagonal trajectories from a cold cache, vs. pre-decoded drawing.",
-                 "rayfold-bench-play"};
+    CLI::App app{
+        "Playback speed of compiled content: diagonal trajectories from a cold cache, vs. pre-decoded drawing.",
+        "rayfold-bench-play"};
     cli::CommonOptions common;
     cli::add_common_options(app, common);
     std::vector<std::string> packs;
@@ -171,23 +181,32 @@ int main(int argc, char** argv) {
 
     std::string table = fmt::format(
         "Playback on {} at {}x{} ({}), diagonal trajectory (a new sample every frame), {} cold-cache run(s) per pack.\n"
-        "Times in ms per frame over the frames after the first; startup = the first frame (every pyramid decoded); worst = the\n"
+        "Times in ms per frame over the frames after the first; startup = the first frame (every pyramid decoded); "
+        "worst = the\n"
         "slowest frame by its median over the runs (in parentheses the single slowest frame of any run).\n\n"
         "| pack | texels/sample | avg | worst (max) | worst/avg | startup | entropy | GPU decode | additions | draw | "
         "images/frame | pre-decoded avg | avg / pre-decoded | fps avg (worst) |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         context.info().name, width, height,
-        supersampling ? fmt::format("{}x{} raster samples per pixel", supersampling, supersampling) : "the space's supersampling", runs);
-    json j = {{"benchmark", "play"}, {"device", context.info().name}, {"width", width}, {"height", height}, {"runs", runs}, {"supersampling", supersampling},
-              {"packs", json::array()}};
+        supersampling ? fmt::format("{}x{} raster samples per pixel", supersampling, supersampling)
+                      : "the space's supersampling",
+        runs);
+    json j = {{"benchmark", "play"}, {"device", context.info().name},  {"width", width},        {"height", height},
+              {"runs", runs},        {"supersampling", supersampling}, {"packs", json::array()}};
     for (const auto& bench : benches) {
       const Summary s = bench->played(), pre = bench->predecoded();
-      table += fmt::format("| {} | {} | {:.1f} | {:.1f} ({:.1f}) | {:.2f} | {:.0f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.1f} ({:.1f}) |\n",
-                           bench->label(), bench->texels(), s.avg_ms, s.worst_ms, s.max_ms, s.worst_ms / s.avg_ms, s.startup_ms,
-                           s.entropy_ms, s.gpu_decode_ms, s.additions_ms, s.draw_ms, s.images_decoded, pre.avg_ms,
-                           s.avg_ms / pre.avg_ms, 1000.0 / s.avg_ms, 1000.0 / s.worst_ms);
-      j["packs"].push_back({{"label", bench->label()}, {"pack", bench->path()}, {"file_bytes", bench->file_bytes()},
-                            {"texels_per_sample", bench->texels()}, {"played", to_json(s)}, {"predecoded", to_json(pre)},
+      table += fmt::format(
+          "| {} | {} | {:.1f} | {:.1f} ({:.1f}) | {:.2f} | {:.0f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | {:.1f} | "
+          "{:.1f} | {:.2f} | {:.1f} ({:.1f}) |\n",
+          bench->label(), bench->texels(), s.avg_ms, s.worst_ms, s.max_ms, s.worst_ms / s.avg_ms, s.startup_ms,
+          s.entropy_ms, s.gpu_decode_ms, s.additions_ms, s.draw_ms, s.images_decoded, pre.avg_ms, s.avg_ms / pre.avg_ms,
+          1000.0 / s.avg_ms, 1000.0 / s.worst_ms);
+      j["packs"].push_back({{"label", bench->label()},
+                            {"pack", bench->path()},
+                            {"file_bytes", bench->file_bytes()},
+                            {"texels_per_sample", bench->texels()},
+                            {"played", to_json(s)},
+                            {"predecoded", to_json(pre)},
                             {"avg_over_predecoded", s.avg_ms / pre.avg_ms}});
     }
     fmt::print("{}", table);

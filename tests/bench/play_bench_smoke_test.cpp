@@ -24,7 +24,8 @@ TEST(PlayBench, SmokeRunWritesTheFigures) {
   ASSERT_EQ(j.at("packs").size(), 1u);
   const auto& p = j["packs"][0];
   EXPECT_EQ(p.at("played").at("frames"), 3);  // 4 diagonal frames, the first reported apart
-  for (const char* field : {"avg_ms", "worst_ms", "startup_ms"}) EXPECT_GT(p.at("played").at(field).get<double>(), 0.0) << field;
+  for (const char* field : {"avg_ms", "worst_ms", "startup_ms"})
+    EXPECT_GT(p.at("played").at(field).get<double>(), 0.0) << field;
   EXPECT_GE(p.at("played").at("worst_ms").get<double>(), p.at("played").at("avg_ms").get<double>());
   EXPECT_GT(p.at("predecoded").at("avg_ms").get<double>(), 0.0);
   EXPECT_EQ(p.at("predecoded").at("images_decoded_per_frame").get<double>(), 0.0);

@@ -41,7 +41,8 @@ struct BenchOptions {
 };
 
 // Best wall-clock seconds per repetition over three submissions of `repeats` repetitions each.
-double seconds_per_repeat(gpu::Context& context, int repeats, const std::function<void(const vk::raii::CommandBuffer&)>& once) {
+double seconds_per_repeat(gpu::Context& context, int repeats,
+                          const std::function<void(const vk::raii::CommandBuffer&)>& once) {
   double best = INFINITY;
   for (int trial = 0; trial < 3; ++trial) {
     const auto start = std::chrono::steady_clock::now();
@@ -56,15 +57,16 @@ double seconds_per_repeat(gpu::Context& context, int repeats, const std::functio
   return best;
 }
 
-nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernels, const DeviceSparseMatrix& m, int repeats,
-                               double copy_bytes_per_second) {
+nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernels, const DeviceSparseMatrix& m,
+                               int repeats, double copy_bytes_per_second) {
   gpu::Buffer x = make_device_vector(context, m.columns()), y = make_device_vector(context, m.rows());
   std::vector<glm::vec4> values(m.columns());
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
   for (glm::vec4& v : values) v = glm::vec4(uniform(rng), uniform(rng), uniform(rng), 0.0f);
   x.upload(context, std::span<const glm::vec4>(values));
-  const double seconds = seconds_per_repeat(context, repeats, [&](const vk::raii::CommandBuffer& cmd) { kernels.multiply(cmd, m, x, y); });
+  const double seconds =
+      seconds_per_repeat(context, repeats, [&](const vk::raii::CommandBuffer& cmd) { kernels.multiply(cmd, m, x, y); });
   const double matrix_bytes = 8.0 * m.slice_count() + 8.0 * m.stored_entries();
   const double bytes = matrix_bytes + 16.0 * m.nonzeros() + 16.0 * m.rows();
   const double compulsory = matrix_bytes + 16.0 * m.columns() + 16.0 * m.rows();
@@ -83,7 +85,8 @@ nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernel
 
 // y = a·x + b·y over n vec4 elements moves 48·n bytes with unit-stride access only: what a
 // compute shader reaches on this device when it gathers nothing.
-nlohmann::json stream_figures(gpu::Context& context, const SolveKernels& kernels, uint32_t n, int repeats, double copy_bytes_per_second) {
+nlohmann::json stream_figures(gpu::Context& context, const SolveKernels& kernels, uint32_t n, int repeats,
+                              double copy_bytes_per_second) {
   gpu::Buffer x = make_device_vector(context, n), y = make_device_vector(context, n);
   const double seconds = seconds_per_repeat(context, repeats, [&](const vk::raii::CommandBuffer& cmd) {
     kernels.combine(cmd, glm::vec4(0.5f), x, glm::vec4(0.5f), y, n);
@@ -100,11 +103,15 @@ nlohmann::json copy_figures(gpu::Context& context, int repeats) {
   const vk::DeviceSize size = 64ull << 20;
   const gpu::Buffer source(context, size, vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::DeviceLocal);
   const gpu::Buffer destination(context, size, vk::BufferUsageFlagBits::eTransferDst, gpu::MemoryUse::DeviceLocal);
-  context.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { cmd.fillBuffer(source.handle(), 0, VK_WHOLE_SIZE, 0x3f800000u); });
+  context.submit_and_wait(
+      [&](const vk::raii::CommandBuffer& cmd) { cmd.fillBuffer(source.handle(), 0, VK_WHOLE_SIZE, 0x3f800000u); });
   const double seconds = seconds_per_repeat(context, repeats, [&](const vk::raii::CommandBuffer& cmd) {
     cmd.copyBuffer(source.handle(), destination.handle(), vk::BufferCopy{.size = size});
   });
-  return {{"buffer_bytes", size}, {"seconds", seconds}, {"bytes", 2.0 * size}, {"bytes_per_second", 2.0 * size / seconds}};
+  return {{"buffer_bytes", size},
+          {"seconds", seconds},
+          {"bytes", 2.0 * size},
+          {"bytes_per_second", 2.0 * size / seconds}};
 }
 
 int run(gpu::Context& context, const BenchOptions& options) {
@@ -154,14 +161,15 @@ int run(gpu::Context& context, const BenchOptions& options) {
       {"bytes_formula",
        "8·slices + 8·stored_entries + 16·nonzeros (x gathers) + 16·rows (y writes); copy: 2·buffer_bytes"}};
 
-  const std::string line =
-      fmt::format("| {} | {}×{} rows, {} texels | A·x {:.2f} GB/s ({:.0f}% of copy, goal 50%) | Aᵀ·r {:.2f} GB/s ({:.0f}%) | copy {:.2f} GB/s | "
-                  "streaming y = a·x + b·y {:.0f}% | {} CG iterations to {:.0e} ({}) |",
-                  context.info().name, width, height, texels, multiply["bytes_per_second"].get<double>() / 1e9,
-                  100.0 * multiply["fraction_of_copy"].get<double>(), multiply_transpose["bytes_per_second"].get<double>() / 1e9,
-                  100.0 * multiply_transpose["fraction_of_copy"].get<double>(), copy_rate / 1e9,
-                  100.0 * stream["fraction_of_copy"].get<double>(), solve.iterations,
-                  settings.tolerance, solve.used_normal_matrix ? "AᵀA" : "CGLS");
+  const std::string line = fmt::format(
+      "| {} | {}×{} rows, {} texels | A·x {:.2f} GB/s ({:.0f}% of copy, goal 50%) | Aᵀ·r {:.2f} GB/s ({:.0f}%) | copy "
+      "{:.2f} GB/s | "
+      "streaming y = a·x + b·y {:.0f}% | {} CG iterations to {:.0e} ({}) |",
+      context.info().name, width, height, texels, multiply["bytes_per_second"].get<double>() / 1e9,
+      100.0 * multiply["fraction_of_copy"].get<double>(), multiply_transpose["bytes_per_second"].get<double>() / 1e9,
+      100.0 * multiply_transpose["fraction_of_copy"].get<double>(), copy_rate / 1e9,
+      100.0 * stream["fraction_of_copy"].get<double>(), solve.iterations, settings.tolerance,
+      solve.used_normal_matrix ? "AᵀA" : "CGLS");
   if (options.out.has_parent_path()) std::filesystem::create_directories(options.out.parent_path());
   write_text_file_atomic(options.out, report.dump(2) + "\n");
   std::filesystem::path markdown = options.out;
@@ -176,16 +184,21 @@ int run(gpu::Context& context, const BenchOptions& options) {
 int main(int argc, char** argv) {
   using namespace rayfold;
   return run_program("rayfold-bench-solve", [&] {
-    CLI::App app{"Bandwidth of the texture solver's sparse products and CG iterations to tolerance.", "rayfold-bench-solve"};
+    CLI::App app{"Bandwidth of the texture solver's sparse products and CG iterations to tolerance.",
+                 "rayfold-bench-solve"};
     cli::CommonOptions common;
     common.device = "cpu";
     cli::add_common_options(app, common);
     BenchOptions options;
-    app.add_option("--rows", options.rows, "Pixels (rows) of the synthetic view")->capture_default_str()->check(CLI::PositiveNumber);
+    app.add_option("--rows", options.rows, "Pixels (rows) of the synthetic view")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
     app.add_option("--texels", options.texels, "Texels of the finest level (a square texture)")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
-    app.add_option("--repeats", options.repeats, "Kernel repetitions per timed submission")->capture_default_str()->check(CLI::PositiveNumber);
+    app.add_option("--repeats", options.repeats, "Kernel repetitions per timed submission")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
     app.add_option("--out", options.out, "JSON output; a .md line goes beside it")->capture_default_str();
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
     cli::apply_log_options(common);

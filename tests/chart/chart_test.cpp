@@ -18,8 +18,8 @@
 #include "engine/gpu/scene_geometry.h"
 #include "engine/infer/chart.h"
 #include "engine/infer/least_squares.h"
-#include "engine/infer/texel_id_capture.h"
 #include "engine/infer/min_area_rectangle.h"
+#include "engine/infer/texel_id_capture.h"
 #include "engine/infer/visibility.h"
 #include "tests/support/test_meshes.h"
 #include "tests/support/vulkan_fixture.h"
@@ -81,7 +81,8 @@ Scene make_scene(std::vector<Mesh> meshes, glm::vec3 eye, glm::vec3 target, floa
   for (size_t k = 0; k < meshes.size(); ++k) {
     scene.nodes.push_back({});
     scene.nodes.back().name = "object" + std::to_string(k);
-    scene.objects.push_back({.name = "object" + std::to_string(k), .node = int(k), .material = -1, .mesh = std::move(meshes[k])});
+    scene.objects.push_back(
+        {.name = "object" + std::to_string(k), .node = int(k), .material = -1, .mesh = std::move(meshes[k])});
   }
   scene.nodes.push_back({});
   scene.nodes.back().name = "camera";
@@ -138,15 +139,16 @@ class ChartTest : public test::VulkanTest {
       glm::mat4 clip_from_object;
       glm::vec4 row0, row1;
     };
-    const gpu::GraphicsPipeline pipeline(context(), gpu::GraphicsPipelineDesc{
-                                                        .vertex_shader = "object_chart.vert",
-                                                        .fragment_shader = "chart_coordinates.frag",
-                                                        .color_formats = {vk::Format::eR32G32B32A32Sfloat},
-                                                        .depth_format = vk::Format::eD32Sfloat,
-                                                        .vertex_stride = gpu::SceneGeometry::vertex_stride(),
-                                                        .attributes = gpu::SceneGeometry::vertex_attributes(),
-                                                        .bindings = {},
-                                                        .push_constant_bytes = sizeof(Push)});
+    const gpu::GraphicsPipeline pipeline(context(),
+                                         gpu::GraphicsPipelineDesc{.vertex_shader = "object_chart.vert",
+                                                                   .fragment_shader = "chart_coordinates.frag",
+                                                                   .color_formats = {vk::Format::eR32G32B32A32Sfloat},
+                                                                   .depth_format = vk::Format::eD32Sfloat,
+                                                                   .vertex_stride = gpu::SceneGeometry::vertex_stride(),
+                                                                   .attributes =
+                                                                       gpu::SceneGeometry::vertex_attributes(),
+                                                                   .bindings = {},
+                                                                   .push_constant_bytes = sizeof(Push)});
     gpu::RenderTarget target(context(), kWidth, kHeight, {vk::Format::eR32G32B32A32Sfloat}, true);
     const glm::mat3x2& m = chart.mapping.uv_to_texture;
     MeasuredStretch result;
@@ -221,10 +223,11 @@ class ChartTest : public test::VulkanTest {
     EXPECT_TRUE(std::has_single_bit(chart.width) && std::has_single_bit(chart.height));
     EXPECT_LE(chart.used_width, chart.width);
     EXPECT_LE(chart.used_height, chart.height);
-    RecordProperty("chart", fmt::format("{}x{} used {}x{}, max singular value {:.4f} (measured {:.4f} on {} pixels), "
-                                        "{} visible triangles",
-                                        chart.width, chart.height, chart.used_width, chart.used_height,
-                                        chart.max_singular_value, m.max_singular_value, m.pixels, chart.visible_triangles));
+    RecordProperty("chart",
+                   fmt::format("{}x{} used {}x{}, max singular value {:.4f} (measured {:.4f} on {} pixels), "
+                               "{} visible triangles",
+                               chart.width, chart.height, chart.used_width, chart.used_height, chart.max_singular_value,
+                               m.max_singular_value, m.pixels, chart.visible_triangles));
     return m;
   }
 
@@ -254,7 +257,8 @@ class ChartTest : public test::VulkanTest {
 TEST_F(ChartTest, JacobianBoundHoldsOnAnObliquePlane) {
   const Scene scene = make_scene({plane_mesh(8)}, {0.0f, 1.1f, 2.4f}, {0, 0, 0});
   // Three viewpoints of one block, from a grazing 25° to a steeper one.
-  const std::vector<Scene> block = camera_block(scene, {{0.0f, 1.1f, 2.4f}, {0.6f, 1.4f, 2.0f}, {-0.4f, 0.9f, 2.6f}}, {0, 0, 0});
+  const std::vector<Scene> block =
+      camera_block(scene, {{0.0f, 1.1f, 2.4f}, {0.6f, 1.4f, 2.0f}, {-0.4f, 0.9f, 2.6f}}, {0, 0, 0});
   const ChartSettings settings;
   const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight, settings);
   ASSERT_EQ(chart.visible_triangles, 128u);
@@ -274,9 +278,10 @@ TEST_F(ChartTest, JacobianBoundHoldsOnASphereWithAConfigurableThreshold) {
     EXPECT_TRUE(chart.mapping.cut_u);
     EXPECT_FALSE(chart.mapping.wraps_u || chart.mapping.wraps_v || chart.mapping.cut_v);
     const MeasuredStretch m = expect_bounded(block, chart, settings);
-    RecordProperty(fmt::format("bound_{}", bound), fmt::format("{}x{} used {}x{}, cut at u = {:.4f}, max singular value {:.4f} (measured {:.4f})",
-                                                         chart.width, chart.height, chart.used_width, chart.used_height,
-                                                         chart.mapping.cut.x, chart.max_singular_value, m.max_singular_value));
+    RecordProperty(fmt::format("bound_{}", bound),
+                   fmt::format("{}x{} used {}x{}, cut at u = {:.4f}, max singular value {:.4f} (measured {:.4f})",
+                               chart.width, chart.height, chart.used_width, chart.used_height, chart.mapping.cut.x,
+                               chart.max_singular_value, m.max_singular_value));
   }
 }
 
@@ -305,7 +310,8 @@ TEST_F(ChartTest, CylinderSeamMovesIntoTheGapOfTheVisibleSide) {
   Chart uncut = chart;
   uncut.mapping.cut_u = false;
   const double before = visible_u_range(block, uncut), after = visible_u_range(block, chart);
-  RecordProperty("visible_u_range", fmt::format("{:.4f} before the cut, {:.4f} after; cut at u = {:.4f}", before, after, chart.mapping.cut.x));
+  RecordProperty("visible_u_range", fmt::format("{:.4f} before the cut, {:.4f} after; cut at u = {:.4f}", before, after,
+                                                chart.mapping.cut.x));
   EXPECT_GT(before, 0.95);
   // From 3 radii away ±(acos(1/6) + 10°) of the circle shows: 0.50 of it, plus a triangle each side.
   EXPECT_LT(after, 0.55);
@@ -325,7 +331,8 @@ TEST_F(ChartTest, CylinderStaysWrappedWhenTheWholeCircumferenceIsSeen) {
   EXPECT_FLOAT_EQ(chart.mapping.uv_to_texture[2][0], 0.0f);
   EXPECT_FLOAT_EQ(chart.mapping.uv_to_texture[0][1], 0.0f);
   EXPECT_EQ(chart.used_width, chart.width);
-  RecordProperty("chart", fmt::format("{}x{} used {}x{}", chart.width, chart.height, chart.used_width, chart.used_height));
+  RecordProperty("chart",
+                 fmt::format("{}x{} used {}x{}", chart.width, chart.height, chart.used_width, chart.used_height));
 }
 
 TEST(TextureWrap, DetectedFromDuplicatedSeams) {
@@ -376,7 +383,8 @@ TEST_F(ChartTest, RotatedTextureIsTurnedOntoItsRectangle) {
   const double angle = glm::radians(30.0);
   for (glm::vec2& uv : mesh.uvs) {
     const glm::dvec2 p = glm::dvec2(uv) - 0.5;
-    uv = glm::vec2(0.5 + 0.6 * (std::cos(angle) * p.x - std::sin(angle) * p.y), 0.5 + 0.6 * (std::sin(angle) * p.x + std::cos(angle) * p.y));
+    uv = glm::vec2(0.5 + 0.6 * (std::cos(angle) * p.x - std::sin(angle) * p.y),
+                   0.5 + 0.6 * (std::sin(angle) * p.x + std::cos(angle) * p.y));
   }
   for (glm::vec3& p : mesh.positions) p = {p.x, p.z, 0.0f};  // into the XY plane, facing +Z
   const Scene scene = make_scene({mesh}, {0, 0, 3}, {0, 0, 0});
@@ -415,7 +423,7 @@ TEST_F(ChartTest, ResolutionIsTheUsedRectangleInsideTheNextPowerOfTwo) {
   ChartSettings reduced;
   reduced.reduction_exponent = 1;  // half the texels per axis
   const Chart half = builder.chart(0, reduced);
-  EXPECT_EQ(half.used_width, 52u);  // ⌈50.15 + 1⌉
+  EXPECT_EQ(half.used_width, 52u);   // ⌈50.15 + 1⌉
   EXPECT_EQ(half.used_height, 32u);  // ⌈30.15 + 1⌉
   EXPECT_EQ(half.width, 64u);
   EXPECT_EQ(half.height, 32u);
@@ -427,10 +435,13 @@ TEST_F(ChartTest, ResolutionIsTheUsedRectangleInsideTheNextPowerOfTwo) {
   EXPECT_LE(small.width, 64u);
   EXPECT_LE(small.used_width, 64u);
   EXPECT_GT(small.max_singular_value, 1.25);  // the cap wins over the bound, and says so
-  RecordProperty("charts", fmt::format("full {}x{} used {}x{}; reduced {}x{} used {}x{} (stretch {:.4f}); capped {}x{} used {}x{} (stretch {:.4f})",
-                                       full.width, full.height, full.used_width, full.used_height, half.width, half.height,
-                                       half.used_width, half.used_height, half.max_singular_value, small.width, small.height,
-                                       small.used_width, small.used_height, small.max_singular_value));
+  RecordProperty(
+      "charts",
+      fmt::format(
+          "full {}x{} used {}x{}; reduced {}x{} used {}x{} (stretch {:.4f}); capped {}x{} used {}x{} (stretch {:.4f})",
+          full.width, full.height, full.used_width, full.used_height, half.width, half.height, half.used_width,
+          half.used_height, half.max_singular_value, small.width, small.height, small.used_width, small.used_height,
+          small.max_singular_value));
   expect_bounded(block, full, ChartSettings{});
 }
 
@@ -464,7 +475,8 @@ TEST(UsedRegionMips, OddLevelsReplicateTheBorderSoUndefinedTexelsNeverFilterIn) 
         glm::dvec4 sum(0.0);
         for (int j = 0; j < 2; ++j)
           for (int i = 0; i < 2; ++i)
-            sum += glm::dvec4(chain[l - 1].at(std::min(2 * x + i, used[l - 1][0] - 1), std::min(2 * y + j, used[l - 1][1] - 1)));
+            sum += glm::dvec4(
+                chain[l - 1].at(std::min(2 * x + i, used[l - 1][0] - 1), std::min(2 * y + j, used[l - 1][1] - 1)));
         const glm::dvec4 d = glm::abs(sum / 4.0 - glm::dvec4(chain[l].at(x, y)));
         worst = std::max({worst, d.x, d.y, d.z, d.w});
       }
@@ -488,7 +500,7 @@ Mesh plane_with_degenerate_uv_triangles() {
   Mesh mesh = plane_mesh(4);
   // Two visible triangles above the plane: one with collinear uvs, one with all three equal.
   const auto base = uint32_t(mesh.positions.size());
-  const glm::vec3 corners[6] = {{-0.5f, 0.3f, 0.0f}, {0.5f, 0.3f, 0.0f}, {0.0f, 0.3f, 0.6f},
+  const glm::vec3 corners[6] = {{-0.5f, 0.3f, 0.0f},  {0.5f, 0.3f, 0.0f},  {0.0f, 0.3f, 0.6f},
                                 {-0.5f, 0.5f, -0.6f}, {0.5f, 0.5f, -0.6f}, {0.0f, 0.5f, -0.1f}};
   const glm::vec2 uvs[6] = {{0.1f, 0.1f}, {0.5f, 0.5f}, {0.9f, 0.9f}, {0.3f, 0.3f}, {0.3f, 0.3f}, {0.3f, 0.3f}};
   for (int k = 0; k < 6; ++k) {
@@ -522,8 +534,12 @@ TEST_F(ChartTest, DegenerateUvTrianglesDoNotBreakTheSolve) {
   const Chart chart = compute_chart(context(), scene, 0, block, scene.cameras[0], kWidth, kHeight);
   ASSERT_EQ(chart.degenerate_triangles, 2u);
   TexelIdCapture capture(context(), scene);
-  const CaptureRequest request{.object = 0, .texture_width = chart.width, .texture_height = chart.height,
-                               .filter = gpu::FilterMode::Trilinear, .image_width = kWidth, .image_height = kHeight,
+  const CaptureRequest request{.object = 0,
+                               .texture_width = chart.width,
+                               .texture_height = chart.height,
+                               .filter = gpu::FilterMode::Trilinear,
+                               .image_width = kWidth,
+                               .image_height = kHeight,
                                .uv_transform = chart.mapping.uv_to_texture};
   const RenderingMatrix A = capture.capture(scene, scene.cameras[0], request);
   ASSERT_GT(A.rows(), 1000u);
@@ -534,7 +550,8 @@ TEST_F(ChartTest, DegenerateUvTrianglesDoNotBreakTheSolve) {
     for (uint32_t y = 0; y < layout.level_height(l); ++y)
       for (uint32_t x = 0; x < layout.level_width(l); ++x) {
         const float u = (x + 0.5f) / layout.level_width(l), v = (y + 0.5f) / layout.level_height(l);
-        truth[layout.column(l, x, y)] = glm::vec4(0.5f + 0.3f * std::sin(6 * u), 0.5f + 0.3f * std::cos(5 * v), 0.5f, 1.0f);
+        truth[layout.column(l, x, y)] =
+            glm::vec4(0.5f + 0.3f * std::sin(6 * u), 0.5f + 0.3f * std::cos(5 * v), 0.5f, 1.0f);
       }
   const Image rendered = capture.render_textured(scene, scene.cameras[0], request, truth);
   std::vector<glm::vec3> b;

@@ -67,19 +67,26 @@ fs::path animated_demo(const std::string& orbit_space) {
   const auto add = [&](const std::vector<float>& values, const char* type, size_t count) {
     const size_t offset = bin.size();
     bin.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
-    doc["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", values.size() * sizeof(float)}});
-    json accessor = {{"bufferView", doc["bufferViews"].size() - 1}, {"componentType", 5126}, {"count", count}, {"type", type}};
+    doc["bufferViews"].push_back(
+        {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", values.size() * sizeof(float)}});
+    json accessor = {{"bufferView", doc["bufferViews"].size() - 1},
+                     {"componentType", 5126},
+                     {"count", count},
+                     {"type", type}};
     if (std::string(type) == "SCALAR") accessor["min"] = {values.front()}, accessor["max"] = {values.back()};
     doc["accessors"].push_back(accessor);
     return doc["accessors"].size() - 1;
   };
-  const size_t t = add(times, "SCALAR", kViews), p = add(translations, "VEC3", kViews), r = add(rotations, "VEC4", kViews);
+  const size_t t = add(times, "SCALAR", kViews), p = add(translations, "VEC3", kViews),
+               r = add(rotations, "VEC4", kViews);
   doc["buffers"][0]["byteLength"] = bin.size();
   doc["animations"].push_back({{"name", "tiny_orbit"},
-                               {"samplers", {{{"input", t}, {"output", p}, {"interpolation", "LINEAR"}},
-                                             {{"input", t}, {"output", r}, {"interpolation", "LINEAR"}}}},
-                               {"channels", {{{"sampler", 0}, {"target", {{"node", camera}, {"path", "translation"}}}},
-                                             {{"sampler", 1}, {"target", {{"node", camera}, {"path", "rotation"}}}}}}});
+                               {"samplers",
+                                {{{"input", t}, {"output", p}, {"interpolation", "LINEAR"}},
+                                 {{"input", t}, {"output", r}, {"interpolation", "LINEAR"}}}},
+                               {"channels",
+                                {{{"sampler", 0}, {"target", {{"node", camera}, {"path", "translation"}}}},
+                                 {{"sampler", 1}, {"target", {{"node", camera}, {"path", "rotation"}}}}}}});
   std::string text = doc.dump();
   while (text.size() % 4) text += ' ';
   while (bin.size() % 4) bin += '\0';
@@ -105,8 +112,11 @@ test::CachedWork animated_work(const test::TestContent& orbit) {
   test::FileLock lock(root / "camera-animation.lock");
   const std::string orbit_space = read_text_file(orbit.space);
   const std::string space_text = animated_space(orbit_space, animated_demo(orbit_space));
-  test::CachedWork w{root / "camera-animation", root / "camera-animation" / "space.json",
-                     root / "camera-animation" / "work", false, {}};
+  test::CachedWork w{root / "camera-animation",
+                     root / "camera-animation" / "space.json",
+                     root / "camera-animation" / "work",
+                     false,
+                     {}};
   const std::string stamp =
       test::compiler_stamp(space_text + "\n" + read_text_file(orbit.pack.parent_path() / "stamp.txt"));
   if (fs::exists(w.dir / "stamp.txt") && read_text_file(w.dir / "stamp.txt") == stamp) {
@@ -122,8 +132,8 @@ test::CachedWork animated_work(const test::TestContent& orbit) {
   std::ofstream(w.space) << space_text;
   const std::string compile = test::program("rayfold-compile").string();
   for (const std::string& stage : {" infer " + w.space.string() + " --work " + w.work.string(),
-                                  " encode " + w.space.string() + " --work " + w.work.string() + " --ratio 48 -o " +
-                                      (w.dir / "content.rfpack").string()})
+                                   " encode " + w.space.string() + " --work " + w.work.string() + " --ratio 48 -o " +
+                                       (w.dir / "content.rfpack").string()})
     if (test::run_command(compile + stage, &w.output) != 0) {
       w.output = compile + stage + "\n" + w.output;
       return w;
@@ -147,14 +157,18 @@ class CameraAnimation : public testing::Test {
     ASSERT_TRUE(orbit_.ready) << "compiling the orbit space failed:\n" << orbit_.output;
     ASSERT_TRUE(animated_.ready) << "compiling the animated space failed:\n" << animated_.output;
   }
-  static json infer_report(const test::CachedWork& w) { return json::parse(read_text_file(w.work / "report.json")).at("infer"); }
+  static json infer_report(const test::CachedWork& w) {
+    return json::parse(read_text_file(w.work / "report.json")).at("infer");
+  }
 
   static inline test::CachedWork orbit_, animated_;
 };
 
 TEST_F(CameraAnimation, SpaceCallsTheCameraAnimationAViewpointDimension) {
   std::string output;
-  ASSERT_EQ(test::run_command(test::program("rayfold-compile").string() + " space " + animated_.space.string(), &output), 0)
+  ASSERT_EQ(test::run_command(test::program("rayfold-compile").string() + " space " + animated_.space.string(),
+                              &output),
+            0)
       << output;
   EXPECT_NE(output.find("dimension 0 'view': animation 4 samples over [0, 3], block 2, viewpoint"), std::string::npos)
       << output;
@@ -197,8 +211,8 @@ TEST_F(CameraAnimation, InfersTheSameTextures) {
     }
   EXPECT_GT(compared, size_t{kViews * kLights * 4});
   const double relative_rms = std::sqrt(squared / std::max(energy, 1e-30));
-  std::printf("textures compared %zu, largest texel difference %.3g, RMS difference / RMS value %.3g\n", compared, worst,
-              relative_rms);
+  std::printf("textures compared %zu, largest texel difference %.3g, RMS difference / RMS value %.3g\n", compared,
+              worst, relative_rms);
   // The animation's poses equal the orbit's only to float rounding (a matrix turned into a
   // quaternion and back), which moves a few silhouette rows; texels no pixel constrains are set
   // by the regularization only to the solver's tolerance. Measured: RMS difference 2.0% of the
@@ -228,8 +242,10 @@ TEST_F(CameraAnimation, CodesAPackOfTheSameSize) {
   const double counted_b = animated - double(b.scene_glb().size()) - double(b.space_json().size());
   EXPECT_NEAR(counted_b / counted_a, 1.0, 0.01) << counted_a << " vs " << counted_b << " bytes";
   // And the played frames are as good: encode's evaluation of both packs within 0.1 dB.
-  const double psnr_a = json::parse(read_text_file(orbit_.work / "report.json")).at("encode").at("psnr_db").get<double>();
-  const double psnr_b = json::parse(read_text_file(animated_.work / "report.json")).at("encode").at("psnr_db").get<double>();
+  const double psnr_a =
+      json::parse(read_text_file(orbit_.work / "report.json")).at("encode").at("psnr_db").get<double>();
+  const double psnr_b =
+      json::parse(read_text_file(animated_.work / "report.json")).at("encode").at("psnr_db").get<double>();
   EXPECT_NEAR(psnr_b, psnr_a, 0.1);
 }
 

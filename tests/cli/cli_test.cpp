@@ -34,16 +34,15 @@ int count_lines(const std::string& text) {
 }
 
 // A failing command prints exactly one line, naming the program.
-void expect_one_line_error(const CommandResult& r, int code, const std::string& needle, const std::string& program = "rayfold-compile") {
+void expect_one_line_error(const CommandResult& r, int code, const std::string& needle,
+                           const std::string& program = "rayfold-compile") {
   EXPECT_EQ(r.code, code) << r.output;
   EXPECT_EQ(count_lines(r.output), 1) << r.output;
   EXPECT_EQ(r.output.rfind(program + ": error: ", 0), 0u) << r.output;
   EXPECT_NE(r.output.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.output;
 }
 
-void write(const fs::path& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+void write(const fs::path& path, const std::string& text) { std::ofstream(path) << text; }
 
 std::string small_space() { return (test::source_dir() / "assets/demo/space-small.json").string(); }
 
@@ -56,7 +55,8 @@ fs::path write_space(const test::ScratchDir& dir, const std::string& dimensions,
   writer.add_node({{"name", "camera"}, {"camera", 0}, {"translation", {0, 0, 4}}});
   writer.write_glb(dir / "scene.glb");
   write(dir / "space.json", R"({"version": 1, "scene": "scene.glb", "image": {"width": 32, "height": 24},
-    "samples_per_pixel": 4, "dimensions": [)" + dimensions + "]}");
+    "samples_per_pixel": 4, "dimensions": [)" +
+                                dimensions + "]}");
   return dir / "space.json";
 }
 
@@ -77,7 +77,8 @@ TEST(Cli, UsageErrorsExit64) {
   expect_one_line_error(run("rayfold-compile", "--device tpu space x.json"), 64, "tpu");
   expect_one_line_error(run("rayfold-play", "--bogus devices"), 64, "bogus", "rayfold-play");
   test::ScratchDir dir;
-  expect_one_line_error(run("rayfold-compile", "preview " + small_space() + " --samples 0-99 --out " + dir.path().string()),
+  expect_one_line_error(run("rayfold-compile",
+                            "preview " + small_space() + " --samples 0-99 --out " + dir.path().string()),
                         64, "out of range");
   EXPECT_TRUE(fs::is_empty(dir.path()));
 }
@@ -97,7 +98,8 @@ TEST(Cli, MalformedGltfIsBadInput) {
 TEST(Cli, MeshWithoutTexcoordsIsBadInput) {
   test::ScratchDir dir;
   const fs::path space = write_space(dir, R"({"name": "spin", "kind": "node_rotation", "samples": 4, "node": "torus",
-    "axis": [0, 1, 0], "start_deg": 0, "end_deg": 360})", /*with_uvs=*/false);
+    "axis": [0, 1, 0], "start_deg": 0, "end_deg": 360})",
+                                     /*with_uvs=*/false);
   expect_one_line_error(run("rayfold-compile", "space " + space.string()), 65, "TEXCOORD_0");
 }
 
@@ -107,7 +109,8 @@ TEST(Cli, SpaceErrorsAreBadInput) {
   };
   const std::vector<Case> cases = {
       {R"({"name": "a", "kind": "orbitt", "samples": 4})", "orbitt"},
-      {R"({"name": "a", "kind": "node_rotation", "samples": -3, "node": "torus", "axis": [0,1,0], "start_deg": 0, "end_deg": 90})", "samples"},
+      {R"({"name": "a", "kind": "node_rotation", "samples": -3, "node": "torus", "axis": [0,1,0], "start_deg": 0, "end_deg": 90})",
+       "samples"},
       {R"({"name": "a", "kind": "animation", "samples": 4, "animation": "no_such_animation"})", "no_such_animation"},
   };
   for (const Case& c : cases) {
@@ -126,8 +129,8 @@ TEST(Cli, SpaceSummaryOfTheSmallDemo) {
 
 TEST(Cli, PreviewWritesFramesAndReport) {
   test::ScratchDir dir;
-  const CommandResult r = run("rayfold-compile", "--device cpu --validation preview " + small_space() + " --samples 0,31 --out " +
-                                           dir.path().string());
+  const CommandResult r = run("rayfold-compile", "--device cpu --validation preview " + small_space() +
+                                                     " --samples 0,31 --out " + dir.path().string());
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* name : {"preview_0000.png", "preview_0031.png", "preview.json"})
     EXPECT_TRUE(fs::exists(dir / name)) << name;

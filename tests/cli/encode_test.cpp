@@ -45,8 +45,6 @@ constexpr double kRatio10DctMarginDb = 1.8;
 constexpr double kRatio10WaveletMarginDb = 2.3;
 constexpr double kDecimate1MarginDb = 2.5;
 
-
-
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
   std::istringstream in(text);
@@ -63,8 +61,8 @@ std::vector<std::string> error_lines(const std::string& output) {
 }
 
 void write_bytes(const fs::path& path, const std::vector<std::byte>& bytes) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(reinterpret_cast<const char*>(bytes.data()),
-                                                               std::streamsize(bytes.size()));
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
 }
 
 class Encode : public testing::Test {
@@ -93,9 +91,13 @@ class Encode : public testing::Test {
     return test::run_command(compile() + " encode " + space() + " --work " + work.string() + " " + args, output);
   }
 
-  static json encode_section(const fs::path& work) { return json::parse(read_text_file(work / "report.json")).at("encode"); }
+  static json encode_section(const fs::path& work) {
+    return json::parse(read_text_file(work / "report.json")).at("encode");
+  }
 
-  static double ratio_error(const json& e) { return e.at("achieved_ratio").get<double>() / e.at("target_ratio").get<double>() - 1; }
+  static double ratio_error(const json& e) {
+    return e.at("achieved_ratio").get<double>() / e.at("target_ratio").get<double>() - 1;
+  }
 
   test::ScratchDir dir_;
   static inline fs::path cache_;
@@ -109,10 +111,29 @@ TEST_F(Encode, RatioTargetIsMetAndTheReportAddsUp) {
   ASSERT_EQ(encode(work, "-o " + pack.string() + " --ratio 10", &output), 0) << output;
   ASSERT_TRUE(fs::exists(pack));
   const json e = encode_section(work);
-  for (const char* key : {"target_ratio", "target_bytes", "achieved_ratio", "bytes", "file_bytes", "file_ratio", "scene_bytes",
-                          "raw_bytes", "codec", "adaptive", "alpha", "gamma", "blocks", "images", "images_dropped",
-                          "allocation", "seconds", "bytes_per", "psnr_db", "inferred_psnr_db", "inferred_rebuilt_mips_psnr_db",
-                          "evaluated_samples", "frames"})
+  for (const char* key : {"target_ratio",
+                          "target_bytes",
+                          "achieved_ratio",
+                          "bytes",
+                          "file_bytes",
+                          "file_ratio",
+                          "scene_bytes",
+                          "raw_bytes",
+                          "codec",
+                          "adaptive",
+                          "alpha",
+                          "gamma",
+                          "blocks",
+                          "images",
+                          "images_dropped",
+                          "allocation",
+                          "seconds",
+                          "bytes_per",
+                          "psnr_db",
+                          "inferred_psnr_db",
+                          "inferred_rebuilt_mips_psnr_db",
+                          "evaluated_samples",
+                          "frames"})
     EXPECT_TRUE(e.contains(key)) << key;
   EXPECT_EQ(e.at("raw_bytes").get<uint64_t>(), kRawBytes);
   EXPECT_EQ(e.at("target_bytes").get<uint64_t>(), uint64_t(std::llround(double(kRawBytes) / 10)));
@@ -210,7 +231,8 @@ TEST_F(Encode, ByteTargetIsMetAndNoEvaluateSkipsThePsnr) {
   EXPECT_NEAR(e.at("target_ratio").get<double>(), double(kRawBytes) / 9000, 1e-9);
   EXPECT_LE(e.at("bytes").get<uint64_t>(), 9000u);
   EXPECT_GE(e.at("bytes").get<double>(), 9000 * 0.97) << e.dump();
-  for (const char* key : {"psnr_db", "inferred_psnr_db", "inferred_rebuilt_mips_psnr_db", "evaluated_samples", "frames"})
+  for (const char* key :
+       {"psnr_db", "inferred_psnr_db", "inferred_rebuilt_mips_psnr_db", "evaluated_samples", "frames"})
     EXPECT_FALSE(e.contains(key)) << key;
 }
 
@@ -218,7 +240,9 @@ TEST_F(Encode, SamePackWhateverTheThreadCount) {
   const fs::path work = copy_work();
   for (const char* threads : {"1", "2"}) {
     std::string output;
-    ASSERT_EQ(encode(work, "-o " + (dir_ / threads).string() + ".rfpack --ratio 10 --no-evaluate --threads " + threads, &output), 0)
+    ASSERT_EQ(encode(work, "-o " + (dir_ / threads).string() + ".rfpack --ratio 10 --no-evaluate --threads " + threads,
+                     &output),
+              0)
         << output;
   }
   const std::vector<std::byte> one = read_file(dir_ / "1.rfpack"), two = read_file(dir_ / "2.rfpack");
@@ -231,7 +255,8 @@ TEST_F(Encode, WaveletCodecMeetsTheTargetToo) {
   // coder's, enough room to land within 3% on this small content.
   const fs::path work = copy_work(), pack = dir_ / "wavelet.rfpack";
   std::string output;
-  ASSERT_EQ(encode(work, "-o " + pack.string() + " --ratio 10 --codec wavelet --eval-samples 0,5,7", &output), 0) << output;
+  ASSERT_EQ(encode(work, "-o " + pack.string() + " --ratio 10 --codec wavelet --eval-samples 0,5,7", &output), 0)
+      << output;
   const json e = encode_section(work);
   EXPECT_EQ(e.at("codec").get<std::string>(), "wavelet");
   EXPECT_LE(std::abs(ratio_error(e)), 0.03) << e.dump();
@@ -257,7 +282,8 @@ TEST_F(Encode, InspectListsEveryObjectLayerWithTheReportedBytes) {
   EXPECT_EQ(lines_of(output).at(0), pack.string());
   EXPECT_NE(output.find("64x48 frames, samples 4 2"), std::string::npos) << output;
   // "  floor diffuse: 2 blocks, 18 images (11 dropped), bytes per level 1567 1264 0"
-  const std::regex row(R"(^  (\S+) (diffuse|specular): (\d+) blocks, (\d+) images \((\d+) dropped\), bytes per level ([\d ]+)$)");
+  const std::regex row(
+      R"(^  (\S+) (diffuse|specular): (\d+) blocks, (\d+) images \((\d+) dropped\), bytes per level ([\d ]+)$)");
   size_t rows = 0;
   for (const std::string& line : lines_of(output)) {
     std::smatch m;
@@ -415,7 +441,8 @@ TEST_F(Encode, AllResumesRenderAndInferAndEncodesTheSamePack) {
 }
 
 TEST_F(Encode, DecimateHalvesEveryChartAndTheFramesStillEvaluate) {
-  const fs::path work = copy_work(), full = dir_ / "full.rfpack", half = dir_ / "half.rfpack", zero = dir_ / "zero.rfpack";
+  const fs::path work = copy_work(), full = dir_ / "full.rfpack", half = dir_ / "half.rfpack",
+                 zero = dir_ / "zero.rfpack";
   std::string output;
   ASSERT_EQ(encode(work, "-o " + full.string() + " --ratio 10 --no-evaluate", &output), 0) << output;
   ASSERT_EQ(encode(work, "-o " + zero.string() + " --ratio 10 --no-evaluate --decimate 0", &output), 0) << output;
@@ -456,7 +483,8 @@ TEST_F(Encode, DecimateHalvesEveryChartAndTheFramesStillEvaluate) {
   EXPECT_GE(psnr, inferred - kDecimate1MarginDb) << "ceiling " << inferred;
   EXPECT_LE(psnr, inferred + 0.5);
   ASSERT_EQ(e.at("frames").size(), size_t(kSamples));
-  for (const json& f : e.at("frames")) EXPECT_TRUE(f.at("psnr_db").is_number() && std::isfinite(f.at("psnr_db").get<double>()));
+  for (const json& f : e.at("frames"))
+    EXPECT_TRUE(f.at("psnr_db").is_number() && std::isfinite(f.at("psnr_db").get<double>()));
 }
 
 }  // namespace

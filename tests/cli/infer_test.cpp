@@ -35,8 +35,12 @@ fs::path write_scene(const test::ScratchDir& dir) {
   test::GltfWriter w;
   json& doc = w.doc();
   doc["materials"] = {
-      {{"name", "matte"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.7, 0.6, 0.5, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}},
-      {{"name", "glossy"}, {"pbrMetallicRoughness", {{"baseColorFactor", {0.3, 0.5, 0.8, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.35}}}}};
+      {{"name", "matte"},
+       {"pbrMetallicRoughness",
+        {{"baseColorFactor", {0.7, 0.6, 0.5, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}},
+      {{"name", "glossy"},
+       {"pbrMetallicRoughness",
+        {{"baseColorFactor", {0.3, 0.5, 0.8, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.35}}}}};
   const int floor = w.add_mesh(quad(1.5f, 0.0f), "floor");
   const int torus = w.add_mesh(test::make_torus(24, 12, 0.45f, 0.18f), "torus");
   const int card = w.add_mesh(quad(0.3f, 0.0f), "card");
@@ -49,11 +53,14 @@ fs::path write_scene(const test::ScratchDir& dir) {
   w.add_node({{"name", "card"}, {"mesh", card}, {"translation", {0, 1.0, 6.0}}});
   doc["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.7}, {"znear", 0.05}}}}};
   // 3 m out and 2 m up, looking down at the origin.
-  w.add_node({{"name", "camera"}, {"camera", 0}, {"translation", {0, 2.0, 3.0}}, {"rotation", {-0.2897, 0, 0, 0.9571}}});
+  w.add_node(
+      {{"name", "camera"}, {"camera", 0}, {"translation", {0, 2.0, 3.0}}, {"rotation", {-0.2897, 0, 0, 0.9571}}});
   doc["extensionsUsed"] = {"KHR_lights_punctual"};
   // 8196 cd: 12 W/sr once divided by 683 lm/W (docs/layers.md, Units).
-  doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 8196.0}, {"color", {1, 1, 1}}}};
-  w.add_node({{"name", "lamp"}, {"translation", {0.8, 2.2, 0.8}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  doc["extensions"]["KHR_lights_punctual"]["lights"] = {
+      {{"type", "point"}, {"intensity", 8196.0}, {"color", {1, 1, 1}}}};
+  w.add_node(
+      {{"name", "lamp"}, {"translation", {0.8, 2.2, 0.8}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
   w.write_glb(dir / "scene.glb");
   std::ofstream(dir / "space.json") << R"({"version": 1, "scene": "scene.glb", "camera": "camera",
     "image": {"width": 64, "height": 48, "supersampling": 2}, "samples_per_pixel": 16, "block": [2, 2],
@@ -139,7 +146,8 @@ TEST_F(Infer, AnObjectNoSampleSeesGetsANoteAndNoTexture) {
   const json& infer = report_.at("infer");
   EXPECT_FALSE(infer.at("objects").contains("card"));
   bool noted = false;
-  for (const json& note : infer.at("notes")) noted |= note.get<std::string>().find("'card' is seen by no sample") != std::string::npos;
+  for (const json& note : infer.at("notes"))
+    noted |= note.get<std::string>().find("'card' is seen by no sample") != std::string::npos;
   EXPECT_TRUE(noted) << infer.at("notes").dump();
   for (int s = 0; s < 4; ++s) {
     const fs::path textures = fs::path(work_) / "samples" / std::to_string(s) / "textures";
@@ -158,7 +166,8 @@ TEST_F(Infer, TexturesAreFiniteMipPyramidsSharedAcrossTheViewsOfADiffuseGroup) {
   EXPECT_EQ(t.levels.size(), size_t(std::log2(std::max(w, h))) + 1);
   EXPECT_EQ(t.attributes.at("object"), "floor");
   for (const Image& level : t.levels)
-    for (const glm::vec4& p : level.pixels()) ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
+    for (const glm::vec4& p : level.pixels())
+      ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
   // Samples 0 and 1 differ only in the viewpoint: one diffuse solve serves both.
   const MipmapExr other = read_mipmap_exr(samples / "1" / "textures" / "floor.diffuse.exr");
   ASSERT_EQ(other.levels.size(), t.levels.size());
@@ -170,7 +179,8 @@ TEST_F(Infer, SecondRunSkipsEverythingAndKeepsTheFiles) {
   const fs::path texture = fs::path(work_) / "samples" / "3" / "textures" / "torus.specular.exr";
   const auto before = fs::last_write_time(texture);
   std::string output;
-  ASSERT_EQ(test::run_command(compile() + " infer " + space_ + " --work " + work_ + " --filter trilinear", &output), 0) << output;
+  ASSERT_EQ(test::run_command(compile() + " infer " + space_ + " --work " + work_ + " --filter trilinear", &output), 0)
+      << output;
   const json report = json::parse(read_text_file(fs::path(work_) / "report.json"));
   EXPECT_EQ(report["infer"]["skipped"].get<int>(), 4);
   EXPECT_EQ(report["infer"]["inferred"].get<int>(), 0);
@@ -188,8 +198,11 @@ TEST_F(Infer, BilinearTexturesAreLevelZeroWithTheChainRebuiltBelowIt) {
   fs::remove_all(work / "blocks");
   for (const auto& sample : fs::directory_iterator(work / "samples")) fs::remove_all(sample.path() / "textures");
   std::string output;
-  ASSERT_EQ(test::run_command(compile() + " infer " + space_ + " --work " + work.string() + " --filter bilinear --no-baselines",
-                              &output), 0) << output;
+  ASSERT_EQ(test::run_command(compile() + " infer " + space_ + " --work " + work.string() +
+                                  " --filter bilinear --no-baselines",
+                              &output),
+            0)
+      << output;
   const json report = json::parse(read_text_file(work / "report.json"));
   EXPECT_EQ(report["infer"]["filter"].get<std::string>(), "bilinear");
   const MipmapExr t = read_mipmap_exr(work / "samples" / "0" / "textures" / "floor.diffuse.exr");
@@ -198,7 +211,8 @@ TEST_F(Infer, BilinearTexturesAreLevelZeroWithTheChainRebuiltBelowIt) {
   EXPECT_EQ(t.levels.size(), size_t(std::log2(std::max(w, h))) + 1);
   // Texel (0, 0) of level 1 is the mean of the 2×2 texels of level 0 above it (the floor's used
   // region starts at the corner and spans more than one texel), to float rounding.
-  const glm::vec4 mean = 0.25f * (t.levels[0].at(0, 0) + t.levels[0].at(1, 0) + t.levels[0].at(0, 1) + t.levels[0].at(1, 1));
+  const glm::vec4 mean =
+      0.25f * (t.levels[0].at(0, 0) + t.levels[0].at(1, 0) + t.levels[0].at(0, 1) + t.levels[0].at(1, 1));
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(t.levels[1].at(0, 0)[c], mean[c], 1e-6f * std::max(1.0f, std::abs(mean[c])));
 }
 

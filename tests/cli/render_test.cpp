@@ -36,7 +36,7 @@ TEST(Render, ResumesAfterAKillWithoutRedoingFinishedSamples) {
   const fs::path work = dir / "work";
   const std::string work_arg = work.string(), space = small_space();
   const char* argv[] = {"rayfold-compile", "render", space.c_str(), "--work", work_arg.c_str(), "--samples", "0-7",
-                        "--spp", "4", "--threads", "1", nullptr};
+                        "--spp",           "4",      "--threads",   "1",      nullptr};
   // The render stops itself once two samples are complete (compiler/render_stage.cpp's test
   // knob), and is killed there: a deterministic point, whatever the machine's speed.
   std::vector<std::string> env_strings = {"RAYFOLD_TEST_STOP_AFTER_SAMPLES=2"};
@@ -58,15 +58,19 @@ TEST(Render, ResumesAfterAKillWithoutRedoingFinishedSamples) {
 
   std::map<std::string, fs::file_time_type> before;
   for (const auto& entry : fs::directory_iterator(work / "samples"))
-    if (fs::exists(entry.path() / "gold.key")) before[entry.path().filename()] = fs::last_write_time(entry.path() / "gold.exr");
+    if (fs::exists(entry.path() / "gold.key"))
+      before[entry.path().filename()] = fs::last_write_time(entry.path() / "gold.exr");
   // No temporary of the killed write is mistaken for a product: only complete samples have keys.
 
   std::string output;
-  ASSERT_EQ(test::run_command(compile() + " render " + space + " --work " + work_arg + " --samples 0-7 --spp 4", &output), 0)
+  ASSERT_EQ(test::run_command(compile() + " render " + space + " --work " + work_arg + " --samples 0-7 --spp 4",
+                              &output),
+            0)
       << output;
   EXPECT_EQ(count_finished(work), 8);
   for (const auto& [name, time] : before)
-    EXPECT_EQ(fs::last_write_time(work / "samples" / name / "gold.exr"), time) << "sample " << name << " was re-rendered";
+    EXPECT_EQ(fs::last_write_time(work / "samples" / name / "gold.exr"), time)
+        << "sample " << name << " was re-rendered";
   const auto report = nlohmann::json::parse(read_text_file(work / "report.json"));
   EXPECT_EQ(report["render"]["skipped"].get<int>(), finished);
   EXPECT_EQ(report["render"]["rendered"].get<int>(), 8 - finished);
@@ -90,7 +94,8 @@ TEST(Render, SameBitsWithAnyThreadCount) {
 TEST(Render, OutOfRangeSampleListWritesNothing) {
   test::ScratchDir dir;
   std::string output;
-  EXPECT_EQ(test::run_command(compile() + " render " + small_space() + " --work " + (dir / "work").string() + " --samples 30-40",
+  EXPECT_EQ(test::run_command(compile() + " render " + small_space() + " --work " + (dir / "work").string() +
+                                  " --samples 30-40",
                               &output),
             64)
       << output;

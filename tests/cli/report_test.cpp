@@ -37,8 +37,6 @@ std::string space_text() {
   return test::tiny_demo_space({.width = kWidth, .height = kHeight, .views = kViews, .lights = kLights});
 }
 
-
-
 std::vector<std::string> error_lines(const std::string& output) {
   std::vector<std::string> errors;
   std::istringstream in(output);
@@ -62,8 +60,12 @@ std::vector<uint8_t> base64_decode(const std::string& text) {
   uint32_t bits = 0;
   int count = 0;
   for (char c : text) {
-    int v = c >= 'A' && c <= 'Z' ? c - 'A' : c >= 'a' && c <= 'z' ? c - 'a' + 26 : c >= '0' && c <= '9' ? c - '0' + 52
-          : c == '+' ? 62 : c == '/' ? 63 : -1;
+    int v = c >= 'A' && c <= 'Z'   ? c - 'A'
+            : c >= 'a' && c <= 'z' ? c - 'a' + 26
+            : c >= '0' && c <= '9' ? c - '0' + 52
+            : c == '+'             ? 62
+            : c == '/'             ? 63
+                                   : -1;
     if (v < 0) break;
     bits = bits << 6 | uint32_t(v);
     if ((count += 6) >= 8) {
@@ -135,19 +137,23 @@ class Report : public testing::Test {
     for (size_t i = 0; i < frames.size(); ++i) {
       write_frame(dir / fmt::format("frame-{:04}.png", i), frames[i], width, height);
       const double t = double(i) / double(frames.size() - 1);
-      per_frame.push_back({{"frame", i}, {"point", {t * (kViews - 1), t * (kLights - 1)}}, {"sample", samples[i]},
-                           {"ms", 2.0 + double(i)}, {"draw_ms", 0.5}});
+      per_frame.push_back({{"frame", i},
+                           {"point", {t * (kViews - 1), t * (kLights - 1)}},
+                           {"sample", samples[i]},
+                           {"ms", 2.0 + double(i)},
+                           {"draw_ms", 0.5}});
     }
-    const json timing = {{"pack", pack_file.string()},
-                         {"width", width},
-                         {"height", height},
-                         {"frames", frames.size()},
-                         {"avg_ms", 3.5},
-                         {"median_ms", 3.5},
-                         {"worst_ms", 5.0},
-                         {"stages", {{"entropy_decode_ms", 1.0}, {"gpu_decode_ms", 0.5}, {"additions_ms", 0.25}, {"draw_ms", 0.5}}},
-                         {"per_frame", per_frame},
-                         {"cache", {{"hits", 10}, {"misses", 3}}}};
+    const json timing = {
+        {"pack", pack_file.string()},
+        {"width", width},
+        {"height", height},
+        {"frames", frames.size()},
+        {"avg_ms", 3.5},
+        {"median_ms", 3.5},
+        {"worst_ms", 5.0},
+        {"stages", {{"entropy_decode_ms", 1.0}, {"gpu_decode_ms", 0.5}, {"additions_ms", 0.25}, {"draw_ms", 0.5}}},
+        {"per_frame", per_frame},
+        {"cache", {{"hits", 10}, {"misses", 3}}}};
     std::ofstream(dir / "timing.json") << timing.dump(2);
     return dir;
   }
@@ -198,7 +204,8 @@ TEST_F(Report, GoldFramesPlayedBackAreInfinitePsnrAndTheSizesAreThePacks) {
   EXPECT_NEAR(run.at("ratio").get<double>(), double(kRawBytes) / run.at("bytes").get<double>(), 1e-9);
   EXPECT_EQ(run.at("scene_bytes").get<uint64_t>(), fs::file_size(demo_scene()));
   EXPECT_EQ(run.at("space_bytes").get<uint64_t>(), space_text().size());
-  const uint64_t layers = run.at("layers").at("diffuse").get<uint64_t>() + run.at("layers").at("specular").get<uint64_t>();
+  const uint64_t layers =
+      run.at("layers").at("diffuse").get<uint64_t>() + run.at("layers").at("specular").get<uint64_t>();
   uint64_t levels = 0;
   for (const json& l : run.at("levels")) levels += l.get<uint64_t>();
   EXPECT_EQ(levels, layers);
@@ -222,7 +229,8 @@ TEST_F(Report, GoldFramesPlayedBackAreInfinitePsnrAndTheSizesAreThePacks) {
   const std::vector<uint8_t> gold0 = gold(0);
   size_t differing = 0;
   for (size_t p = 0; p < first.pixel_count(); ++p)
-    for (int c = 0; c < 3; ++c) differing += uint8_t(std::lround(first.pixels()[p][c] * 255)) != gold0[3 * p + size_t(c)];
+    for (int c = 0; c < 3; ++c)
+      differing += uint8_t(std::lround(first.pixels()[p][c] * 255)) != gold0[3 * p + size_t(c)];
   EXPECT_EQ(differing, 0u);
   size_t svgs = 0, circles = 0;
   for (size_t p = 0; (p = html.find("<svg", p)) != std::string::npos; ++p) ++svgs;
@@ -309,7 +317,8 @@ TEST_F(Report, SeveralRunsOnePointEachAndTheSameBytesTwice) {
 
 TEST_F(Report, BadInputsAreOneErrorLineAndNoReport) {
   const fs::path out = dir_ / "report.html";
-  const auto expect_refused = [&](const std::vector<fs::path>& dirs, const std::string& needle, const std::string& what) {
+  const auto expect_refused = [&](const std::vector<fs::path>& dirs, const std::string& needle,
+                                  const std::string& what) {
     std::string output;
     EXPECT_EQ(report(dirs, out, &output), 65) << what << ": " << output;
     const std::vector<std::string> errors = error_lines(output);
@@ -317,7 +326,8 @@ TEST_F(Report, BadInputsAreOneErrorLineAndNoReport) {
     EXPECT_NE(errors[0].find(needle), std::string::npos) << what << ": " << errors[0];
     EXPECT_FALSE(fs::exists(out)) << what;
     for (const auto& entry : fs::directory_iterator(dir_.path()))
-      EXPECT_EQ(entry.path().filename().string().find("report.html"), std::string::npos) << what << ": " << entry.path();
+      EXPECT_EQ(entry.path().filename().string().find("report.html"), std::string::npos)
+          << what << ": " << entry.path();
   };
   const fs::path good = played("good", pack(), gold_frames());
 
@@ -338,7 +348,8 @@ TEST_F(Report, BadInputsAreOneErrorLineAndNoReport) {
 
   const std::vector<std::byte> bytes = read_file(pack());
   const fs::path truncated = dir_ / "truncated.rfpack";
-  std::ofstream(truncated, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size() / 2));
+  std::ofstream(truncated, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size() / 2));
   const fs::path damaged = played("damaged", truncated, gold_frames());
   expect_refused({damaged}, truncated.string(), "truncated pack");
 

@@ -40,7 +40,8 @@ double slope(const AllocationItem& item, double weight, size_t a, size_t b) {
 }
 
 TEST(StorageAllocation, ConvexHullDropsDominatedAndConcavePoints) {
-  const std::vector<RatePoint> curve{{0, 0, 1.0}, {1, 10, 0.5}, {2, 20, 0.45}, {3, 30, 0.1}, {4, 25, 0.6}, {5, 40, 0.09}};
+  const std::vector<RatePoint> curve{{0, 0, 1.0},  {1, 10, 0.5}, {2, 20, 0.45},
+                                     {3, 30, 0.1}, {4, 25, 0.6}, {5, 40, 0.09}};
   // (20, 0.45) lies above the chord (10, 0.5)–(30, 0.1); (25, 0.6) is worse than fewer bytes.
   EXPECT_EQ(convex_hull(curve), (std::vector<size_t>{0, 1, 3, 5}));
 }

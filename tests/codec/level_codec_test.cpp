@@ -85,8 +85,8 @@ TEST(LevelCodec, AnySizeWorks) {
 }
 
 // Bytes may fall by at most 10% + 8 bytes from one rung to the next (at a few dozen bytes, a coarse
-// step that straddles the DC values can cost more than the next finer one) and grow over the ladder by ≥ 100×; MSE may rise by
-// at most 10% from one rung to the next and falls over the ladder by ≥ 1000×.
+// step that straddles the DC values can cost more than the next finer one) and grow over the ladder by ≥ 100×; MSE may
+// rise by at most 10% from one rung to the next and falls over the ladder by ≥ 1000×.
 TEST(LevelCodec, RateDistortionIsMonotoneOverTheLadder) {
   for (LevelCodec codec : kCodecs)
     for (const LevelImage& image : {smooth_textured(128, 128), signed_residual(128, 128)}) {
@@ -153,10 +153,12 @@ TEST(DctCodec, TwoStageDecodeEqualsDecodeLevel) {
     ASSERT_EQ(whole.rgb.size(), reference.size());
     double worst = 0, largest = 0;
     for (size_t n = 0; n < reference.size(); ++n) {
-      worst = std::max({worst, std::abs(double(two_stage.rgb[n]) - reference[n]), std::abs(double(whole.rgb[n]) - reference[n])});
+      worst = std::max(
+          {worst, std::abs(double(two_stage.rgb[n]) - reference[n]), std::abs(double(whole.rgb[n]) - reference[n])});
       largest = std::max(largest, std::abs(reference[n]));
     }
-    std::printf("quality %.0f: worst deviation from the double inverse DCT %.3g (values up to %.3g)\n", q, worst, largest);
+    std::printf("quality %.0f: worst deviation from the double inverse DCT %.3g (values up to %.3g)\n", q, worst,
+                largest);
     // A float inverse DCT: measured 1.1e-16 (quality 4, DC-only blocks), 1.9e-7 (16) and 2.8e-7
     // (30) on values up to 0.87; 2e-6 leaves float rounding room, while a wrong basis, scale or
     // layout is off by the size of the coefficients.
@@ -168,7 +170,8 @@ TEST(DctCodec, TwoStageDecodeEqualsDecodeLevel) {
 TEST(LevelCodec, EncodingIsDeterministic) {
   const LevelImage image = signed_residual(100, 60);
   for (LevelCodec codec : kCodecs)
-    for (double q : {6.0, 20.0}) EXPECT_EQ(encode_level(image, codec, q), encode_level(image, codec, q)) << to_string(codec);
+    for (double q : {6.0, 20.0})
+      EXPECT_EQ(encode_level(image, codec, q), encode_level(image, codec, q)) << to_string(codec);
 }
 
 // Decoding a damaged stream yields an image of the header's size or throws rayfold::Error.
@@ -240,7 +243,8 @@ TEST(LevelCodec, RejectsBadHeadersAndInputs) {
 // within 32 bytes below that; like the real size it falls by at most 10% + 8 bytes from one rung
 // to the next.
 TEST(DctCodec, SizeEstimateTracksTheRealSize) {
-  for (const LevelImage& image : {smooth_textured(64, 64), signed_residual(64, 64), smooth_textured(256, 256), signed_residual(256, 256)}) {
+  for (const LevelImage& image :
+       {smooth_textured(64, 64), signed_residual(64, 64), smooth_textured(256, 256), signed_residual(256, 256)}) {
     size_t previous = 0;
     for (double q : quality_ladder(LevelCodec::Dct)) {
       const size_t real = encode_level(image, LevelCodec::Dct, q).size();

@@ -76,7 +76,8 @@ TEST(LaplacianPyramid, ReconstructsEveryLeafExactly) {
     for (size_t i = 0; i < leaves.size(); ++i) {
       const std::vector<uint32_t> leaf = unflatten(i, count);
       // Values up to 1.5 summed over at most 6 levels: a few float epsilons.
-      EXPECT_LT(max_abs_difference(p.reconstruct(leaf), leaves[i]), 1e-5) << "leaf " << i << " of " << count.size() << "-d block";
+      EXPECT_LT(max_abs_difference(p.reconstruct(leaf), leaves[i]), 1e-5)
+          << "leaf " << i << " of " << count.size() << "-d block";
     }
   }
 }
@@ -115,7 +116,8 @@ TEST(LaplacianPyramid, AdaptiveScheduleHalvesTheCoherentDimensionFirst) {
   for (uint32_t j = 0; j < 8; ++j)
     for (uint32_t i = 0; i < 8; ++i) {
       LevelImage image(8, 8);
-      for (size_t v = 0; v < image.rgb.size(); ++v) image.rgb[v] = 0.5f + 0.4f * std::sin(1.7f * float(i) + 0.3f * float(v));
+      for (size_t v = 0; v < image.rgb.size(); ++v)
+        image.rgb[v] = 0.5f + 0.4f * std::sin(1.7f * float(i) + 0.3f * float(v));
       leaves.push_back(std::move(image));
     }
   // Bytes proxy: one per value that a quantizer of step 1/64 would not zero.

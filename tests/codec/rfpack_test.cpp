@@ -69,7 +69,8 @@ ContentPack synthetic_pack() {
   a.object = 0;
   a.first = {0, 0};
   a.count = {2, 2};
-  a.chart = {64, 32, 60, 17, mapping({0.1f, -3.75e-7f, 1e-40f, 2.5f, 63.999996f, -0.0f}, true, false, {0.5f, 1e-30f}, false, true)};
+  a.chart = {64, 32, 60, 17,
+             mapping({0.1f, -3.75e-7f, 1e-40f, 2.5f, 63.999996f, -0.0f}, true, false, {0.5f, 1e-30f}, false, true)};
   ObjectBlock b;
   b.object = 1;
   b.first = {0, 1};
@@ -87,7 +88,8 @@ ContentPack synthetic_pack() {
   add_level(info, 1, Layer::Specular, {0, 0}, LevelCodec::Dct);
 
   std::mt19937 rng(7);
-  for (size_t i = 0; i < info.images.size(); ++i) pack.images.push_back(random_bytes(rng, i == 3 ? 0 : 1 + rng() % 300));
+  for (size_t i = 0; i < info.images.size(); ++i)
+    pack.images.push_back(random_bytes(rng, i == 3 ? 0 : 1 + rng() % 300));
   pack.space_json = R"({"version": 1, "dimensions": [{"name": "t", "samples": 2}, {"name": "u", "samples": 2}]})";
   pack.scene_glb = random_bytes(rng, 200);
   const uint8_t glb_header[12] = {'g', 'l', 'T', 'F', 2, 0, 0, 0, 200, 0, 0, 0};
@@ -306,7 +308,8 @@ TEST(Rfpack, RefusesRandomByteFlipsOfALargerPack) {
     checksum_messages += std::string(e.what()).find("checksum") != std::string::npos;
   }
   EXPECT_GT(checksum_messages, 200);
-  std::printf("%d of 400 flips reported as a checksum failure; file %zu bytes\n", checksum_messages, good.size());  // most bytes are chunk or table bytes, not padding
+  std::printf("%d of 400 flips reported as a checksum failure; file %zu bytes\n", checksum_messages,
+              good.size());  // most bytes are chunk or table bytes, not padding
 }
 
 TEST(Rfpack, RefusesEveryTruncationAndTrailingData) {
@@ -401,8 +404,9 @@ TEST(Rfpack, RefusesAFutureVersionByNumber) {
   write_bytes(dir / "v1.rfpack", f);
   const Error old = expect_error([&] { Rfpack::open(dir / "v1.rfpack"); });
   EXPECT_EQ(old.kind(), ErrorKind::BadInput);
-  EXPECT_NE(std::string(old.what()).find("version 1 is older than this build reads (2): run `rayfold-compile encode` again"),
-            std::string::npos)
+  EXPECT_NE(
+      std::string(old.what()).find("version 1 is older than this build reads (2): run `rayfold-compile encode` again"),
+      std::string::npos)
       << old.what();
 }
 

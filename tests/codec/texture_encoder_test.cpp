@@ -33,7 +33,8 @@ BlockSource block(std::vector<uint32_t> count) {
 std::vector<LevelImage> leaves(bool views_matter) {
   std::vector<LevelImage> out;
   for (uint32_t light = 0; light < 4; ++light)
-    for (uint32_t view = 0; view < 8; ++view) out.push_back(test::smooth_textured(kSize, kSize, 1 + light + (views_matter ? 4 * view : 0)));
+    for (uint32_t view = 0; view < 8; ++view)
+      out.push_back(test::smooth_textured(kSize, kSize, 1 + light + (views_matter ? 4 * view : 0)));
   return out;
 }
 

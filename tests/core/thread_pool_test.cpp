@@ -11,7 +11,8 @@ namespace rayfold {
 TEST(ThreadPool, ParallelForVisitsEveryIndexOnce) {
   ThreadPool pool(3);
   std::vector<int> visits(1000, 0);
-  pool.parallel_for(0, visits.size(), [&](size_t i) { visits[i] += 1; }, 7);
+  pool.parallel_for(
+      0, visits.size(), [&](size_t i) { visits[i] += 1; }, 7);
   EXPECT_EQ(std::accumulate(visits.begin(), visits.end(), 0), 1000);
   EXPECT_EQ(*std::min_element(visits.begin(), visits.end()), 1);
 }

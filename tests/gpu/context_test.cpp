@@ -39,12 +39,14 @@ TEST_F(VulkanTest, ComputeRoundTripOfOneMillionFloats) {
   for (float& v : x) v = uniform(rng);
 
   gpu::Buffer input(context(), n * sizeof(float), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::DeviceLocal);
-  gpu::Buffer output(context(), n * sizeof(float), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::DeviceLocal);
+  gpu::Buffer output(context(), n * sizeof(float), vk::BufferUsageFlagBits::eStorageBuffer,
+                     gpu::MemoryUse::DeviceLocal);
   input.upload(context(), std::span<const float>(x));
 
   const ScaleAddParams params{n, 2.0f, 1.0f};
   gpu::ComputePipeline pipeline(context(), "scale_add.comp",
-                                {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer}, sizeof(ScaleAddParams));
+                                {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
+                                sizeof(ScaleAddParams));
   context().submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
     pipeline.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, input).storage_buffer(1, output));
     pipeline.push_constants(cmd, params);
@@ -104,8 +106,11 @@ using CubeMap = test::VulkanTest;
 TEST_F(CubeMap, FacesAndLevelsRoundTrip) {
   constexpr uint32_t size = 16;
   const uint32_t levels = gpu::full_mip_count(size, size);
-  gpu::GpuImage cube(context(), gpu::ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat, .width = size, .height = size,
-                                               .mip_levels = levels, .cube = true});
+  gpu::GpuImage cube(context(), gpu::ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat,
+                                               .width = size,
+                                               .height = size,
+                                               .mip_levels = levels,
+                                               .cube = true});
   EXPECT_EQ(cube.layers(), 6u);
   std::vector<std::vector<std::byte>> written;
   std::mt19937 rng(3);
@@ -121,7 +126,8 @@ TEST_F(CubeMap, FacesAndLevelsRoundTrip) {
     }
   size_t i = 0;
   for (uint32_t face = 0; face < 6; ++face)
-    for (uint32_t level = 0; level < levels; ++level) EXPECT_EQ(cube.download_level(context(), level, face), written[i++]);
+    for (uint32_t level = 0; level < levels; ++level)
+      EXPECT_EQ(cube.download_level(context(), level, face), written[i++]);
 }
 
 }  // namespace

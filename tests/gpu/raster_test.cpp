@@ -65,7 +65,9 @@ class RasterTest : public test::VulkanTest {
 
   void make_texture(const std::vector<Image>& chain) {
     const auto size = static_cast<uint32_t>(chain[0].width());
-    texture_.emplace(context(), gpu::ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat, .width = size, .height = size,
+    texture_.emplace(context(), gpu::ImageDesc{.format = vk::Format::eR32G32B32A32Sfloat,
+                                               .width = size,
+                                               .height = size,
                                                .mip_levels = static_cast<uint32_t>(chain.size())});
     for (uint32_t l = 0; l < chain.size(); ++l) texture_->upload_level(context(), l, 0, chain[l]);
   }
@@ -79,15 +81,16 @@ class RasterTest : public test::VulkanTest {
                               gpu::MemoryUse::Upload);
     vertex_buffer.upload(context(), std::span<const Vertex>(vertices));
     const gpu::GraphicsPipeline pipeline(
-        context(), gpu::GraphicsPipelineDesc{
-                       .vertex_shader = "textured_quad.vert",
-                       .fragment_shader = fragment,
-                       .color_formats = {format},
-                       .depth_format = vk::Format::eD32Sfloat,
-                       .vertex_stride = sizeof(Vertex),
-                       .attributes = {{.location = 0, .binding = 0, .format = vk::Format::eR32G32B32A32Sfloat, .offset = 0},
-                                      {.location = 1, .binding = 0, .format = vk::Format::eR32G32Sfloat, .offset = 16}},
-                       .bindings = {vk::DescriptorType::eCombinedImageSampler}});
+        context(),
+        gpu::GraphicsPipelineDesc{
+            .vertex_shader = "textured_quad.vert",
+            .fragment_shader = fragment,
+            .color_formats = {format},
+            .depth_format = vk::Format::eD32Sfloat,
+            .vertex_stride = sizeof(Vertex),
+            .attributes = {{.location = 0, .binding = 0, .format = vk::Format::eR32G32B32A32Sfloat, .offset = 0},
+                           {.location = 1, .binding = 0, .format = vk::Format::eR32G32Sfloat, .offset = 16}},
+            .bindings = {vk::DescriptorType::eCombinedImageSampler}});
     const vk::raii::Sampler sampler = gpu::make_sampler(context(), mode);
     context().submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
       target_->begin(cmd);
@@ -101,7 +104,10 @@ class RasterTest : public test::VulkanTest {
 
   // A screen-filling quad mapping uv [u0,u1]×[v0,v1] affinely onto the target.
   static std::vector<Vertex> screen_quad(float u0, float v0, float u1, float v1, float depth = 0.5f) {
-    return {{{-1, -1, depth, 1}, {u0, v0}}, {{1, -1, depth, 1}, {u1, v0}}, {{1, 1, depth, 1}, {u1, v1}}, {{-1, 1, depth, 1}, {u0, v1}}};
+    return {{{-1, -1, depth, 1}, {u0, v0}},
+            {{1, -1, depth, 1}, {u1, v0}},
+            {{1, 1, depth, 1}, {u1, v1}},
+            {{-1, 1, depth, 1}, {u0, v1}}};
   }
 
   std::optional<gpu::GpuImage> texture_;
@@ -228,7 +234,8 @@ TEST_F(RasterTest, AnisotropicFilterIsAConvexCombinationOfTexels) {
       const glm::vec4 p = aniso.at(int(px), int(py));
       for (int c = 0; c < 4; ++c) ASSERT_TRUE(std::isfinite(p[c]));
       const glm::dvec2 centre = uv_at(px + 0.5, py + 0.5);
-      if (centre.x < 0.02 || centre.x > 0.98 || centre.y < 0.02 || centre.y > 0.98) continue;  // clear of the silhouette
+      if (centre.x < 0.02 || centre.x > 0.98 || centre.y < 0.02 || centre.y > 0.98)
+        continue;  // clear of the silhouette
       ++covered;
       difference = std::max<double>(difference, std::abs(p.x - tri.at(int(px), int(py)).x));
       // The footprint: the box of the uv at the centres of the 3×3 pixels around this one, since
@@ -280,8 +287,10 @@ TEST_F(RasterTest, DepthTestAndIntegerTargetKeepTheNearestTriangle) {
   // Far quad (primitives 0,1) over the whole target, near quad (2,3) over the left half.
   std::vector<Vertex> vertices;
   auto add_quad = [&](float x0, float x1, float depth) {
-    const std::vector<Vertex> q = {{{x0, -1, depth, 1}, {0, 0}}, {{x1, -1, depth, 1}, {1, 0}},
-                                   {{x1, 1, depth, 1}, {1, 1}}, {{x0, 1, depth, 1}, {0, 1}}};
+    const std::vector<Vertex> q = {{{x0, -1, depth, 1}, {0, 0}},
+                                   {{x1, -1, depth, 1}, {1, 0}},
+                                   {{x1, 1, depth, 1}, {1, 1}},
+                                   {{x0, 1, depth, 1}, {0, 1}}};
     for (int i : {0, 1, 2, 0, 2, 3}) vertices.push_back(q[i]);
   };
   add_quad(-1, 1, 0.75f);
@@ -291,15 +300,16 @@ TEST_F(RasterTest, DepthTestAndIntegerTargetKeepTheNearestTriangle) {
                             gpu::MemoryUse::Upload);
   vertex_buffer.upload(context(), std::span<const Vertex>(vertices));
   const gpu::GraphicsPipeline pipeline(
-      context(), gpu::GraphicsPipelineDesc{
-                     .vertex_shader = "textured_quad.vert",
-                     .fragment_shader = "primitive_id.frag",
-                     .color_formats = {vk::Format::eR32Uint},
-                     .depth_format = vk::Format::eD32Sfloat,
-                     .vertex_stride = sizeof(Vertex),
-                     .attributes = {{.location = 0, .binding = 0, .format = vk::Format::eR32G32B32A32Sfloat, .offset = 0},
-                                    {.location = 1, .binding = 0, .format = vk::Format::eR32G32Sfloat, .offset = 16}},
-                     .bindings = {}});
+      context(),
+      gpu::GraphicsPipelineDesc{
+          .vertex_shader = "textured_quad.vert",
+          .fragment_shader = "primitive_id.frag",
+          .color_formats = {vk::Format::eR32Uint},
+          .depth_format = vk::Format::eD32Sfloat,
+          .vertex_stride = sizeof(Vertex),
+          .attributes = {{.location = 0, .binding = 0, .format = vk::Format::eR32G32B32A32Sfloat, .offset = 0},
+                         {.location = 1, .binding = 0, .format = vk::Format::eR32G32Sfloat, .offset = 16}},
+          .bindings = {}});
   context().submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
     target_->begin(cmd);
     pipeline.bind(cmd, gpu::DescriptorWrites(), kSize, kSize);

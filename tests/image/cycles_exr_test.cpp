@@ -13,8 +13,8 @@
 #include "engine/image/color.h"
 #include "engine/image/exr.h"
 #include "engine/image/png.h"
-#include "tests/support/test_paths.h"
 #include "tests/support/shared_sample.h"
+#include "tests/support/test_paths.h"
 
 namespace rayfold {
 namespace fs = std::filesystem;
@@ -34,8 +34,8 @@ class CyclesSample : public ::testing::Test {
   ExrFile file_;
 };
 
-const std::vector<std::string> kObjects = {"floor", "backwall", "leftwall", "rightwall",
-                                           "ceiling", "ball", "cube", "lamp"};
+const std::vector<std::string> kObjects = {"floor",   "backwall", "leftwall", "rightwall",
+                                           "ceiling", "ball",     "cube",     "lamp"};
 
 }  // namespace
 
@@ -44,8 +44,8 @@ TEST_F(CyclesSample, IsOneUnnamedPartOfNamedLayers) {
   EXPECT_EQ(part().name, "");
   EXPECT_EQ(part().width, 160);
   EXPECT_EQ(part().height, 120);
-  for (const char* pass : {"DiffDir", "DiffInd", "DiffCol", "GlossDir", "GlossInd", "GlossCol", "TransDir",
-                           "TransInd", "TransCol", "Emit"})
+  for (const char* pass : {"DiffDir", "DiffInd", "DiffCol", "GlossDir", "GlossInd", "GlossCol", "TransDir", "TransInd",
+                           "TransCol", "Emit"})
     for (const char* c : {".R", ".G", ".B"})
       EXPECT_NE(part().find_channel(std::string("ViewLayer.") + pass + c), nullptr) << pass << c;
   for (const char* c : {".R", ".G", ".B", ".A"})
@@ -91,7 +91,8 @@ TEST_F(CyclesSample, LightPassesSumToCombined) {
   double worst = 0.0, total = 0.0;
   for (size_t i = 0; i < sum.pixel_count(); ++i) {
     for (int c = 0; c < 3; ++c) {
-      const double d = std::abs(static_cast<double>(sum.pixels()[i][c]) + emit.pixels()[i][c] - combined.pixels()[i][c]);
+      const double d =
+          std::abs(static_cast<double>(sum.pixels()[i][c]) + emit.pixels()[i][c] - combined.pixels()[i][c]);
       worst = std::max(worst, d / std::max(1.0, static_cast<double>(combined.pixels()[i][c])));
       total += d;
     }
@@ -131,7 +132,8 @@ TEST_F(CyclesSample, CryptomatteManifestNamesTheObjects) {
   // Each rank holds (id, coverage) pairs in (r, g) and (b, a); ids are the manifest's hashes
   // stored as float bits, and coverage over all six ranks sums to 1 in a covered pixel.
   std::vector<Image> ranks;
-  for (const char* r : {"00", "01", "02"}) ranks.push_back(part().layer_rgba(std::string("ViewLayer.CryptoObject") + r));
+  for (const char* r : {"00", "01", "02"})
+    ranks.push_back(part().layer_rgba(std::string("ViewLayer.CryptoObject") + r));
   std::set<std::string> seen;
   double worst_sum_error = 0.0;
   for (size_t i = 0; i < ranks[0].pixel_count(); ++i) {
@@ -171,8 +173,8 @@ TEST_F(CyclesSample, PngPreviewIsCombinedInSrgb) {
     }
   }
   const double mean = total / (3.0 * static_cast<double>(preview.pixel_count()));
-  std::printf("preview PNG vs sRGB(Combined): mean %.3g, worst %.3g (in 1/255: %.2f, %.2f)\n", mean, worst,
-              mean * 255, worst * 255);
+  std::printf("preview PNG vs sRGB(Combined): mean %.3g, worst %.3g (in 1/255: %.2f, %.2f)\n", mean, worst, mean * 255,
+              worst * 255);
   // Blender dithers its 8-bit output, so pixels differ by more than rounding alone would allow.
   EXPECT_LT(mean, 1.0 / 255.0);
   EXPECT_LT(worst, 3.0 / 255.0);

@@ -4,8 +4,8 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfOutputFile.h>
-#include <OpenEXR/ImfTiledOutputFile.h>
 #include <OpenEXR/ImfTileDescription.h>
+#include <OpenEXR/ImfTiledOutputFile.h>
 
 #include <bit>
 #include <cmath>
@@ -18,8 +18,8 @@
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
 #include "tests/support/expect_error.h"
-#include "tests/support/test_paths.h"
 #include "tests/support/shared_sample.h"
+#include "tests/support/test_paths.h"
 
 namespace rayfold {
 namespace fs = std::filesystem;

@@ -45,7 +45,7 @@ TEST(Metrics, IdenticalImagesHaveInfinitePsnr) {
 TEST(Metrics, WeightedAndMasked) {
   Image a(2, 1, glm::vec4(0.0f));
   Image b(2, 1, glm::vec4(0.0f));
-  b.at(0, 0) = glm::vec4(0.5f, 0.5f, 0.5f, 1.0f);  // squared error 0.25 per channel
+  b.at(0, 0) = glm::vec4(0.5f, 0.5f, 0.5f, 1.0f);     // squared error 0.25 per channel
   b.at(1, 0) = glm::vec4(0.25f, 0.25f, 0.25f, 1.0f);  // 0.0625 per channel
   Image weights(2, 1, glm::vec4(0.0f));
   weights.at(0, 0).a = 0.25f;

@@ -13,14 +13,14 @@
 #include "engine/core/error.h"
 #include "engine/image/cryptomatte.h"
 #include "engine/image/exr.h"
-#include "tests/support/test_paths.h"
 #include "tests/support/shared_sample.h"
+#include "tests/support/test_paths.h"
 
 namespace rayfold {
 namespace {
 namespace fs = std::filesystem;
 
-const std::vector<std::string> kCornellObjects = {"floor", "backwall", "leftwall", "rightwall",
+const std::vector<std::string> kCornellObjects = {"floor",   "backwall", "leftwall", "rightwall",
                                                   "ceiling", "ball",     "cube",     "lamp"};
 
 using test::cornell_dir;
@@ -31,8 +31,10 @@ ExrPart tiny_cryptomatte(const std::string& manifest) {
   part.width = 2;
   part.height = 1;
   const float a = std::bit_cast<float>(cryptomatte_id("a")), b = std::bit_cast<float>(cryptomatte_id("b"));
-  part.channels = {{"CryptoObject00.r", {a, b}}, {"CryptoObject00.g", {0.75f, 1.0f}},
-                   {"CryptoObject00.b", {b, 0.0f}}, {"CryptoObject00.a", {0.25f, 0.0f}}};
+  part.channels = {{"CryptoObject00.r", {a, b}},
+                   {"CryptoObject00.g", {0.75f, 1.0f}},
+                   {"CryptoObject00.b", {b, 0.0f}},
+                   {"CryptoObject00.a", {0.25f, 0.0f}}};
   part.string_attributes = {{"cryptomatte/0123abc/name", "CryptoObject"},
                             {"cryptomatte/0123abc/hash", "MurmurHash3_32"},
                             {"cryptomatte/0123abc/conversion", "uint32_to_float32"},
@@ -141,7 +143,7 @@ TEST(CyclesCryptomatte, ManifestIdsAreMurmur3OfTheNodeNames) {
   EXPECT_EQ(c.key, "542cafa");
   EXPECT_EQ(c.layer, "ViewLayer.CryptoObject");
   EXPECT_EQ(c.ranks, (std::vector<std::string>{"ViewLayer.CryptoObject00", "ViewLayer.CryptoObject01",
-                                                "ViewLayer.CryptoObject02"}));
+                                               "ViewLayer.CryptoObject02"}));
   EXPECT_TRUE(c.mismatched_names.empty());
 
   // The raw manifest text, so this also holds the hex spelling Blender uses.

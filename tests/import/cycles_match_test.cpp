@@ -16,8 +16,8 @@
 #include <fstream>
 
 #include <fmt/format.h>
-#include <glm/vec3.hpp>
 #include <gtest/gtest.h>
+#include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
 #include "engine/image/color.h"
@@ -80,7 +80,8 @@ TEST(CyclesMatch, RenderAgreesWithCyclesOnTheCornellSample) {
   const fs::path work = dir / "work";
   std::string output;
   ASSERT_EQ(test::run_command(fmt::format("{} render {} --work {} --spp {} --samples 0,3,4,7",
-                                          test::program("rayfold-compile").string(), space.string(), work.string(), kSpp),
+                                          test::program("rayfold-compile").string(), space.string(), work.string(),
+                                          kSpp),
                               &output),
             0)
       << output;
@@ -88,8 +89,9 @@ TEST(CyclesMatch, RenderAgreesWithCyclesOnTheCornellSample) {
   for (int i : {0, 3, 4, 7}) {  // the corners of the orbit × lift space
     SCOPED_TRACE(fmt::format("sample {}", i));
     const Image ours = read_gold_layers(work / "samples" / std::to_string(i) / "gold.exr").combined;
-    const Image cycles =
-        read_exr(cornell_dir() / fmt::format("sample_{:04}.exr", i)).parts.at(0).layer_rgba("ViewLayer.Combined", "RGBA");
+    const Image cycles = read_exr(cornell_dir() / fmt::format("sample_{:04}.exr", i))
+                             .parts.at(0)
+                             .layer_rgba("ViewLayer.Combined", "RGBA");
     ASSERT_EQ(ours.width(), cycles.width());
     ASSERT_EQ(ours.height(), cycles.height());
     const glm::dvec3 m_ours = frame_mean(ours), m_cycles = frame_mean(cycles);
@@ -98,8 +100,10 @@ TEST(CyclesMatch, RenderAgreesWithCyclesOnTheCornellSample) {
     std::printf("sample %d: mean ours %.4f %.4f %.4f, Cycles %.4f %.4f %.4f, ratio %.3f %.3f %.3f, PSNR %.2f dB\n", i,
                 m_ours.r, m_ours.g, m_ours.b, m_cycles.r, m_cycles.g, m_cycles.b, ratio.r, ratio.g, ratio.b, psnr);
     for (int c = 0; c < 3; ++c) {
-      EXPECT_GE(ratio[c], kMinRatio) << "channel " << "RGB"[c] << " darker than Cycles";
-      EXPECT_LE(ratio[c], kMaxRatio) << "channel " << "RGB"[c] << " brighter than Cycles";
+      EXPECT_GE(ratio[c], kMinRatio) << "channel "
+                                     << "RGB"[c] << " darker than Cycles";
+      EXPECT_LE(ratio[c], kMaxRatio) << "channel "
+                                     << "RGB"[c] << " brighter than Cycles";
     }
     EXPECT_GE(psnr, kMinPsnr);
   }

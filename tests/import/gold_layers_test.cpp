@@ -113,7 +113,8 @@ TEST(GoldLayers, FileHasTheDocumentedChannelsAndAttributes) {
   ASSERT_EQ(file.parts.size(), 1u);
   const ExrPart& part = file.parts[0];
   EXPECT_EQ(part.channels.size(), 4u + 3u + 3u * 7u);
-  for (const char* channel : {"combined.A", "background.B", "floor.coverage.Y", "ball.1.diffuse.G", "combined.specular.R"})
+  for (const char* channel :
+       {"combined.A", "background.B", "floor.coverage.Y", "ball.1.diffuse.G", "combined.specular.R"})
     EXPECT_NE(part.find_channel(channel), nullptr) << channel;
   EXPECT_EQ(part.string_attributes.at("rayfold/layers_version"), "1");
   EXPECT_EQ(part.string_attributes.at("rayfold/objects"), R"(["floor","ball.1","combined"])");
@@ -138,7 +139,8 @@ TEST(GoldLayers, ReaderRefusesMalformedFiles) {
   p = edited_copy(dir, "version.exr", [](ExrPart& part) { part.string_attributes["rayfold/layers_version"] = "2"; });
   expect_bad_input(read(p), p, "unsupported gold-layers version '2' (this reader knows version 1)");
 
-  p = edited_copy(dir, "unversioned.exr", [](ExrPart& part) { part.string_attributes.erase("rayfold/layers_version"); });
+  p = edited_copy(dir, "unversioned.exr",
+                  [](ExrPart& part) { part.string_attributes.erase("rayfold/layers_version"); });
   expect_bad_input(read(p), p, "not a gold-layers file");
 
   p = edited_copy(dir, "corrupt.exr", [](ExrPart& part) { part.find_channel("floor.diffuse.R")->pixels[5] += 1.0f; });
@@ -147,13 +149,15 @@ TEST(GoldLayers, ReaderRefusesMalformedFiles) {
   p = edited_copy(dir, "stray.exr", [](ExrPart& part) { part.add_layer("extra", Image(13, 7), "Y"); });
   expect_bad_input(read(p), p, "channel 'extra.Y', which belongs to no listed layer");
 
-  p = edited_copy(dir, "unlisted.exr", [](ExrPart& part) { part.string_attributes["rayfold/objects"] = R"(["floor","combined"])"; });
+  p = edited_copy(dir, "unlisted.exr",
+                  [](ExrPart& part) { part.string_attributes["rayfold/objects"] = R"(["floor","combined"])"; });
   expect_bad_input(read(p), p, "channel 'ball.1.coverage.Y', which belongs to no listed layer");
 
   p = edited_copy(dir, "objects.exr", [](ExrPart& part) { part.string_attributes["rayfold/objects"] = "{floor"; });
   expect_bad_input(read(p), p, "'rayfold/objects' must be a JSON array of names");
 
-  p = edited_copy(dir, "twice.exr", [](ExrPart& part) { part.string_attributes["rayfold/objects"] = R"(["floor","floor"])"; });
+  p = edited_copy(dir, "twice.exr",
+                  [](ExrPart& part) { part.string_attributes["rayfold/objects"] = R"(["floor","floor"])"; });
   expect_bad_input(read(p), p, "list object 'floor' twice");
 
   p = dir / "plain.exr";

@@ -37,11 +37,13 @@ struct CommandResult {
   std::string output;
 };
 
-CommandResult run_import(const fs::path& space, const fs::path& work, const fs::path& from, const std::string& extra = "") {
+CommandResult run_import(const fs::path& space, const fs::path& work, const fs::path& from,
+                         const std::string& extra = "") {
   CommandResult r;
-  r.code = test::run_command(fmt::format("{} import {} --work {} --from {} {}", test::program("rayfold-compile").string(),
-                                         space.string(), work.string(), from.string(), extra),
-                             &r.output);
+  r.code =
+      test::run_command(fmt::format("{} import {} --work {} --from {} {}", test::program("rayfold-compile").string(),
+                                    space.string(), work.string(), from.string(), extra),
+                        &r.output);
   return r;
 }
 
@@ -78,7 +80,8 @@ TEST_F(CyclesImport, WritesGoldLayersThatKeepTheirIdentities) {
   const CommandResult r = run_import(space_, work, cornell_dir());
   ASSERT_EQ(r.code, 0) << r.output;
 
-  const std::vector<std::string> objects = {"floor", "backwall", "leftwall", "rightwall", "ceiling", "ball", "cube", "lamp"};
+  const std::vector<std::string> objects = {"floor",   "backwall", "leftwall", "rightwall",
+                                            "ceiling", "ball",     "cube",     "lamp"};
   double worst_coverage = 0.0, worst_identity = 0.0;
   for (int i = 0; i < kSamples; ++i) {
     SCOPED_TRACE(fmt::format("sample {}", i));
@@ -116,9 +119,10 @@ TEST_F(CyclesImport, WritesGoldLayersThatKeepTheirIdentities) {
     }
     EXPECT_EQ(covered, layers.combined.pixel_count()) << "the camera sees only the closed room";
   }
-  std::printf("8 Cycles samples: worst |sum of coverage - 1| on covered pixels %.3g; worst |diffuse + specular + "
-              "background - combined| (relative above 1) %.3g\n",
-              worst_coverage, worst_identity);
+  std::printf(
+      "8 Cycles samples: worst |sum of coverage - 1| on covered pixels %.3g; worst |diffuse + specular + "
+      "background - combined| (relative above 1) %.3g\n",
+      worst_coverage, worst_identity);
   EXPECT_LE(worst_coverage, 1e-3);
   EXPECT_LE(worst_identity, 1e-5) << "float rounding of a sum of eight products";
 
@@ -180,7 +184,8 @@ TEST_F(CyclesImport, OtherBadInputWritesNothing) {
   link_samples(from);
   fs::remove(sample_file(from, 7));
   write_exr_rgba(sample_file(from, 7), Image(80, 60));
-  expect_one_line_error(run_import(space_, work, from), 65, {"image is 80x60, but the space's image is 160x120", "sample 7"});
+  expect_one_line_error(run_import(space_, work, from), 65,
+                        {"image is 80x60, but the space's image is 160x120", "sample 7"});
 
   fs::remove(sample_file(from, 7));
   write_exr_rgba(sample_file(from, 7), Image(kWidth, kHeight));
@@ -193,7 +198,8 @@ TEST_F(CyclesImport, OtherBadInputWritesNothing) {
 TEST_F(CyclesImport, PlainLayoutFollowsItsRules) {
   const ExrFile cycles = read_exr(sample_file(cornell_dir(), 0));
   const ExrPart& source = cycles.parts[0];
-  const std::vector<std::string> objects = {"floor", "backwall", "leftwall", "rightwall", "ceiling", "ball", "cube", "lamp"};
+  const std::vector<std::string> objects = {"floor",   "backwall", "leftwall", "rightwall",
+                                            "ceiling", "ball",     "cube",     "lamp"};
   const std::vector<Image> masks = decode_cryptomatte_coverage(source, find_cryptomatte(source), objects);
   const Image combined = source.layer_rgba("ViewLayer.Combined", "RGB");
 
@@ -206,10 +212,10 @@ TEST_F(CyclesImport, PlainLayoutFollowsItsRules) {
     return out;
   };
   for (size_t o = 0; o < objects.size(); ++o) part.add_layer(objects[o] + ".mask", masks[o], "Y");
-  part.add_layer("floor.diffuse", scaled(masks[0], 0.25f), "RGB");   // diffuse only
-  part.add_layer("ball.diffuse", scaled(masks[5], 0.5f), "RGB");     // both
+  part.add_layer("floor.diffuse", scaled(masks[0], 0.25f), "RGB");  // diffuse only
+  part.add_layer("ball.diffuse", scaled(masks[5], 0.5f), "RGB");    // both
   part.add_layer("ball.specular", scaled(masks[5], 0.5f), "RGB");
-  part.add_layer("cube.specular", scaled(masks[6], 0.75f), "RGB");   // specular only
+  part.add_layer("cube.specular", scaled(masks[6], 0.75f), "RGB");  // specular only
   const fs::path from = dir_ / "plain";
   fs::create_directories(from);
   for (int i = 0; i < kSamples; ++i) write_exr(sample_file(from, i), plain);

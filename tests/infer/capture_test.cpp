@@ -46,7 +46,8 @@ Scene floor_scene(bool grazing) {
   }
   scene.objects.push_back({.name = "floor", .node = 0, .material = -1, .mesh = floor});
   scene.objects.push_back({.name = "box", .node = 1, .material = -1, .mesh = box});
-  scene.cameras.push_back({.name = "camera", .node = 2, .yfov = 0.9f, .aspect_ratio = 0.0f, .znear = 0.05f, .zfar = 0.0f});
+  scene.cameras.push_back(
+      {.name = "camera", .node = 2, .yfov = 0.9f, .aspect_ratio = 0.0f, .znear = 0.05f, .zfar = 0.0f});
   scene.update_world_transforms();
   return scene;
 }
@@ -96,12 +97,17 @@ using DisplayFilter = test::VulkanTest;
 TEST_F(DisplayFilter, FilteredMatrixPredictsTheFilteredRender) {
   const Scene scene = floor_scene(/*grazing=*/true);
   TexelIdCapture capture(context(), scene);
-  const CaptureRequest request{.object = 0, .texture_width = 64, .texture_height = 64,
-                               .filter = gpu::FilterMode::Trilinear, .image_width = 160, .image_height = 120};
+  const CaptureRequest request{.object = 0,
+                               .texture_width = 64,
+                               .texture_height = 64,
+                               .filter = gpu::FilterMode::Trilinear,
+                               .image_width = 160,
+                               .image_height = 120};
   const RenderingMatrix fine = capture.capture(scene, scene.cameras[0], request);
   const PixelFilter filter;
   std::vector<float> coverage;
-  const RenderingMatrix A = filter_to_display(fine, filter, {.supersampling = 2, .coverage_threshold = 0.5f}, &coverage);
+  const RenderingMatrix A =
+      filter_to_display(fine, filter, {.supersampling = 2, .coverage_threshold = 0.5f}, &coverage);
   ASSERT_GT(A.rows(), 500u);
   // A display pixel spans 2×2 capture pixels; the 0.5 coverage threshold keeps about as many
   // silhouette pixels as it drops.

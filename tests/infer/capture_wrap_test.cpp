@@ -111,8 +111,10 @@ TEST_P(WrappingCapture, RenderEqualsAxAcrossTheSeam) {
 INSTANTIATE_TEST_SUITE_P(Filters, WrappingCapture,
                          testing::Values(Case{gpu::FilterMode::Bilinear, 64}, Case{gpu::FilterMode::Bilinear, 256},
                                          Case{gpu::FilterMode::Trilinear, 64}, Case{gpu::FilterMode::Trilinear, 256},
-                                         Case{gpu::FilterMode::Anisotropic, 64}, Case{gpu::FilterMode::Anisotropic, 256},
-                                         Case{gpu::FilterMode::Bilinear, 64, true}, Case{gpu::FilterMode::Trilinear, 64, true},
+                                         Case{gpu::FilterMode::Anisotropic, 64},
+                                         Case{gpu::FilterMode::Anisotropic, 256},
+                                         Case{gpu::FilterMode::Bilinear, 64, true},
+                                         Case{gpu::FilterMode::Trilinear, 64, true},
                                          Case{gpu::FilterMode::Anisotropic, 64, true}),
                          case_name);
 

@@ -24,7 +24,8 @@ Scene tilted_plane() {
   scene.nodes[1].translation = {0.0f, 1.6f, 1.6f};
   scene.nodes[1].rotation = glm::angleAxis(glm::radians(-45.0f), glm::vec3(1, 0, 0));
   scene.objects.push_back({.name = "plane", .node = 0, .material = -1, .mesh = plane});
-  scene.cameras.push_back({.name = "camera", .node = 1, .yfov = 0.8f, .aspect_ratio = 0.0f, .znear = 0.05f, .zfar = 0.0f});
+  scene.cameras.push_back(
+      {.name = "camera", .node = 1, .yfov = 0.8f, .aspect_ratio = 0.0f, .znear = 0.05f, .zfar = 0.0f});
   scene.update_world_transforms();
   return scene;
 }
@@ -34,8 +35,12 @@ using ForwardMapping = test::VulkanTest;
 TEST_F(ForwardMapping, RecoversASmoothTextureAndKeepsConstantsExact) {
   const Scene scene = tilted_plane();
   TexelIdCapture capture(context(), scene);
-  CaptureRequest request{.object = 0, .texture_width = 32, .texture_height = 32,
-                         .filter = gpu::FilterMode::Bilinear, .image_width = 160, .image_height = 120};
+  CaptureRequest request{.object = 0,
+                         .texture_width = 32,
+                         .texture_height = 32,
+                         .filter = gpu::FilterMode::Bilinear,
+                         .image_width = 160,
+                         .image_height = 120};
   const RenderingMatrix A = capture.capture(scene, scene.cameras[0], request);
   const TexelLayout layout = TexelLayout::full_chain(32, 32);
 

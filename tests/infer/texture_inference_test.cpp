@@ -76,7 +76,8 @@ TEST_F(TextureInferenceTest, LeastSquaresBeatsBothBaselinesOnEveryLayer) {
     TextureTraceRequest trace;
     trace.width = chart.width;
     trace.height = chart.height;
-    for (const glm::vec2& uv : cut.objects[0].mesh.uvs) trace.texture_coordinates.push_back(chart.mapping.uv_to_texture * glm::vec3(uv, 1.0f));
+    for (const glm::vec2& uv : cut.objects[0].mesh.uvs)
+      trace.texture_coordinates.push_back(chart.mapping.uv_to_texture * glm::vec3(uv, 1.0f));
     trace.eye = glm::vec3(glm::inverse(cut.view_matrix(camera))[3]);
     trace.samples_per_texel = 16;
     trace.seed = s;

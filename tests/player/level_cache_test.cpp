@@ -23,9 +23,9 @@ TEST_F(LevelCacheTest, LifetimesGrowByTheFactorPerLevel) {
   EXPECT_DOUBLE_EQ(cache.lifetime(3), 1280);
 
   cache.begin_frame(1);
-  cache.insert(7, 0, buffer(256));   // a leaf image
-  cache.insert(8, 1, buffer(256));   // one level up
-  cache.begin_frame(21);             // 20 frames after its use: still alive
+  cache.insert(7, 0, buffer(256));  // a leaf image
+  cache.insert(8, 1, buffer(256));  // one level up
+  cache.begin_frame(21);            // 20 frames after its use: still alive
   EXPECT_TRUE(cache.contains(7));
   cache.begin_frame(22);
   EXPECT_FALSE(cache.contains(7));

@@ -43,7 +43,10 @@ std::vector<std::string> lines_of(const std::string& text) {
 TEST_F(PlayCli, HeadlessWritesFramesAndTiming) {
   test::ScratchDir dir;
   std::string output;
-  ASSERT_EQ(test::run_command(play() + " " + content_.pack.string() + " --headless --exr --out " + (dir / "out").string(), &output), 0)
+  ASSERT_EQ(test::run_command(play() + " " + content_.pack.string() + " --headless --exr --out " +
+                                  (dir / "out").string(),
+                              &output),
+            0)
       << output;
   const json timing = json::parse(read_text_file(dir / "out/timing.json"));
   // The diagonal visits each sample of the longest dimension (4 views).
@@ -91,14 +94,17 @@ TEST_F(PlayCli, DamagedPacksFailWithOneLineBeforeAnyOutput) {
   test::ScratchDir dir;
   const std::vector<std::byte> bytes = read_file(content_.pack);
   auto write = [&](const std::string& name, std::vector<std::byte> b) {
-    std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
+    std::ofstream(dir / name, std::ios::binary)
+        .write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
     return (dir / name).string();
   };
   std::vector<std::byte> corrupt = bytes;
   corrupt[corrupt.size() / 2] ^= std::byte{0x5a};
   const std::vector<std::byte> truncated(bytes.begin(), bytes.begin() + std::ptrdiff_t(bytes.size() * 2 / 3));
-  for (const std::string& pack : {write("corrupt.rfpack", corrupt), write("truncated.rfpack", truncated), (dir / "none.rfpack").string()}) {
-    for (const std::string& mode : {std::string(" --headless --out ") + (dir / "out").string(), std::string(" --frames 1")}) {
+  for (const std::string& pack :
+       {write("corrupt.rfpack", corrupt), write("truncated.rfpack", truncated), (dir / "none.rfpack").string()}) {
+    for (const std::string& mode :
+         {std::string(" --headless --out ") + (dir / "out").string(), std::string(" --frames 1")}) {
       std::string output;
       // No display: had the window path started, it would fail differently.
       const int code = test::run_command("env -u DISPLAY -u WAYLAND_DISPLAY " + play() + " " + pack + mode, &output);

@@ -64,7 +64,8 @@ TEST_F(PlayerTest, GpuInverseDctEqualsTheCpuDecoder) {
   for (uint32_t i : images) {
     const codec::ImageEntry& e = info().images[i];
     const std::span<const uint8_t> body = content().pack.image(i);
-    const codec::LevelImage cpu = body.empty() ? codec::LevelImage(e.width, e.height) : codec::decode_level_body(body, e.codec, e.width, e.height);
+    const codec::LevelImage cpu = body.empty() ? codec::LevelImage(e.width, e.height)
+                                               : codec::decode_level_body(body, e.codec, e.width, e.height);
     const std::vector<float> gpu = decoded[i].download<float>(context(), cpu.rgb.size());
     // Float tolerance: the CPU and the shader sum the same 8 + 8 products in different orders
     // and with different cosines (std::cos vs the device's); coded values are of order 1.
@@ -120,7 +121,8 @@ TEST_F(PlayerTest, GpuTexturesEqualTheCpuDecoderWithRebuiltMips) {
         TextureSource source;
         size_t next = 0;
         for (int layer = 0; layer < 2; ++layer)
-          for (size_t k = 0; k < images[size_t(layer)].size(); ++k) source.layers[size_t(layer)].push_back(&buffers[next++]);
+          for (size_t k = 0; k < images[size_t(layer)].size(); ++k)
+            source.layers[size_t(layer)].push_back(&buffers[next++]);
         builder.record(cmd, b.chart, std::span(&source, 1), texture);
       });
       ASSERT_EQ(texture.levels, builder.levels_for(b.chart));
@@ -155,7 +157,8 @@ TEST_F(PlayerTest, DeepPyramidsAddEveryLevel) {
   std::vector<float> expected_coded(floats, 0.0f);
   for (int l = 0; l < 11; ++l) {
     std::vector<float> v(floats);
-    for (size_t i = 0; i < floats; ++i) v[i] = (l == 0 ? 0.5f : 0.02f) * std::sin(float(i * (l + 1)) * 0.37f + float(l));
+    for (size_t i = 0; i < floats; ++i)
+      v[i] = (l == 0 ? 0.5f : 0.02f) * std::sin(float(i * (l + 1)) * 0.37f + float(l));
     for (size_t i = 0; i < floats; ++i) expected_coded[i] += v[i];
     levels.emplace_back(context(), floats * sizeof(float), vk::BufferUsageFlagBits::eStorageBuffer | gpu::kTransferBoth,
                         gpu::MemoryUse::DeviceLocal);
@@ -165,7 +168,8 @@ TEST_F(PlayerTest, DeepPyramidsAddEveryLevel) {
   ObjectTexture texture;
   TextureSource source;
   for (const gpu::Buffer& b : levels) source.layers[1].push_back(&b);  // specular only, 11 levels
-  context().submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { builder.record(cmd, chart, std::span(&source, 1), texture); });
+  context().submit_and_wait(
+      [&](const vk::raii::CommandBuffer& cmd) { builder.record(cmd, chart, std::span(&source, 1), texture); });
   const Image got = texture.image.download_rgba(context(), 0);
   for (uint32_t y = 0; y < chart.height; ++y)
     for (uint32_t x = 0; x < chart.width; ++x) {
@@ -241,7 +245,8 @@ size_t distinct_images(const PlaybackContent& content, const std::vector<Paramet
       std::vector<uint32_t> leaf(sample.size());
       for (size_t d = 0; d < sample.size(); ++d) leaf[d] = sample[d] - b.first[d];
       for (const auto& pyramid : b.layers)
-        for (const codec::PyramidLevel& level : pyramid.levels) images.insert(level.first_image + codec::level_cell(b.count, level.shift, leaf));
+        for (const codec::PyramidLevel& level : pyramid.levels)
+          images.insert(level.first_image + codec::level_cell(b.count, level.shift, leaf));
     }
   }
   return images.size();
@@ -334,8 +339,8 @@ TEST_F(PlayerTest, BlendAtASampleIsThatSampleAndBetweenSamplesLiesBetween) {
       outside += m[i] + 1 < std::min(a[i], b[i]) || m[i] > std::max(a[i], b[i]) + 1;
       moved += std::abs(int(a[i]) - int(b[i])) >= 8;
     }
-  std::printf("blend at light %.2f: worst linear deviation %.3g, worst 8-bit deviation %d, %d values moved by >= 8\n", kT,
-              worst_linear, worst_code, moved);
+  std::printf("blend at light %.2f: worst linear deviation %.3g, worst 8-bit deviation %d, %d values moved by >= 8\n",
+              kT, worst_linear, worst_code, moved);
   // The light really moves the picture (measured: 84 values differ by 8 steps or more between
   // the ends), so the mix is not trivially either end.
   EXPECT_GE(moved, 40);

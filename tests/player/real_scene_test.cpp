@@ -69,15 +69,18 @@ void write_scene(const fs::path& dir) {
   json& doc = w.doc();
   Image stripes(16, 16);
   for (int y = 0; y < 16; ++y)
-    for (int x = 0; x < 16; ++x) stripes.at(x, y) = (x / 4) % 2 ? glm::vec4(0.9f, 0.3f, 0.2f, 1) : glm::vec4(0.2f, 0.4f, 0.9f, 1);
+    for (int x = 0; x < 16; ++x)
+      stripes.at(x, y) = (x / 4) % 2 ? glm::vec4(0.9f, 0.3f, 0.2f, 1) : glm::vec4(0.2f, 0.4f, 0.9f, 1);
   write_png(dir / "stripes.png", stripes, PngEncoding::Linear);
   doc["images"] = {{{"uri", "stripes.png"}}};
   doc["textures"] = {{{"source", 0}}};
   doc["materials"] = {
       {{"name", "painted"},
-       {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}},
+       {"pbrMetallicRoughness",
+        {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.6}}}},
       {{"name", "matte"},
-       {"pbrMetallicRoughness", {{"baseColorFactor", {0.7, 0.65, 0.6, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}}};
+       {"pbrMetallicRoughness",
+        {{"baseColorFactor", {0.7, 0.65, 0.6, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}}};
   // The post first: objects alternate between the staggered block grids, and grid 0 holds the
   // whole view range in one block.
   const int post = w.add_mesh(quad({-0.25f, 0.0f, 0.0f}, {0.5f, 0, 0}, {0, 1.0f, 0}, {0, 0, 1}), "post");
@@ -86,12 +89,15 @@ void write_scene(const fs::path& dir) {
   doc["meshes"][floor]["primitives"][0]["material"] = 1;
   w.add_node({{"name", "post"}, {"mesh", post}, {"translation", {1.6, 0.0, 0.0}}});
   w.add_node({{"name", "floor"}, {"mesh", floor}});
-  doc["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.6}, {"aspectRatio", 4.0 / 3.0}, {"znear", 0.05}}}}};
+  doc["cameras"] = {
+      {{"type", "perspective"}, {"perspective", {{"yfov", 0.6}, {"aspectRatio", 4.0 / 3.0}, {"znear", 0.05}}}}};
   w.add_node({{"name", "camera"}, {"camera", 0}, {"translation", {0, 1.2, 3.0}}, {"rotation", {-0.0998, 0, 0, 0.995}}});
   doc["extensionsUsed"] = {"KHR_lights_punctual"};
   // 6830 cd: 10 W/sr once divided by 683 lm/W (docs/layers.md, Units).
-  doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 6830.0}, {"color", {1, 1, 1}}}};
-  w.add_node({{"name", "lamp"}, {"translation", {0.5, 2.5, 1.5}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  doc["extensions"]["KHR_lights_punctual"]["lights"] = {
+      {{"type", "point"}, {"intensity", 6830.0}, {"color", {1, 1, 1}}}};
+  w.add_node(
+      {{"name", "lamp"}, {"translation", {0.5, 2.5, 1.5}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
   w.write_gltf(dir / "scene.gltf");
 
   // The same scene with its buffer and image embedded as data: URIs.
@@ -145,7 +151,8 @@ TEST_F(RealScene, InferWarnsOncePerObjectWithItsSampleRanges) {
   EXPECT_EQ(infer.at("unseen").at("post").get<std::string>(), "2-3,6-7") << infer.at("unseen").dump();
   EXPECT_FALSE(infer.at("unseen").contains("floor"));
   size_t lines = 0;
-  for (size_t at = 0; (at = all_output_.find("object 'post' covers no pixel enough", at)) != std::string::npos; ++at) ++lines;
+  for (size_t at = 0; (at = all_output_.find("object 'post' covers no pixel enough", at)) != std::string::npos; ++at)
+    ++lines;
   EXPECT_EQ(lines, 1u) << all_output_;
   EXPECT_NE(all_output_.find("object 'post' covers no pixel enough at 4 of 8 samples (2-3,6-7)"), std::string::npos)
       << all_output_;

@@ -72,7 +72,8 @@ TEST(Trajectory, BadFilesNameTheFileAndLine) {
   EXPECT_NE(message("8 0\n").find("outside"), std::string::npos);
   EXPECT_NE(message("# nothing\n").find("no point"), std::string::npos);
   EXPECT_NE(message("nan 0\n").find("bad.txt"), std::string::npos);
-  EXPECT_NE(std::string(test::expect_error([&] { load_trajectory(dir / "missing.txt", kSamples, 0); }).what()).find("missing.txt"),
+  EXPECT_NE(std::string(test::expect_error([&] { load_trajectory(dir / "missing.txt", kSamples, 0); }).what())
+                .find("missing.txt"),
             std::string::npos);
 }
 

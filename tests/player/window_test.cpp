@@ -119,7 +119,8 @@ TEST_F(PlayerWindowTest, CorruptPackIsRefusedBeforeAnyWindowOpens) {
   }
   // Without a display, opening a window would fail with a different message.
   std::string output;
-  const int code = test::run_command("env -u DISPLAY -u WAYLAND_DISPLAY " + play() + " " + quoted(pack) + " --frames 1", &output);
+  const int code =
+      test::run_command("env -u DISPLAY -u WAYLAND_DISPLAY " + play() + " " + quoted(pack) + " --frames 1", &output);
   EXPECT_EQ(code, 65) << output;  // bad input (EX_DATAERR)
   const std::vector<std::string> lines = lines_of(output);
   ASSERT_EQ(lines.size(), 1u) << output;
@@ -129,7 +130,9 @@ TEST_F(PlayerWindowTest, CorruptPackIsRefusedBeforeAnyWindowOpens) {
 
 TEST_F(PlayerWindowTest, NoDisplayIsOneLine) {
   std::string output;
-  const int code = test::run_command("env -u DISPLAY -u WAYLAND_DISPLAY " + play() + " " + quoted(content_.pack) + " --frames 1", &output);
+  const int code =
+      test::run_command("env -u DISPLAY -u WAYLAND_DISPLAY " + play() + " " + quoted(content_.pack) + " --frames 1",
+                        &output);
   EXPECT_EQ(code, 69) << output;  // the device (here the display) is unavailable (EX_UNAVAILABLE)
   const std::vector<std::string> lines = lines_of(output);
   ASSERT_EQ(lines.size(), 1u) << output;

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "engine/core/error.h"
 #include "engine/scene/scene.h"
@@ -12,7 +12,8 @@ namespace rayfold {
 namespace {
 
 // One node and one single-channel animation "a" on it.
-Scene animated(AnimatedPath path, Interpolation interpolation, std::vector<float> times, std::vector<glm::vec4> values) {
+Scene animated(AnimatedPath path, Interpolation interpolation, std::vector<float> times,
+               std::vector<glm::vec4> values) {
   Scene scene;
   scene.nodes.resize(1);
   scene.nodes[0].name = "n";
@@ -46,8 +47,8 @@ TEST(Animation, LinearTranslationMidpointIsExact) {
 TEST(Animation, LinearRotationIsSlerpTheShortWay) {
   const glm::quat q90 = glm::angleAxis(glm::radians(90.0f), glm::vec3(0, 1, 0));
   // The second key is stored negated: the same rotation, and slerp must not go the long way.
-  Scene s = animated(AnimatedPath::Rotation, Interpolation::Linear, {0.0f, 1.0f},
-                     {glm::vec4(0, 0, 0, 1), -quat_xyzw(q90)});
+  Scene s =
+      animated(AnimatedPath::Rotation, Interpolation::Linear, {0.0f, 1.0f}, {glm::vec4(0, 0, 0, 1), -quat_xyzw(q90)});
   s.apply_animation("a", 0.25f);
   const glm::quat expected = glm::angleAxis(glm::radians(22.5f), glm::vec3(0, 1, 0));
   EXPECT_NEAR(std::abs(glm::dot(s.nodes[0].rotation, expected)), 1.0f, 1e-6f);

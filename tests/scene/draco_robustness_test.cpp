@@ -14,8 +14,8 @@
 
 #include <draco/compression/encode.h>
 #include <draco/point_cloud/point_cloud_builder.h>
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "engine/core/error.h"
 #include "engine/scene/scene.h"
@@ -65,7 +65,9 @@ test::GltfWriter draco_writer(const test::TestMesh& mesh = torus()) {
   return w;
 }
 
-json& draco_ext(test::GltfWriter& w) { return w.doc()["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]; }
+json& draco_ext(test::GltfWriter& w) {
+  return w.doc()["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"];
+}
 json& accessor(test::GltfWriter& w, const char* attribute) {
   json& prim = w.doc()["meshes"][0]["primitives"][0];
   const json& index = std::string(attribute) == "indices" ? prim["indices"] : prim["attributes"][attribute];
@@ -231,8 +233,8 @@ TEST(DracoRobustness, ByteFlipsLoadOrFailCleanly) {
     }
   }
   EXPECT_EQ(loaded + refused, 50);
-  std::cout << "[ byte flips ] " << span.length << "-byte Draco stream, 50 flips: " << loaded << " loaded, "
-            << refused << " bad input\n";
+  std::cout << "[ byte flips ] " << span.length << "-byte Draco stream, 50 flips: " << loaded << " loaded, " << refused
+            << " bad input\n";
   for (const auto& [reason, count] : reasons) std::cout << "[ byte flips ]   " << count << " x " << reason << "\n";
 }
 
@@ -254,20 +256,22 @@ TEST(DracoRobustness, AccessorsThatDisagreeWithTheStreamAreBadInput) {
                    "attribute 'NORMAL' has 3 components in the Draco mesh but 2 in its accessor");
   expect_bad_input(variant("normal_mat.glb", [](test::GltfWriter& w) { accessor(w, "NORMAL")["type"] = "MAT4"; }),
                    "attribute 'NORMAL' must be a SCALAR or VECn accessor");
-  expect_bad_input(
-      variant("normal_ctype.glb", [](test::GltfWriter& w) { accessor(w, "NORMAL")["componentType"] = 5130; }),
-      "attribute 'NORMAL' has an invalid component type 5130");
+  expect_bad_input(variant("normal_ctype.glb",
+                           [](test::GltfWriter& w) { accessor(w, "NORMAL")["componentType"] = 5130; }),
+                   "attribute 'NORMAL' has an invalid component type 5130");
   // Float indices: tinygltf would copy 12 bytes per triangle from a 3-byte array.
-  expect_bad_input(
-      variant("float_indices.glb", [](test::GltfWriter& w) { accessor(w, "indices")["componentType"] = 5126; }),
-      "the indices accessor must be unsigned byte, short or int scalars");
+  expect_bad_input(variant("float_indices.glb",
+                           [](test::GltfWriter& w) { accessor(w, "indices")["componentType"] = 5126; }),
+                   "the indices accessor must be unsigned byte, short or int scalars");
   // More points than unsigned bytes can index: tinygltf would silently wrap the indices.
   const test::TestMesh big = test::make_torus(20, 16, 1.0f, 0.3f);
   ASSERT_GT(big.positions.size(), 256u);
-  expect_bad_input(
-      variant("byte_indices.glb", [](test::GltfWriter& w) { accessor(w, "indices")["componentType"] = 5121; }, big),
-      "points do not fit the indices accessor's component type");
-  expect_bad_input(variant("no_indices.glb", [](test::GltfWriter& w) { w.doc()["meshes"][0]["primitives"][0].erase("indices"); }),
+  expect_bad_input(variant(
+                       "byte_indices.glb", [](test::GltfWriter& w) { accessor(w, "indices")["componentType"] = 5121; },
+                       big),
+                   "points do not fit the indices accessor's component type");
+  expect_bad_input(variant("no_indices.glb",
+                           [](test::GltfWriter& w) { w.doc()["meshes"][0]["primitives"][0].erase("indices"); }),
                    "the primitive needs an in-range 'indices' accessor");
 }
 

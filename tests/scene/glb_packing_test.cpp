@@ -28,12 +28,14 @@ test::GltfWriter textured_scene(const fs::path& dir) {
   test::GltfWriter w;
   Image checker(8, 4);
   for (int y = 0; y < 4; ++y)
-    for (int x = 0; x < 8; ++x) checker.at(x, y) = (x + y) % 2 ? glm::vec4(1, 0.5f, 0.25f, 1) : glm::vec4(0, 0.2f, 0.6f, 1);
+    for (int x = 0; x < 8; ++x)
+      checker.at(x, y) = (x + y) % 2 ? glm::vec4(1, 0.5f, 0.25f, 1) : glm::vec4(0, 0.2f, 0.6f, 1);
   write_png(dir / "checker.png", checker, PngEncoding::Linear);
   json& doc = w.doc();
   doc["images"] = {{{"uri", "checker.png"}}};
   doc["textures"] = {{{"source", 0}}};
-  doc["materials"] = {{{"name", "painted"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"roughnessFactor", 0.4}}}}};
+  doc["materials"] = {{{"name", "painted"},
+                       {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"roughnessFactor", 0.4}}}}};
   const int plain = w.add_mesh(test::make_torus(12, 8, 0.5f, 0.2f), "plain");
   const int draco = w.add_draco_mesh(test::make_torus(10, 6, 0.4f, 0.1f), "draco");
   doc["meshes"][plain]["primitives"][0]["material"] = 0;

@@ -10,17 +10,15 @@
 #include "engine/core/error.h"
 #include "engine/scene/scene.h"
 #include "tests/support/gltf_writer.h"
-#include "tests/support/test_paths.h"
 #include "tests/support/shared_sample.h"
+#include "tests/support/test_paths.h"
 
 namespace rayfold {
 namespace {
 
 using nlohmann::json;
 
-void write_text(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+void write_text(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
 
 // Runs load_gltf expecting a one-line bad-input Error whose message contains `needle`.
 void expect_bad_input(const std::filesystem::path& path, const std::string& needle, SceneLoadOptions options = {}) {
@@ -49,7 +47,7 @@ float range_of(const std::vector<glm::vec3>& v) {
 TEST(Gltf, DracoMatchesPlainWithinQuantization) {
   test::ScratchDir dir;
   const test::TestMesh torus = test::make_torus(24, 12, 1.0f, 0.35f);  // 576 triangles, 325 vertices
-  const test::DracoBits bits;  // position 14, normal 10, texcoord 12
+  const test::DracoBits bits;                                          // position 14, normal 10, texcoord 12
 
   test::GltfWriter plain;
   plain.add_node({{"name", "torus"}, {"mesh", plain.add_mesh(torus, "torus")}});
@@ -126,7 +124,10 @@ TEST(Gltf, InterleavedNormalizedAndSparseAccessors) {
     float p[3];
     uint16_t uv[2];
   };
-  const Vertex vertices[] = {{{0, 0, 0}, {0, 0}}, {{1, 0, 0}, {65535, 0}}, {{1, 1, 0}, {65535, 65535}}, {{0, 1, 0}, {0, 32768}}};
+  const Vertex vertices[] = {{{0, 0, 0}, {0, 0}},
+                             {{1, 0, 0}, {65535, 0}},
+                             {{1, 1, 0}, {65535, 65535}},
+                             {{0, 1, 0}, {0, 32768}}};
   const uint8_t indices[] = {0, 1, 2, 0, 2, 3};
   const uint8_t sparse_index[] = {2};
   const float sparse_value[] = {2.0f, 3.0f, 0.0f};
@@ -143,7 +144,8 @@ TEST(Gltf, InterleavedNormalizedAndSparseAccessors) {
       {"values", {{"bufferView", w.add_view(sparse_value, sizeof sparse_value)}}}};
   const int index = w.add_accessor(w.add_view(indices, sizeof indices), 5121, 6, "SCALAR");
   w.doc()["meshes"] = json::array(
-      {{{"primitives", json::array({{{"attributes", {{"POSITION", position}, {"TEXCOORD_0", uv}}}, {"indices", index}}})}}});
+      {{{"primitives",
+         json::array({{{"attributes", {{"POSITION", position}, {"TEXCOORD_0", uv}}}, {"indices", index}}})}}});
   w.add_node({{"name", "quad"}, {"mesh", 0}});
   test::ScratchDir dir;
   w.write_glb(dir / "quad.glb");
@@ -183,7 +185,7 @@ TEST(Gltf, CamerasLightsAnimationsAndNames) {
   test::ScratchDir dir;
   test::GltfWriter w;
   const int mesh = w.add_mesh(test::make_torus(6, 4, 1.0f, 0.25f), "m");
-  w.add_node({{"mesh", mesh}});                        // unnamed → node0
+  w.add_node({{"mesh", mesh}});  // unnamed → node0
   w.add_node({{"name", "twin"}, {"mesh", mesh}});
   w.add_node({{"name", "twin"}, {"mesh", mesh}, {"translation", {0, 2, 0}}});  // duplicate → twin.1
   w.add_node({{"name", "cam"}, {"camera", 0}, {"translation", {0, 0, 4}}});
@@ -192,8 +194,8 @@ TEST(Gltf, CamerasLightsAnimationsAndNames) {
               {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}},
               {"extras", {{"rayfold", {{"sphere_light_radius", 0.25}}}}}});
   w.doc()["cameras"] = json::array({{{"type", "perspective"}, {"perspective", {{"yfov", 0.6}, {"znear", 0.1}}}}});
-  w.doc()["extensions"]["KHR_lights_punctual"]["lights"] =
-      json::array({{{"type", "spot"}, {"intensity", 40.0}, {"color", {1.0, 0.5, 0.25}}, {"spot", {{"outerConeAngle", 0.5}}}}});
+  w.doc()["extensions"]["KHR_lights_punctual"]["lights"] = json::array(
+      {{{"type", "spot"}, {"intensity", 40.0}, {"color", {1.0, 0.5, 0.25}}, {"spot", {{"outerConeAngle", 0.5}}}}});
   w.doc()["materials"] = json::array({{{"name", "glow"},
                                        {"emissiveFactor", {0.5, 1.0, 0.0}},
                                        {"extensions",
@@ -209,11 +211,11 @@ TEST(Gltf, CamerasLightsAnimationsAndNames) {
   w.doc()["accessors"][static_cast<size_t>(t)]["min"] = {0.0};
   w.doc()["accessors"][static_cast<size_t>(t)]["max"] = {1.0};
   const int v = w.add_accessor(w.add_view(moves, sizeof moves), 5126, 2, "VEC3");
-  w.doc()["animations"] = json::array(
-      {{{"name", "rise"},
-        {"samplers", json::array({{{"input", t}, {"output", v}, {"interpolation", "LINEAR"}}})},
-        {"channels", json::array({{{"sampler", 0}, {"target", {{"node", 1}, {"path", "translation"}}}},
-                                  {{"sampler", 0}, {"target", {{"node", 1}, {"path", "weights"}}}}})}}});
+  w.doc()["animations"] =
+      json::array({{{"name", "rise"},
+                    {"samplers", json::array({{{"input", t}, {"output", v}, {"interpolation", "LINEAR"}}})},
+                    {"channels", json::array({{{"sampler", 0}, {"target", {{"node", 1}, {"path", "translation"}}}},
+                                              {{"sampler", 0}, {"target", {{"node", 1}, {"path", "weights"}}}}})}}});
   w.write_gltf(dir / "scene.gltf");
 
   Scene scene = load_gltf((dir / "scene.gltf").string());
@@ -248,7 +250,8 @@ TEST(Gltf, CyclesCornellSample) {
   const std::filesystem::path path = test::shared_dir() / "samples/cycles-cornell/cornell.gltf";
   RAYFOLD_NEED_SHARED_SAMPLE(path);
   Scene scene = load_gltf(path.string());
-  const std::vector<std::string> names = {"floor", "backwall", "leftwall", "rightwall", "ceiling", "ball", "cube", "lamp"};
+  const std::vector<std::string> names = {"floor",   "backwall", "leftwall", "rightwall",
+                                          "ceiling", "ball",     "cube",     "lamp"};
   ASSERT_EQ(scene.objects.size(), names.size());
   for (size_t i = 0; i < names.size(); ++i) {
     EXPECT_EQ(scene.objects[i].name, names[i]);
@@ -336,8 +339,7 @@ TEST(Gltf, UnsupportedContentIsBadInput) {
   expect_bad_input(variant("required.glb",
                            [](test::GltfWriter& w) { w.doc()["extensionsRequired"] = {"KHR_texture_basisu"}; }),
                    "requires glTF extension 'KHR_texture_basisu'");
-  expect_bad_input(variant("overrun.glb",
-                           [](test::GltfWriter& w) { w.doc()["accessors"][0]["count"] = 100000; }),
+  expect_bad_input(variant("overrun.glb", [](test::GltfWriter& w) { w.doc()["accessors"][0]["count"] = 100000; }),
                    "reads past the end");
 }
 

@@ -4,15 +4,15 @@
 #include <fstream>
 #include <set>
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "engine/core/error.h"
 #include "engine/scene/parameter_space.h"
 #include "tests/support/expect_error.h"
 #include "tests/support/gltf_writer.h"
-#include "tests/support/test_paths.h"
 #include "tests/support/shared_sample.h"
+#include "tests/support/test_paths.h"
 
 namespace rayfold {
 namespace {
@@ -75,8 +75,8 @@ ParameterSpace parse(const json& doc) { return ParameterSpace::parse(doc.dump(),
 glm::vec3 position(const Scene& s, int node) { return glm::vec3(s.nodes[static_cast<size_t>(node)].world[3]); }
 
 void expect_near(glm::vec3 a, glm::vec3 b, float tolerance = 1e-5f) {
-  EXPECT_NEAR(glm::length(a - b), 0.0f, tolerance) << "(" << a.x << ", " << a.y << ", " << a.z << ") vs (" << b.x
-                                                   << ", " << b.y << ", " << b.z << ")";
+  EXPECT_NEAR(glm::length(a - b), 0.0f, tolerance)
+      << "(" << a.x << ", " << a.y << ", " << a.z << ") vs (" << b.x << ", " << b.y << ", " << b.z << ")";
 }
 
 TEST(ParameterSpace, ParsesTheDemo) {
@@ -178,7 +178,8 @@ TEST(ParameterSpace, StaggeringCanBeTurnedOff) {
   EXPECT_EQ(aligned.block_grids(), 1);
   for (size_t o = 0; o < 4; ++o) EXPECT_EQ(aligned.stagger_of_object(o), 0);
   doc["stagger"] = 1;
-  EXPECT_NE(std::string(test::expect_error([&] { parse(doc); }).what()).find("'stagger' must be true or false"), std::string::npos);
+  EXPECT_NE(std::string(test::expect_error([&] { parse(doc); }).what()).find("'stagger' must be true or false"),
+            std::string::npos);
 }
 
 TEST(ParameterSpace, ValuesAndWrapping) {
@@ -189,8 +190,8 @@ TEST(ParameterSpace, ValuesAndWrapping) {
   EXPECT_DOUBLE_EQ(d[0].value(0), -90.0);
   EXPECT_DOUBLE_EQ(d[0].value(1), 0.0);
   EXPECT_DOUBLE_EQ(d[0].value(2), 90.0);
-  EXPECT_DOUBLE_EQ(d[1].value(0), -30.0);  // the pendulum swings from −amplitude …
-  EXPECT_DOUBLE_EQ(d[1].value(2), 30.0);   // … to +amplitude, inclusive
+  EXPECT_DOUBLE_EQ(d[1].value(0), -30.0);                          // the pendulum swings from −amplitude …
+  EXPECT_DOUBLE_EQ(d[1].value(2), 30.0);                           // … to +amplitude, inclusive
   for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(d[2].value(i), i);  // 5 times over [0, 4] s
   EXPECT_TRUE(d[3].wraps());
   EXPECT_DOUBLE_EQ(d[3].value(1), 90.0);
@@ -240,18 +241,21 @@ TEST(ParameterSpace, LoadResolvesTheScenePathAndLoadsTheScene) {
   test::ScratchDir dir;
   std::filesystem::create_directories(dir / "scenes");
   test::GltfWriter w;
-  w.add_node({{"name", "vase"}, {"mesh", w.add_mesh(test::make_torus(8, 6, 0.5f, 0.2f), "vase")}, {"translation", {1, 0, 0}}});
+  w.add_node(
+      {{"name", "vase"}, {"mesh", w.add_mesh(test::make_torus(8, 6, 0.5f, 0.2f), "vase")}, {"translation", {1, 0, 0}}});
   w.add_node({{"name", "camera"}, {"camera", 0}, {"translation", {0, 0, 5}}});
-  w.add_node({{"name", "swing"}, {"translation", {0, 1, 0}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
+  w.add_node(
+      {{"name", "swing"}, {"translation", {0, 1, 0}}, {"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}});
   w.doc()["cameras"] = json::array({{{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 0.05}}}}});
   w.doc()["extensions"]["KHR_lights_punctual"]["lights"] = json::array({{{"type", "point"}, {"name", "bulb"}}});
   const float times[] = {0.0f, 4.0f};
   const float moves[] = {1, 0, 0, 1, 4, 0};
   const int t = w.add_accessor(w.add_view(times, sizeof times), 5126, 2, "SCALAR");
   const int v = w.add_accessor(w.add_view(moves, sizeof moves), 5126, 2, "VEC3");
-  w.doc()["animations"] = json::array({{{"name", "lift"},
-                                        {"samplers", json::array({{{"input", t}, {"output", v}}})},
-                                        {"channels", json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}}})}}});
+  w.doc()["animations"] = json::array(
+      {{{"name", "lift"},
+        {"samplers", json::array({{{"input", t}, {"output", v}}})},
+        {"channels", json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}}})}}});
   w.write_glb(dir / "scenes/demo.glb");
   json doc = demo_space();
   doc["scene"] = "scenes/demo.glb";
@@ -261,10 +265,10 @@ TEST(ParameterSpace, LoadResolvesTheScenePathAndLoadsTheScene) {
   EXPECT_EQ(space.scene_path(), (dir / "scenes/demo.glb").lexically_normal());
   Scene scene = space.load_scene();
   space.apply(scene, space.linear_index(std::vector<int>{2, 2, 1, 2}));
-  expect_near(position(scene, 1), glm::vec3(5, 0, 0));  // camera at +90°
+  expect_near(position(scene, 1), glm::vec3(5, 0, 0));                             // camera at +90°
   expect_near(position(scene, 2), glm::vec3(1.0f, 3.0f - std::sqrt(3.0f), 0.0f));  // light at +30°
-  expect_near(position(scene, 0), glm::vec3(1, 1, 0));  // t = 1 s
-  expect_near(glm::vec3(scene.nodes[0].world[0]), glm::vec3(-1, 0, 0));  // spin 180°
+  expect_near(position(scene, 0), glm::vec3(1, 1, 0));                             // t = 1 s
+  expect_near(glm::vec3(scene.nodes[0].world[0]), glm::vec3(-1, 0, 0));            // spin 180°
 }
 
 TEST(ParameterSpace, CornellOrbitTimesLift) {
@@ -274,8 +278,9 @@ TEST(ParameterSpace, CornellOrbitTimesLift) {
   const json doc = {{"version", 1},
                     {"scene", gltf.string()},
                     {"image", {{"width", 160}, {"height", 120}}},
-                    {"dimensions", json::array({{{"name", "orbit"}, {"kind", "animation"}, {"samples", 4}, {"animation", "orbit"}},
-                                                {{"name", "lift"}, {"kind", "animation"}, {"samples", 2}, {"animation", "lift"}}})}};
+                    {"dimensions",
+                     json::array({{{"name", "orbit"}, {"kind", "animation"}, {"samples", 4}, {"animation", "orbit"}},
+                                  {{"name", "lift"}, {"kind", "animation"}, {"samples", 2}, {"animation", "lift"}}})}};
   ParameterSpace space = ParameterSpace::parse(doc.dump(), "/", "cornell-space.json");
   Scene scene = space.load_scene();
   Scene reference = load_gltf(gltf.string());
@@ -308,7 +313,8 @@ void expect_bad_space(const json& doc, const std::string& needle, bool bind = fa
 TEST(ParameterSpace, BadInput) {
   json d = demo_space();
   d["dimensions"][0]["kind"] = "orbitt";
-  expect_bad_space(d, "dimension 'view': unknown kind 'orbitt' (expected animation, camera_orbit, light_pendulum, node_rotation)");
+  expect_bad_space(
+      d, "dimension 'view': unknown kind 'orbitt' (expected animation, camera_orbit, light_pendulum, node_rotation)");
   d = demo_space();
   d["dimensions"][1]["samples"] = -2;
   expect_bad_space(d, "dimension 'light': field 'samples' must be an integer >= 1, not -2");
@@ -320,7 +326,9 @@ TEST(ParameterSpace, BadInput) {
   expect_bad_space(d, "field 'samples' must be an integer");
   d = demo_space();
   d["blocks"] = {8, 8};
-  expect_bad_space(d, "unknown field 'blocks' (expected version, scene, camera, image, samples_per_pixel, block, stagger, dimensions)");
+  expect_bad_space(
+      d,
+      "unknown field 'blocks' (expected version, scene, camera, image, samples_per_pixel, block, stagger, dimensions)");
   d = demo_space();
   d["dimensions"][0]["centre"] = {0, 0, 0};
   expect_bad_space(d, "dimension 'view': unknown field 'centre' for kind camera_orbit");

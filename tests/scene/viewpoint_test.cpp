@@ -63,7 +63,9 @@ Scene scene() {
 }
 
 ParameterSpace space_of(const json& dimensions) {
-  const json doc = {{"version", 1},     {"scene", "s.glb"}, {"image", {{"width", 8}, {"height", 6}}},
+  const json doc = {{"version", 1},
+                    {"scene", "s.glb"},
+                    {"image", {{"width", 8}, {"height", 6}}},
                     {"dimensions", dimensions}};
   return ParameterSpace::parse(doc.dump(), "/spaces", "/spaces/space.json");
 }
@@ -74,8 +76,13 @@ json animation(const std::string& name, const std::string& animation) {
 
 TEST(Viewpoint, CameraOrbitAndCameraOnlyAnimationsAreViewpoints) {
   ParameterSpace space = space_of(json::array({
-      {{"name", "orbit"}, {"kind", "camera_orbit"}, {"samples", 2}, {"center", {0, 0, 0}}, {"axis", {0, 1, 0}},
-       {"start_deg", -10}, {"end_deg", 10}},
+      {{"name", "orbit"},
+       {"kind", "camera_orbit"},
+       {"samples", 2},
+       {"center", {0, 0, 0}},
+       {"axis", {0, 1, 0}},
+       {"start_deg", -10},
+       {"end_deg", 10}},
       animation("path", "camera_path"),
       animation("rig", "rig_path"),
   }));
@@ -91,8 +98,13 @@ TEST(Viewpoint, AnAnimationThatAlsoMovesAnObjectOrALightIsNot) {
       animation("both", "camera_and_vase"),
       animation("dolly", "dolly_path"),
       animation("swing", "swing_path"),
-      {{"name", "spin"}, {"kind", "node_rotation"}, {"samples", 2}, {"node", "vase"}, {"axis", {0, 1, 0}},
-       {"start_deg", 0}, {"end_deg", 90}},
+      {{"name", "spin"},
+       {"kind", "node_rotation"},
+       {"samples", 2},
+       {"node", "vase"},
+       {"axis", {0, 1, 0}},
+       {"start_deg", 0},
+       {"end_deg", 90}},
   }));
   space.bind(scene());
   const std::vector<Dimension>& d = space.dimensions();
@@ -107,8 +119,9 @@ TEST(Viewpoint, AnAnimationWithNoChannelsIsRefusedAtBind) {
   ParameterSpace space = space_of(json::array({animation("still", "nothing")}));
   const Error e = test::expect_error([&] { space.bind(scene()); });
   EXPECT_EQ(e.kind(), ErrorKind::BadInput);
-  EXPECT_STREQ(e.what(),
-               "dimension 'still': animation 'nothing' has no channels, so it changes nothing (file '/spaces/space.json')");
+  EXPECT_STREQ(
+      e.what(),
+      "dimension 'still': animation 'nothing' has no channels, so it changes nothing (file '/spaces/space.json')");
 }
 
 }  // namespace

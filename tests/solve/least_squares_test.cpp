@@ -8,9 +8,9 @@
 #include <cstring>
 #include <iostream>
 
+#include <gtest/gtest.h>
 #include <Eigen/Sparse>
 #include <glm/common.hpp>
-#include <gtest/gtest.h>
 
 #include "engine/core/error.h"
 #include "engine/infer/least_squares.h"
@@ -70,7 +70,8 @@ bool bit_identical(std::span<const glm::vec3> a, std::span<const glm::vec3> b) {
 
 void report(const char* what, const SolveResult& r) {
   std::cout << "[ solve    ] " << what << ": " << r.iterations << " iterations, " << r.range_passes
-            << " range passes, relative residual " << r.relative_residual << (r.used_normal_matrix ? " (AᵀA)" : " (CGLS)") << "\n";
+            << " range passes, relative residual " << r.relative_residual
+            << (r.used_normal_matrix ? " (AᵀA)" : " (CGLS)") << "\n";
 }
 
 // A 16×16 texture with its full chain (341 texels) seen through trilinear samples of random
@@ -116,7 +117,8 @@ TEST_F(Solve, PathFollowsTheRowsToTexelsHeuristic) {
   const TrilinearCase many;
   EXPECT_TRUE(solve_textures(context(), many.a, many.b, settings).used_normal_matrix);
   const RenderingMatrix few = test::random_samples(16, 100, 0.0f, 3.5f, 3);
-  EXPECT_FALSE(solve_textures(context(), few, test::render(few, test::random_texture(341, 0, 1, 4)), settings).used_normal_matrix);
+  EXPECT_FALSE(solve_textures(context(), few, test::render(few, test::random_texture(341, 0, 1, 4)), settings)
+                   .used_normal_matrix);
 }
 
 TEST_F(Solve, RecoversAFullyObservedTrilinearTexture) {
@@ -124,8 +126,9 @@ TEST_F(Solve, RecoversAFullyObservedTrilinearTexture) {
   const RenderingMatrix a = test::texel_centre_samples(16, 4, 11);
   const std::vector<glm::vec3> truth = test::random_texture(341, 0.05f, 0.95f, 12);
   for (SolvePath path : {SolvePath::Cgls, SolvePath::NormalMatrix}) {
-    const SolveResult result = solve_textures(context(), a, test::render(a, truth),
-                                              {.max_iterations = 1000, .tolerance = 1e-6f, .pyramid_weight = 0.0f, .path = path});
+    const SolveResult result =
+        solve_textures(context(), a, test::render(a, truth),
+                       {.max_iterations = 1000, .tolerance = 1e-6f, .pyramid_weight = 0.0f, .path = path});
     report("trilinear recovery", result);
     const double error = max_abs_difference(result.texels, truth);
     std::cout << "[ solve    ] largest texel error: " << error << "\n";
@@ -147,7 +150,8 @@ TEST_F(Solve, RecoversABilinearTextureAndDefinesItsCoarseLevels) {
 }
 
 // The 2×2 box average of level `level` at texel (x, y) of the next level.
-glm::vec3 box_of_finer(const TexelLayout& layout, std::span<const glm::vec3> x, uint32_t level, uint32_t cx, uint32_t cy) {
+glm::vec3 box_of_finer(const TexelLayout& layout, std::span<const glm::vec3> x, uint32_t level, uint32_t cx,
+                       uint32_t cy) {
   glm::vec3 sum(0.0f);
   for (uint32_t j = 0; j < 2; ++j)
     for (uint32_t i = 0; i < 2; ++i) sum += x[layout.column(level, 2 * cx + i, 2 * cy + j)];
@@ -176,10 +180,12 @@ TEST_F(Solve, PyramidDefinesTexelsOfAHalfOccludedObject) {
         ASSERT_TRUE(std::isfinite(t.x + t.y + t.z));
         // Unseen texels hold colours near the texture's, not the zero they started from.
         if (level == 0 && x >= 8)
-          for (int c = 0; c < 3; ++c) unseen_error = std::max(unseen_error, double{std::abs(t[c] - truth[layout.column(0, x, y)][c])});
+          for (int c = 0; c < 3; ++c)
+            unseen_error = std::max(unseen_error, double{std::abs(t[c] - truth[layout.column(0, x, y)][c])});
         if (level > 0)
           for (int c = 0; c < 3; ++c)
-            coarse_vs_box = std::max(coarse_vs_box, double{std::abs(t[c] - box_of_finer(layout, result.texels, level - 1, x, y)[c])});
+            coarse_vs_box = std::max(coarse_vs_box,
+                                     double{std::abs(t[c] - box_of_finer(layout, result.texels, level - 1, x, y)[c])});
       }
   std::cout << "[ solve    ] unseen level-0 texels off the truth by ≤ " << unseen_error
             << ", coarse levels off the box-filtered finer level by ≤ " << coarse_vs_box << "\n";
@@ -213,7 +219,8 @@ TEST_F(Solve, RangePenaltyKeepsTexelsInUnitInterval) {
   const SolveResult ranged = solve_textures(context(), a, b, {.range = true});
   report("range off", free);
   report("range on", ranged);
-  std::cout << "[ solve    ] worst range violation: " << worst_violation(free.texels) << " off, " << worst_violation(ranged.texels) << " on\n";
+  std::cout << "[ solve    ] worst range violation: " << worst_violation(free.texels) << " off, "
+            << worst_violation(ranged.texels) << " on\n";
   EXPECT_GE(worst_violation(free.texels), 0.25);
   EXPECT_LE(worst_violation(ranged.texels), 0.05);
   EXPECT_GT(ranged.range_passes, 1);
@@ -222,8 +229,8 @@ TEST_F(Solve, RangePenaltyKeepsTexelsInUnitInterval) {
   for (glm::vec3& t : clamped) t = glm::clamp(t, 0.0f, 1.0f);
   const Observation view{&a, b};
   const RegularizedSystem system = build_regularized_system(std::span(&view, 1), SolveSettings{}.pyramid_weight);
-  std::cout << "[ solve    ] objective: " << objective(system, ranged.texels) << " range on, " << objective(system, clamped)
-            << " clamped truth\n";
+  std::cout << "[ solve    ] objective: " << objective(system, ranged.texels) << " range on, "
+            << objective(system, clamped) << " clamped truth\n";
   EXPECT_LE(objective(system, ranged.texels), objective(system, clamped) * (1.0 + 1e-3));
 }
 
@@ -294,7 +301,9 @@ TEST(RegularizedSystem, RejectsViewsThatDisagree) {
     return ErrorKind::Internal;
   };
   EXPECT_EQ(kind([&] { build_regularized_system(std::array{Observation{&a, short_b}}, 0.01f); }), ErrorKind::BadInput);
-  EXPECT_EQ(kind([&] { build_regularized_system(std::array{Observation{&a, b}, Observation{&other, b}}, 0.01f); }),
+  EXPECT_EQ(kind([&] {
+              build_regularized_system(std::array{Observation{&a, b}, Observation{&other, b}}, 0.01f);
+            }),
             ErrorKind::BadInput);
   RenderingMatrix bad = a;
   bad.column[0] = 341;
@@ -319,7 +328,8 @@ TEST(RegularizedSystem, PyramidRowsAreBilinearProlongation) {
   EXPECT_EQ(system.matrix.rows, 682u + 340u);
   for (uint32_t r = system.data_rows; r < system.matrix.rows; ++r) {
     double sum = 0.0;
-    for (uint32_t e = system.matrix.row_start[r]; e < system.matrix.row_start[r + 1]; ++e) sum += system.matrix.value[e];
+    for (uint32_t e = system.matrix.row_start[r]; e < system.matrix.row_start[r + 1]; ++e)
+      sum += system.matrix.value[e];
     EXPECT_NEAR(sum, 0.0, 1e-6);
     EXPECT_FLOAT_EQ(system.matrix.value[system.matrix.row_start[r]], 1.0f);
   }

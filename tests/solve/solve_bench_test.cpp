@@ -13,7 +13,8 @@ namespace {
 TEST(SolveBench, TinyRunWritesItsFigures) {
   const test::ScratchDir dir;
   std::string output;
-  const int code = test::run_command(test::program("rayfold-bench-solve").string() + " --device cpu --validation --rows 3000 --texels 1024 --repeats 2 --out " +
+  const int code = test::run_command(test::program("rayfold-bench-solve").string() +
+                                         " --device cpu --validation --rows 3000 --texels 1024 --repeats 2 --out " +
                                          (dir / "out/solve.json").string(),
                                      &output);
   ASSERT_EQ(code, 0) << output;
@@ -22,7 +23,8 @@ TEST(SolveBench, TinyRunWritesItsFigures) {
   EXPECT_EQ(report["data_rows"].get<int>(), 2961);  // a 63×47 view of about 3000 pixels
   EXPECT_EQ(report["texels"].get<int>(), 1365);     // 32² with its chain
   for (const char* product : {"multiply", "multiply_transpose"})
-    for (const char* field : {"seconds", "bytes", "bytes_per_second", "fraction_of_copy", "compulsory_fraction_of_copy"})
+    for (const char* field :
+         {"seconds", "bytes", "bytes_per_second", "fraction_of_copy", "compulsory_fraction_of_copy"})
       EXPECT_GT(report[product][field].get<double>(), 0.0) << product << "." << field;
   EXPECT_GT(report["copy"]["bytes_per_second"].get<double>(), 0.0);
   EXPECT_GT(report["stream"]["fraction_of_copy"].get<double>(), 0.0);

@@ -5,8 +5,8 @@
 #include <cstring>
 #include <iostream>
 
-#include <Eigen/Sparse>
 #include <gtest/gtest.h>
+#include <Eigen/Sparse>
 
 #include "engine/core/thread_pool.h"
 #include "engine/infer/device_sparse_matrix.h"
@@ -50,7 +50,8 @@ TEST(SparseMatrix, NormalMatrixEqualsEigenProduct) {
 class DeviceProduct : public VulkanTest {
  protected:
   // y = M·x on the device with chunks of at most chunk_bytes.
-  std::vector<glm::vec4> product(const SparseMatrix& m, std::span<const glm::vec4> x, uint64_t chunk_bytes, size_t* chunks) {
+  std::vector<glm::vec4> product(const SparseMatrix& m, std::span<const glm::vec4> x, uint64_t chunk_bytes,
+                                 size_t* chunks) {
     const DeviceSparseMatrix device(context(), m, chunk_bytes);
     *chunks = device.chunks().size();
     const SolveKernels kernels(context());
@@ -78,7 +79,8 @@ TEST_F(DeviceProduct, ChunkedSlicedEllEqualsCpuProduct) {
     const auto chunked = product(matrix, x, chunk_bytes, &small_chunks);
     EXPECT_EQ(whole_chunks, 1u);
     EXPECT_GE(small_chunks, 2u);
-    std::cout << "[ solve    ] " << matrix.rows << "×" << matrix.columns << ": " << small_chunks << " chunks of ≤ " << chunk_bytes << " bytes\n";
+    std::cout << "[ solve    ] " << matrix.rows << "×" << matrix.columns << ": " << small_chunks << " chunks of ≤ "
+              << chunk_bytes << " bytes\n";
     double worst = 0.0;
     for (uint32_t r = 0; r < matrix.rows; ++r)
       for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(whole[r][c] - expected[r][c]));

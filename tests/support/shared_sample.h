@@ -26,13 +26,12 @@ std::filesystem::path write_cornell_space(const std::filesystem::path& dir);
 
 // Ends the test (or fixture SetUp) when `file` does not exist: a failure when samples are
 // required, a skip otherwise.
-#define RAYFOLD_NEED_SHARED_SAMPLE(file)                                                    \
-  do {                                                                                      \
-    const ::std::filesystem::path rayfold_sample_path_((file));                             \
-    if (!::std::filesystem::exists(rayfold_sample_path_)) {                                 \
-      if (::rayfold::test::samples_required())                                              \
-        FAIL() << ::rayfold::test::missing_sample_message(rayfold_sample_path_);            \
-      else                                                                                  \
-        GTEST_SKIP() << ::rayfold::test::missing_sample_message(rayfold_sample_path_);      \
-    }                                                                                       \
+#define RAYFOLD_NEED_SHARED_SAMPLE(file)                                                  \
+  do {                                                                                    \
+    const ::std::filesystem::path rayfold_sample_path_((file));                           \
+    if (!::std::filesystem::exists(rayfold_sample_path_)) {                               \
+      if (::rayfold::test::samples_required())                                            \
+        FAIL() << ::rayfold::test::missing_sample_message(rayfold_sample_path_);          \
+      else GTEST_SKIP() << ::rayfold::test::missing_sample_message(rayfold_sample_path_); \
+    }                                                                                     \
   } while (0)

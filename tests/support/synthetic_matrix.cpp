@@ -88,7 +88,8 @@ RenderingMatrix floor_view(uint32_t size, uint32_t image_width, uint32_t image_h
   a.row_pixel.reserve(size_t{image_width} * image_height);
   for (uint32_t y = 0; y < image_height; ++y) {
     const float t = (y + 0.5f) / image_height;
-    for (uint32_t x = 0; x < image_width; ++x) append_sample_row(a, (x + 0.5f) / image_width, t, lod_far + (lod_near - lod_far) * t);
+    for (uint32_t x = 0; x < image_width; ++x)
+      append_sample_row(a, (x + 0.5f) / image_width, t, lod_far + (lod_near - lod_far) * t);
   }
   a.image_width = image_width;
   a.image_height = image_height;
@@ -100,7 +101,8 @@ std::vector<glm::vec3> render(const RenderingMatrix& a, std::span<const glm::vec
   std::vector<glm::vec3> b(a.rows());
   for (size_t r = 0; r < a.rows(); ++r) {
     glm::dvec3 sum(0.0);
-    for (uint32_t e = a.row_start[r]; e < a.row_start[r + 1]; ++e) sum += double{a.weight[e]} * glm::dvec3(x[a.column[e]]);
+    for (uint32_t e = a.row_start[r]; e < a.row_start[r + 1]; ++e)
+      sum += double{a.weight[e]} * glm::dvec3(x[a.column[e]]);
     b[r] = glm::vec3(sum);
   }
   return b;

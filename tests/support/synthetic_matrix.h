@@ -23,7 +23,8 @@ void append_sample_row(RenderingMatrix& a, float u, float v, float lod);
 RenderingMatrix empty_matrix(uint32_t width, uint32_t height);
 
 // rows samples at uniform random (u, v) in [0, u_max)×[0,1) and lod in [lod_min, lod_max].
-RenderingMatrix random_samples(uint32_t size, uint32_t rows, float lod_min, float lod_max, uint32_t seed, float u_max = 1.0f);
+RenderingMatrix random_samples(uint32_t size, uint32_t rows, float lod_min, float lod_max, uint32_t seed,
+                               float u_max = 1.0f);
 
 // per_texel samples near the centre of every texel of every level (jittered by up to 0.3 texel,
 // lod raised by up to 0.3): each row is dominated by one texel, so A is well conditioned.

@@ -12,7 +12,8 @@ std::string space_text() { return tiny_demo_space({.block_views = 2, .block_ligh
 }  // namespace
 
 TestContent test_content(std::string* error) {
-  const CachedWork cached = cached_work("player", space_text(), {"all {space} --work {work} -o {dir}/content.rfpack --ratio 48"});
+  const CachedWork cached =
+      cached_work("player", space_text(), {"all {space} --work {work} -o {dir}/content.rfpack --ratio 48"});
   if (!cached.ready && error) *error = cached.output;
   return {cached.ready ? cached.dir / "content.rfpack" : std::filesystem::path(), cached.space, cached.work};
 }

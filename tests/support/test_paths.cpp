@@ -40,15 +40,14 @@ bool samples_required() {
 fs::path cornell_dir() { return shared_dir() / "samples/cycles-cornell"; }
 
 fs::path write_cornell_space(const fs::path& dir) {
-  const nlohmann::json space = {
-      {"version", 1},
-      {"scene", (cornell_dir() / "cornell.gltf").string()},
-      {"camera", "camera"},
-      {"image", {{"width", 160}, {"height", 120}}},
-      {"samples_per_pixel", 64},
-      {"dimensions",
-       {{{"name", "orbit"}, {"kind", "animation"}, {"samples", 4}, {"animation", "orbit"}},
-        {{"name", "lift"}, {"kind", "animation"}, {"samples", 2}, {"animation", "lift"}}}}};
+  const nlohmann::json space = {{"version", 1},
+                                {"scene", (cornell_dir() / "cornell.gltf").string()},
+                                {"camera", "camera"},
+                                {"image", {{"width", 160}, {"height", 120}}},
+                                {"samples_per_pixel", 64},
+                                {"dimensions",
+                                 {{{"name", "orbit"}, {"kind", "animation"}, {"samples", 4}, {"animation", "orbit"}},
+                                  {{"name", "lift"}, {"kind", "animation"}, {"samples", 2}, {"animation", "lift"}}}}};
   std::ofstream(dir / "space.json") << space.dump(2);
   return dir / "space.json";
 }

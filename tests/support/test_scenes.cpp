@@ -153,7 +153,6 @@ void add_directional_light(Scene& scene, glm::vec3 towards_light, float lux) {
   scene.update_world_transforms();
 }
 
-
 int add_point_light(Scene& scene, glm::vec3 position, glm::vec3 intensity, float sphere_radius) {
   Node node;
   node.name = "light";

@@ -130,9 +130,9 @@ TEST(GoldDielectric, NormalIncidenceReflectanceIsFourPercent) {
   absorbing.attenuation_color = glm::vec3(0.001f);
   absorbing.attenuation_distance = 0.01f;  // σ = 690/m: e^(−690) through the 1 m block
   const int block = add_object(scene, "block", test::make_box({-5, -5, -1}, {5, 5, 0}), absorbing);
-  add_object(
-      scene, "lamp", test::make_quad(20.0f, 20.0f), test::emitter(glm::vec3(1.0f)),
-      glm::translate(glm::mat4(1.0f), {0, 0, 4}) * glm::rotate(glm::mat4(1.0f), std::numbers::pi_v<float>, {0, 1, 0}));
+  add_object(scene, "lamp", test::make_quad(20.0f, 20.0f), test::emitter(glm::vec3(1.0f)),
+             glm::translate(glm::mat4(1.0f), {0, 0, 4}) *
+                 glm::rotate(glm::mat4(1.0f), std::numbers::pi_v<float>, {0, 1, 0}));
   add_camera(scene, {0.0f, 0.0f, 2.0f}, glm::vec3(0.0f), 0.02f);
   const GoldLayers layers = render_gold(scene, scene.cameras[0], small_settings(128, 128, 16));
 
@@ -304,9 +304,9 @@ TEST(GoldDeterminism, SameBitsOnEveryRunAndThreadCount) {
 
   settings.seed = 2;
   const GoldLayers other = render_gold(scene, scene.cameras[0], settings);
-  EXPECT_NE(
-      std::memcmp(first.combined.floats().data(), other.combined.floats().data(), first.combined.floats().size_bytes()),
-      0)
+  EXPECT_NE(std::memcmp(first.combined.floats().data(), other.combined.floats().data(),
+                        first.combined.floats().size_bytes()),
+            0)
       << "another seed is another estimate";
 }
 

@@ -46,9 +46,10 @@ TEST(GltfVolume, AttenuationIsReadAndDefaultsToNone) {
 
 TEST(GltfVolume, NonPositiveDistanceIsBadInput) {
   test::ScratchDir dir;
-  const auto path = write_with_materials(
-      dir,
-      json::array({{{"name", "bad"}, {"extensions", {{"KHR_materials_volume", {{"attenuationDistance", 0.0}}}}}}}));
+  const auto path =
+      write_with_materials(dir,
+                           json::array({{{"name", "bad"},
+                                         {"extensions", {{"KHR_materials_volume", {{"attenuationDistance", 0.0}}}}}}}));
   try {
     load_gltf(path.string());
     ADD_FAILURE() << "expected a bad-input error";
