@@ -42,7 +42,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-using Clock = std::chrono::steady_clock;
 using codec::Layer;
 
 fs::path texture_path(const fs::path& work, size_t sample, const std::string& object, Layer layer) {

@@ -6,6 +6,7 @@
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
 #include "engine/core/log.h"
+#include "engine/core/timing.h"
 #include "engine/gpu/scene_raster.h"
 #include "engine/image/png.h"
 #include "engine/scene/parameter_space.h"
@@ -32,10 +33,10 @@ int run_preview(const GlobalOptions& global, const PreviewOptions& options) {
   for (size_t sample : samples) {
     space.apply(scene, sample);
     const Camera& camera = scene.cameras.at(static_cast<size_t>(space.camera_index()));
-    const auto start = std::chrono::steady_clock::now();
+    const auto start = Clock::now();
     const Image image =
         raster.render_preview(scene, camera, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    const double ms = milliseconds_since(start);
     total_ms += ms;
     const std::string name = fmt::format("preview_{:04}.png", sample);
     write_png(options.out_dir / name, image);

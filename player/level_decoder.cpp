@@ -8,6 +8,7 @@
 #include "engine/codec/dct_codec.h"
 #include "engine/codec/level_codec.h"
 #include "engine/core/error.h"
+#include "engine/core/timing.h"
 #include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold::player {
@@ -99,7 +100,7 @@ void LevelDecoder::cancel_except(const std::vector<uint32_t>& keep) {
 }
 
 double LevelDecoder::finish_entropy(const std::vector<uint32_t>& images) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = Clock::now();
   staged_.clear();
   for (uint32_t image : images) prefetch(image);
   for (uint32_t image : images) {
@@ -107,7 +108,7 @@ double LevelDecoder::finish_entropy(const std::vector<uint32_t>& images) {
     staged_[image] = it->second.get();  // rethrows a decoding error
     pending_.erase(it);
   }
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return milliseconds_since(start);
 }
 
 std::vector<gpu::Buffer> LevelDecoder::record_decode(const vk::raii::CommandBuffer& cmd,

@@ -7,6 +7,7 @@
 
 #include "engine/codec/laplacian_pyramid.h"
 #include "engine/core/error.h"
+#include "engine/core/timing.h"
 #include "engine/gpu/object_raster.h"
 #include "engine/gpu/scene_geometry.h"
 #include "player/frame_renderer.h"
@@ -15,8 +16,6 @@
 
 namespace rayfold::player {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();

@@ -38,6 +38,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
+#include "engine/core/timing.h"
 #include "engine/gpu/buffer.h"
 #include "engine/image/png.h"
 #include "player/navigation.h"
@@ -46,8 +47,6 @@
 
 namespace rayfold::player {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 constexpr const char* kHelp =
     "rayfold-play controls: Left/Right, Up/Down, PageUp/PageDown move dimensions 0, 1, 2 by a sample;\n"

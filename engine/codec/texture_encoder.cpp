@@ -15,8 +15,6 @@
 namespace rayfold::codec {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 size_t leaf_count(const BlockSource& s) {
   size_t n = 1;
   for (uint32_t c : s.count) n *= c;

@@ -6,9 +6,16 @@
 
 namespace rayfold {
 
+using Clock = std::chrono::steady_clock;
+
 // Seconds from `start` (a steady_clock reading) to now.
-inline double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+inline double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// The same in milliseconds, for per-frame figures.
+inline double milliseconds_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
 }  // namespace rayfold

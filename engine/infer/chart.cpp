@@ -536,25 +536,42 @@ Chart ChartBuilder::chart(size_t object, const ChartSettings& settings) const {
   const bool wraps[2] = {chart.mapping.wraps_u, chart.mapping.wraps_v};
   const double margin = settings.margin_texels;
   const double limit = double(std::bit_floor(std::max(settings.max_texture_size, 1u)));
-  double scale = std::ldexp(1.0, -int(settings.reduction_exponent));
-  for (int d = 0; d < 2; ++d) {
-    const double extent = wraps[d] ? texels[d][d] : hi[d] - lo[d];  // texels[d][d]: axis scale when diagonal
-    const double room = wraps[d] ? limit : limit - 2 * margin;
-    if (extent * scale > room) scale = room / extent;
-  }
-  uint32_t size[2], used[2];
-  for (int d = 0; d < 2; ++d) {
-    if (wraps[d]) {
-      size[d] = used[d] = std::min<uint32_t>(next_power_of_two(texels[d][d] * scale), uint32_t(limit));
-    } else {
-      used[d] = static_cast<uint32_t>(std::clamp(std::ceil((hi[d] - lo[d]) * scale + 2 * margin - 1e-9), 1.0, limit));
-      size[d] = std::min<uint32_t>(std::bit_ceil(used[d]), uint32_t(limit));
+  struct Resolution {
+    double scale;
+    uint32_t size[2], used[2];
+  };
+  auto resolution = [&](uint32_t reduction_exponent) {
+    Resolution r{std::ldexp(1.0, -int(reduction_exponent)), {}, {}};
+    for (int d = 0; d < 2; ++d) {
+      const double extent = wraps[d] ? texels[d][d] : hi[d] - lo[d];  // texels[d][d]: axis scale when diagonal
+      const double room = wraps[d] ? limit : limit - 2 * margin;
+      if (extent * r.scale > room) r.scale = room / extent;
     }
-  }
-  chart.width = size[0];
-  chart.height = size[1];
-  chart.used_width = used[0];
-  chart.used_height = used[1];
+    for (int d = 0; d < 2; ++d) {
+      if (wraps[d]) {
+        r.size[d] = r.used[d] = std::min<uint32_t>(next_power_of_two(texels[d][d] * r.scale), uint32_t(limit));
+      } else {
+        r.used[d] =
+            static_cast<uint32_t>(std::clamp(std::ceil((hi[d] - lo[d]) * r.scale + 2 * margin - 1e-9), 1.0, limit));
+        r.size[d] = std::min<uint32_t>(std::bit_ceil(r.used[d]), uint32_t(limit));
+      }
+    }
+    return r;
+  };
+  // The texel cap halves the resolution until the used texels are at most max_texels_per_pixel
+  // times the pixels a sample covers; only this step depends on the reduction, so the halvings
+  // cost nothing beside the fit above.
+  chart.reduction_exponent = settings.reduction_exponent;
+  Resolution r = resolution(chart.reduction_exponent);
+  const double pixels = samples_ ? double(chart.covered_pixels) / double(samples_) : 0.0;
+  while (settings.max_texels_per_pixel > 0 && pixels > 0 &&
+         double(r.used[0]) * r.used[1] > settings.max_texels_per_pixel * pixels && r.size[0] > 1 && r.size[1] > 1 &&
+         chart.reduction_exponent < kMaxReductionExponent)
+    r = resolution(++chart.reduction_exponent);
+  chart.width = r.size[0];
+  chart.height = r.size[1];
+  chart.used_width = r.used[0];
+  chart.used_height = r.used[1];
 
   // Normalized coordinates: row d of (scale·texels·uv − scale·lo + margin) / size, or u itself
   // along a wrapping axis, whose texture period is exactly one period of u.
@@ -567,15 +584,15 @@ Chart ChartBuilder::chart(size_t object, const ChartSettings& settings) const {
       row[2] = 0;
     } else {
       // glm is column-major: texels[column][row].
-      row[0] = scale * texels[0][d] / size[d];
-      row[1] = scale * texels[1][d] / size[d];
-      row[2] = (margin - scale * lo[d]) / size[d];
+      row[0] = r.scale * texels[0][d] / r.size[d];
+      row[1] = r.scale * texels[1][d] / r.size[d];
+      row[2] = (margin - r.scale * lo[d]) / r.size[d];
     }
     chart.mapping.uv_to_texture[0][d] = float(row[0]);
     chart.mapping.uv_to_texture[1][d] = float(row[1]);
     chart.mapping.uv_to_texture[2][d] = float(row[2]);
-    final_texels[0][d] = row[0] * size[d];
-    final_texels[1][d] = row[1] * size[d];
+    final_texels[0][d] = row[0] * r.size[d];
+    final_texels[1][d] = row[1] * r.size[d];
   }
   chart.max_singular_value = o->metrics.empty() ? 0.0 : std::sqrt(max_stretch_squared(final_texels, o->metrics).first);
   return chart;

@@ -37,6 +37,11 @@ struct ChartSettings {
   double max_singular_value = 1.25;
   // Per-object resolution reduction: the texture is scaled by 2^-k after the bound is met.
   uint32_t reduction_exponent = 0;
+  // Texel cap: the stretch bound sets the resolution by the nearest part of the object, so a
+  // floor seen at grazing angles gets far more texels than pixels, unknowns only the pyramidal
+  // term decides. When positive, the reduction grows (up to kMaxReductionExponent) until the used
+  // texels are at most this many times the pixels the object covers per sample of the block.
+  double max_texels_per_pixel = 0.0;
   // Texels between the visible texture and the used region's edge, so a bilinear footprint at
   // the visible border stays inside the used (stored) texels.
   double margin_texels = 0.5;
@@ -48,6 +53,9 @@ struct ChartSettings {
   // Gauss-Newton steps refining equation 3.1 after its linear least-squares start.
   int isometry_iterations = 20;
 };
+
+// The most halvings the texel cap applies.
+constexpr uint32_t kMaxReductionExponent = 16;
 
 struct Chart {
   // Branch cut, affine map of (u, v) into the texture and addressing: what the raster draws with.
@@ -63,6 +71,7 @@ struct Chart {
   size_t visible_triangles = 0;     // 0: no sample sees the object; the caller skips it
   size_t degenerate_triangles = 0;  // visible, without texture area: outside the stretch bound
   size_t covered_pixels = 0;        // summed over the block's samples
+  uint32_t reduction_exponent = 0;  // the settings' one, or the larger one the texel cap chose
 };
 
 // Rule: a dimension wraps when the mesh closes on itself across it, i.e. at least two vertex

@@ -370,7 +370,7 @@ Image TexelIdCapture::render_textured(const Scene& scene, const Camera& camera, 
 
 RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera, const CaptureRequest& request,
                                         CaptureStats* stats) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = Clock::now();
   if (request.object >= scene.objects.size())
     throw internal_error("capture of object {} of {}", request.object, scene.objects.size());
   const TexelLayout layout = layout_for(request);

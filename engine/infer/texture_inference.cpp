@@ -14,8 +14,6 @@
 namespace rayfold {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 constexpr size_t kDiffuse = size_t(InferredLayer::Diffuse), kSpecular = size_t(InferredLayer::Specular);
 
 // The squared error of texture x through the rows of `a` against their targets `b`, summed

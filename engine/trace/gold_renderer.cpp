@@ -382,7 +382,7 @@ void validate(const GoldRenderSettings& s) {
 
 GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRenderSettings& settings,
                        GoldRenderStats* stats, const std::function<void(uint64_t)>& progress) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = Clock::now();
   validate(settings);
   const int width = settings.width, height = settings.height;
   const int strata = strata_per_axis(settings.samples_per_pixel);

@@ -21,7 +21,9 @@
 #include "engine/infer/min_area_rectangle.h"
 #include "engine/infer/texel_id_capture.h"
 #include "engine/infer/visibility.h"
+#include "engine/scene/parameter_space.h"
 #include "tests/support/test_meshes.h"
+#include "tests/support/test_paths.h"
 #include "tests/support/vulkan_fixture.h"
 
 namespace rayfold {
@@ -443,6 +445,56 @@ TEST_F(ChartTest, ResolutionIsTheUsedRectangleInsideTheNextPowerOfTwo) {
           half.used_height, half.max_singular_value, small.width, small.height, small.used_width, small.used_height,
           small.max_singular_value));
   expect_bounded(block, full, ChartSettings{});
+}
+
+// The texel cap in ChartSettings against the loop it replaced (rebuilding the whole chart with
+// one more halving while the used texels exceed the cap times the pixels covered per sample),
+// on every object of the small demo's first block, at the cap infer uses by default.
+TEST_F(ChartTest, TexelCapGivesTheChartOfRepeatedHalvingsOnTheDemo) {
+  ParameterSpace space = ParameterSpace::load(test::source_dir() / "assets/demo/space-small.json");
+  const Scene base = space.load_scene();
+  const uint32_t width = uint32_t(space.image().width), height = uint32_t(space.image().height);
+  ChartBuilder builder(context(), base, width, height);
+  const std::vector<size_t> samples = space.block_samples(0);
+  for (size_t s : samples) {
+    Scene posed = base;
+    space.apply(posed, s);
+    builder.add_sample(posed, posed.cameras.at(size_t(space.camera_index())));
+  }
+  constexpr double kCap = 4.0;
+  int charted = 0, reduced = 0;
+  for (size_t o = 0; o < base.objects.size(); ++o) {
+    SCOPED_TRACE(base.objects[o].name);
+    ChartSettings settings;
+    Chart expected = builder.chart(o, settings);
+    const double pixels = double(expected.covered_pixels) / double(samples.size());
+    while (expected.visible_triangles > 0 && pixels > 0 &&
+           double(expected.used_width) * expected.used_height > kCap * pixels && expected.width > 1 &&
+           expected.height > 1 && settings.reduction_exponent < 16) {
+      ++settings.reduction_exponent;
+      expected = builder.chart(o, settings);
+    }
+    ChartSettings capped;
+    capped.max_texels_per_pixel = kCap;
+    const Chart chart = builder.chart(o, capped);
+    EXPECT_EQ(chart.visible_triangles, expected.visible_triangles);
+    if (expected.visible_triangles == 0) continue;
+    ++charted;
+    reduced += settings.reduction_exponent > 0;
+    EXPECT_EQ(chart.reduction_exponent, settings.reduction_exponent);
+    EXPECT_EQ(chart.width, expected.width);
+    EXPECT_EQ(chart.height, expected.height);
+    EXPECT_EQ(chart.used_width, expected.used_width);
+    EXPECT_EQ(chart.used_height, expected.used_height);
+    EXPECT_EQ(chart.max_singular_value, expected.max_singular_value);
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(chart.mapping.uv_to_texture[c], expected.mapping.uv_to_texture[c]) << c;
+    EXPECT_EQ(chart.mapping.cut, expected.mapping.cut);
+    EXPECT_EQ(chart.mapping.wraps_u, expected.mapping.wraps_u);
+    EXPECT_EQ(chart.mapping.wraps_v, expected.mapping.wraps_v);
+  }
+  RecordProperty("objects", fmt::format("{} charted, {} reduced by the cap", charted, reduced));
+  EXPECT_GE(charted, 6) << "the demo's objects but the ceiling are in view";
+  EXPECT_GE(reduced, 1) << "the cap must bind on some object, or this compares nothing";
 }
 
 // ---- MIP levels of used regions -------------------------------------------------------------
