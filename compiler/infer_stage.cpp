@@ -43,10 +43,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
-using Clock = std::chrono::steady_clock;
 
 // Bumped when inference changes, so earlier results are redone rather than skipped.
-constexpr int64_t kInferVersion = 4;
+constexpr int64_t kInferVersion = 5;
 // Largest texture side: a chart's texels with their MIP chain must fit one storage binding.
 constexpr uint32_t kMaxTextureSize = 2048;
 
@@ -303,6 +302,7 @@ class InferStage {
     }
     ChartSettings settings;
     settings.max_texture_size = kMaxTextureSize;
+    settings.max_texels_per_pixel = options_.max_texels_per_pixel;
     work.cut_scene = scene_;
     json charts = json::array();
     for (size_t o = 0; o < scene_.objects.size(); ++o) {
@@ -310,20 +310,8 @@ class InferStage {
         work.charts.emplace_back();
         continue;
       }
-      Chart chart = builder.chart(o, settings);
+      const Chart chart = builder.chart(o, settings);
       const std::string& name = scene_.objects[o].name;
-      // The stretch bound sets the resolution by the nearest part of the object, so a floor
-      // seen at grazing angles gets far more texels than pixels, unknowns only the pyramidal
-      // term decides. Halve the resolution until the used texels are at most
-      // max_texels_per_pixel times the pixels a sample covers.
-      const double pixels = double(chart.covered_pixels) / double(samples.size());
-      ChartSettings reduced = settings;
-      while (chart.visible_triangles > 0 && pixels > 0 &&
-             double(chart.used_width) * chart.used_height > options_.max_texels_per_pixel * pixels && chart.width > 1 &&
-             chart.height > 1 && reduced.reduction_exponent < 16) {
-        ++reduced.reduction_exponent;
-        chart = builder.chart(o, reduced);
-      }
       if (chart.visible_triangles == 0) {  // unseen at every sample of the block (run_group says so)
         work.charts.emplace_back();
         continue;

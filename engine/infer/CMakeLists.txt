@@ -3,6 +3,7 @@ add_library(rayfold_infer STATIC
   device_sparse_matrix.cpp
   display_filter.cpp
   forward_mapping.cpp
+  host_cgls_solver.cpp
   least_squares.cpp
   regularized_system.cpp
   rendering_matrix.cpp

@@ -119,13 +119,12 @@ glm::dvec3 CglsSolver::reference_norms() const {
   return glm::sqrt(sum);
 }
 
-double CglsSolver::worst_relative(const glm::dvec3& gamma, const glm::dvec3& reference) const {
-  // A channel whose right-hand side vanishes is measured against the others'.
+double worst_relative_residual(const glm::dvec3& residual_squared, const glm::dvec3& reference) {
   const double largest = std::max({reference.x, reference.y, reference.z});
   double worst = 0.0;
   for (int c = 0; c < 3; ++c) {
     const double scale = reference[c] > 0.0 ? reference[c] : (largest > 0.0 ? largest : 1.0);
-    worst = std::max(worst, std::sqrt(std::max(gamma[c], 0.0)) / scale);
+    worst = std::max(worst, std::sqrt(std::max(residual_squared[c], 0.0)) / scale);
   }
   return worst;
 }
@@ -136,7 +135,7 @@ CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations,
   const auto relative = [&](const glm::dvec3& gamma, int c) {
     glm::dvec3 g(0.0);
     g[c] = gamma[c];
-    return worst_relative(g, reference);
+    return worst_relative_residual(g, reference);
   };
 
   context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { record_start(cmd); });
@@ -204,7 +203,7 @@ CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations,
       active[c] = active[c] && relative(gamma, c) > tolerance;
     }
   }
-  run.relative_residual = worst_relative(gamma, reference);
+  run.relative_residual = worst_relative_residual(gamma, reference);
 
   const auto values = x_.download<glm::vec4>(context_, texels_);
   for (uint32_t i = 0; i < texels_; ++i) x[i] = glm::vec3(values[i]);
@@ -214,7 +213,7 @@ CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations,
 double CglsSolver::relative_residual(std::span<const glm::vec3> x) {
   upload_x(x);
   context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { record_start(cmd); });
-  return worst_relative(read_sum(partial_a_, texels_), reference_norms());
+  return worst_relative_residual(read_sum(partial_a_, texels_), reference_norms());
 }
 
 }  // namespace rayfold

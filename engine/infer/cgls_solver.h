@@ -22,6 +22,10 @@ class ThreadPool;
 
 enum class CgForm { LeastSquares, NormalMatrix };
 
+// The stopping measure of both CG solvers: the largest per-channel ‖residual‖ / reference, from
+// the squared residual norms; a channel whose reference vanishes is measured against the others'.
+double worst_relative_residual(const glm::dvec3& residual_squared, const glm::dvec3& reference);
+
 class CglsSolver {
  public:
   CglsSolver(gpu::Context& context, const SparseMatrix& m, std::span<const glm::vec3> rhs, CgForm form,
@@ -49,7 +53,6 @@ class CglsSolver {
   void record_start(const vk::raii::CommandBuffer& cmd) const;
   glm::dvec3 read_sum(const gpu::Buffer& partials, uint32_t count) const;
   glm::dvec3 reference_norms() const;
-  double worst_relative(const glm::dvec3& gamma, const glm::dvec3& reference) const;
 
   gpu::Context& context_;
   CgForm form_;

@@ -9,6 +9,7 @@
 #include "engine/core/thread_pool.h"
 #include "engine/core/timing.h"
 #include "engine/infer/cgls_solver.h"
+#include "engine/infer/host_cgls_solver.h"
 
 namespace rayfold {
 namespace {
@@ -46,12 +47,45 @@ std::vector<double> normal_diagonal(const SparseMatrix& m) {
   return diagonal;
 }
 
+// The range passes (SolveSettings::range) on either CG solver, from the scaled start y: each
+// pass solves the linear problem with the penalty found so far, warm-started from the last.
+template <class Solver>
+void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<const float> scale,
+                      std::vector<glm::vec3>& y, SolveResult& result) {
+  const size_t texels = y.size();
+  // The range penalty μᵢ(xᵢ − tᵢ)² with μᵢ = range_weight·(MᵀM)ᵢᵢ is range_weight·(yᵢ − Dᵢtᵢ)²
+  // in the scaled unknowns.
+  std::vector<glm::vec3> x(texels);
+  std::vector<glm::vec3> weight(texels, glm::vec3(0.0f)), target(texels, glm::vec3(0.0f)), next_weight, next_target;
+  std::vector<glm::vec3> scaled_target(texels);
+  const std::vector<float> mu(settings.range ? texels : 0, settings.range_weight);
+  for (int pass = 0; pass < settings.range_passes; ++pass) {
+    const CglsSolver::Run run = solver.solve(y, settings.max_iterations, settings.tolerance);
+    result.iterations += run.iterations;
+    result.range_passes = pass + 1;
+    log::debug("texture solve pass {}: {} iterations, relative residual {:.3g}", pass, run.iterations,
+               run.relative_residual);
+    for (size_t i = 0; i < texels; ++i) x[i] = y[i] / scale[i];
+    if (!settings.range) break;
+    next_weight = weight;
+    next_target = target;
+    grow_range_penalty(x, mu, settings.range_max, next_weight, next_target);
+    if ((next_weight == weight && next_target == target) || pass + 1 == settings.range_passes) break;
+    weight.swap(next_weight);
+    target.swap(next_target);
+    for (size_t i = 0; i < texels; ++i) scaled_target[i] = target[i] * scale[i];
+    solver.set_penalty(weight, scaled_target);
+  }
+  result.relative_residual = solver.relative_residual(y);
+  result.texels = std::move(x);
+}
+
 }  // namespace
 
 SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system, const SolveSettings& settings,
                          std::span<const glm::vec3> initial) {
   check_settings(settings);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = Clock::now();
   const uint32_t texels = system.matrix.columns;
 
   // Jacobi (column) scaling: CG runs on y = D·x with M·D⁻¹, Dᵢ = √(MᵀM)ᵢᵢ, so every texel has
@@ -75,39 +109,22 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
   SolveResult result;
   result.used_normal_matrix = settings.path == SolvePath::NormalMatrix ||
                               (settings.path == SolvePath::Auto && 2ull * system.matrix.rows > 4ull * texels);
+  result.on_host =
+      settings.device == SolveDevice::Host || (settings.device == SolveDevice::Auto && context.info().is_cpu());
+  const CgForm form = result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares;
   ThreadPool pool;
-  CglsSolver solver(context, scaled, system.rhs,
-                    result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares,
-                    settings.matrix_chunk_bytes ? settings.matrix_chunk_bytes : context.info().max_storage_range, pool);
-
-  // The range penalty μᵢ(xᵢ − tᵢ)² with μᵢ = range_weight·(MᵀM)ᵢᵢ is range_weight·(yᵢ − Dᵢtᵢ)²
-  // in the scaled unknowns.
-  std::vector<glm::vec3> x(texels);
-  std::vector<glm::vec3> weight(texels, glm::vec3(0.0f)), target(texels, glm::vec3(0.0f)), next_weight, next_target;
-  std::vector<glm::vec3> scaled_target(texels);
-  const std::vector<float> mu(settings.range ? texels : 0, settings.range_weight);
-  for (int pass = 0; pass < settings.range_passes; ++pass) {
-    const CglsSolver::Run run = solver.solve(y, settings.max_iterations, settings.tolerance);
-    result.iterations += run.iterations;
-    result.range_passes = pass + 1;
-    log::debug("texture solve pass {}: {} iterations, relative residual {:.3g}", pass, run.iterations,
-               run.relative_residual);
-    for (uint32_t i = 0; i < texels; ++i) x[i] = y[i] / scale[i];
-    if (!settings.range) break;
-    next_weight = weight;
-    next_target = target;
-    grow_range_penalty(x, mu, settings.range_max, next_weight, next_target);
-    if ((next_weight == weight && next_target == target) || pass + 1 == settings.range_passes) break;
-    weight.swap(next_weight);
-    target.swap(next_target);
-    for (uint32_t i = 0; i < texels; ++i) scaled_target[i] = target[i] * scale[i];
-    solver.set_penalty(weight, scaled_target);
+  if (result.on_host) {
+    HostCglsSolver solver(scaled, system.rhs, form, pool);
+    run_range_passes(solver, settings, scale, y, result);
+  } else {
+    CglsSolver solver(context, scaled, system.rhs, form,
+                      settings.matrix_chunk_bytes ? settings.matrix_chunk_bytes : context.info().max_storage_range,
+                      pool);
+    run_range_passes(solver, settings, scale, y, result);
   }
-  result.relative_residual = solver.relative_residual(y);
-  log::debug("texture solve: {} texels, {} rows, {} nonzeros: {} iterations in {} passes, {:.2f} s", texels,
+  log::debug("texture solve: {} texels, {} rows, {} nonzeros: {} iterations in {} passes on the {}, {:.2f} s", texels,
              system.matrix.rows, system.matrix.nonzeros(), result.iterations, result.range_passes,
-             seconds_since(start));
-  result.texels = std::move(x);
+             result.on_host ? "host" : "device", seconds_since(start));
   return result;
 }
 

@@ -2,7 +2,8 @@
 // Texture inference by least squares (docs/design.md, "Least squares", thesis section 3.5): the
 // texture x, every MIP level of it, that minimises ‖A·x − b‖² over the stacked views, plus the
 // pyramidal term (eq. 3.9) and a range penalty keeping texels in [0,1] (our form of eq. 3.8),
-// solved by conjugate gradients whose products run as compute shaders.
+// solved by conjugate gradients whose products run as compute shaders (or, when the Vulkan
+// device is a CPU, as native code on the same cores).
 
 #include <cstdint>
 #include <span>
@@ -20,6 +21,13 @@ enum class SolvePath {
   Auto,          // normal matrix when 2·rows > 4·texels, rows counting the pyramidal ones (thesis 3.5)
   Cgls,          // products with A and Aᵀ each step
   NormalMatrix,  // one product with the CPU-built AᵀA each step
+};
+
+// Where the CG iteration runs.
+enum class SolveDevice {
+  Auto,    // Host when the Vulkan device is a CPU (lavapipe), else Vulkan
+  Vulkan,  // compute shaders on the context's device (CglsSolver)
+  Host,    // the host's cores (HostCglsSolver): same iteration, native code
 };
 
 struct SolveSettings {
@@ -40,6 +48,7 @@ struct SolveSettings {
   float range_max = 1.0f;
   int range_passes = 6;  // at most, including the unpenalized first one
   SolvePath path = SolvePath::Auto;
+  SolveDevice device = SolveDevice::Auto;
   // Largest storage binding a matrix chunk may use; 0 is the device's max_storage_range. Tests
   // shrink it to run the multi-chunk path. Vectors are not chunked: a texel or row vector of
   // vec4s must fit one binding (8M elements on lavapipe), else the solve throws a Device error.
@@ -52,6 +61,7 @@ struct SolveResult {
   int range_passes = 0;
   double relative_residual = 0.0;  // recomputed at the result, worst channel
   bool used_normal_matrix = false;
+  bool on_host = false;  // the iteration ran on the host (SolveDevice::Host, or Auto on a CPU device)
 };
 
 // Solves for the texture seen by all views at once (eq. 3.7: a diffuse layer stacks every

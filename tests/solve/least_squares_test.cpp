@@ -1,6 +1,7 @@
-// The device texture solver against a CPU solve of the same system (Eigen), on synthetic
-// rendering matrices: accuracy, recovery of a known texture, the pyramidal fill of occluded
-// texels, the range penalty, both solution paths, chunked matrices and determinism.
+// The texture solver against a CPU solve of the same system (Eigen), on synthetic rendering
+// matrices: accuracy, recovery of a known texture, the pyramidal fill of occluded texels, the
+// range penalty, both solution paths, chunked matrices and determinism. Every case runs the CG
+// iteration both ways: as compute shaders on the Vulkan device and on the host's cores.
 
 #include <algorithm>
 #include <array>
@@ -21,8 +22,34 @@
 namespace rayfold {
 namespace {
 
-// Solves on lavapipe with validation on.
-class Solve : public test::VulkanTest {};
+// Solves on lavapipe with validation on, the iteration where the parameter says.
+class Solve : public test::VulkanTest, public ::testing::WithParamInterface<SolveDevice> {
+ protected:
+  SolveSettings here(SolveSettings s) const {
+    s.device = GetParam();
+    return s;
+  }
+  SolveResult solve(const RegularizedSystem& system, const SolveSettings& s) {
+    return checked(solve_system(context(), system, here(s)));
+  }
+  SolveResult solve(const RenderingMatrix& a, std::span<const glm::vec3> b, const SolveSettings& s,
+                    std::span<const glm::vec3> initial = {}) {
+    return checked(solve_textures(context(), a, b, here(s), initial));
+  }
+  SolveResult solve(std::span<const Observation> views, const SolveSettings& s) {
+    return checked(solve_textures(context(), views, here(s)));
+  }
+
+ private:
+  SolveResult checked(SolveResult r) const {
+    EXPECT_EQ(r.on_host, GetParam() == SolveDevice::Host);
+    return r;
+  }
+};
+
+std::string device_name(const ::testing::TestParamInfo<SolveDevice>& info) {
+  return info.param == SolveDevice::Host ? "Host" : "Vulkan";
+}
 
 // x minimising ‖M·x − rhs‖² in double by a sparse Cholesky factorization of MᵀM.
 std::vector<glm::dvec3> cpu_reference(const RegularizedSystem& system) {
@@ -85,10 +112,10 @@ SolveSettings exact_settings(SolvePath path) {
   return {.max_iterations = 2000, .tolerance = 1e-6f, .pyramid_weight = 0.01f, .range = false, .path = path};
 }
 
-TEST_F(Solve, DeviceCglsEqualsCpuReference) {
+TEST_P(Solve, DeviceCglsEqualsCpuReference) {
   const TrilinearCase problem;
   const RegularizedSystem system = build_regularized_system(std::array{Observation{&problem.a, problem.b}}, 0.01f);
-  const SolveResult result = solve_system(context(), system, exact_settings(SolvePath::Cgls));
+  const SolveResult result = solve(system, exact_settings(SolvePath::Cgls));
   report("CGLS vs Eigen", result);
   EXPECT_FALSE(result.used_normal_matrix);
   EXPECT_LE(result.relative_residual, 1e-5);
@@ -97,11 +124,11 @@ TEST_F(Solve, DeviceCglsEqualsCpuReference) {
   EXPECT_LE(error, 1e-4);
 }
 
-TEST_F(Solve, NormalMatrixPathEqualsCpuReferenceAndCgls) {
+TEST_P(Solve, NormalMatrixPathEqualsCpuReferenceAndCgls) {
   const TrilinearCase problem;
   const RegularizedSystem system = build_regularized_system(std::array{Observation{&problem.a, problem.b}}, 0.01f);
-  const SolveResult normal = solve_system(context(), system, exact_settings(SolvePath::NormalMatrix));
-  const SolveResult cgls = solve_system(context(), system, exact_settings(SolvePath::Cgls));
+  const SolveResult normal = solve(system, exact_settings(SolvePath::NormalMatrix));
+  const SolveResult cgls = solve(system, exact_settings(SolvePath::Cgls));
   report("AᵀA vs Eigen", normal);
   EXPECT_TRUE(normal.used_normal_matrix);
   const double error = relative_error(normal.texels, cpu_reference(system));
@@ -111,24 +138,23 @@ TEST_F(Solve, NormalMatrixPathEqualsCpuReferenceAndCgls) {
   EXPECT_LE(agreement, 1e-4);
 }
 
-TEST_F(Solve, PathFollowsTheRowsToTexelsHeuristic) {
+TEST_P(Solve, PathFollowsTheRowsToTexelsHeuristic) {
   // 341 texels: 1500 data rows (+ 340 pyramidal) make 2·rows > 4·texels, 100 rows do not.
   SolveSettings settings{.max_iterations = 5, .path = SolvePath::Auto};
   const TrilinearCase many;
-  EXPECT_TRUE(solve_textures(context(), many.a, many.b, settings).used_normal_matrix);
+  EXPECT_TRUE(solve(many.a, many.b, settings).used_normal_matrix);
   const RenderingMatrix few = test::random_samples(16, 100, 0.0f, 3.5f, 3);
-  EXPECT_FALSE(solve_textures(context(), few, test::render(few, test::random_texture(341, 0, 1, 4)), settings)
-                   .used_normal_matrix);
+  EXPECT_FALSE(solve(few, test::render(few, test::random_texture(341, 0, 1, 4)), settings).used_normal_matrix);
 }
 
-TEST_F(Solve, RecoversAFullyObservedTrilinearTexture) {
+TEST_P(Solve, RecoversAFullyObservedTrilinearTexture) {
   // Four trilinear samples near the centre of every texel of every level: A alone determines x.
   const RenderingMatrix a = test::texel_centre_samples(16, 4, 11);
   const std::vector<glm::vec3> truth = test::random_texture(341, 0.05f, 0.95f, 12);
   for (SolvePath path : {SolvePath::Cgls, SolvePath::NormalMatrix}) {
     const SolveResult result =
-        solve_textures(context(), a, test::render(a, truth),
-                       {.max_iterations = 1000, .tolerance = 1e-6f, .pyramid_weight = 0.0f, .path = path});
+        solve(a, test::render(a, truth),
+              {.max_iterations = 1000, .tolerance = 1e-6f, .pyramid_weight = 0.0f, .path = path});
     report("trilinear recovery", result);
     const double error = max_abs_difference(result.texels, truth);
     std::cout << "[ solve    ] largest texel error: " << error << "\n";
@@ -136,12 +162,12 @@ TEST_F(Solve, RecoversAFullyObservedTrilinearTexture) {
   }
 }
 
-TEST_F(Solve, RecoversABilinearTextureAndDefinesItsCoarseLevels) {
+TEST_P(Solve, RecoversABilinearTextureAndDefinesItsCoarseLevels) {
   // Samples on level 0 only; a weak pyramid defines the unobserved coarser levels.
   const RenderingMatrix a = test::random_samples(16, 8 * 256, 0.0f, 0.0f, 21);
   const std::vector<glm::vec3> truth = test::random_texture(341, 0.05f, 0.95f, 22);
-  const SolveResult result = solve_textures(context(), a, test::render(a, truth),
-                                            {.max_iterations = 1000, .tolerance = 1e-6f, .pyramid_weight = 1e-4f});
+  const SolveResult result =
+      solve(a, test::render(a, truth), {.max_iterations = 1000, .tolerance = 1e-6f, .pyramid_weight = 1e-4f});
   report("bilinear recovery", result);
   const double error = max_abs_difference(std::span(result.texels).first(256), std::span(truth).first(256));
   std::cout << "[ solve    ] largest level-0 texel error: " << error << "\n";
@@ -158,7 +184,7 @@ glm::vec3 box_of_finer(const TexelLayout& layout, std::span<const glm::vec3> x, 
   return sum / 4.0f;
 }
 
-TEST_F(Solve, PyramidDefinesTexelsOfAHalfOccludedObject) {
+TEST_P(Solve, PyramidDefinesTexelsOfAHalfOccludedObject) {
   // Trilinear samples cover only the left half (u < ½) of a smooth texture.
   const RenderingMatrix a = test::random_samples(16, 4000, 0.0f, 1.0f, 31, 0.5f);
   const TexelLayout& layout = a.texels;
@@ -169,7 +195,7 @@ TEST_F(Solve, PyramidDefinesTexelsOfAHalfOccludedObject) {
         const float u = (x + 0.5f) / layout.level_width(level), v = (y + 0.5f) / layout.level_height(level);
         truth[layout.column(level, x, y)] = glm::vec3(0.5f + 0.2f * u, 0.4f + 0.2f * v, 0.6f);
       }
-  const SolveResult result = solve_textures(context(), a, test::render(a, truth), SolveSettings{});
+  const SolveResult result = solve(a, test::render(a, truth), SolveSettings{});
   report("half occluded", result);
   EXPECT_LE(result.relative_residual, 1e-4);
   double coarse_vs_box = 0.0, unseen_error = 0.0;
@@ -204,7 +230,7 @@ double objective(const RegularizedSystem& system, std::span<const glm::vec3> x) 
   return sum;
 }
 
-TEST_F(Solve, RangePenaltyKeepsTexelsInUnitInterval) {
+TEST_P(Solve, RangePenaltyKeepsTexelsInUnitInterval) {
   // Targets rendered from a texture reaching beyond [0,1] pull the unconstrained solve out of range.
   const RenderingMatrix a = test::texel_centre_samples(16, 4, 41);
   const std::vector<glm::vec3> truth = test::random_texture(341, -0.3f, 1.3f, 42);
@@ -215,8 +241,8 @@ TEST_F(Solve, RangePenaltyKeepsTexelsInUnitInterval) {
       for (int c = 0; c < 3; ++c) worst = std::max({worst, double{t[c]} - 1.0, -double{t[c]}});
     return worst;
   };
-  const SolveResult free = solve_textures(context(), a, b, {.range = false});
-  const SolveResult ranged = solve_textures(context(), a, b, {.range = true});
+  const SolveResult free = solve(a, b, {.range = false});
+  const SolveResult ranged = solve(a, b, {.range = true});
   report("range off", free);
   report("range on", ranged);
   std::cout << "[ solve    ] worst range violation: " << worst_violation(free.texels) << " off, "
@@ -234,10 +260,13 @@ TEST_F(Solve, RangePenaltyKeepsTexelsInUnitInterval) {
   EXPECT_LE(objective(system, ranged.texels), objective(system, clamped) * (1.0 + 1e-3));
 }
 
-TEST_F(Solve, ChunkedMatricesGiveBitIdenticalSolves) {
+// Chunks are how the Vulkan path fits a matrix in storage bindings; the host has none.
+class SolveOnVulkan : public test::VulkanTest {};
+
+TEST_F(SolveOnVulkan, ChunkedMatricesGiveBitIdenticalSolves) {
   const TrilinearCase problem;
   for (SolvePath path : {SolvePath::Cgls, SolvePath::NormalMatrix}) {
-    SolveSettings settings{.path = path};
+    SolveSettings settings{.path = path, .device = SolveDevice::Vulkan};
     const SolveResult whole = solve_textures(context(), problem.a, problem.b, settings);
     settings.matrix_chunk_bytes = 64 << 10;  // the widest slice of AᵀA (~50 KiB) fits; several chunks a matrix
     const SolveResult chunked = solve_textures(context(), problem.a, problem.b, settings);
@@ -246,27 +275,27 @@ TEST_F(Solve, ChunkedMatricesGiveBitIdenticalSolves) {
   }
 }
 
-TEST_F(Solve, TwoSolvesAreBitIdentical) {
+TEST_P(Solve, TwoSolvesAreBitIdentical) {
   const TrilinearCase problem;
   for (SolvePath path : {SolvePath::Cgls, SolvePath::NormalMatrix}) {
-    const SolveResult first = solve_textures(context(), problem.a, problem.b, {.path = path});
-    const SolveResult second = solve_textures(context(), problem.a, problem.b, {.path = path});
+    const SolveResult first = solve(problem.a, problem.b, {.path = path});
+    const SolveResult second = solve(problem.a, problem.b, {.path = path});
     EXPECT_TRUE(bit_identical(first.texels, second.texels));
     EXPECT_EQ(first.iterations, second.iterations);
   }
 }
 
-TEST_F(Solve, WarmStartFromTheSolutionNeedsFewIterations) {
+TEST_P(Solve, WarmStartFromTheSolutionNeedsFewIterations) {
   const TrilinearCase problem;
-  const SolveResult cold = solve_textures(context(), problem.a, problem.b, {.range = false});
-  const SolveResult warm = solve_textures(context(), problem.a, problem.b, {.range = false}, cold.texels);
+  const SolveResult cold = solve(problem.a, problem.b, {.range = false});
+  const SolveResult warm = solve(problem.a, problem.b, {.range = false}, cold.texels);
   report("cold", cold);
   report("warm", warm);
   EXPECT_LE(warm.iterations, 2);
   EXPECT_LE(max_abs_difference(warm.texels, cold.texels), 1e-4);
 }
 
-TEST_F(Solve, StackedViewsSolveAsOneMatrix) {
+TEST_P(Solve, StackedViewsSolveAsOneMatrix) {
   const RenderingMatrix first = test::random_samples(16, 700, 0.0f, 3.5f, 51);
   const RenderingMatrix second = test::random_samples(16, 800, 0.0f, 3.5f, 52);
   const std::vector<glm::vec3> truth = test::random_texture(341, 0.1f, 0.9f, 53);
@@ -283,9 +312,33 @@ TEST_F(Solve, StackedViewsSolveAsOneMatrix) {
   std::vector<glm::vec3> b = b1;
   b.insert(b.end(), b2.begin(), b2.end());
   const std::array views{Observation{&first, b1}, Observation{&second, b2}};
-  const SolveResult stacked = solve_textures(context(), views, SolveSettings{});
-  const SolveResult single = solve_textures(context(), joined, b, SolveSettings{});
+  const SolveResult stacked = solve(views, SolveSettings{});
+  const SolveResult single = solve(joined, b, SolveSettings{});
   EXPECT_TRUE(bit_identical(stacked.texels, single.texels));
+}
+
+INSTANTIATE_TEST_SUITE_P(Devices, Solve, ::testing::Values(SolveDevice::Vulkan, SolveDevice::Host), device_name);
+
+TEST_F(SolveOnVulkan, HostAndDeviceReachTheSameMinimiser) {
+  // The same iteration in another arithmetic order: both paths, range passes included, end at
+  // the same texture within 1e-4 of it (relative, per channel).
+  const TrilinearCase problem;
+  for (SolvePath path : {SolvePath::Cgls, SolvePath::NormalMatrix}) {
+    const SolveSettings settings{.max_iterations = 2000, .tolerance = 1e-6f, .path = path};
+    SolveSettings on_device = settings, on_host = settings;
+    on_device.device = SolveDevice::Vulkan;
+    on_host.device = SolveDevice::Host;
+    const SolveResult device = solve_textures(context(), problem.a, problem.b, on_device);
+    const SolveResult host = solve_textures(context(), problem.a, problem.b, on_host);
+    EXPECT_FALSE(device.on_host);
+    EXPECT_TRUE(host.on_host);
+    EXPECT_EQ(host.range_passes, device.range_passes);
+    const double difference = relative_error(host.texels, widen(device.texels));
+    std::cout << "[ solve    ] host vs device (" << (path == SolvePath::Cgls ? "CGLS" : "AᵀA")
+              << "): relative difference " << difference << ", " << host.iterations << " vs " << device.iterations
+              << " iterations\n";
+    EXPECT_LE(difference, 1e-4);
+  }
 }
 
 TEST(RegularizedSystem, RejectsViewsThatDisagree) {

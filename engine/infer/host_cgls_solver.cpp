@@ -1,0 +1,197 @@
+#include "engine/infer/host_cgls_solver.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/glm.hpp>
+
+#include "engine/core/error.h"
+#include "engine/core/thread_pool.h"
+
+namespace rayfold {
+namespace {
+
+// Elements per block of a parallel loop and of a dot product's partial sums: fixed, so the sums
+// do not depend on the thread count.
+constexpr size_t kBlock = 4096;
+
+}  // namespace
+
+HostCglsSolver::HostCglsSolver(const SparseMatrix& m, std::span<const glm::vec3> rhs, CgForm form, ThreadPool& pool)
+    : form_(form), pool_(pool), texels_(m.columns) {
+  if (rhs.size() != m.rows) throw internal_error("{} right-hand sides for {} rows", rhs.size(), m.rows);
+  SparseMatrix mt = transpose(m);
+  mt_rhs_ = rayfold::multiply(mt, rhs);
+  if (form == CgForm::LeastSquares) {
+    forward_ = m;
+    adjoint_ = std::move(mt);
+    rhs_.assign(rhs.begin(), rhs.end());
+    r_.resize(m.rows);
+    q_.resize(m.rows);
+  } else {
+    forward_ = normal_matrix(m, mt, pool);
+    rhs_.resize(texels_);
+    for (uint32_t i = 0; i < texels_; ++i) rhs_[i] = glm::vec3(mt_rhs_[i]);
+    q_.resize(texels_);
+  }
+  x_.resize(texels_);
+  p_.resize(texels_);
+  z_.resize(texels_);
+}
+
+void HostCglsSolver::set_penalty(std::span<const glm::vec3> weight, std::span<const glm::vec3> target) {
+  has_penalty_ = !weight.empty();
+  if (has_penalty_ && (weight.size() != texels_ || target.size() != texels_))
+    throw internal_error("a penalty of {} weights for {} texels", weight.size(), texels_);
+  penalty_weight_.assign(weight.begin(), weight.end());
+  penalty_target_.assign(target.begin(), target.end());
+}
+
+template <class Body>
+void HostCglsSolver::for_blocks(size_t n, Body&& body) const {
+  const size_t blocks = (n + kBlock - 1) / kBlock;
+  pool_.parallel_for(
+      0, blocks, [&](size_t b) { body(b * kBlock, std::min(n, (b + 1) * kBlock)); },
+      std::max<size_t>(1, blocks / (4 * pool_.size())));
+}
+
+void HostCglsSolver::multiply(const SparseMatrix& matrix, std::span<const glm::vec3> v,
+                              std::vector<glm::vec3>& y) const {
+  for_blocks(matrix.rows, [&](size_t begin, size_t end) {
+    for (size_t r = begin; r < end; ++r) {
+      glm::vec3 sum(0.0f);
+      for (uint32_t e = matrix.row_start[r]; e < matrix.row_start[r + 1]; ++e)
+        sum += matrix.value[e] * v[matrix.column[e]];
+      y[r] = sum;
+    }
+  });
+}
+
+glm::dvec3 HostCglsSolver::dot(std::span<const glm::vec3> a, std::span<const glm::vec3> b,
+                               std::span<const glm::vec3> w) const {
+  std::vector<glm::dvec3> partial((a.size() + kBlock - 1) / kBlock, glm::dvec3(0.0));
+  for_blocks(a.size(), [&](size_t begin, size_t end) {
+    glm::dvec3 sum(0.0);
+    if (w.empty())
+      for (size_t i = begin; i < end; ++i) sum += glm::dvec3(a[i] * b[i]);
+    else
+      for (size_t i = begin; i < end; ++i) sum += glm::dvec3(w[i] * a[i] * b[i]);
+    partial[begin / kBlock] = sum;
+  });
+  glm::dvec3 total(0.0);
+  for (const glm::dvec3& s : partial) total += s;
+  return total;
+}
+
+glm::dvec3 HostCglsSolver::reference_norms() const {
+  glm::dvec3 sum(0.0);
+  for (uint32_t i = 0; i < texels_; ++i) {
+    glm::dvec3 c = mt_rhs_[i];
+    if (has_penalty_) c += glm::dvec3(penalty_weight_[i]) * glm::dvec3(penalty_target_[i]);
+    sum += c * c;
+  }
+  return glm::sqrt(sum);
+}
+
+glm::dvec3 HostCglsSolver::start() {
+  if (form_ == CgForm::LeastSquares) {
+    multiply(forward_, x_, r_);
+    for_blocks(r_.size(), [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) r_[i] = rhs_[i] - r_[i];
+    });
+    multiply(adjoint_, r_, z_);
+  } else {
+    multiply(forward_, x_, z_);
+    for_blocks(z_.size(), [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) z_[i] = rhs_[i] - z_[i];
+    });
+  }
+  if (has_penalty_)
+    for_blocks(texels_, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) z_[i] += penalty_weight_[i] * (penalty_target_[i] - x_[i]);
+    });
+  p_ = z_;
+  return dot(z_, z_);
+}
+
+HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance) {
+  if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
+  x_ = x;
+  const glm::dvec3 reference = reference_norms();
+  const auto relative = [&](const glm::dvec3& gamma, int c) {
+    glm::dvec3 g(0.0);
+    g[c] = gamma[c];
+    return worst_relative_residual(g, reference);
+  };
+
+  glm::dvec3 gamma = start();
+  glm::bvec3 active;
+  for (int c = 0; c < 3; ++c) active[c] = relative(gamma, c) > tolerance;
+  glm::dvec3 beta(0.0);
+
+  Run run;
+  for (; run.iterations < max_iterations && glm::any(active); ++run.iterations) {
+    // q = (M or MᵀM + D)·p after p = z + β·p; δ = the step's curvature p·(MᵀM + D)·p.
+    if (run.iterations > 0) {
+      const glm::vec3 b(beta);
+      for_blocks(texels_, [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) p_[i] = z_[i] + b * p_[i];
+      });
+    }
+    multiply(forward_, p_, q_);
+    glm::dvec3 delta;
+    if (form_ == CgForm::LeastSquares) {
+      delta = dot(q_, q_);
+      if (has_penalty_) delta += dot(p_, p_, penalty_weight_);
+    } else {
+      if (has_penalty_)
+        for_blocks(texels_, [&](size_t begin, size_t end) {
+          for (size_t i = begin; i < end; ++i) q_[i] += penalty_weight_[i] * p_[i];
+        });
+      delta = dot(p_, q_);
+    }
+    glm::dvec3 alpha(0.0);
+    for (int c = 0; c < 3; ++c) {
+      if (active[c] && delta[c] > 0.0 && std::isfinite(delta[c])) alpha[c] = gamma[c] / delta[c];
+      else active[c] = false;
+    }
+
+    // x += α·p, then z = the new normal residual and γ = z·z.
+    const glm::vec3 a(alpha);
+    for_blocks(texels_, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) x_[i] += a * p_[i];
+    });
+    if (form_ == CgForm::LeastSquares) {
+      for_blocks(r_.size(), [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) r_[i] -= a * q_[i];
+      });
+      multiply(adjoint_, r_, z_);
+      if (has_penalty_)
+        for_blocks(texels_, [&](size_t begin, size_t end) {
+          for (size_t i = begin; i < end; ++i) z_[i] += penalty_weight_[i] * (penalty_target_[i] - x_[i]);
+        });
+    } else {
+      for_blocks(texels_, [&](size_t begin, size_t end) {
+        for (size_t i = begin; i < end; ++i) z_[i] -= a * q_[i];
+      });
+    }
+    const glm::dvec3 gamma_next = dot(z_, z_);
+    if (!std::isfinite(gamma_next.x + gamma_next.y + gamma_next.z)) throw internal_error("the texture solve diverged");
+    for (int c = 0; c < 3; ++c) {
+      beta[c] = active[c] && gamma[c] > 0.0 ? gamma_next[c] / gamma[c] : 0.0;
+      if (active[c]) gamma[c] = gamma_next[c];
+      active[c] = active[c] && relative(gamma, c) > tolerance;
+    }
+  }
+  run.relative_residual = worst_relative_residual(gamma, reference);
+  x = x_;
+  return run;
+}
+
+double HostCglsSolver::relative_residual(std::span<const glm::vec3> x) {
+  if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
+  x_.assign(x.begin(), x.end());
+  return worst_relative_residual(start(), reference_norms());
+}
+
+}  // namespace rayfold

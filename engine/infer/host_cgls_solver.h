@@ -1,0 +1,61 @@
+#pragma once
+// The conjugate-gradient iteration of CglsSolver (same forms, same per-channel step lengths, same
+// stopping rule) run by the host's cores on the compressed rows themselves. solve_system picks it
+// when the Vulkan device is itself a CPU (lavapipe): there the JIT-compiled sparse products run
+// tens of times slower than native code on the same cores (docs/benchmarks.md, "texture
+// inference"), while on a GPU the device kernels are the fast path.
+//
+// Deterministic whatever the thread count: each product row sums its entries in order, and every
+// dot product adds fixed-size blocks' partial sums (in double) in block order.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "engine/infer/cgls_solver.h"
+#include "engine/infer/sparse_matrix.h"
+
+namespace rayfold {
+
+class ThreadPool;
+
+class HostCglsSolver {
+ public:
+  // The pool must outlive the solver.
+  HostCglsSolver(const SparseMatrix& m, std::span<const glm::vec3> rhs, CgForm form, ThreadPool& pool);
+
+  void set_penalty(std::span<const glm::vec3> weight, std::span<const glm::vec3> target);
+
+  using Run = CglsSolver::Run;
+  Run solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance);
+  double relative_residual(std::span<const glm::vec3> x);
+
+  CgForm form() const { return form_; }
+
+ private:
+  // z = the normal-equations residual at x_; returns z·z per channel.
+  glm::dvec3 start();
+  // y = matrix·v, rows in parallel.
+  void multiply(const SparseMatrix& matrix, std::span<const glm::vec3> v, std::vector<glm::vec3>& y) const;
+  // Σ a[i]·b[i] (weighted by w[i] when given) per channel.
+  glm::dvec3 dot(std::span<const glm::vec3> a, std::span<const glm::vec3> b, std::span<const glm::vec3> w = {}) const;
+  // body(begin, end) over fixed blocks of [0, n), in parallel.
+  template <class Body>
+  void for_blocks(size_t n, Body&& body) const;
+  glm::dvec3 reference_norms() const;
+
+  CgForm form_;
+  ThreadPool& pool_;
+  uint32_t texels_ = 0;
+  SparseMatrix forward_;  // M or MᵀM
+  SparseMatrix adjoint_;  // Mᵀ (LeastSquares only)
+  std::vector<glm::dvec3> mt_rhs_;
+  std::vector<glm::vec3> rhs_;  // rhs (LeastSquares) or Mᵀ·rhs (NormalMatrix)
+  std::vector<glm::vec3> x_, p_, z_, q_, r_;
+  std::vector<glm::vec3> penalty_weight_, penalty_target_;
+  bool has_penalty_ = false;
+};
+
+}  // namespace rayfold
