@@ -227,7 +227,20 @@ class ProbePasses {
         entries_(context, size_t{target.width()} * target.height() * sizeof(glm::uvec4),
                  vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
         counters_(context, 2 * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
-        sampler_(gpu::make_sampler(context, request.filter, request.address_u, request.address_v)) {
+        sampler_(gpu::make_sampler(context, request.filter, request.address_u, request.address_v)),
+        texture_(context, gpu::ImageDesc{.format = gpu::kObjectRasterFormat,
+                                         .width = layout.width,
+                                         .height = layout.height,
+                                         .mip_levels = layout.levels,
+                                         .usage = vk::ImageUsageFlagBits::eSampled |
+                                                  vk::ImageUsageFlagBits::eTransferDst}),
+        staging_(context, size_t{layout.texel_count()} * sizeof(glm::vec4), vk::BufferUsageFlagBits::eTransferSrc,
+                 gpu::MemoryUse::Upload) {
+    for (uint32_t m = 0; m < layout.levels; ++m)
+      copies_.push_back(vk::BufferImageCopy{
+          .bufferOffset = vk::DeviceSize{layout.level_offset[m]} * sizeof(glm::vec4),
+          .imageSubresource = {vk::ImageAspectFlagBits::eColor, m, 0, 1},
+          .imageExtent = {layout.level_width(m), layout.level_height(m), 1}});
     const Object& object = scene.objects[request.object];
     area_ =
         screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
@@ -238,12 +251,18 @@ class ProbePasses {
   // Runs one pass, appending its entries to `found`; false if two neighbourhoods collided in
   // some footprint (then nothing is appended).
   bool run(const ProbeGrid& grid, std::vector<CaptureEntry>& found) {
-    const gpu::GpuImage texture = upload(probe_texels(layout_, grid));
+    const std::vector<glm::vec4> texels = probe_texels(layout_, grid);
+    staging_.upload(context_, std::as_bytes(std::span(texels)));
     const uint32_t zero[2] = {0, 0};
     counters_.upload(context_, std::as_bytes(std::span(zero)));
     context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-      raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture, sampler_,
-                              target_, area_);
+      // Every level of the probe texture in the pass's own submission: one wait per pass, not
+      // one per level, and no image or staging memory made anew.
+      texture_.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
+      cmd.copyBufferToImage(staging_.handle(), texture_.handle(), vk::ImageLayout::eTransferDstOptimal, copies_);
+      texture_.transition(cmd, vk::ImageLayout::eShaderReadOnlyOptimal);
+      raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture_,
+                              sampler_, target_, area_);
       target_.color(0).transition(cmd, vk::ImageLayout::eGeneral);
       compact_pipeline_.bind(cmd, gpu::DescriptorWrites()
                                       .storage_image(0, target_.color(0))
@@ -266,10 +285,6 @@ class ProbePasses {
   }
 
  private:
-  gpu::GpuImage upload(const std::vector<glm::vec4>& texels) {
-    return gpu::upload_texture(context_, layout_.width, layout_.height, layout_.levels, texels);
-  }
-
   gpu::Context& context_;
   gpu::ObjectRaster& raster_;
   const gpu::ComputePipeline& compact_pipeline_;
@@ -281,6 +296,9 @@ class ProbePasses {
   gpu::Buffer entries_;
   gpu::Buffer counters_;
   vk::raii::Sampler sampler_;
+  gpu::GpuImage texture_;  // the probe texture, rewritten by every pass
+  gpu::Buffer staging_;    // its texels, every level, in TexelLayout order
+  std::vector<vk::BufferImageCopy> copies_;
   vk::Rect2D area_;
   CompactParams compact_{};
 };
