@@ -228,19 +228,18 @@ class ProbePasses {
                  vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
         counters_(context, 2 * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
         sampler_(gpu::make_sampler(context, request.filter, request.address_u, request.address_v)),
-        texture_(context, gpu::ImageDesc{.format = gpu::kObjectRasterFormat,
-                                         .width = layout.width,
-                                         .height = layout.height,
-                                         .mip_levels = layout.levels,
-                                         .usage = vk::ImageUsageFlagBits::eSampled |
-                                                  vk::ImageUsageFlagBits::eTransferDst}),
+        texture_(context,
+                 gpu::ImageDesc{.format = gpu::kObjectRasterFormat,
+                                .width = layout.width,
+                                .height = layout.height,
+                                .mip_levels = layout.levels,
+                                .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst}),
         staging_(context, size_t{layout.texel_count()} * sizeof(glm::vec4), vk::BufferUsageFlagBits::eTransferSrc,
                  gpu::MemoryUse::Upload) {
     for (uint32_t m = 0; m < layout.levels; ++m)
-      copies_.push_back(vk::BufferImageCopy{
-          .bufferOffset = vk::DeviceSize{layout.level_offset[m]} * sizeof(glm::vec4),
-          .imageSubresource = {vk::ImageAspectFlagBits::eColor, m, 0, 1},
-          .imageExtent = {layout.level_width(m), layout.level_height(m), 1}});
+      copies_.push_back(vk::BufferImageCopy{.bufferOffset = vk::DeviceSize{layout.level_offset[m]} * sizeof(glm::vec4),
+                                            .imageSubresource = {vk::ImageAspectFlagBits::eColor, m, 0, 1},
+                                            .imageExtent = {layout.level_width(m), layout.level_height(m), 1}});
     const Object& object = scene.objects[request.object];
     area_ =
         screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
@@ -261,8 +260,8 @@ class ProbePasses {
       texture_.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
       cmd.copyBufferToImage(staging_.handle(), texture_.handle(), vk::ImageLayout::eTransferDstOptimal, copies_);
       texture_.transition(cmd, vk::ImageLayout::eShaderReadOnlyOptimal);
-      raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture_,
-                              sampler_, target_, area_);
+      raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture_, sampler_,
+                              target_, area_);
       target_.color(0).transition(cmd, vk::ImageLayout::eGeneral);
       compact_pipeline_.bind(cmd, gpu::DescriptorWrites()
                                       .storage_image(0, target_.color(0))
