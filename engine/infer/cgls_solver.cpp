@@ -109,16 +109,6 @@ glm::dvec3 CglsSolver::read_sum(const gpu::Buffer& partials, uint32_t count) con
   return sum;
 }
 
-glm::dvec3 CglsSolver::reference_norms() const {
-  glm::dvec3 sum(0.0);
-  for (uint32_t i = 0; i < texels_; ++i) {
-    glm::dvec3 c = mt_rhs_[i];
-    if (has_penalty_) c += glm::dvec3(penalty_weight_host_[i]) * glm::dvec3(penalty_target_host_[i]);
-    sum += c * c;
-  }
-  return glm::sqrt(sum);
-}
-
 double worst_relative_residual(const glm::dvec3& residual_squared, const glm::dvec3& reference) {
   const double largest = std::max({reference.x, reference.y, reference.z});
   double worst = 0.0;
@@ -129,24 +119,58 @@ double worst_relative_residual(const glm::dvec3& residual_squared, const glm::dv
   return worst;
 }
 
+glm::dvec3 reference_norms(std::span<const glm::dvec3> mt_rhs, std::span<const glm::vec3> weight,
+                           std::span<const glm::vec3> target) {
+  glm::dvec3 sum(0.0);
+  for (size_t i = 0; i < mt_rhs.size(); ++i) {
+    glm::dvec3 c = mt_rhs[i];
+    if (!weight.empty()) c += glm::dvec3(weight[i]) * glm::dvec3(target[i]);
+    sum += c * c;
+  }
+  return glm::sqrt(sum);
+}
+
+CgChannels::CgChannels(const glm::dvec3& reference, const glm::dvec3& gamma, double tolerance)
+    : reference_(reference), gamma_(gamma), tolerance_(tolerance) {
+  for (int c = 0; c < 3; ++c) active_[c] = above_tolerance(c);
+}
+
+bool CgChannels::above_tolerance(int channel) const {
+  glm::dvec3 g(0.0);
+  g[channel] = gamma_[channel];
+  return worst_relative_residual(g, reference_) > tolerance_;
+}
+
+glm::dvec3 CgChannels::step(const glm::dvec3& delta) {
+  glm::dvec3 alpha(0.0);
+  for (int c = 0; c < 3; ++c) {
+    if (active_[c] && delta[c] > 0.0 && std::isfinite(delta[c])) alpha[c] = gamma_[c] / delta[c];
+    else active_[c] = false;
+  }
+  return alpha;
+}
+
+glm::dvec3 CgChannels::next(const glm::dvec3& gamma_next) {
+  if (!std::isfinite(gamma_next.x + gamma_next.y + gamma_next.z)) throw internal_error("the texture solve diverged");
+  glm::dvec3 beta(0.0);
+  for (int c = 0; c < 3; ++c) {
+    beta[c] = active_[c] && gamma_[c] > 0.0 ? gamma_next[c] / gamma_[c] : 0.0;
+    if (active_[c]) gamma_[c] = gamma_next[c];
+    active_[c] = active_[c] && above_tolerance(c);
+  }
+  return beta;
+}
+
 CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance) {
   upload_x(x);
-  const glm::dvec3 reference = reference_norms();
-  const auto relative = [&](const glm::dvec3& gamma, int c) {
-    glm::dvec3 g(0.0);
-    g[c] = gamma[c];
-    return worst_relative_residual(g, reference);
-  };
-
   context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { record_start(cmd); });
-  glm::dvec3 gamma = read_sum(partial_a_, texels_);
-  glm::bvec3 active;
-  for (int c = 0; c < 3; ++c) active[c] = relative(gamma, c) > tolerance;
+  CgChannels channels(reference_norms(mt_rhs_, penalty_weight_host_, penalty_target_host_),
+                      read_sum(partial_a_, texels_), tolerance);
   glm::dvec3 beta(0.0);
 
   Run run;
   const glm::vec4 one(1.0f);
-  for (; run.iterations < max_iterations && glm::any(active); ++run.iterations) {
+  for (; run.iterations < max_iterations && channels.any_active(); ++run.iterations) {
     // q = (M or MᵀM + D)·p after p = z + β·p; δ = the step's curvature p·(MᵀM + D)·p.
     context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
       barrier_between_passes(cmd);
@@ -170,11 +194,7 @@ CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations,
     });
     glm::dvec3 delta = read_sum(partial_a_, rows_);
     if (form_ == CgForm::LeastSquares && has_penalty_) delta += read_sum(partial_b_, texels_);
-    glm::dvec3 alpha(0.0);
-    for (int c = 0; c < 3; ++c) {
-      if (active[c] && delta[c] > 0.0 && std::isfinite(delta[c])) alpha[c] = gamma[c] / delta[c];
-      else active[c] = false;
-    }
+    const glm::dvec3 alpha = channels.step(delta);
 
     // x += α·p, then z = the new normal residual and γ = z·z.
     context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
@@ -195,15 +215,9 @@ CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations,
       kernels_.dot_partials(cmd, z_, z_, nullptr, partial_a_, texels_);
       gpu::barrier_to_host(cmd);
     });
-    const glm::dvec3 gamma_next = read_sum(partial_a_, texels_);
-    if (!std::isfinite(gamma_next.x + gamma_next.y + gamma_next.z)) throw internal_error("the texture solve diverged");
-    for (int c = 0; c < 3; ++c) {
-      beta[c] = active[c] && gamma[c] > 0.0 ? gamma_next[c] / gamma[c] : 0.0;
-      if (active[c]) gamma[c] = gamma_next[c];
-      active[c] = active[c] && relative(gamma, c) > tolerance;
-    }
+    beta = channels.next(read_sum(partial_a_, texels_));
   }
-  run.relative_residual = worst_relative_residual(gamma, reference);
+  run.relative_residual = channels.relative_residual();
 
   const auto values = x_.download<glm::vec4>(context_, texels_);
   for (uint32_t i = 0; i < texels_; ++i) x[i] = glm::vec3(values[i]);
@@ -213,7 +227,8 @@ CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations,
 double CglsSolver::relative_residual(std::span<const glm::vec3> x) {
   upload_x(x);
   context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { record_start(cmd); });
-  return worst_relative_residual(read_sum(partial_a_, texels_), reference_norms());
+  return worst_relative_residual(read_sum(partial_a_, texels_),
+                                 reference_norms(mt_rhs_, penalty_weight_host_, penalty_target_host_));
 }
 
 }  // namespace rayfold

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <glm/vec3.hpp>
+#include <glm/vector_relational.hpp>
 
 #include "engine/gpu/buffer.h"
 #include "engine/infer/device_sparse_matrix.h"
@@ -25,6 +26,33 @@ enum class CgForm { LeastSquares, NormalMatrix };
 // The stopping measure of both CG solvers: the largest per-channel ‖residual‖ / reference, from
 // the squared residual norms; a channel whose reference vanishes is measured against the others'.
 double worst_relative_residual(const glm::dvec3& residual_squared, const glm::dvec3& reference);
+
+// The reference the residual is measured against: ‖Mᵀrhs + d·t‖ per channel, from Mᵀrhs and the
+// penalty's weight d and target t (empty: no penalty).
+glm::dvec3 reference_norms(std::span<const glm::dvec3> mt_rhs, std::span<const glm::vec3> weight,
+                           std::span<const glm::vec3> target);
+
+// The scalars of the iteration both solvers (this one and HostCglsSolver) share, per channel:
+// γ = ‖z‖², the step lengths, and which channels still iterate.
+class CgChannels {
+ public:
+  // gamma: ‖z‖² at the start; a channel already within tolerance of reference does not iterate.
+  CgChannels(const glm::dvec3& reference, const glm::dvec3& gamma, double tolerance);
+  bool any_active() const { return glm::any(active_); }
+  // α = γ/δ from the step's curvature δ; a channel without positive finite curvature stops (α = 0).
+  glm::dvec3 step(const glm::dvec3& delta);
+  // After the step: γ becomes the new ‖z‖², converged channels stop; returns β (0 where stopped).
+  glm::dvec3 next(const glm::dvec3& gamma_next);
+  double relative_residual() const { return worst_relative_residual(gamma_, reference_); }
+
+ private:
+  bool above_tolerance(int channel) const;
+
+  glm::dvec3 reference_;
+  glm::dvec3 gamma_;
+  double tolerance_;
+  glm::bvec3 active_{false};
+};
 
 class CglsSolver {
  public:
@@ -52,7 +80,6 @@ class CglsSolver {
   // z = the normal-equations residual at x; p = z; partial_a = z·z.
   void record_start(const vk::raii::CommandBuffer& cmd) const;
   glm::dvec3 read_sum(const gpu::Buffer& partials, uint32_t count) const;
-  glm::dvec3 reference_norms() const;
 
   gpu::Context& context_;
   CgForm form_;

@@ -83,16 +83,6 @@ glm::dvec3 HostCglsSolver::dot(std::span<const glm::vec3> a, std::span<const glm
   return total;
 }
 
-glm::dvec3 HostCglsSolver::reference_norms() const {
-  glm::dvec3 sum(0.0);
-  for (uint32_t i = 0; i < texels_; ++i) {
-    glm::dvec3 c = mt_rhs_[i];
-    if (has_penalty_) c += glm::dvec3(penalty_weight_[i]) * glm::dvec3(penalty_target_[i]);
-    sum += c * c;
-  }
-  return glm::sqrt(sum);
-}
-
 glm::dvec3 HostCglsSolver::start() {
   if (form_ == CgForm::LeastSquares) {
     multiply(forward_, x_, r_);
@@ -117,20 +107,11 @@ glm::dvec3 HostCglsSolver::start() {
 HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance) {
   if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
   x_ = x;
-  const glm::dvec3 reference = reference_norms();
-  const auto relative = [&](const glm::dvec3& gamma, int c) {
-    glm::dvec3 g(0.0);
-    g[c] = gamma[c];
-    return worst_relative_residual(g, reference);
-  };
-
-  glm::dvec3 gamma = start();
-  glm::bvec3 active;
-  for (int c = 0; c < 3; ++c) active[c] = relative(gamma, c) > tolerance;
+  CgChannels channels(reference_norms(mt_rhs_, penalty_weight_, penalty_target_), start(), tolerance);
   glm::dvec3 beta(0.0);
 
   Run run;
-  for (; run.iterations < max_iterations && glm::any(active); ++run.iterations) {
+  for (; run.iterations < max_iterations && channels.any_active(); ++run.iterations) {
     // q = (M or MᵀM + D)·p after p = z + β·p; δ = the step's curvature p·(MᵀM + D)·p.
     if (run.iterations > 0) {
       const glm::vec3 b(beta);
@@ -150,11 +131,7 @@ HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_ite
         });
       delta = dot(p_, q_);
     }
-    glm::dvec3 alpha(0.0);
-    for (int c = 0; c < 3; ++c) {
-      if (active[c] && delta[c] > 0.0 && std::isfinite(delta[c])) alpha[c] = gamma[c] / delta[c];
-      else active[c] = false;
-    }
+    const glm::dvec3 alpha = channels.step(delta);
 
     // x += α·p, then z = the new normal residual and γ = z·z.
     const glm::vec3 a(alpha);
@@ -175,15 +152,9 @@ HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_ite
         for (size_t i = begin; i < end; ++i) z_[i] -= a * q_[i];
       });
     }
-    const glm::dvec3 gamma_next = dot(z_, z_);
-    if (!std::isfinite(gamma_next.x + gamma_next.y + gamma_next.z)) throw internal_error("the texture solve diverged");
-    for (int c = 0; c < 3; ++c) {
-      beta[c] = active[c] && gamma[c] > 0.0 ? gamma_next[c] / gamma[c] : 0.0;
-      if (active[c]) gamma[c] = gamma_next[c];
-      active[c] = active[c] && relative(gamma, c) > tolerance;
-    }
+    beta = channels.next(dot(z_, z_));
   }
-  run.relative_residual = worst_relative_residual(gamma, reference);
+  run.relative_residual = channels.relative_residual();
   x = x_;
   return run;
 }
@@ -191,7 +162,8 @@ HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_ite
 double HostCglsSolver::relative_residual(std::span<const glm::vec3> x) {
   if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
   x_.assign(x.begin(), x.end());
-  return worst_relative_residual(start(), reference_norms());
+  const glm::dvec3 gamma = start();
+  return worst_relative_residual(gamma, reference_norms(mt_rhs_, penalty_weight_, penalty_target_));
 }
 
 }  // namespace rayfold

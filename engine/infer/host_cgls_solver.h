@@ -44,7 +44,6 @@ class HostCglsSolver {
   // body(begin, end) over fixed blocks of [0, n), in parallel.
   template <class Body>
   void for_blocks(size_t n, Body&& body) const;
-  glm::dvec3 reference_norms() const;
 
   CgForm form_;
   ThreadPool& pool_;
