@@ -295,6 +295,23 @@ TEST_P(Solve, WarmStartFromTheSolutionNeedsFewIterations) {
   EXPECT_LE(max_abs_difference(warm.texels, cold.texels), 1e-4);
 }
 
+TEST_P(Solve, WarmStartFromANeighbouringSolutionReachesTheColdMinimiser) {
+  // A neighbouring sample: the same texture seen through another set of samples, with other
+  // targets. Started from the first problem's solution, CG must end where a cold start does.
+  const TrilinearCase first;
+  const RenderingMatrix a = test::random_samples(16, 1500, 0.0f, 3.5f, 61);
+  const std::vector<glm::vec3> b = test::random_texture(static_cast<uint32_t>(a.rows()), 0.0f, 1.0f, 62);
+  const SolveSettings exact{.max_iterations = 2000, .tolerance = 1e-6f, .range = false};
+  const SolveResult neighbour = solve(first.a, first.b, exact);
+  const SolveResult cold = solve(a, b, exact);
+  const SolveResult warm = solve(a, b, exact, neighbour.texels);
+  const double difference = relative_error(warm.texels, widen(cold.texels));
+  std::cout << "[ solve    ] warm from a neighbour: " << warm.iterations << " iterations against " << cold.iterations
+            << " cold, relative difference " << difference << "\n";
+  EXPECT_LE(difference, 1e-4);
+  EXPECT_LE(warm.relative_residual, 1e-6);
+}
+
 TEST_P(Solve, StackedViewsSolveAsOneMatrix) {
   const RenderingMatrix first = test::random_samples(16, 700, 0.0f, 3.5f, 51);
   const RenderingMatrix second = test::random_samples(16, 800, 0.0f, 3.5f, 52);
