@@ -1,8 +1,9 @@
 // rayfold-bench-infer: texture inference's figures on a real compile (docs/design.md, "Figures"):
 // PSNR of least squares against the forward-mapping and ray-traced-texture baselines, capture
-// renderings, and the seconds per sample of capture and solve against the gold render of the
-// same samples. It runs the programs a user runs — `rayfold-compile render`, then `infer` — in
-// one work directory (reused: both stages skip what is up to date) and reads their report.
+// renderings, CG iterations, the seconds per sample of capture, solve and baselines against the
+// gold render of the same samples, and each program's peak resident memory. It runs the programs a user runs —
+// `rayfold-compile render`, then `infer` — in one work directory (reused: both stages skip what is up to date) and
+// reads their report.
 
 #include <cstdlib>
 #include <filesystem>
@@ -41,10 +42,13 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
   const fs::path compile = executable_directory() / "rayfold-compile";
   const std::string device = fmt::format(" --device {}{}", common.device, common.validation ? " --validation" : "");
   const std::string common_args = fmt::format("{} --work {} --samples {}", quoted(o.space), quoted(o.work), o.samples);
-  run(fmt::format("{}{} render {}{}", quoted(compile), device, common_args,
-                  o.spp ? fmt::format(" --spp {}", o.spp) : ""));
-  run(fmt::format("{}{} infer {} --filter {} --baseline-spp {}", quoted(compile), device, common_args, o.filter,
-                  o.baseline_spp));
+  const double mib = 1024.0 * 1024.0;
+  const double render_mib = double(run(fmt::format("{}{} render {}{}", quoted(compile), device, common_args,
+                                                   o.spp ? fmt::format(" --spp {}", o.spp) : ""))) /
+                            mib;
+  const double infer_mib = double(run(fmt::format("{}{} infer {} --filter {} --baseline-spp {}", quoted(compile),
+                                                  device, common_args, o.filter, o.baseline_spp))) /
+                           mib;
   const json report = json::parse(read_text_file(o.work / "report.json"));
   const json& infer = report.at("infer");
   const json& render = report.at("render");
@@ -70,7 +74,8 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
                       s.at("cg_iterations").get<double>());
     }
   const double capture = infer.at("seconds_per_sample").at("capture"),
-               solve = infer.at("seconds_per_sample").at("solve");
+               solve = infer.at("seconds_per_sample").at("solve"),
+               baselines = infer.at("seconds_per_sample").at("baselines");
   const double gold = render.at("seconds_per_sample");
   const json result = {{"benchmark", "infer"},
                        {"space", o.space.string()},
@@ -80,7 +85,9 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
                        {"height", render.at("height")},
                        {"gold_samples_per_pixel", render.at("samples_per_pixel")},
                        {"baseline_samples_per_texel", infer.at("baseline_samples_per_texel")},
-                       {"seconds_per_sample", {{"capture", capture}, {"solve", solve}, {"gold_render", gold}}},
+                       {"seconds_per_sample",
+                        {{"capture", capture}, {"solve", solve}, {"baselines", baselines}, {"gold_render", gold}}},
+                       {"peak_resident_mib", {{"render", render_mib}, {"infer", infer_mib}}},
                        {"fraction_of_gold_render", (capture + solve) / gold},
                        {"psnr_db", infer.at("psnr_db")},
                        {"objects", objects}};
@@ -93,9 +100,11 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
                        pooled.at("least_squares").get<double>() - pooled.at("raytraced_texture").get<double>());
   const std::string summary = fmt::format(
       "{}×{}, {} filtering, samples {}: capture {:.2f} s + solve {:.2f} s per sample = {:.0f}% of the gold render "
-      "({:.1f} s at {} spp)\n\n",
+      "({:.1f} s at {} spp); baselines {:.2f} s per sample; peak resident memory: render {:.0f} MiB, infer {:.0f} "
+      "MiB\n\n",
       render.at("width").get<int>(), render.at("height").get<int>(), infer.at("filter").get<std::string>(), o.samples,
-      capture, solve, 100 * (capture + solve) / gold, gold, render.at("samples_per_pixel").get<int>());
+      capture, solve, 100 * (capture + solve) / gold, gold, render.at("samples_per_pixel").get<int>(), baselines,
+      render_mib, infer_mib);
   write_text_file_atomic(fs::path(o.out).replace_extension(".md"), summary + table);
   fmt::print("{}{}", summary, table);
   return 0;

@@ -26,8 +26,14 @@ TEST(InferBench, TinyRunWritesItsFigures) {
   const nlohmann::json report = nlohmann::json::parse(read_text_file(dir / "out/infer.json"));
   EXPECT_EQ(report["benchmark"], "infer");
   EXPECT_EQ(report["filter"], "trilinear");
-  for (const char* stage : {"capture", "solve", "gold_render"})
+  for (const char* stage : {"capture", "solve", "baselines", "gold_render"})
     EXPECT_GT(report["seconds_per_sample"][stage].get<double>(), 0.0) << stage;
+  // Each program holds at least the Vulkan loader, lavapipe and the scene: tens of MiB, and far
+  // below the machine's memory.
+  for (const char* program : {"render", "infer"}) {
+    EXPECT_GT(report["peak_resident_mib"][program].get<double>(), 10.0) << program;
+    EXPECT_LT(report["peak_resident_mib"][program].get<double>(), 8192.0) << program;
+  }
   EXPECT_GT(report["fraction_of_gold_render"].get<double>(), 0.0);
   ASSERT_TRUE(report["objects"].contains("floor"));
   for (const char* key : {"gain_over_forward_mapping_db", "gain_over_raytraced_texture_db"})
