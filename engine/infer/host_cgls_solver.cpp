@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <glm/glm.hpp>
 
@@ -17,17 +18,17 @@ constexpr size_t kBlock = 4096;
 
 }  // namespace
 
-HostCglsSolver::HostCglsSolver(const SparseMatrix& m, std::span<const glm::vec3> rhs, CgForm form, ThreadPool& pool)
+HostCglsSolver::HostCglsSolver(SparseMatrix m, std::span<const glm::vec3> rhs, CgForm form, ThreadPool& pool)
     : form_(form), pool_(pool), texels_(m.columns) {
   if (rhs.size() != m.rows) throw internal_error("{} right-hand sides for {} rows", rhs.size(), m.rows);
   SparseMatrix mt = transpose(m);
   mt_rhs_ = rayfold::multiply(mt, rhs);
   if (form == CgForm::LeastSquares) {
-    forward_ = m;
-    adjoint_ = std::move(mt);
-    rhs_.assign(rhs.begin(), rhs.end());
     r_.resize(m.rows);
     q_.resize(m.rows);
+    forward_ = std::move(m);
+    adjoint_ = std::move(mt);
+    rhs_.assign(rhs.begin(), rhs.end());
   } else {
     forward_ = normal_matrix(m, mt, pool);
     rhs_.resize(texels_);

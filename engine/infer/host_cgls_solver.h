@@ -23,8 +23,8 @@ class ThreadPool;
 
 class HostCglsSolver {
  public:
-  // The pool must outlive the solver.
-  HostCglsSolver(const SparseMatrix& m, std::span<const glm::vec3> rhs, CgForm form, ThreadPool& pool);
+  // Takes M (the solver keeps it, or MᵀM built from it); the pool must outlive the solver.
+  HostCglsSolver(SparseMatrix m, std::span<const glm::vec3> rhs, CgForm form, ThreadPool& pool);
 
   void set_penalty(std::span<const glm::vec3> weight, std::span<const glm::vec3> target);
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <utility>
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
@@ -114,7 +115,7 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
   const CgForm form = result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares;
   ThreadPool pool;
   if (result.on_host) {
-    HostCglsSolver solver(scaled, system.rhs, form, pool);
+    HostCglsSolver solver(std::move(scaled), system.rhs, form, pool);  // the host keeps the scaled copy
     run_range_passes(solver, settings, scale, y, result);
   } else {
     CglsSolver solver(context, scaled, system.rhs, form,
