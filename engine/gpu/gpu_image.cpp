@@ -92,6 +92,27 @@ void GpuImage::transition(const vk::raii::CommandBuffer& cmd, vk::ImageLayout la
   layout_ = layout;
 }
 
+size_t GpuImage::level_chain_bytes() const {
+  size_t bytes = 0;
+  for (uint32_t m = 0; m < desc_.mip_levels; ++m)
+    bytes += size_t{mip_size(desc_.width, m)} * mip_size(desc_.height, m) * bytes_per_texel(desc_.format);
+  return bytes;
+}
+
+void GpuImage::record_upload_levels(const vk::raii::CommandBuffer& cmd, vk::Buffer staging) {
+  std::vector<vk::BufferImageCopy> copies;
+  vk::DeviceSize offset = 0;
+  for (uint32_t m = 0; m < desc_.mip_levels; ++m) {
+    const uint32_t w = mip_size(desc_.width, m), h = mip_size(desc_.height, m);
+    copies.push_back(
+        vk::BufferImageCopy{.bufferOffset = offset, .imageSubresource = {aspect(), m, 0, 1}, .imageExtent = {w, h, 1}});
+    offset += vk::DeviceSize{w} * h * bytes_per_texel(desc_.format);
+  }
+  transition(cmd, vk::ImageLayout::eTransferDstOptimal);
+  cmd.copyBufferToImage(staging, *image_, vk::ImageLayout::eTransferDstOptimal, copies);
+  transition(cmd, vk::ImageLayout::eShaderReadOnlyOptimal);
+}
+
 void GpuImage::upload_level(Context& context, uint32_t level, uint32_t layer, std::span<const std::byte> texels) {
   const uint32_t w = mip_size(desc_.width, level), h = mip_size(desc_.height, level);
   const size_t expected = size_t{w} * h * bytes_per_texel(desc_.format);

@@ -46,6 +46,11 @@ class GpuImage {
   // Records a barrier moving every subresource to `layout`, ordered after all earlier work.
   void transition(const vk::raii::CommandBuffer& cmd, vk::ImageLayout layout);
 
+  // Records the copy of every level of layer 0 from `staging` (the levels tightly packed one after
+  // another, level 0 first) and leaves the image ready to sample: one submission for the chain.
+  void record_upload_levels(const vk::raii::CommandBuffer& cmd, vk::Buffer staging);
+  // Bytes `staging` must hold for record_upload_levels.
+  size_t level_chain_bytes() const;
   // Writes one level of one layer (tightly packed texels) and leaves the image ready to sample.
   void upload_level(Context& context, uint32_t level, uint32_t layer, std::span<const std::byte> texels);
   // An RGBA32F level from an Image of exactly that level's size.

@@ -1,5 +1,8 @@
 #include "engine/gpu/object_raster.h"
 
+#include "engine/core/error.h"
+#include "engine/gpu/buffer.h"
+
 namespace rayfold::gpu {
 
 ObjectPushConstants object_push_constants(const glm::mat4& clip_from_object, const glm::mat3x2& m) {
@@ -32,12 +35,12 @@ GpuImage upload_texture(Context& context, uint32_t width, uint32_t height, uint3
                         std::span<const glm::vec4> texels) {
   GpuImage image(context,
                  ImageDesc{.format = kObjectRasterFormat, .width = width, .height = height, .mip_levels = levels});
-  size_t offset = 0;
-  for (uint32_t m = 0; m < levels; ++m) {
-    const size_t count = size_t{mip_size(width, m)} * mip_size(height, m);
-    image.upload_level(context, m, 0, std::as_bytes(texels.subspan(offset, count)));
-    offset += count;
-  }
+  if (texels.size_bytes() != image.level_chain_bytes())
+    throw internal_error("{} texels for a {}x{} texture of {} levels", texels.size(), width, height, levels);
+  Buffer staging(context, texels.size_bytes(), vk::BufferUsageFlagBits::eTransferSrc, MemoryUse::Upload);
+  staging.upload(context, std::as_bytes(texels));
+  context.submit_and_wait(
+      [&](const vk::raii::CommandBuffer& cmd) { image.record_upload_levels(cmd, staging.handle()); });
   return image;
 }
 

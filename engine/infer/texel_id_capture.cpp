@@ -234,12 +234,7 @@ class ProbePasses {
                                 .height = layout.height,
                                 .mip_levels = layout.levels,
                                 .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst}),
-        staging_(context, size_t{layout.texel_count()} * sizeof(glm::vec4), vk::BufferUsageFlagBits::eTransferSrc,
-                 gpu::MemoryUse::Upload) {
-    for (uint32_t m = 0; m < layout.levels; ++m)
-      copies_.push_back(vk::BufferImageCopy{.bufferOffset = vk::DeviceSize{layout.level_offset[m]} * sizeof(glm::vec4),
-                                            .imageSubresource = {vk::ImageAspectFlagBits::eColor, m, 0, 1},
-                                            .imageExtent = {layout.level_width(m), layout.level_height(m), 1}});
+        staging_(context, texture_.level_chain_bytes(), vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload) {
     const Object& object = scene.objects[request.object];
     area_ =
         screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
@@ -257,9 +252,7 @@ class ProbePasses {
     context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
       // Every level of the probe texture in the pass's own submission: one wait per pass, not
       // one per level, and no image or staging memory made anew.
-      texture_.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
-      cmd.copyBufferToImage(staging_.handle(), texture_.handle(), vk::ImageLayout::eTransferDstOptimal, copies_);
-      texture_.transition(cmd, vk::ImageLayout::eShaderReadOnlyOptimal);
+      texture_.record_upload_levels(cmd, staging_.handle());
       raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture_, sampler_,
                               target_, area_);
       target_.color(0).transition(cmd, vk::ImageLayout::eGeneral);
@@ -297,7 +290,6 @@ class ProbePasses {
   vk::raii::Sampler sampler_;
   gpu::GpuImage texture_;  // the probe texture, rewritten by every pass
   gpu::Buffer staging_;    // its texels, every level, in TexelLayout order
-  std::vector<vk::BufferImageCopy> copies_;
   vk::Rect2D area_;
   CompactParams compact_{};
 };
