@@ -61,10 +61,11 @@ struct BlockId {
 };
 
 json fit_json(const LayerFit& s) {
-  return {{"squared_error", s.squared_error}, {"values", s.values},
-          {"traced_values", s.traced_values}, {"samples", s.samples},
-          {"renderings", s.renderings},       {"solves", s.solves},
-          {"cg_iterations", s.cg_iterations}, {"texture", {s.texture_width, s.texture_height}}};
+  return {{"squared_error", s.squared_error},     {"values", s.values},
+          {"traced_values", s.traced_values},     {"samples", s.samples},
+          {"renderings", s.renderings},           {"solves", s.solves},
+          {"captured_pixels", s.captured_pixels}, {"wide_pixels", s.wide_pixels},
+          {"cg_iterations", s.cg_iterations},     {"texture", {s.texture_width, s.texture_height}}};
 }
 
 LayerFit fit_from_json(const json& j) {
@@ -74,6 +75,9 @@ LayerFit fit_from_json(const json& j) {
   s.traced_values = j.at("traced_values").get<double>();
   s.samples = j.at("samples").get<int64_t>();
   s.renderings = j.at("renderings").get<int64_t>();
+  // Absent from groups inferred before the capture counted them.
+  s.captured_pixels = j.value("captured_pixels", int64_t{0});
+  s.wide_pixels = j.value("wide_pixels", int64_t{0});
   s.solves = j.at("solves").get<int64_t>();
   s.cg_iterations = j.at("cg_iterations").get<int64_t>();
   s.texture_width = j.at("texture").at(0).get<uint32_t>();
@@ -483,6 +487,8 @@ class InferStage {
       for (const auto& [layer, s] : layers) {
         objects[object][layer] = {{"psnr_db", method_psnrs(s)},
                                   {"renderings_per_sample", s.samples ? double(s.renderings) / double(s.samples) : 0.0},
+                                  {"wide_pixel_share",
+                                   s.captured_pixels ? double(s.wide_pixels) / double(s.captured_pixels) : 0.0},
                                   {"cg_iterations", s.solves ? double(s.cg_iterations) / double(s.solves) : 0.0},
                                   {"solves", s.solves},
                                   {"samples", s.samples},
@@ -492,6 +498,13 @@ class InferStage {
     LayerFit pooled;
     for (const auto& [object, layers] : total.objects)
       for (const auto& [layer, s] : layers) pooled.merge(s);
+    // Capture counts once per object: its layers share one capture.
+    int64_t passes = 0, captured = 0, wide = 0;
+    for (const auto& [object, layers] : total.objects)
+      if (!layers.empty()) {
+        const LayerFit& s = layers.begin()->second;
+        passes += s.renderings, captured += s.captured_pixels, wide += s.wide_pixels;
+      }
     json section = {{"samples", samples_.size()},
                     {"psnr_db", method_psnrs(pooled)},
                     {"inferred", samples_.size() - skipped},
@@ -501,6 +514,8 @@ class InferStage {
                     {"max_texels_per_pixel", options_.max_texels_per_pixel},
                     {"tolerance", options_.tolerance},
                     {"baseline_samples_per_texel", options_.baselines ? options_.baseline_spp : 0},
+                    {"renderings_per_sample", double(passes) / n},
+                    {"wide_pixel_share", captured ? double(wide) / double(captured) : 0.0},
                     {"seconds_per_sample",
                      {{"capture", total.capture_seconds / n},
                       {"solve", total.solve_seconds / n},

@@ -99,9 +99,8 @@ size_t GpuImage::level_chain_bytes() const {
   return bytes;
 }
 
-void GpuImage::record_upload_levels(const vk::raii::CommandBuffer& cmd, vk::Buffer staging) {
+void GpuImage::record_upload_levels(const vk::raii::CommandBuffer& cmd, vk::Buffer staging, vk::DeviceSize offset) {
   std::vector<vk::BufferImageCopy> copies;
-  vk::DeviceSize offset = 0;
   for (uint32_t m = 0; m < desc_.mip_levels; ++m) {
     const uint32_t w = mip_size(desc_.width, m), h = mip_size(desc_.height, m);
     copies.push_back(

@@ -46,9 +46,9 @@ class GpuImage {
   // Records a barrier moving every subresource to `layout`, ordered after all earlier work.
   void transition(const vk::raii::CommandBuffer& cmd, vk::ImageLayout layout);
 
-  // Records the copy of every level of layer 0 from `staging` (the levels tightly packed one after
-  // another, level 0 first) and leaves the image ready to sample: one submission for the chain.
-  void record_upload_levels(const vk::raii::CommandBuffer& cmd, vk::Buffer staging);
+  // Records the copy of every level of layer 0 from `staging` at `offset` (the levels tightly
+  // packed one after another, level 0 first) and leaves the image ready to sample.
+  void record_upload_levels(const vk::raii::CommandBuffer& cmd, vk::Buffer staging, vk::DeviceSize offset = 0);
   // Bytes `staging` must hold for record_upload_levels.
   size_t level_chain_bytes() const;
   // Writes one level of one layer (tightly packed texels) and leaves the image ready to sample.

@@ -22,13 +22,15 @@ using gpu::FilterMode;
 struct CompactParams {
   uint32_t width;         // of the whole target: pixel indices are y·width + x
   uint32_t x0, y0, w, h;  // the rectangle to scan
+  uint32_t capacity;      // entries the entry buffer holds
 };
-static_assert(sizeof(CompactParams) == 20);
+static_assert(sizeof(CompactParams) == 24);
 static_assert(offsetof(CompactParams, width) == 0);
 static_assert(offsetof(CompactParams, x0) == 4);
 static_assert(offsetof(CompactParams, y0) == 8);
 static_assert(offsetof(CompactParams, w) == 12);
 static_assert(offsetof(CompactParams, h) == 16);
+static_assert(offsetof(CompactParams, capacity) == 20);
 
 // The pixels the object can cover: its vertices' projections, widened by two pixels for the
 // rasterizer's and the filter's reach, clamped to the target. The whole target when a vertex
@@ -98,9 +100,9 @@ uint32_t wrapping_spacing(uint32_t minimum, const TexelLayout& layout, bool x_ax
   }
 }
 
-// The probe texture of one pass, every level, in TexelLayout order.
-std::vector<glm::vec4> probe_texels(const TexelLayout& layout, const ProbeGrid& grid) {
-  std::vector<glm::vec4> texels(layout.texel_count(), glm::vec4(0.0f));
+// The probe texture of one pass, every level, in TexelLayout order, written into `texels`.
+void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::span<glm::vec4> texels) {
+  std::fill(texels.begin(), texels.end(), glm::vec4(0.0f));
   for (uint32_t m = 0; m < layout.levels; ++m) {
     // The probed level whose neighbourhoods this level's texels belong to: itself, or the
     // adjacent probed level (trilinear mixes each probed level with one neighbour).
@@ -115,21 +117,27 @@ std::vector<glm::vec4> probe_texels(const TexelLayout& layout, const ProbeGrid& 
     const uint32_t lw = layout.level_width(static_cast<uint32_t>(l)),
                    lh = layout.level_height(static_cast<uint32_t>(l));
     const uint32_t mw = layout.level_width(m), mh = layout.level_height(m);
-    for (uint32_t y = 0; y < mh; ++y)
+    // The grid coordinate nearest each column's and each row's texel centre (in level l's
+    // coordinates), once per axis rather than once per texel.
+    auto nearest_per_axis = [](uint32_t n, uint32_t ln, uint32_t spacing, uint32_t offset, bool wraps) {
+      std::vector<int> g(n);
+      for (uint32_t i = 0; i < n; ++i) g[i] = nearest_grid((i + 0.5) * ln / n - 0.5, spacing, offset, ln, wraps);
+      return g;
+    };
+    const std::vector<int> gx = nearest_per_axis(mw, lw, grid.sx, grid.ox, grid.wrap_x);
+    const std::vector<int> gy = nearest_per_axis(mh, lh, grid.sy, grid.oy, grid.wrap_y);
+    for (uint32_t y = 0; y < mh; ++y) {
+      if (gy[y] < 0) continue;
       for (uint32_t x = 0; x < mw; ++x) {
-        // Texel centre in level l's texel coordinates.
-        const double tx = (x + 0.5) * lw / mw - 0.5, ty = (y + 0.5) * lh / mh - 0.5;
-        const int gx = nearest_grid(tx, grid.sx, grid.ox, lw, grid.wrap_x),
-                  gy = nearest_grid(ty, grid.sy, grid.oy, lh, grid.wrap_y);
-        if (gx < 0 || gy < 0) continue;
+        if (gx[x] < 0) continue;
         const uint32_t id =
-            layout.column(static_cast<uint32_t>(l), static_cast<uint32_t>(gx), static_cast<uint32_t>(gy));
-        const bool probed = static_cast<int>(m) == l && static_cast<int>(x) == gx && static_cast<int>(y) == gy;
+            layout.column(static_cast<uint32_t>(l), static_cast<uint32_t>(gx[x]), static_cast<uint32_t>(gy[y]));
+        const bool probed = static_cast<int>(m) == l && static_cast<int>(x) == gx[x] && static_cast<int>(y) == gy[y];
         texels[layout.column(m, x, y)] = glm::vec4(probed ? 1.0f : 0.0f, static_cast<float>(id & 0xFFFFu),
                                                    static_cast<float>(id >> 16), static_cast<float>(check_code(id)));
       }
+    }
   }
-  return texels;
 }
 
 // Per texel: its own coordinates and their squares in its level's units, so a render gives each
@@ -161,18 +169,25 @@ uint32_t axis_spacing(uint32_t minimum, const TexelLayout& layout, bool wraps, b
   return wraps ? wrapping_spacing(minimum, layout, x_axis) : minimum;
 }
 
-// The probe grid a filter needs, at offset 0 and phase 0 (the passes step through the others).
-// Anisotropic filtering measures the footprint's spread per axis first, by rendering texel
-// coordinates and squares; along a repeating axis also with the coordinates shifted half a
-// level, keeping per pixel the smaller variance (only a footprint across the seam differs, and
-// then only the shifted one is right). Those renders count in `renderings`.
-ProbeGrid choose_probe_grid(TexelIdCapture& capture, const Scene& scene, const Camera& camera,
-                            const CaptureRequest& request, const TexelLayout& layout, uint32_t& renderings) {
+// The probe grid a filter needs, at offset 0 and phase 0 (the passes step through the others),
+// and for anisotropic filtering the spacing each pixel's own footprint needs. That filter
+// measures the footprint's spread per axis first, by rendering texel coordinates and squares;
+// along a repeating axis also with the coordinates shifted half a level, keeping per pixel the
+// smaller variance (only a footprint across the seam differs, and then only the shifted one is
+// right). Those renders count in `renderings`.
+struct ProbePlan {
+  ProbeGrid grid;
+  std::vector<glm::uvec2> pixel_spacing;  // per target pixel (anisotropic only)
+};
+
+ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera& camera, const CaptureRequest& request,
+                      const TexelLayout& layout, uint32_t& renderings) {
   const bool wrap_x = request.address_u == gpu::AddressMode::Repeat,
              wrap_y = request.address_v == gpu::AddressMode::Repeat;
   auto spacing_x = [&](uint32_t s) { return axis_spacing(s, layout, wrap_x, true); };
   auto spacing_y = [&](uint32_t s) { return axis_spacing(s, layout, wrap_y, false); };
-  ProbeGrid grid{};
+  ProbePlan plan;
+  ProbeGrid& grid = plan.grid;
   switch (request.filter) {
     case FilterMode::Nearest:
     case FilterMode::Bilinear: grid = {spacing_x(3), spacing_y(3), 0, 0, 1, 0}; break;
@@ -185,7 +200,12 @@ ProbeGrid choose_probe_grid(TexelIdCapture& capture, const Scene& scene, const C
         shifted = capture.render_textured(scene, camera, request, moment_texels(layout, wrap_x, wrap_y));
         ++renderings;
       }
-      double spread_x = 0, spread_y = 0;
+      // Neighbourhoods must be wider than the footprint's support, ±3σ and the texel it reaches into.
+      auto spacing = [](double var) {
+        return std::max(3u, static_cast<uint32_t>(std::ceil(6.0 * std::sqrt(std::max(0.0, var)))) + 3u);
+      };
+      plan.pixel_spacing.resize(moments.pixel_count());
+      glm::uvec2 widest(3);
       for (size_t i = 0; i < moments.pixel_count(); ++i) {
         const glm::vec4 p = moments.pixels()[i];
         double var_x = double(p.y) - double(p.x) * p.x, var_y = double(p.w) - double(p.z) * p.z;
@@ -194,23 +214,34 @@ ProbeGrid choose_probe_grid(TexelIdCapture& capture, const Scene& scene, const C
           if (wrap_x) var_x = std::min(var_x, double(q.y) - double(q.x) * q.x);
           if (wrap_y) var_y = std::min(var_y, double(q.w) - double(q.z) * q.z);
         }
-        spread_x = std::max(spread_x, std::sqrt(std::max(0.0, var_x)));
-        spread_y = std::max(spread_y, std::sqrt(std::max(0.0, var_y)));
+        plan.pixel_spacing[i] = {spacing(var_x), spacing(var_y)};
+        widest = glm::max(widest, plan.pixel_spacing[i]);
       }
-      auto spacing = [](double spread) { return std::max(3u, static_cast<uint32_t>(std::ceil(6.0 * spread)) + 3u); };
-      grid = {spacing_x(spacing(spread_x)), spacing_y(spacing(spread_y)), 0, 0, 1, 0};
+      if (request.first_spacing > 0) widest = glm::uvec2(request.first_spacing);
+      grid = {spacing_x(widest.x), spacing_y(widest.y), 0, 0, 1, 0};
       break;
     }
   }
   grid.wrap_x = wrap_x;
   grid.wrap_y = wrap_y;
-  return grid;
+  return plan;
 }
 
-// One probe pass after another over the depth pre-pass in `target`: the object drawn with the
-// pass's probe texture, then capture_compact.comp turning its pixels into entries on the device.
-// Passes draw and scan only the object's rectangle on screen: a small object's thousands of
-// anisotropic passes would otherwise clear and compact the whole target each time.
+// Every pass of a grid: each probe offset on each level phase.
+std::vector<ProbeGrid> passes_of(const ProbeGrid& grid) {
+  std::vector<ProbeGrid> passes;
+  for (uint32_t phase = 0; phase < grid.level_spacing; ++phase)
+    for (uint32_t oy = 0; oy < grid.sy; ++oy)
+      for (uint32_t ox = 0; ox < grid.sx; ++ox)
+        passes.push_back({grid.sx, grid.sy, ox, oy, grid.level_spacing, phase, grid.wrap_x, grid.wrap_y});
+  return passes;
+}
+
+// Probe passes over the depth pre-pass in `target`, many to a submission: each draws the object
+// with its probe texture, then capture_compact.comp turns the selected pixels into entries on the
+// device and flags those where two neighbourhoods met. Passes draw and scan only the rectangle
+// around the selected pixels: a small object's thousands of anisotropic passes would otherwise
+// clear and compact the whole target each time, and the pixels captured again are a few.
 class ProbePasses {
  public:
   ProbePasses(gpu::Context& context, gpu::ObjectRaster& raster, const gpu::ComputePipeline& compact_pipeline,
@@ -224,9 +255,14 @@ class ProbePasses {
         request_(request),
         layout_(layout),
         target_(target),
-        entries_(context, size_t{target.width()} * target.height() * sizeof(glm::uvec4),
-                 vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
+        capacity_(uint32_t(target.width()) * target.height()),
+        entries_(context, size_t{capacity_} * sizeof(glm::uvec4), vk::BufferUsageFlagBits::eStorageBuffer,
+                 gpu::MemoryUse::Readback),
         counters_(context, 2 * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
+        selected_(context, size_t{capacity_} * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer,
+                  gpu::MemoryUse::Upload),
+        conflicted_(context, size_t{capacity_} * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer,
+                    gpu::MemoryUse::Readback),
         sampler_(gpu::make_sampler(context, request.filter, request.address_u, request.address_v)),
         texture_(context,
                  gpu::ImageDesc{.format = gpu::kObjectRasterFormat,
@@ -234,49 +270,112 @@ class ProbePasses {
                                 .height = layout.height,
                                 .mip_levels = layout.levels,
                                 .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst}),
-        staging_(context, texture_.level_chain_bytes(), vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload) {
+        chain_bytes_(texture_.level_chain_bytes()),
+        slots_(uint32_t(std::clamp<size_t>(kStagingBudget / chain_bytes_, 1, kMaxBatch))),
+        staging_(context, chain_bytes_ * slots_, vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload),
+        probe_(layout.texel_count()) {
     const Object& object = scene.objects[request.object];
-    area_ =
+    object_area_ =
         screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
-    compact_ = {target.width(), uint32_t(area_.offset.x), uint32_t(area_.offset.y), area_.extent.width,
-                area_.extent.height};
   }
 
-  // Runs one pass, appending its entries to `found`; false if two neighbourhoods collided in
-  // some footprint (then nothing is appended).
-  bool run(const ProbeGrid& grid, std::vector<CaptureEntry>& found) {
-    const std::vector<glm::vec4> texels = probe_texels(layout_, grid);
-    staging_.upload(context_, std::as_bytes(std::span(texels)));
-    const uint32_t zero[2] = {0, 0};
-    counters_.upload(context_, std::as_bytes(std::span(zero)));
-    context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-      // Every level of the probe texture in the pass's own submission: one wait per pass, not
-      // one per level, and no image or staging memory made anew.
-      texture_.record_upload_levels(cmd, staging_.handle());
-      raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture_, sampler_,
-                              target_, area_);
-      target_.color(0).transition(cmd, vk::ImageLayout::eGeneral);
-      compact_pipeline_.bind(cmd, gpu::DescriptorWrites()
-                                      .storage_image(0, target_.color(0))
-                                      .storage_buffer(1, entries_)
-                                      .storage_buffer(2, counters_));
-      compact_pipeline_.push_constants(cmd, compact_);
-      constexpr uint32_t group = glsl::capture_compact::kGroupSize;
-      cmd.dispatch((compact_.w + group - 1) / group, (compact_.h + group - 1) / group, 1);
-      gpu::barrier_to_host(cmd);
-    });
-    const auto count = counters_.download<uint32_t>(context_, 2);
-    if (count[1] != 0) return false;
-    const auto raw = entries_.download<glm::uvec4>(context_, count[0]);
-    for (const glm::uvec4& e : raw) {
-      float w;
-      std::memcpy(&w, &e.z, sizeof w);
-      found.push_back({e.x, e.y, w});
+  // Every pixel of the object's rectangle on screen: what the first pass set captures.
+  std::vector<uint32_t> object_pixels() const {
+    std::vector<uint32_t> pixels;
+    pixels.reserve(size_t{object_area_.extent.width} * object_area_.extent.height);
+    for (uint32_t y = 0; y < object_area_.extent.height; ++y)
+      for (uint32_t x = 0; x < object_area_.extent.width; ++x)
+        pixels.push_back((object_area_.offset.y + y) * target_.width() + object_area_.offset.x + x);
+    return pixels;
+  }
+
+  // The pixels (ascending target indices) whose entries the next passes find; their conflict
+  // flags start clear.
+  void select(std::span<const uint32_t> pixels) {
+    std::vector<uint32_t> mask(capacity_, 0u);
+    uint32_t x0 = target_.width(), y0 = target_.height(), x1 = 0, y1 = 0;
+    for (uint32_t p : pixels) {
+      mask[p] = 1u;
+      const uint32_t x = p % target_.width(), y = p / target_.width();
+      x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x + 1), y1 = std::max(y1, y + 1);
     }
-    return true;
+    selected_.upload(context_, std::span<const uint32_t>(mask));
+    std::fill(mask.begin(), mask.end(), 0u);
+    conflicted_.upload(context_, std::span<const uint32_t>(mask));
+    selected_count_ = uint32_t(pixels.size());
+    conflicts_ = 0;
+    if (pixels.empty()) return;
+    // Drawn two pixels wider than the selection, clamped to the object's rectangle, so every
+    // selected pixel's 2×2 quad (its derivatives, hence its footprint) is shaded as before.
+    const int32_t ax0 = object_area_.offset.x, ay0 = object_area_.offset.y;
+    const int32_t ax1 = ax0 + int32_t(object_area_.extent.width), ay1 = ay0 + int32_t(object_area_.extent.height);
+    const int32_t rx0 = std::max(ax0, int32_t(x0) - 2), ry0 = std::max(ay0, int32_t(y0) - 2);
+    const int32_t rx1 = std::min(ax1, int32_t(x1) + 2), ry1 = std::min(ay1, int32_t(y1) + 2);
+    area_ = vk::Rect2D{{rx0, ry0}, {uint32_t(rx1 - rx0), uint32_t(ry1 - ry0)}};
+    compact_ = {target_.width(), uint32_t(rx0), uint32_t(ry0), area_.extent.width, area_.extent.height, capacity_};
+  }
+
+  // Runs the passes, as many to a submission as the entry buffer (one entry per selected pixel
+  // and pass at most) and the staging memory allow, appending their entries to `found`.
+  void run(std::span<const ProbeGrid> passes, std::vector<CaptureEntry>& found) {
+    if (selected_count_ == 0) return;
+    const size_t batch = std::clamp<size_t>(capacity_ / selected_count_, 1, slots_);
+    for (size_t first = 0; first < passes.size(); first += batch) {
+      const size_t count = std::min(batch, passes.size() - first);
+      for (size_t k = 0; k < count; ++k) {
+        write_probe_texels(layout_, passes[first + k], probe_);
+        staging_.upload(context_, std::as_bytes(std::span(probe_)), k * chain_bytes_);
+      }
+      const uint32_t zero[2] = {0, 0};
+      counters_.upload(context_, std::as_bytes(std::span(zero)));
+      context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+        for (size_t k = 0; k < count; ++k) {
+          // The transition into the copy waits for the previous pass's drawing to stop sampling.
+          texture_.record_upload_levels(cmd, staging_.handle(), k * chain_bytes_);
+          raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture_,
+                                  sampler_, target_, area_);
+          target_.color(0).transition(cmd, vk::ImageLayout::eGeneral);
+          compact_pipeline_.bind(cmd, gpu::DescriptorWrites()
+                                          .storage_image(0, target_.color(0))
+                                          .storage_buffer(1, entries_)
+                                          .storage_buffer(2, counters_)
+                                          .storage_buffer(3, selected_)
+                                          .storage_buffer(4, conflicted_));
+          compact_pipeline_.push_constants(cmd, compact_);
+          constexpr uint32_t group = glsl::capture_compact::kGroupSize;
+          cmd.dispatch((compact_.w + group - 1) / group, (compact_.h + group - 1) / group, 1);
+          gpu::barrier_all(cmd);
+        }
+        gpu::barrier_to_host(cmd);
+      });
+      const auto counts = counters_.download<uint32_t>(context_, 2);
+      if (counts[0] > capacity_)
+        throw internal_error("capture: {} entries from {} passes overflow the {} the buffer holds", counts[0], count,
+                             capacity_);
+      conflicts_ += counts[1];
+      const auto raw = entries_.download<glm::uvec4>(context_, counts[0]);
+      for (const glm::uvec4& e : raw) {
+        float w;
+        std::memcpy(&w, &e.z, sizeof w);
+        found.push_back({e.x, e.y, w});
+      }
+    }
+  }
+
+  // The selected pixels (ascending) where a pass since select() met two neighbourhoods.
+  std::vector<uint32_t> conflicted() const {
+    std::vector<uint32_t> pixels;
+    if (conflicts_ == 0) return pixels;
+    const auto flags = conflicted_.download<uint32_t>(context_, capacity_);
+    for (uint32_t p = 0; p < capacity_; ++p)
+      if (flags[p] != 0) pixels.push_back(p);
+    return pixels;
   }
 
  private:
+  static constexpr size_t kStagingBudget = size_t{64} << 20;  // bytes of probe textures in flight
+  static constexpr size_t kMaxBatch = 64;                     // passes to a submission
+
   gpu::Context& context_;
   gpu::ObjectRaster& raster_;
   const gpu::ComputePipeline& compact_pipeline_;
@@ -285,36 +384,66 @@ class ProbePasses {
   const CaptureRequest& request_;
   const TexelLayout& layout_;
   gpu::RenderTarget& target_;
+  uint32_t capacity_;  // entries: one per target pixel
   gpu::Buffer entries_;
   gpu::Buffer counters_;
+  gpu::Buffer selected_;    // per target pixel: 1 where the passes find entries
+  gpu::Buffer conflicted_;  // per target pixel: 1 where two neighbourhoods met
   vk::raii::Sampler sampler_;
   gpu::GpuImage texture_;  // the probe texture, rewritten by every pass
-  gpu::Buffer staging_;    // its texels, every level, in TexelLayout order
-  vk::Rect2D area_;
+  size_t chain_bytes_;     // one probe texture, every level, in TexelLayout order
+  uint32_t slots_;         // probe textures the staging buffer holds
+  gpu::Buffer staging_;
+  std::vector<glm::vec4> probe_;  // one pass's probe texels, on their way to staging
+  vk::Rect2D object_area_{}, area_{};
   CompactParams compact_{};
+  uint32_t selected_count_ = 0;
+  uint64_t conflicts_ = 0;
 };
 
-// Every pass of the grid: each probe offset on each level phase. Anisotropic filtering may have
-// underestimated the filter's support; on a collision the grid widens and the passes start over.
-std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, ProbeGrid& grid, const CaptureRequest& request,
-                                           const TexelLayout& layout, uint32_t& renderings) {
+// Every pass of the plan's grid over the object's pixels. Anisotropic filtering may have
+// underestimated a footprint's support; a pixel where two neighbourhoods met loses what its pass
+// set found and is captured again in a set of its own, spaced twice (then four times …) what its
+// measured footprint asked for, over the rectangle of such pixels only. Other pixels are final
+// after the first set: those few wide footprints no longer widen every pixel's passes.
+std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan& plan, const CaptureRequest& request,
+                                           const TexelLayout& layout, CaptureStats& stats) {
   std::vector<CaptureEntry> found;
-  for (;;) {
-    found.clear();
-    bool clean = true;
-    for (uint32_t phase = 0; phase < grid.level_spacing && clean; ++phase)
-      for (uint32_t oy = 0; oy < grid.sy && clean; ++oy)
-        for (uint32_t ox = 0; ox < grid.sx && clean; ++ox) {
-          clean = passes.run({grid.sx, grid.sy, ox, oy, grid.level_spacing, phase, grid.wrap_x, grid.wrap_y}, found);
-          ++renderings;
-        }
-    if (clean) return found;
+  std::vector<uint32_t> pixels = passes.object_pixels();
+  ProbeGrid grid = plan.grid;
+  for (uint32_t round = 0;; ++round) {
+    passes.select(pixels);
+    const size_t first_new = found.size();
+    const std::vector<ProbeGrid> set = passes_of(grid);
+    passes.run(set, found);
+    stats.renderings += uint32_t(set.size());
+    std::vector<uint32_t> conflicted = passes.conflicted();
+    if (conflicted.empty()) break;
     if (request.filter != FilterMode::Anisotropic)
       throw internal_error("probe neighbourhoods collided under {} filtering", gpu::to_string(request.filter));
-    grid.sx = axis_spacing(grid.sx * 2, layout, grid.wrap_x, true);
-    grid.sy = axis_spacing(grid.sy * 2, layout, grid.wrap_y, false);
-    log::debug("anisotropic capture: widening probe spacing to {}x{}", grid.sx, grid.sy);
+    const bool covers_every_level = grid.sx >= layout.width && grid.sy >= layout.height;
+    if (covers_every_level)
+      throw internal_error("anisotropic capture: {} pixels mix probes of one level spaced past its size",
+                           conflicted.size());
+    // Their rows from this set are incomplete: drop them.
+    std::erase_if(found, [&, i = size_t{0}](const CaptureEntry& e) mutable {
+      return i++ >= first_new && std::binary_search(conflicted.begin(), conflicted.end(), e.pixel);
+    });
+    if (round == 0) stats.wide_pixels = uint32_t(conflicted.size());
+    glm::uvec2 need(0);
+    for (uint32_t p : conflicted) need = glm::max(need, plan.pixel_spacing[p]);
+    const uint32_t factor = 2u << round;
+    grid.sx = std::max(axis_spacing(need.x * factor, layout, grid.wrap_x, true), grid.sx + 1);
+    grid.sy = std::max(axis_spacing(need.y * factor, layout, grid.wrap_y, false), grid.sy + 1);
+    grid.sx = std::min(grid.sx, layout.width), grid.sy = std::min(grid.sy, layout.height);
+    log::debug("anisotropic capture: {} pixels' footprints reach past their spacing; capturing them at {}x{}",
+               conflicted.size(), grid.sx, grid.sy);
+    pixels = std::move(conflicted);
   }
+  stats.spacing_x = plan.grid.sx;
+  stats.spacing_y = plan.grid.sy;
+  stats.level_spacing = plan.grid.level_spacing;
+  return found;
 }
 
 // The entries as A's rows, in a deterministic order whatever the device's atomics did: by pixel,
@@ -349,6 +478,7 @@ TexelIdCapture::TexelIdCapture(gpu::Context& context, const Scene& scene)
       raster_(context, scene),
       compact_pipeline_(context, "capture_compact.comp",
                         {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer,
+                         vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer,
                          vk::DescriptorType::eStorageBuffer},
                         sizeof(CompactParams)) {}
 
@@ -390,18 +520,12 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
   gpu::RenderTarget target(context_, W, H, {gpu::kObjectRasterFormat}, true);
   raster_.render_depth(scene, clip_from_world, target);
 
-  uint32_t renderings = 0;
-  ProbeGrid grid = choose_probe_grid(*this, scene, camera, request, layout, renderings);
+  CaptureStats run;
+  const ProbePlan plan = plan_probes(*this, scene, camera, request, layout, run.renderings);
   ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target);
-  RenderingMatrix A = compact_rows(run_probe_passes(passes, grid, request, layout, renderings), layout, W, H);
-
-  if (stats) {
-    stats->renderings = renderings;
-    stats->spacing_x = grid.sx;
-    stats->spacing_y = grid.sy;
-    stats->level_spacing = grid.level_spacing;
-    stats->seconds = seconds_since(start);
-  }
+  RenderingMatrix A = compact_rows(run_probe_passes(passes, plan, request, layout, run), layout, W, H);
+  run.seconds = seconds_since(start);
+  if (stats) *stats = run;
   return A;
 }
 

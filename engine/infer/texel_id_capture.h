@@ -8,7 +8,9 @@
 // and G,B name its column. Probed texels are spaced so no two neighbourhoods meet in one footprint:
 // every 6th texel on every 3rd level for trilinear (6·6·3 = 108 passes whatever the texture size),
 // every 3rd texel of level 0 for bilinear (9 passes), and for anisotropic filtering (one level per
-// pixel) a spacing grown from the measured footprint until the check channel reports no collision.
+// pixel) the spacing the widest measured footprint needs. Where the check channel still reports a
+// collision, only the pixels it names are captured again, in a set of their own spaced wider, so
+// a few footprints the measurement underestimated do not widen every pixel's passes.
 // Along a texture dimension the sampler repeats (a chart's wraps_u / wraps_v) a footprint can
 // straddle the seam, so neighbourhoods are cyclic (distance modulo the level size) and the
 // spacing must tile every level's period: every 8th texel for trilinear (8·6·3 = 144 passes with
@@ -45,11 +47,18 @@ struct CaptureRequest {
   // Sampler addressing per texture axis: Repeat along a dimension the chart keeps periodic.
   gpu::AddressMode address_u = gpu::AddressMode::Clamp;
   gpu::AddressMode address_v = gpu::AddressMode::Clamp;
+  // Anisotropic filtering: the first pass set's probe spacing on both axes, instead of what the
+  // widest measured footprint needs (0). Pixels whose footprints reach past it are captured again
+  // in wider sets of their own, so the rows are the same and only the passes change.
+  uint32_t first_spacing = 0;
 };
 
 struct CaptureStats {
-  uint32_t renderings = 0;  // probe passes (excluding the depth pre-pass)
-  uint32_t spacing_x = 0, spacing_y = 0, level_spacing = 0;
+  uint32_t renderings = 0;                                   // probe passes (excluding the depth pre-pass)
+  uint32_t spacing_x = 0, spacing_y = 0, level_spacing = 0;  // of the first pass set
+  // Pixels captured again in a wider pass set of their own: anisotropic footprints that reached
+  // past the spacing their measured spread asked for.
+  uint32_t wide_pixels = 0;
   double seconds = 0.0;
 };
 

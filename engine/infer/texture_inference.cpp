@@ -79,6 +79,8 @@ void LayerFit::merge(const LayerFit& o) {
   traced_values += o.traced_values;
   samples += o.samples;
   renderings += o.renderings;
+  captured_pixels += o.captured_pixels;
+  wide_pixels += o.wide_pixels;
   solves += o.solves;
   cg_iterations += o.cg_iterations;
   texture_width = std::max(texture_width, o.texture_width);
@@ -144,6 +146,8 @@ bool TextureInference::observe(size_t object, const Scene& posed, const Camera& 
     LayerFit& fit = fits_[object][l];
     fit.samples += 1;
     fit.renderings += int(capture_stats.renderings);
+    fit.captured_pixels += int64_t(supersampled.rows());
+    fit.wide_pixels += capture_stats.wide_pixels;
     fit.texture_width = view.matrix.texels.width;
     fit.texture_height = view.matrix.texels.height;
   }

@@ -42,6 +42,8 @@ struct LayerFit {
   double traced_values = 0;                                  // rows × 3 the ray-traced texture was measured over
   int64_t samples = 0;                                       // samples that gave rows
   int64_t renderings = 0;                                    // capture passes over those samples
+  int64_t captured_pixels = 0;  // capture pixels (supersampled) that became rows, over those samples
+  int64_t wide_pixels = 0;      // of them, captured again in a wider pass set of their own
   int64_t solves = 0;
   int64_t cg_iterations = 0;
   uint32_t texture_width = 0, texture_height = 0;

@@ -4,5 +4,7 @@
 
 const uint kGroupSize = 8;  // local size in x and y
 
-// width: the whole target's (pixel indices are y·width + x); (x0, y0, w, h): the rectangle to scan.
-layout(push_constant) uniform Params { uint width; uint x0; uint y0; uint w; uint h; } params;
+// width: the whole target's (pixel indices are y·width + x); (x0, y0, w, h): the rectangle to scan;
+// capacity: the entries the entry buffer holds (the count keeps growing past it, so the host sees
+// an overflow).
+layout(push_constant) uniform Params { uint width; uint x0; uint y0; uint w; uint h; uint capacity; } params;

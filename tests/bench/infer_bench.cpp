@@ -55,9 +55,9 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
 
   json objects = json::object();
   std::string table =
-      "| object | layer | texture | least squares | forward mapping | ray-traced texture | renderings | CG iterations "
-      "|\n"
-      "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+      "| object | layer | texture | least squares | forward mapping | ray-traced texture | renderings | wide pixels "
+      "| CG iterations |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const auto& [object, layers] : infer.at("objects").items())
     for (const auto& [layer, s] : layers.items()) {
       const json& p = s.at("psnr_db");
@@ -67,11 +67,11 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
       objects[object][layer] = {{"psnr_db", p},
                                 {"gain_over_forward_mapping_db", ls - fm},
                                 {"gain_over_raytraced_texture_db", ls - rt}};
-      table +=
-          fmt::format("| {} | {} | {}×{} | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | {:.0f} | {:.0f} |\n",
-                      object, layer, s.at("texture").at(0).get<int>(), s.at("texture").at(1).get<int>(), ls, fm,
-                      ls - fm, rt, ls - rt, s.at("renderings_per_sample").get<double>(),
-                      s.at("cg_iterations").get<double>());
+      table += fmt::format(
+          "| {} | {} | {}×{} | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | {:.0f} | {:.2f}% | {:.0f} |\n",
+          object, layer, s.at("texture").at(0).get<int>(), s.at("texture").at(1).get<int>(), ls, fm, ls - fm, rt,
+          ls - rt, s.at("renderings_per_sample").get<double>(), 100 * s.value("wide_pixel_share", 0.0),
+          s.at("cg_iterations").get<double>());
     }
   const double capture = infer.at("seconds_per_sample").at("capture"),
                solve = infer.at("seconds_per_sample").at("solve"),
@@ -88,16 +88,20 @@ int bench(const BenchOptions& o, const cli::CommonOptions& common) {
                        {"seconds_per_sample",
                         {{"capture", capture}, {"solve", solve}, {"baselines", baselines}, {"gold_render", gold}}},
                        {"peak_resident_mib", {{"render", render_mib}, {"infer", infer_mib}}},
+                       {"renderings_per_sample", infer.at("renderings_per_sample")},
+                       {"wide_pixel_share", infer.at("wide_pixel_share")},
                        {"fraction_of_gold_render", (capture + solve) / gold},
                        {"psnr_db", infer.at("psnr_db")},
                        {"objects", objects}};
   write_text_file_atomic(o.out, result.dump(2) + "\n");
   const json& pooled = infer.at("psnr_db");
-  table += fmt::format("| all | both | | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | | |\n",
-                       pooled.at("least_squares").get<double>(), pooled.at("forward_mapping").get<double>(),
-                       pooled.at("least_squares").get<double>() - pooled.at("forward_mapping").get<double>(),
-                       pooled.at("raytraced_texture").get<double>(),
-                       pooled.at("least_squares").get<double>() - pooled.at("raytraced_texture").get<double>());
+  table +=
+      fmt::format("| all | both | | {:.2f} dB | {:.2f} dB ({:+.2f}) | {:.2f} dB ({:+.2f}) | {:.0f} | {:.2f}% | |\n",
+                  pooled.at("least_squares").get<double>(), pooled.at("forward_mapping").get<double>(),
+                  pooled.at("least_squares").get<double>() - pooled.at("forward_mapping").get<double>(),
+                  pooled.at("raytraced_texture").get<double>(),
+                  pooled.at("least_squares").get<double>() - pooled.at("raytraced_texture").get<double>(),
+                  infer.at("renderings_per_sample").get<double>(), 100 * infer.at("wide_pixel_share").get<double>());
   const std::string summary = fmt::format(
       "{}×{}, {} filtering, samples {}: capture {:.2f} s + solve {:.2f} s per sample = {:.0f}% of the gold render "
       "({:.1f} s at {} spp); baselines {:.2f} s per sample; peak resident memory: render {:.0f} MiB, infer {:.0f} "

@@ -90,6 +90,40 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
   test::expect_conformant_capture(capture, scene, request, A);
 }
 
+// Anisotropic footprints wider than the first pass set's spacing are captured again in sets of
+// their own, over their rectangle only; their rows must be those of the plain scheme, where one
+// pass set is wide enough for every pixel (32 texels here). A first spacing of 3 texels on the
+// grazing floor puts every stretched footprint through the split path.
+using WideFootprints = test::VulkanTest;
+
+TEST_F(WideFootprints, PixelsCapturedInTheirOwnPassSetHaveThePlainSchemesRows) {
+  const Scene scene = floor_scene(/*grazing=*/true);
+  TexelIdCapture capture(context(), scene);
+  CaptureRequest request{.object = 0,
+                         .texture_width = 64,
+                         .texture_height = 64,
+                         .filter = gpu::FilterMode::Anisotropic,
+                         .image_width = 160,
+                         .image_height = 120};
+  CaptureStats plain_stats, split_stats;
+  request.first_spacing = 32;
+  const RenderingMatrix plain = capture.capture(scene, scene.cameras[0], request, &plain_stats);
+  request.first_spacing = 3;
+  const RenderingMatrix split = capture.capture(scene, scene.cameras[0], request, &split_stats);
+  RecordProperty("wide_pixels", std::to_string(split_stats.wide_pixels));
+  RecordProperty("renderings", fmt::format("{} plain, {} split", plain_stats.renderings, split_stats.renderings));
+  ASSERT_EQ(plain_stats.wide_pixels, 0u) << "the plain capture itself split its pixels";
+  ASSERT_GT(split_stats.wide_pixels, 0u) << "no footprint was wider than 3 texels: the test tests nothing";
+  ASSERT_LT(split_stats.wide_pixels, split.rows());
+  // Same pixels, same columns, same weights: each weight is the sampler's for that texel, whichever
+  // pass found it.
+  EXPECT_EQ(split.row_pixel, plain.row_pixel);
+  EXPECT_EQ(split.row_start, plain.row_start);
+  EXPECT_EQ(split.column, plain.column);
+  EXPECT_EQ(split.weight, plain.weight);
+  test::expect_conformant_capture(capture, scene, request, split);
+}
+
 // Captured at 2× and filtered to display pixels, A still predicts the render — now the render
 // filtered with the segmentation's Gaussian and divided by coverage, as gold layers are.
 using DisplayFilter = test::VulkanTest;
