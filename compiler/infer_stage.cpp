@@ -498,12 +498,14 @@ class InferStage {
     LayerFit pooled;
     for (const auto& [object, layers] : total.objects)
       for (const auto& [layer, s] : layers) pooled.merge(s);
-    // Capture counts once per object: its layers share one capture.
-    int64_t passes = 0, captured = 0, wide = 0;
+    // Capture counts once per object (its layers share one capture), per sample that saw it.
+    double passes = 0;
+    int64_t captured = 0, wide = 0;
     for (const auto& [object, layers] : total.objects)
       if (!layers.empty()) {
         const LayerFit& s = layers.begin()->second;
-        passes += s.renderings, captured += s.captured_pixels, wide += s.wide_pixels;
+        if (s.samples) passes += double(s.renderings) / double(s.samples);
+        captured += s.captured_pixels, wide += s.wide_pixels;
       }
     json section = {{"samples", samples_.size()},
                     {"psnr_db", method_psnrs(pooled)},
@@ -514,7 +516,7 @@ class InferStage {
                     {"max_texels_per_pixel", options_.max_texels_per_pixel},
                     {"tolerance", options_.tolerance},
                     {"baseline_samples_per_texel", options_.baselines ? options_.baseline_spp : 0},
-                    {"renderings_per_sample", double(passes) / n},
+                    {"renderings_per_sample", passes},
                     {"wide_pixel_share", captured ? double(wide) / double(captured) : 0.0},
                     {"seconds_per_sample",
                      {{"capture", total.capture_seconds / n},
