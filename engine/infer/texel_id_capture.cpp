@@ -426,9 +426,11 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
       throw internal_error("anisotropic capture: {} pixels mix probes of one level spaced past its size",
                            conflicted.size());
     // Their rows from this set are incomplete: drop them.
-    std::erase_if(found, [&, i = size_t{0}](const CaptureEntry& e) mutable {
-      return i++ >= first_new && std::binary_search(conflicted.begin(), conflicted.end(), e.pixel);
-    });
+    found.erase(std::remove_if(found.begin() + std::ptrdiff_t(first_new), found.end(),
+                               [&](const CaptureEntry& e) {
+                                 return std::binary_search(conflicted.begin(), conflicted.end(), e.pixel);
+                               }),
+                found.end());
     if (round == 0) stats.wide_pixels = uint32_t(conflicted.size());
     glm::uvec2 need(0);
     for (uint32_t p : conflicted) need = glm::max(need, plan.pixel_spacing[p]);
