@@ -81,6 +81,26 @@ void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<c
   result.texels = std::move(x);
 }
 
+// The step s ≥ 0 along a warm start x₀ that minimises ‖s·M·x₀ − rhs‖², per channel. A
+// neighbouring sample's texture holds values in texels this view sees weakly or not at all (an
+// underdetermined bilinear system has no pyramid to pin them), and a start worse than zero can
+// leave CG further from the minimiser after its iterations than a cold start; scaled by s it is
+// never worse than zero nor than itself.
+glm::vec3 warm_start_scale(const RegularizedSystem& system, std::span<const glm::vec3> initial) {
+  std::vector<glm::vec3> x0(initial.begin(), initial.end());
+  for (glm::vec3& v : x0)
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) v = glm::vec3(0.0f);
+  const std::vector<glm::dvec3> mx0 = multiply(system.matrix, x0);
+  glm::dvec3 along(0.0), norm(0.0);
+  for (size_t r = 0; r < mx0.size(); ++r) {
+    along += mx0[r] * glm::dvec3(system.rhs[r]);
+    norm += mx0[r] * mx0[r];
+  }
+  glm::vec3 s(0.0f);
+  for (int c = 0; c < 3; ++c) s[c] = norm[c] > 0.0 ? float(std::max(0.0, along[c] / norm[c])) : 0.0f;
+  return s;
+}
+
 }  // namespace
 
 SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system, const SolveSettings& settings,
@@ -102,9 +122,10 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
   if (!initial.empty()) {
     if (initial.size() != texels)
       throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), texels);
+    const glm::vec3 shrink = warm_start_scale(system, initial);
     for (size_t i = 0; i < texels; ++i)
       if (std::isfinite(initial[i].x) && std::isfinite(initial[i].y) && std::isfinite(initial[i].z))
-        y[i] = initial[i] * scale[i];
+        y[i] = shrink * initial[i] * scale[i];
   }
 
   SolveResult result;
@@ -131,7 +152,20 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
 
 SolveResult solve_textures(gpu::Context& context, std::span<const Observation> views, const SolveSettings& settings,
                            std::span<const glm::vec3> initial) {
-  return solve_system(context, build_regularized_system(views, settings.pyramid_weight), settings, initial);
+  const RegularizedSystem system = build_regularized_system(views, settings.pyramid_weight);
+  // The views' texels are the system's first columns; any coarser levels after them are the
+  // pyramid's auxiliary unknowns (build_regularized_system): they start at zero and are dropped.
+  const size_t seen = views.front().matrix->texels.texel_count();
+  if (!initial.empty() && initial.size() != seen)
+    throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), seen);
+  std::vector<glm::vec3> start;
+  if (!initial.empty()) {
+    start.assign(system.matrix.columns, glm::vec3(0.0f));
+    std::copy(initial.begin(), initial.end(), start.begin());
+  }
+  SolveResult result = solve_system(context, system, settings, start);
+  result.texels.resize(seen);
+  return result;
 }
 
 SolveResult solve_textures(gpu::Context& context, const RenderingMatrix& a, std::span<const glm::vec3> b,

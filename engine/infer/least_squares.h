@@ -56,7 +56,7 @@ struct SolveSettings {
 };
 
 struct SolveResult {
-  std::vector<glm::vec3> texels;  // every level, in TexelLayout column order
+  std::vector<glm::vec3> texels;  // every level, in column order of the system (solve_textures: of the views' layout)
   int iterations = 0;             // CG iterations over all range passes
   int range_passes = 0;
   double relative_residual = 0.0;  // recomputed at the result, worst channel

@@ -83,13 +83,18 @@ ProlongationTap prolongation_tap(uint32_t fine_index, uint32_t fine_size, uint32
 RegularizedSystem build_regularized_system(std::span<const Observation> views, float pyramid_weight) {
   if (views.empty()) throw bad_input("a texture solve needs at least one view");
   RegularizedSystem system;
-  system.texels = views.front().matrix->texels;
+  const TexelLayout& seen = views.front().matrix->texels;
+  if (seen.texel_count() == 0) throw bad_input("a texture solve over an empty texel layout");
+  // Level 0 alone (bilinear and nearest filtering read nothing else) gets its coarser levels
+  // back as unknowns no row reads, so that the pyramidal term holds the level-0 texels the
+  // views see weakly or not at all, as it does for the filters that read them. Level 0's
+  // columns come first either way.
+  system.texels = seen.levels == 1 && pyramid_weight > 0.0f ? TexelLayout::full_chain(seen.width, seen.height) : seen;
   const uint32_t texel_count = system.texels.texel_count();
-  if (texel_count == 0) throw bad_input("a texture solve over an empty texel layout");
   system.matrix.columns = texel_count;
   for (const Observation& view : views) {
-    if (!same_layout(view.matrix->texels, system.texels)) throw bad_input("stacked views disagree on the texel layout");
-    append_data_rows(view, texel_count, system);
+    if (!same_layout(view.matrix->texels, seen)) throw bad_input("stacked views disagree on the texel layout");
+    append_data_rows(view, seen.texel_count(), system);
   }
   system.data_rows = system.matrix.rows;
   if (system.data_rows == 0) throw bad_input("no view covers a single pixel of the texture");

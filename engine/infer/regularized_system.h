@@ -22,7 +22,7 @@ struct Observation {
 };
 
 struct RegularizedSystem {
-  TexelLayout texels;
+  TexelLayout texels;          // the views' layout, or its full chain when they read level 0 only
   SparseMatrix matrix;         // data rows first, then pyramidal rows
   std::vector<glm::vec3> rhs;  // a colour per row of matrix; zero on pyramidal rows
   uint32_t data_rows = 0;

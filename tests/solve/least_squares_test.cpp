@@ -312,6 +312,53 @@ TEST_P(Solve, WarmStartFromANeighbouringSolutionReachesTheColdMinimiser) {
   EXPECT_LE(warm.relative_residual, 1e-6);
 }
 
+TEST_P(Solve, WarmStartOffTheMinimisersScaleIsShrunkAlongItself) {
+  // A start 30 times the minimiser is 29 times its norm away: shrunk along itself to the best
+  // multiple (≈ 1/30), it lands next to the minimiser. A start pointing against the data is
+  // shrunk to zero: the cold start.
+  const TrilinearCase problem;
+  const SolveResult cold = solve(problem.a, problem.b, {.range = false});
+  std::vector<glm::vec3> far = cold.texels, against = cold.texels;
+  for (glm::vec3& t : far) t *= 30.0f;
+  for (glm::vec3& t : against) t *= -1.0f;
+  const SolveResult from_far = solve(problem.a, problem.b, {.range = false}, far);
+  const SolveResult from_against = solve(problem.a, problem.b, {.range = false}, against);
+  report("cold", cold);
+  report("from 30× the minimiser", from_far);
+  report("from minus the minimiser", from_against);
+  EXPECT_LE(from_far.iterations, 2);
+  EXPECT_LE(max_abs_difference(from_far.texels, cold.texels), 1e-4);
+  EXPECT_EQ(from_against.iterations, cold.iterations);
+  EXPECT_LE(max_abs_difference(from_against.texels, cold.texels), 1e-6);
+}
+
+TEST_P(Solve, LevelZeroAloneIsHeldByAuxiliaryCoarserLevels) {
+  // A bilinear view reads level 0 only and sees the left half of a smooth texture. The solve
+  // adds the coarser levels as unknowns no row reads, so the pyramidal term carries the seen
+  // half's colours into the unseen half instead of leaving it at the zero CG starts from.
+  RenderingMatrix a = test::random_samples(16, 600, 0.0f, 0.0f, 71, 0.5f);
+  a.texels.levels = 1;
+  a.texels.level_offset.resize(1);
+  std::vector<glm::vec3> truth(a.texels.texel_count());
+  for (uint32_t y = 0; y < 16; ++y)
+    for (uint32_t x = 0; x < 16; ++x)
+      truth[a.texels.column(0, x, y)] = glm::vec3(0.5f + 0.2f * (x + 0.5f) / 16, 0.4f + 0.2f * (y + 0.5f) / 16, 0.6f);
+  const SolveResult result = solve(a, test::render(a, truth), SolveSettings{});
+  report("level 0 alone", result);
+  ASSERT_EQ(result.texels.size(), size_t{256});
+  double seen_error = 0.0, unseen_error = 0.0;
+  for (uint32_t y = 0; y < 16; ++y)
+    for (uint32_t x = 0; x < 16; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const double e = std::abs(double{result.texels[a.texels.column(0, x, y)][c]} - truth[a.texels.column(0, x, y)][c]);
+        (x < 7 ? seen_error : unseen_error) = std::max(x < 7 ? seen_error : unseen_error, e);
+      }
+  std::cout << "[ solve    ] seen level-0 texels off the truth by ≤ " << seen_error << ", unseen by ≤ " << unseen_error
+            << "\n";
+  EXPECT_LE(seen_error, 0.02);
+  EXPECT_LE(unseen_error, 0.15);
+}
+
 TEST_P(Solve, StackedViewsSolveAsOneMatrix) {
   const RenderingMatrix first = test::random_samples(16, 700, 0.0f, 3.5f, 51);
   const RenderingMatrix second = test::random_samples(16, 800, 0.0f, 3.5f, 52);
