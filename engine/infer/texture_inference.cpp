@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <span>
 
+#include <glm/common.hpp>
+
 #include "engine/core/error.h"
 #include "engine/core/timing.h"
 #include "engine/image/pixel_filter.h"
@@ -17,10 +19,13 @@ namespace {
 constexpr size_t kDiffuse = size_t(InferredLayer::Diffuse), kSpecular = size_t(InferredLayer::Specular);
 
 // The squared error of texture x through the rows of `a` against their targets `b`, summed
-// over rows and channels in double (with the value count it covers).
+// over rows and channels in double (with the value count it covers). x is evaluated as the
+// codec takes it: negative values (solver undershoot the range penalty left) clamped to black.
 void add_error(LayerFit& fit, InferenceMethod method, const RenderingMatrix& a, std::span<const glm::vec3> b,
                std::span<const glm::vec3> x) {
-  const std::vector<glm::vec3> ax = a.multiply(x);
+  std::vector<glm::vec3> coded(x.begin(), x.end());
+  for (glm::vec3& v : coded) v = glm::max(v, glm::vec3(0.0f));
+  const std::vector<glm::vec3> ax = a.multiply(coded);
   double sum = 0;
   for (size_t r = 0; r < ax.size(); ++r) {
     const glm::dvec3 d = glm::dvec3(ax[r]) - glm::dvec3(b[r]);
