@@ -322,10 +322,13 @@ class ProbePasses {
     const size_t batch = std::clamp<size_t>(capacity_ / selected_count_, 1, slots_);
     for (size_t first = 0; first < passes.size(); first += batch) {
       const size_t count = std::min(batch, passes.size() - first);
+      auto start = Clock::now();
       for (size_t k = 0; k < count; ++k) {
         write_probe_texels(layout_, passes[first + k], probe_);
         staging_.upload(context_, std::as_bytes(std::span(probe_)), k * chain_bytes_);
       }
+      seconds_.probes += seconds_since(start);
+      start = Clock::now();
       const uint32_t zero[2] = {0, 0};
       counters_.upload(context_, std::as_bytes(std::span(zero)));
       context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
@@ -348,6 +351,8 @@ class ProbePasses {
         }
         gpu::barrier_to_host(cmd);
       });
+      seconds_.device += seconds_since(start);
+      start = Clock::now();
       const auto counts = counters_.download<uint32_t>(context_, 2);
       if (counts[0] > capacity_)
         throw internal_error("capture: {} entries from {} passes overflow the {} the buffer holds", counts[0], count,
@@ -359,8 +364,16 @@ class ProbePasses {
         std::memcpy(&w, &e.z, sizeof w);
         found.push_back({e.x, e.y, w});
       }
+      seconds_.readback += seconds_since(start);
     }
   }
+
+  // Where the passes' time went: probe textures written on the host, the device's submissions,
+  // the entries read back.
+  struct Seconds {
+    double probes = 0.0, device = 0.0, readback = 0.0;
+  };
+  const Seconds& seconds() const { return seconds_; }
 
   // The selected pixels (ascending) where a pass since select() met two neighbourhoods.
   std::vector<uint32_t> conflicted() const {
@@ -399,6 +412,7 @@ class ProbePasses {
   CompactParams compact_{};
   uint32_t selected_count_ = 0;
   uint64_t conflicts_ = 0;
+  Seconds seconds_;
 };
 
 // Every pass of the plan's grid over the object's pixels. Anisotropic filtering may have
@@ -525,8 +539,15 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
   CaptureStats run;
   const ProbePlan plan = plan_probes(*this, scene, camera, request, layout, run.renderings);
   ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target);
-  RenderingMatrix A = compact_rows(run_probe_passes(passes, plan, request, layout, run), layout, W, H);
+  const auto passes_start = Clock::now();
+  std::vector<CaptureEntry> found = run_probe_passes(passes, plan, request, layout, run);
+  const double passes_seconds = seconds_since(passes_start);
+  RenderingMatrix A = compact_rows(std::move(found), layout, W, H);
   run.seconds = seconds_since(start);
+  log::debug("capture of object {}: {} passes in {:.2f} s (probe textures {:.2f} s, device {:.2f} s, readback {:.2f} s), "
+             "{:.2f} s in all",
+             request.object, run.renderings, passes_seconds, passes.seconds().probes, passes.seconds().device,
+             passes.seconds().readback, run.seconds);
   if (stats) *stats = run;
   return A;
 }
