@@ -23,10 +23,15 @@ void main() {
   vec4 v = imageLoad(capture_image, ivec2(p));
   if (!(v.r > 0.0)) return;
   // Identifiers are interpolated constants: they come back near-integral unless two probed
-  // neighbourhoods met in one footprint, which the check channel then exposes.
+  // neighbourhoods met in one footprint, which the check channel then exposes. The anisotropic
+  // filter's normalization scales a constant by 1 ± ε; over the thousands of texels of a grazing
+  // silhouette ε passed 0.25/65535 (demo-320: a vase pixel flagged at every spacing, up to one
+  // probe per level), so the tolerance grows with the value.
   float lo = round(v.g), hi = round(v.b);
   uint id = uint(lo) | (uint(hi) << 16);
-  bool clean = abs(v.g - lo) < 0.25 && abs(v.b - hi) < 0.25 && abs(v.a - float(check_code(id))) < 0.25;
+  float check = float(check_code(id));
+  bool clean = abs(v.g - lo) < 0.25 + 1e-5 * lo && abs(v.b - hi) < 0.25 + 1e-5 * hi &&
+               abs(v.a - check) < 0.25 + 1e-5 * check;
   if (!clean) {
     conflicted[pixel] = 1u;
     atomicAdd(conflicts, 1u);
