@@ -25,8 +25,8 @@ void main() {
   // Identifiers are interpolated constants: they come back near-integral unless two probed
   // neighbourhoods met in one footprint, which the check channel then exposes. The anisotropic
   // filter's normalization scales a constant by 1 ± ε; over the thousands of texels of a grazing
-  // silhouette ε passed 0.25/65535 (demo-320: a vase pixel flagged at every spacing, up to one
-  // probe per level), so the tolerance grows with the value.
+  // silhouette ε passed 0.25/65535 (demo-320: a table-stand pixel flagged at every spacing, up to
+  // one probe per level), so the tolerance grows with the value.
   float lo = round(v.g), hi = round(v.b);
   uint id = uint(lo) | (uint(hi) << 16);
   float check = float(check_code(id));
