@@ -544,10 +544,11 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
   const double passes_seconds = seconds_since(passes_start);
   RenderingMatrix A = compact_rows(std::move(found), layout, W, H);
   run.seconds = seconds_since(start);
-  log::debug("capture of object {}: {} passes in {:.2f} s (probe textures {:.2f} s, device {:.2f} s, readback {:.2f} s), "
-             "{:.2f} s in all",
-             request.object, run.renderings, passes_seconds, passes.seconds().probes, passes.seconds().device,
-             passes.seconds().readback, run.seconds);
+  log::debug(
+      "capture of object {}: {} passes in {:.2f} s (probe textures {:.2f} s, device {:.2f} s, readback {:.2f} s), "
+      "{:.2f} s in all",
+      request.object, run.renderings, passes_seconds, passes.seconds().probes, passes.seconds().device,
+      passes.seconds().readback, run.seconds);
   if (stats) *stats = run;
   return A;
 }

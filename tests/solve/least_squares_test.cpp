@@ -350,8 +350,9 @@ TEST_P(Solve, LevelZeroAloneIsHeldByAuxiliaryCoarserLevels) {
   for (uint32_t y = 0; y < 16; ++y)
     for (uint32_t x = 0; x < 16; ++x)
       for (int c = 0; c < 3; ++c) {
-        const double e = std::abs(double{result.texels[a.texels.column(0, x, y)][c]} - truth[a.texels.column(0, x, y)][c]);
-        (x < 7 ? seen_error : unseen_error) = std::max(x < 7 ? seen_error : unseen_error, e);
+        const uint32_t t = a.texels.column(0, x, y);
+        double& worst = x < 7 ? seen_error : unseen_error;  // texel 7 straddles u = ½
+        worst = std::max(worst, std::abs(double{result.texels[t][c]} - truth[t][c]));
       }
   std::cout << "[ solve    ] seen level-0 texels off the truth by ≤ " << seen_error << ", unseen by ≤ " << unseen_error
             << "\n";
