@@ -196,7 +196,9 @@ class InferStage {
     // Each object belongs to one of the staggered block grids; a sample is visited once per grid,
     // for the objects of that grid.
     const size_t grids = std::min<size_t>(size_t(space_.block_grids()), scene_.objects.size());
-    progress_.emplace("infer", samples_.size() * grids, "samples");
+    // With staggered grids each sample is visited once per grid: counting those as "samples"
+    // made a 256-sample space read "69/512 samples".
+    progress_.emplace("infer", samples_.size() * grids, grids > 1 ? "sample visits" : "samples");
     GroupStats total;
     size_t skipped = 0;
     for (int stagger = 0; stagger < int(grids); ++stagger) {
