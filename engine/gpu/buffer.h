@@ -21,6 +21,8 @@ class Buffer {
   vk::DeviceSize size() const { return size_; }
   bool host_visible() const { return allocation_.mapped() != nullptr; }
   std::byte* mapped() const { return allocation_.mapped(); }
+  // Makes what was written through mapped() visible to the device (a no-op on coherent memory).
+  void flush() const { allocation_.flush(); }
 
   // Writes bytes at offset: directly when mapped, otherwise through a staging buffer.
   void upload(Context& context, std::span<const std::byte> bytes, vk::DeviceSize offset = 0);

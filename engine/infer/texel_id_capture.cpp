@@ -272,8 +272,10 @@ class ProbePasses {
                                 .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst}),
         chain_bytes_(texture_.level_chain_bytes()),
         slots_(uint32_t(std::clamp<size_t>(kStagingBudget / chain_bytes_, 1, kMaxBatch))),
-        staging_(context, chain_bytes_ * slots_, vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload),
-        probe_(layout.texel_count()) {
+        staging_(context, chain_bytes_ * slots_, vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload) {
+    if (!staging_.host_visible() || chain_bytes_ != size_t{layout.texel_count()} * sizeof(glm::vec4))
+      throw internal_error("capture: probe staging is not mapped, or a chain is not {} RGBA32F texels",
+                           layout.texel_count());
     const Object& object = scene.objects[request.object];
     object_area_ =
         screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
@@ -323,10 +325,13 @@ class ProbePasses {
     for (size_t first = 0; first < passes.size(); first += batch) {
       const size_t count = std::min(batch, passes.size() - first);
       auto start = Clock::now();
-      for (size_t k = 0; k < count; ++k) {
-        write_probe_texels(layout_, passes[first + k], probe_);
-        staging_.upload(context_, std::as_bytes(std::span(probe_)), k * chain_bytes_);
-      }
+      // Written straight into the mapped staging memory: one pass over each chain, not a write
+      // and then a copy of it.
+      for (size_t k = 0; k < count; ++k)
+        write_probe_texels(layout_, passes[first + k],
+                           std::span(reinterpret_cast<glm::vec4*>(staging_.mapped() + k * chain_bytes_),
+                                     layout_.texel_count()));
+      staging_.flush();
       seconds_.probes += seconds_since(start);
       start = Clock::now();
       const uint32_t zero[2] = {0, 0};
@@ -407,7 +412,6 @@ class ProbePasses {
   size_t chain_bytes_;     // one probe texture, every level, in TexelLayout order
   uint32_t slots_;         // probe textures the staging buffer holds
   gpu::Buffer staging_;
-  std::vector<glm::vec4> probe_;  // one pass's probe texels, on their way to staging
   vk::Rect2D object_area_{}, area_{};
   CompactParams compact_{};
   uint32_t selected_count_ = 0;
