@@ -86,10 +86,7 @@ void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<c
 // underdetermined bilinear system has no pyramid to pin them), and a start worse than zero can
 // leave CG further from the minimiser after its iterations than a cold start; scaled by s it is
 // never worse than zero nor than itself.
-glm::vec3 warm_start_scale(const RegularizedSystem& system, std::span<const glm::vec3> initial) {
-  std::vector<glm::vec3> x0(initial.begin(), initial.end());
-  for (glm::vec3& v : x0)
-    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) v = glm::vec3(0.0f);
+glm::vec3 warm_start_scale(const RegularizedSystem& system, std::span<const glm::vec3> x0) {
   const std::vector<glm::dvec3> mx0 = multiply(system.matrix, x0);
   glm::dvec3 along(0.0), norm(0.0);
   for (size_t r = 0; r < mx0.size(); ++r) {
@@ -122,10 +119,12 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
   if (!initial.empty()) {
     if (initial.size() != texels)
       throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), texels);
-    const glm::vec3 shrink = warm_start_scale(system, initial);
-    for (size_t i = 0; i < texels; ++i)
-      if (std::isfinite(initial[i].x) && std::isfinite(initial[i].y) && std::isfinite(initial[i].z))
-        y[i] = shrink * initial[i] * scale[i];
+    // Non-finite texels (a texture nothing held) start at zero.
+    std::vector<glm::vec3> x0(initial.begin(), initial.end());
+    for (glm::vec3& v : x0)
+      if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) v = glm::vec3(0.0f);
+    const glm::vec3 shrink = warm_start_scale(system, x0);
+    for (size_t i = 0; i < texels; ++i) y[i] = shrink * x0[i] * scale[i];
   }
 
   SolveResult result;
