@@ -145,13 +145,15 @@ void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::s
 // `shift_y` the coordinate starts half a level further, cyclically: a footprint straddling the
 // seam of a repeating axis, whose variance the plain coordinates overstate by the whole period,
 // is then measured correctly.
+// Coordinates start at 1, so a pixel the object covers has a mean of at least 1 and one it does not
+// cover stays 0.
 std::vector<glm::vec4> moment_texels(const TexelLayout& layout, bool shift_x = false, bool shift_y = false) {
   std::vector<glm::vec4> texels(layout.texel_count());
   for (uint32_t m = 0; m < layout.levels; ++m) {
     const uint32_t w = layout.level_width(m), h = layout.level_height(m);
     for (uint32_t y = 0; y < h; ++y)
       for (uint32_t x = 0; x < w; ++x) {
-        const float cx = float(shift_x ? (x + w / 2) % w : x), cy = float(shift_y ? (y + h / 2) % h : y);
+        const float cx = float((shift_x ? (x + w / 2) % w : x) + 1), cy = float((shift_y ? (y + h / 2) % h : y) + 1);
         texels[layout.column(m, x, y)] = glm::vec4(cx, cx * cx, cy, cy * cy);
       }
   }
@@ -174,10 +176,12 @@ uint32_t axis_spacing(uint32_t minimum, const TexelLayout& layout, bool wraps, b
 // measures the footprint's spread per axis first, by rendering texel coordinates and squares;
 // along a repeating axis also with the coordinates shifted half a level, keeping per pixel the
 // smaller variance (only a footprint across the seam differs, and then only the shifted one is
-// right). Those renders count in `renderings`.
+// right). Those renders count in `renderings`; they also tell which pixels the object covers.
 struct ProbePlan {
-  ProbeGrid grid;
+  ProbeGrid grid;                         // every pixel's, where one pass set serves them all
+  bool per_pixel = false;                 // anisotropic: pass sets by each pixel's own spacing
   std::vector<glm::uvec2> pixel_spacing;  // per target pixel (anisotropic only)
+  std::vector<uint8_t> covered;           // per target pixel: the object is visible there (anisotropic only)
 };
 
 ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera& camera, const CaptureRequest& request,
@@ -205,9 +209,11 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
         return std::max(3u, static_cast<uint32_t>(std::ceil(6.0 * std::sqrt(std::max(0.0, var)))) + 3u);
       };
       plan.pixel_spacing.resize(moments.pixel_count());
+      plan.covered.resize(moments.pixel_count());
       glm::uvec2 widest(3);
       for (size_t i = 0; i < moments.pixel_count(); ++i) {
         const glm::vec4 p = moments.pixels()[i];
+        plan.covered[i] = p.x > 0.0f;
         double var_x = double(p.y) - double(p.x) * p.x, var_y = double(p.w) - double(p.z) * p.z;
         if (shifted) {
           const glm::vec4 q = shifted->pixels()[i];
@@ -217,8 +223,9 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
         plan.pixel_spacing[i] = {spacing(var_x), spacing(var_y)};
         widest = glm::max(widest, plan.pixel_spacing[i]);
       }
+      plan.per_pixel = request.first_spacing == 0;
       if (request.first_spacing > 0) widest = glm::uvec2(request.first_spacing);
-      grid = {spacing_x(widest.x), spacing_y(widest.y), 0, 0, 1, 0};
+      grid = {std::min(spacing_x(widest.x), layout.width), std::min(spacing_y(widest.y), layout.height), 0, 0, 1, 0};
       break;
     }
   }
@@ -419,46 +426,159 @@ class ProbePasses {
   Seconds seconds_;
 };
 
-// Every pass of the plan's grid over the object's pixels. Anisotropic filtering may have
-// underestimated a footprint's support; a pixel where two neighbourhoods met loses what its pass
-// set found and is captured again in a set of its own, spaced twice (then four times …) what its
-// measured footprint asked for, over the rectangle of such pixels only. Other pixels are final
-// after the first set: those few wide footprints no longer widen every pixel's passes.
+// Pixels captured together: every pass of one probe grid over them.
+struct PassSet {
+  ProbeGrid grid;
+  std::vector<uint32_t> pixels;  // ascending target indices
+};
+
+// The spacing tiers of anisotropic pass sets, 3, 4, 6, 8, 12, 16, 24 …: at most 1.5× what a
+// footprint needs along an axis, and few enough distinct grids that the sets stay few.
+uint32_t tier_spacing(uint32_t need) {
+  for (uint32_t p = 2;; p *= 2) {
+    if (p >= need) return p;
+    if (p + p / 2 >= need) return p + p / 2;
+  }
+}
+
+// What a pass set costs, in units of one pixel of its rectangle drawn and scanned. A pass also
+// writes and uploads the whole probe texture, a quarter of a pixel's cost per texel, and has a
+// fixed cost (the draw's setup, the compaction's dispatch, the barriers) of ~8,000 pixels.
+// Measured on lavapipe: the demo's floor (1.4 M texels) 14.5 ms a pass over one pixel; its table
+// stand at 320×240 (11 k texels) 0.44 ms over 5 pixels and 1.11 ms over 16,800.
+constexpr double kPassFixedPixels = 8000.0, kPassPixelsPerTexel = 0.25;
+
+struct PixelBounds {
+  uint32_t x0 = UINT32_MAX, y0 = UINT32_MAX, x1 = 0, y1 = 0;
+  void add(uint32_t x, uint32_t y) {
+    x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x + 1), y1 = std::max(y1, y + 1);
+  }
+  void add(const PixelBounds& b) {
+    x0 = std::min(x0, b.x0), y0 = std::min(y0, b.y0), x1 = std::max(x1, b.x1), y1 = std::max(y1, b.y1);
+  }
+  double area() const { return x1 > x0 ? double(x1 - x0 + 4) * double(y1 - y0 + 4) : 0.0; }
+};
+
+double pass_set_cost(const ProbeGrid& grid, const PixelBounds& bounds, const TexelLayout& layout) {
+  const double overhead = kPassFixedPixels + kPassPixelsPerTexel * double(layout.texel_count());
+  return double(grid.sx) * grid.sy * (overhead + bounds.area());
+}
+
+// Anisotropic pass sets by each pixel's own spacing: pixels grouped by spacing tier, then a tier
+// merged into a wider set wherever drawing its pixels in that set's passes costs less than passes
+// of its own (by pass_set_cost). The widest footprints, a few silhouette pixels, so pay for their
+// spacing alone instead of setting it for every pixel of the object.
+std::vector<PassSet> pass_sets_by_spacing(std::span<const uint32_t> pixels, std::span<const glm::uvec2> need,
+                                          const ProbeGrid& base, const TexelLayout& layout, uint32_t width) {
+  struct Tier {
+    ProbeGrid grid;
+    PixelBounds bounds;
+    std::vector<uint32_t> pixels;
+  };
+  auto tier_grid = [&](glm::uvec2 n) {
+    ProbeGrid grid = base;
+    grid.sx = std::min(axis_spacing(tier_spacing(n.x), layout, base.wrap_x, true), layout.width);
+    grid.sy = std::min(axis_spacing(tier_spacing(n.y), layout, base.wrap_y, false), layout.height);
+    return grid;
+  };
+  std::vector<Tier> tiers;
+  for (uint32_t p : pixels) {
+    const ProbeGrid grid = tier_grid(need[p]);
+    auto it = std::find_if(tiers.begin(), tiers.end(),
+                           [&](const Tier& t) { return t.grid.sx == grid.sx && t.grid.sy == grid.sy; });
+    if (it == tiers.end()) it = tiers.insert(tiers.end(), Tier{grid, {}, {}});
+    it->bounds.add(p % width, p / width);
+    it->pixels.push_back(p);
+  }
+  // Widest first, each tier into the set where it adds least (or a set of its own).
+  std::sort(tiers.begin(), tiers.end(), [](const Tier& a, const Tier& b) {
+    const uint64_t pa = uint64_t(a.grid.sx) * a.grid.sy, pb = uint64_t(b.grid.sx) * b.grid.sy;
+    return pa != pb ? pa > pb : std::tie(a.grid.sx, a.grid.sy) > std::tie(b.grid.sx, b.grid.sy);
+  });
+  std::vector<Tier> sets;
+  for (Tier& tier : tiers) {
+    double best = pass_set_cost(tier.grid, tier.bounds, layout);
+    Tier* into = nullptr;
+    for (Tier& set : sets) {
+      ProbeGrid merged = set.grid;
+      merged.sx = std::max(set.grid.sx, tier.grid.sx), merged.sy = std::max(set.grid.sy, tier.grid.sy);
+      PixelBounds bounds = set.bounds;
+      bounds.add(tier.bounds);
+      const double added = pass_set_cost(merged, bounds, layout) - pass_set_cost(set.grid, set.bounds, layout);
+      if (added < best) best = added, into = &set;
+    }
+    if (!into) {
+      sets.push_back(std::move(tier));
+      continue;
+    }
+    into->grid.sx = std::max(into->grid.sx, tier.grid.sx), into->grid.sy = std::max(into->grid.sy, tier.grid.sy);
+    into->bounds.add(tier.bounds);
+    into->pixels.insert(into->pixels.end(), tier.pixels.begin(), tier.pixels.end());
+  }
+  std::vector<PassSet> result;
+  for (Tier& set : sets) {
+    std::sort(set.pixels.begin(), set.pixels.end());
+    result.push_back({set.grid, std::move(set.pixels)});
+  }
+  return result;
+}
+
+// Every pass of each pass set over its pixels. Trilinear and bilinear filtering need one set, the
+// plan's grid over the object's rectangle; anisotropic filtering groups the pixels the object covers
+// by the spacing their footprints need. That measure may underestimate a footprint's support: a
+// pixel where two neighbourhoods met loses what its set found and is captured again, in a round of
+// sets by spacing twice its need (then four times …), over such pixels only.
 std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan& plan, const CaptureRequest& request,
                                            const TexelLayout& layout, CaptureStats& stats) {
+  const uint32_t width = request.image_width;
   std::vector<CaptureEntry> found;
   std::vector<uint32_t> pixels = passes.object_pixels();
-  ProbeGrid grid = plan.grid;
-  for (uint32_t round = 0;; ++round) {
-    passes.select(pixels);
-    const size_t first_new = found.size();
-    const std::vector<ProbeGrid> set = passes_of(grid);
-    passes.run(set, found);
-    stats.renderings += uint32_t(set.size());
-    std::vector<uint32_t> conflicted = passes.conflicted();
-    if (conflicted.empty()) break;
-    if (request.filter != FilterMode::Anisotropic)
-      throw internal_error("probe neighbourhoods collided under {} filtering", gpu::to_string(request.filter));
-    const bool covers_every_level = grid.sx >= layout.width && grid.sy >= layout.height;
-    if (covers_every_level)
-      throw internal_error("anisotropic capture: {} pixels mix probes of one level spaced past its size",
-                           conflicted.size());
-    // Their rows from this set are incomplete: drop them.
-    found.erase(std::remove_if(found.begin() + std::ptrdiff_t(first_new), found.end(),
-                               [&](const CaptureEntry& e) {
-                                 return std::binary_search(conflicted.begin(), conflicted.end(), e.pixel);
-                               }),
-                found.end());
-    if (round == 0) stats.wide_pixels = uint32_t(conflicted.size());
-    glm::uvec2 need(0);
-    for (uint32_t p : conflicted) need = glm::max(need, plan.pixel_spacing[p]);
-    const uint32_t factor = 2u << round;
-    grid.sx = std::max(axis_spacing(need.x * factor, layout, grid.wrap_x, true), grid.sx + 1);
-    grid.sy = std::max(axis_spacing(need.y * factor, layout, grid.wrap_y, false), grid.sy + 1);
-    grid.sx = std::min(grid.sx, layout.width), grid.sy = std::min(grid.sy, layout.height);
-    log::debug("anisotropic capture: {} pixels' footprints reach past their spacing; capturing them at {}x{}",
-               conflicted.size(), grid.sx, grid.sy);
-    pixels = std::move(conflicted);
+  std::vector<glm::uvec2> need = plan.pixel_spacing;
+  std::vector<PassSet> sets;
+  if (request.filter == FilterMode::Anisotropic) {
+    std::erase_if(pixels, [&](uint32_t p) { return !plan.covered[p]; });
+    if (plan.per_pixel) sets = pass_sets_by_spacing(pixels, need, plan.grid, layout, width);
+  }
+  if (sets.empty()) sets.push_back({plan.grid, std::move(pixels)});
+  size_t main_set = 0;
+  for (size_t i = 0; i < sets.size(); ++i)
+    if (sets[i].pixels.size() > sets[main_set].pixels.size()) main_set = i;
+  for (size_t i = 0; i < sets.size(); ++i)
+    if (i != main_set) stats.wide_pixels += uint32_t(sets[i].pixels.size());
+
+  for (uint32_t round = 0; !sets.empty(); ++round) {
+    std::vector<uint32_t> again;
+    for (size_t i = 0; i < sets.size(); ++i) {
+      const PassSet& set = sets[i];
+      const auto set_start = Clock::now();
+      passes.select(set.pixels);
+      const size_t first_new = found.size();
+      const std::vector<ProbeGrid> grids = passes_of(set.grid);
+      passes.run(grids, found);
+      stats.renderings += uint32_t(grids.size());
+      ++stats.pass_sets;
+      std::vector<uint32_t> conflicted = passes.conflicted();
+      log::debug("capture pass set {}.{}: {} pixels, {} passes at {}x{}, {:.2f} s{}", round, i, set.pixels.size(),
+                 grids.size(), set.grid.sx, set.grid.sy, seconds_since(set_start),
+                 conflicted.empty() ? "" : fmt::format("; {} footprints reach past it", conflicted.size()));
+      if (conflicted.empty()) continue;
+      if (request.filter != FilterMode::Anisotropic)
+        throw internal_error("probe neighbourhoods collided under {} filtering", gpu::to_string(request.filter));
+      if (set.grid.sx >= layout.width && set.grid.sy >= layout.height)
+        throw internal_error("anisotropic capture: {} pixels mix probes of one level spaced past its size",
+                             conflicted.size());
+      // Their rows from this set are incomplete: drop them.
+      found.erase(std::remove_if(found.begin() + std::ptrdiff_t(first_new), found.end(),
+                                 [&](const CaptureEntry& e) {
+                                   return std::binary_search(conflicted.begin(), conflicted.end(), e.pixel);
+                                 }),
+                  found.end());
+      if (round == 0 && i == main_set) stats.wide_pixels += uint32_t(conflicted.size());
+      for (uint32_t p : conflicted) need[p] = glm::max(need[p] * 2u, glm::uvec2(set.grid.sx + 1, set.grid.sy + 1));
+      again.insert(again.end(), conflicted.begin(), conflicted.end());
+    }
+    std::sort(again.begin(), again.end());
+    sets = again.empty() ? std::vector<PassSet>{} : pass_sets_by_spacing(again, need, plan.grid, layout, width);
   }
   stats.spacing_x = plan.grid.sx;
   stats.spacing_y = plan.grid.sy;

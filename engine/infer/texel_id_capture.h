@@ -7,10 +7,11 @@
 // channel A a check code of that identifier. A pixel's R is then the filter weight of one texel,
 // and G,B name its column. Probed texels are spaced so no two neighbourhoods meet in one footprint:
 // every 6th texel on every 3rd level for trilinear (6·6·3 = 108 passes whatever the texture size),
-// every 3rd texel of level 0 for bilinear (9 passes), and for anisotropic filtering (one level per
-// pixel) the spacing the widest measured footprint needs. Where the check channel still reports a
-// collision, only the pixels it names are captured again, in a set of their own spaced wider, so
-// a few footprints the measurement underestimated do not widen every pixel's passes.
+// every 3rd texel of level 0 for bilinear (9 passes). Anisotropic filtering (one level per pixel,
+// an unbounded footprint) measures each pixel's footprint first and captures pixels in pass sets by
+// the spacing they need, so a few grazing silhouette pixels pay for their wide spacing alone
+// instead of setting it for every pixel. Where the check channel still reports a collision, only
+// the pixels it names are captured again, spaced wider.
 // Along a texture dimension the sampler repeats (a chart's wraps_u / wraps_v) a footprint can
 // straddle the seam, so neighbourhoods are cyclic (distance modulo the level size) and the
 // spacing must tile every level's period: every 8th texel for trilinear (8·6·3 = 144 passes with
@@ -47,17 +48,19 @@ struct CaptureRequest {
   // Sampler addressing per texture axis: Repeat along a dimension the chart keeps periodic.
   gpu::AddressMode address_u = gpu::AddressMode::Clamp;
   gpu::AddressMode address_v = gpu::AddressMode::Clamp;
-  // Anisotropic filtering: the first pass set's probe spacing on both axes, instead of what the
-  // widest measured footprint needs (0). Pixels whose footprints reach past it are captured again
-  // in wider sets of their own, so the rows are the same and only the passes change.
+  // Anisotropic filtering: one first pass set for every pixel, at this probe spacing on both axes,
+  // instead of sets by each pixel's measured need (0). Pixels whose footprints reach past it are
+  // captured again in wider sets of their own, so the rows are the same and only the passes change.
   uint32_t first_spacing = 0;
 };
 
 struct CaptureStats {
   uint32_t renderings = 0;                                   // probe passes (excluding the depth pre-pass)
-  uint32_t spacing_x = 0, spacing_y = 0, level_spacing = 0;  // of the first pass set
-  // Pixels captured again in a wider pass set of their own: anisotropic footprints that reached
-  // past the spacing their measured spread asked for.
+  uint32_t spacing_x = 0, spacing_y = 0, level_spacing = 0;  // the widest footprint's (anisotropic), else the grid's
+  uint32_t pass_sets = 0;                                    // pixel sets captured by passes of their own grid
+  // Pixels captured outside the object's main pass set (the one of most pixels): anisotropic
+  // footprints wider than most, and ones that reached past the spacing their measured spread
+  // asked for and were captured again.
   uint32_t wide_pixels = 0;
   double seconds = 0.0;
 };

@@ -43,7 +43,7 @@ struct LayerFit {
   int64_t samples = 0;                                       // samples that gave rows
   int64_t renderings = 0;                                    // capture passes over those samples
   int64_t captured_pixels = 0;  // capture pixels (supersampled) that became rows, over those samples
-  int64_t wide_pixels = 0;      // of them, captured again in a wider pass set of their own
+  int64_t wide_pixels = 0;      // of them, captured outside their object's main pass set (CaptureStats)
   int64_t solves = 0;
   int64_t cg_iterations = 0;
   uint32_t texture_width = 0, texture_height = 0;

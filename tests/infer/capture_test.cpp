@@ -96,15 +96,28 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
 // grazing floor puts every stretched footprint through the split path.
 using WideFootprints = test::VulkanTest;
 
+void expect_same_rows(const RenderingMatrix& a, const RenderingMatrix& b) {
+  // Same pixels, same columns, same weights: each weight is the sampler's for that texel, whichever
+  // pass found it.
+  EXPECT_EQ(a.row_pixel, b.row_pixel);
+  EXPECT_EQ(a.row_start, b.row_start);
+  EXPECT_EQ(a.column, b.column);
+  EXPECT_EQ(a.weight, b.weight);
+}
+
+CaptureRequest grazing_anisotropic_request() {
+  return {.object = 0,
+          .texture_width = 64,
+          .texture_height = 64,
+          .filter = gpu::FilterMode::Anisotropic,
+          .image_width = 160,
+          .image_height = 120};
+}
+
 TEST_F(WideFootprints, PixelsCapturedInTheirOwnPassSetHaveThePlainSchemesRows) {
   const Scene scene = floor_scene(/*grazing=*/true);
   TexelIdCapture capture(context(), scene);
-  CaptureRequest request{.object = 0,
-                         .texture_width = 64,
-                         .texture_height = 64,
-                         .filter = gpu::FilterMode::Anisotropic,
-                         .image_width = 160,
-                         .image_height = 120};
+  CaptureRequest request = grazing_anisotropic_request();
   CaptureStats plain_stats, split_stats;
   request.first_spacing = 32;
   const RenderingMatrix plain = capture.capture(scene, scene.cameras[0], request, &plain_stats);
@@ -115,13 +128,31 @@ TEST_F(WideFootprints, PixelsCapturedInTheirOwnPassSetHaveThePlainSchemesRows) {
   ASSERT_EQ(plain_stats.wide_pixels, 0u) << "the plain capture itself split its pixels";
   ASSERT_GT(split_stats.wide_pixels, 0u) << "no footprint was wider than 3 texels: the test tests nothing";
   ASSERT_LT(split_stats.wide_pixels, split.rows());
-  // Same pixels, same columns, same weights: each weight is the sampler's for that texel, whichever
-  // pass found it.
-  EXPECT_EQ(split.row_pixel, plain.row_pixel);
-  EXPECT_EQ(split.row_start, plain.row_start);
-  EXPECT_EQ(split.column, plain.column);
-  EXPECT_EQ(split.weight, plain.weight);
+  expect_same_rows(split, plain);
   test::expect_conformant_capture(capture, scene, request, split);
+}
+
+// By default pixels are captured in pass sets by the spacing their own footprint needs: the grazing
+// floor's far pixels, stretched over many texels, in wide sets, the near ones in narrow sets. Same
+// rows as the plain scheme, in fewer passes than its 32×32.
+TEST_F(WideFootprints, PassSetsBySpacingHaveThePlainSchemesRowsInFewerPasses) {
+  const Scene scene = floor_scene(/*grazing=*/true);
+  TexelIdCapture capture(context(), scene);
+  // Large enough on screen that the wide footprints' passes cost more over the whole floor than
+  // sets of their own do.
+  CaptureRequest request = grazing_anisotropic_request();
+  request.image_width = 640, request.image_height = 480;
+  CaptureStats plain_stats, tiered_stats;
+  request.first_spacing = 32;
+  const RenderingMatrix plain = capture.capture(scene, scene.cameras[0], request, &plain_stats);
+  request.first_spacing = 0;
+  const RenderingMatrix tiered = capture.capture(scene, scene.cameras[0], request, &tiered_stats);
+  RecordProperty("renderings", fmt::format("{} plain, {} in {} sets", plain_stats.renderings, tiered_stats.renderings,
+                                           tiered_stats.pass_sets));
+  ASSERT_GE(tiered_stats.pass_sets, 2u) << "every footprint needed one spacing: the test tests nothing";
+  EXPECT_LT(tiered_stats.renderings, plain_stats.renderings);
+  expect_same_rows(tiered, plain);
+  test::expect_conformant_capture(capture, scene, request, tiered);
 }
 
 // Captured at 2× and filtered to display pixels, A still predicts the render — now the render
