@@ -516,13 +516,133 @@ int run(const std::filesystem::path& out_dir) {
   return 0;
 }
 
+// ---------------------------------------------------------------------------------------------
+// The glass room: the demo's room and table with plain materials, a thick clear glass block, a
+// frosted glass tumbler and a chrome ball on the table, lit by a small, bright emissive lamp
+// hanging above them and a point light in a corner. Light reaches the table through glass and
+// via the ball, and the lamp is seen in both: the case where gold frames get fireflies
+// (docs/benchmarks.md, "Gold frames").
+
+tinygltf::Material plain_material(const std::string& name, glm::vec3 colour, double roughness) {
+  tinygltf::Material m;
+  m.name = name;
+  m.pbrMetallicRoughness.baseColorFactor = {tidy(colour.r), tidy(colour.g), tidy(colour.b), 1.0};
+  m.pbrMetallicRoughness.metallicFactor = 0.0;
+  m.pbrMetallicRoughness.roughnessFactor = roughness;
+  return m;
+}
+
+tinygltf::Material glass_material(const std::string& name, double roughness) {
+  tinygltf::Material m = plain_material(name, glm::vec3(1.0f), roughness);
+  m.extensions["KHR_materials_transmission"] = object_value({{"transmissionFactor", tinygltf::Value(1.0)}});
+  m.extensions["KHR_materials_ior"] = object_value({{"ior", tinygltf::Value(1.5)}});
+  return m;
+}
+
+MeshData make_ball(float radius) {
+  std::vector<glm::vec2> profile;
+  for (int k = 0; k <= 24; ++k) {
+    const float a = std::numbers::pi_v<float> * (float(k) / 24.0f - 0.5f);
+    profile.push_back({radius * std::cos(a), radius * (1.0f + std::sin(a))});
+  }
+  profile.front().x = profile.back().x = 0.0f;
+  return make_surface_of_revolution(profile, 48, 40.0f);
+}
+
+void write_glass_room(const std::filesystem::path& out_dir) {
+  GlbBuilder glb;
+  const int floor_mat = glb.add_material(plain_material("floor", {0.50f, 0.46f, 0.42f}, 0.6));
+  const int wall_mat = glb.add_material(plain_material("walls", {0.75f, 0.74f, 0.70f}, 0.9));
+  const int wood_mat = glb.add_material(plain_material("wood", {0.42f, 0.27f, 0.16f}, 0.55));
+  tinygltf::Material clear = glass_material("clear_glass", 0.0);
+  // A faint green body tint, as in soda-lime glass: 10 % absorbed over 10 cm.
+  clear.extensions["KHR_materials_volume"] = object_value(
+      {{"thicknessFactor", tinygltf::Value(0.1)},
+       {"attenuationDistance", tinygltf::Value(0.1)},
+       {"attenuationColor",
+        tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(0.9), tinygltf::Value(0.97), tinygltf::Value(0.92)})}});
+  const int clear_mat = glb.add_material(clear);
+  const int frosted_mat = glb.add_material(glass_material("frosted_glass", 0.3));
+  tinygltf::Material chrome = plain_material("chrome", {0.95f, 0.94f, 0.92f}, 0.0);
+  chrome.pbrMetallicRoughness.metallicFactor = 1.0;
+  const int chrome_mat = glb.add_material(chrome);
+  tinygltf::Material lamp = plain_material("lamp", glm::vec3(0.0f), 1.0);
+  lamp.emissiveFactor = {1.0, 0.9, 0.75};
+  lamp.extensions["KHR_materials_emissive_strength"] = object_value({{"emissiveStrength", tinygltf::Value(60.0)}});
+  const int lamp_mat = glb.add_material(lamp);
+  for (const char* e :
+       {"KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume", "KHR_materials_emissive_strength"})
+    glb.use_extension(e);
+
+  struct ObjectSpec {
+    const char* name;
+    MeshData mesh;
+    int material;
+    glm::vec3 translation;
+  };
+  const ObjectSpec objects[] = {
+      {"floor", make_floor(), floor_mat, glm::vec3(0.0f)},
+      {"walls", make_walls(), wall_mat, glm::vec3(0.0f)},
+      {"ceiling", make_ceiling(), wall_mat, glm::vec3(0.0f)},
+      {"table_top", make_table_top(), wood_mat, {0.0f, kTableTop - 0.5f * kTopThickness, 0.0f}},
+      {"table_stand", make_table_stand(), wood_mat, glm::vec3(0.0f)},
+      {"glass_block", make_box({0.2f, 0.2f, 0.2f}, 0.05f), clear_mat, {-0.28f, kTableTop + 0.1f, -0.05f}},
+      {"chrome_ball", make_ball(0.1f), chrome_mat, {0.22f, kTableTop, -0.12f}},
+      {"frosted_cup", make_cup(), frosted_mat, {0.08f, kTableTop, 0.2f}},
+      {"lamp", make_box({0.08f, 0.02f, 0.08f}, 0.04f), lamp_mat, {0.0f, 1.45f, -0.05f}},
+  };
+  tinygltf::Scene scene;
+  scene.name = "glass_room";
+  for (const ObjectSpec& o : objects)
+    scene.nodes.push_back(glb.add_node(mesh_node(o.name, glb.add_mesh(o.name, o.mesh, o.material), o.translation)));
+
+  tinygltf::Camera camera;
+  camera.name = "camera";
+  camera.type = "perspective";
+  camera.perspective.yfov = 0.75;
+  camera.perspective.aspectRatio = 4.0 / 3.0;
+  camera.perspective.znear = 0.05;
+  camera.perspective.zfar = 50.0;
+  glb.model().cameras.push_back(camera);
+  tinygltf::Node camera_node;
+  camera_node.name = "camera";
+  camera_node.camera = 0;
+  const glm::vec3 eye{0.0f, 1.3f, 1.7f}, target{0.0f, 0.85f, 0.0f};
+  camera_node.translation = to_doubles(eye);
+  camera_node.rotation = to_doubles(look_at(eye, target));
+  scene.nodes.push_back(glb.add_node(camera_node));
+
+  // 2 W/sr once divided by 683 lm/W (docs/layers.md, Units), in the front-left corner.
+  tinygltf::Light light;
+  light.name = "corner";
+  light.type = "point";
+  light.color = {1.0, 0.97, 0.92};
+  light.intensity = 2.0 * 683.0;
+  glb.model().lights.push_back(light);
+  tinygltf::Node light_node;
+  light_node.name = "corner";
+  light_node.translation = to_doubles(glm::vec3(-1.6f, 2.3f, 1.4f));
+  light_node.extensions["KHR_lights_punctual"] = object_value({{"light", tinygltf::Value(0)}});
+  scene.nodes.push_back(glb.add_node(light_node));
+
+  glb.model().scenes.push_back(scene);
+  glb.model().defaultScene = 0;
+  const std::vector<std::byte> bytes = glb.serialize();
+  std::filesystem::create_directories(out_dir);
+  const std::filesystem::path out = out_dir / "glass-room.glb";
+  write_file_atomic(out, bytes);
+  fmt::print("{}: {} objects, {} bytes\n", out.string(), std::size(objects), bytes.size());
+}
+
 }  // namespace
 }  // namespace rayfold::demo
 
 int main(int argc, char** argv) {
   try {
     if (argc != 2) throw rayfold::usage_error("usage: rayfold-make-demo OUT_DIR");
-    return rayfold::demo::run(argv[1]);
+    const int status = rayfold::demo::run(argv[1]);
+    rayfold::demo::write_glass_room(argv[1]);
+    return status;
   } catch (const rayfold::Error& e) {
     rayfold::log::error("{}", e.what());
     return rayfold::exit_code(e.kind());

@@ -23,15 +23,18 @@ namespace {
 
 // Everything that decides a sample's gold image: the scene file, the pose the space gives it,
 // and the renderer settings. Thread count is left out: it does not change the bits. The tag
-// changes with what the same file renders to (2: glTF light units divided by 683 lm/W).
+// changes with what the same file renders to (2: glTF light units divided by 683 lm/W; 3: film
+// strata in a permuted order, rough glass, shadows through smooth glass).
 Hash128 gold_key(const Hash128& scene_file, const Scene& posed, int camera, size_t sample,
                  const GoldRenderSettings& s) {
   Hasher h;
-  h.add("rayfold-gold-2").add(scene_file.hex()).add(static_cast<int64_t>(camera)).add(static_cast<int64_t>(sample));
+  h.add("rayfold-gold-3").add(scene_file.hex()).add(static_cast<int64_t>(camera)).add(static_cast<int64_t>(sample));
   for (const Node& node : posed.nodes) h.add(std::as_bytes(std::span(&node.world, 1)));
   h.add(int64_t{s.width}).add(int64_t{s.height}).add(int64_t{s.samples_per_pixel}).add(int64_t{s.max_bounces});
   h.add(int64_t{s.roulette_after}).add(static_cast<int64_t>(s.seed));
   h.add(double{s.filter.sigma()}).add(double{s.filter.radius()});
+  h.add(double{s.clamp_direct}).add(double{s.clamp_indirect}).add(double{s.noise_threshold});
+  h.add(int64_t{s.noise_threshold > 0.0f ? s.min_samples : 0});
   return h.finish();
 }
 
@@ -61,6 +64,11 @@ int run_render(const RenderOptions& options) {
   settings.height = space.image().height;
   settings.samples_per_pixel = options.spp.value_or(space.samples_per_pixel());
   settings.threads = options.threads;
+  const RenderQuality& quality = space.render_quality();
+  settings.clamp_direct = static_cast<float>(quality.clamp_direct);
+  settings.clamp_indirect = static_cast<float>(quality.clamp_indirect);
+  settings.noise_threshold = static_cast<float>(quality.noise_threshold);
+  settings.min_samples = std::min(quality.min_samples, settings.samples_per_pixel);
 
   ProgressBar progress("render", samples.size(), "samples");
   GoldRenderStats total;
@@ -87,6 +95,9 @@ int run_render(const RenderOptions& options) {
     total.primary_rays += stats.primary_rays;
     total.secondary_rays += stats.secondary_rays;
     total.shadow_rays += stats.shadow_rays;
+    total.camera_samples += stats.camera_samples;
+    total.noise_mean += stats.noise_mean;
+    total.noise_p99 = std::max(total.noise_p99, stats.noise_p99);
     total.seconds += stats.seconds;
     total.threads = stats.threads;
     ++rendered;
@@ -107,6 +118,17 @@ int run_render(const RenderOptions& options) {
       {"width", settings.width},
       {"height", settings.height},
       {"samples_per_pixel", settings.samples_per_pixel},
+      {"clamp_direct", settings.clamp_direct},
+      {"clamp_indirect", settings.clamp_indirect},
+      {"noise_threshold", settings.noise_threshold},
+      {"min_samples", settings.noise_threshold > 0.0f ? settings.min_samples : settings.samples_per_pixel},
+      // Camera samples a pixel took on average, and the per-pixel error estimate (what
+      // noise_threshold bounds): its mean over the rendered samples' pixels, and the largest of
+      // their 99th percentiles.
+      {"camera_samples_per_pixel",
+       rendered ? double(total.camera_samples) / (double(rendered) * settings.width * settings.height) : 0.0},
+      {"noise_mean", rendered ? total.noise_mean / double(rendered) : 0.0},
+      {"noise_p99", total.noise_p99},
       {"threads", total.threads},
       {"seconds_per_sample", per_sample},
       {"rays", {{"primary", total.primary_rays}, {"secondary", total.secondary_rays}, {"shadow", total.shadow_rays}}},

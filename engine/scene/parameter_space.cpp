@@ -85,6 +85,14 @@ class Fields {
       throw fail(fmt::format("{} must be a number, not {}", field(key), shown(v)));
     return v.get<double>();
   }
+  // A number ≥ 0 where 0 means "off", `fallback` when absent.
+  double non_negative(const char* key, double fallback, std::string_view zero_means) const {
+    if (!has(key)) return fallback;
+    const double x = number(key);
+    if (!(x >= 0.0))
+      throw fail(fmt::format("{} must not be negative ({} turns it off), not {}", field(key), zero_means, x));
+    return x;
+  }
 
   std::string string(const char* key) const {
     const json& v = get(key);
@@ -120,8 +128,9 @@ class Fields {
   const std::string& source_;
 };
 
-const std::vector<std::string> kTopLevel = {"version",           "scene", "camera",  "image",
-                                            "samples_per_pixel", "block", "stagger", "dimensions"};
+const std::vector<std::string> kTopLevel = {"version",           "scene",        "camera",         "image",
+                                            "samples_per_pixel", "clamp_direct", "clamp_indirect", "noise_threshold",
+                                            "min_samples",       "block",        "stagger",        "dimensions"};
 const std::vector<std::string> kKinds = {"animation", "camera_orbit", "light_pendulum", "node_rotation"};
 
 Dimension parse_dimension(const json& v, size_t index, const std::string& source) {
@@ -254,6 +263,16 @@ ParameterSpace ParameterSpace::parse(std::string_view text, const std::filesyste
   space.image_.height = static_cast<int>(image.integer("height", 1, kMaxImageSide));
   space.image_.supersampling = static_cast<int>(image.integer("supersampling", 1, kMaxSupersampling, 1));
   space.samples_per_pixel_ = static_cast<int>(top.integer("samples_per_pixel", 1, kMaxSamplesPerPixel, 64));
+  RenderQuality& q = space.render_quality_;
+  q.clamp_direct = top.non_negative("clamp_direct", q.clamp_direct, "0");
+  q.clamp_indirect = top.non_negative("clamp_indirect", q.clamp_indirect, "0");
+  q.noise_threshold = top.non_negative("noise_threshold", q.noise_threshold, "0");
+  if (top.has("min_samples")) {
+    if (!(q.noise_threshold > 0.0)) throw top.fail("field 'min_samples' needs a 'noise_threshold' above 0");
+    q.min_samples = static_cast<int>(top.integer("min_samples", 1, space.samples_per_pixel_));
+  } else if (q.noise_threshold > 0.0) {
+    q.min_samples = std::min(q.min_samples, space.samples_per_pixel_);
+  }
 
   const json& dims = top.get("dimensions");
   if (!dims.is_array() || dims.empty())

@@ -58,6 +58,15 @@ struct ImageSettings {
   int supersampling = 1;  // rendered at width·s × height·s, then box-filtered down
 };
 
+// How the gold frames are sampled beyond their sample count (GoldRenderSettings has the
+// meaning of each): Blender Cycles' defaults.
+struct RenderQuality {
+  double clamp_direct = 0.0;     // 0: off
+  double clamp_indirect = 10.0;  // 0: off
+  double noise_threshold = 0.0;  // 0: no adaptive sampling, every pixel takes samples_per_pixel
+  int min_samples = 16;          // with a noise threshold: at most samples_per_pixel
+};
+
 class ParameterSpace {
  public:
   // Throw bad-input Errors naming the file and the field for anything malformed.
@@ -71,6 +80,7 @@ class ParameterSpace {
   const std::string& camera_name() const { return camera_name_; }  // empty: the first camera
   const ImageSettings& image() const { return image_; }
   int samples_per_pixel() const { return samples_per_pixel_; }
+  const RenderQuality& render_quality() const { return render_quality_; }
   const std::vector<Dimension>& dimensions() const { return dimensions_; }
 
   size_t sample_count() const { return sample_count_; }
@@ -121,6 +131,7 @@ class ParameterSpace {
   std::string camera_name_;
   ImageSettings image_;
   int samples_per_pixel_ = 64;
+  RenderQuality render_quality_;
   std::vector<Dimension> dimensions_;
   std::vector<int> block_size_;
   int block_grids_ = kBlockStaggers;

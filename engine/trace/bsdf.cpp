@@ -124,7 +124,9 @@ glm::vec3 Bsdf::reflection_fresnel(float cos_theta) const {
 BsdfValue Bsdf::eval_local(glm::vec3 wo, glm::vec3 wi, float* pdf) const {
   BsdfValue f;
   if (pdf) *pdf = 0.0f;
-  if (!(wo.z > 0.0f) || !(wi.z > 0.0f)) return f;
+  if (!(wo.z > 0.0f)) return f;
+  if (rough_transmission()) add_rough_dielectric(wo, wi, f, pdf);
+  if (!(wi.z > 0.0f)) return f;
   const glm::vec3 h = glm::normalize(wo + wi);
   const float wo_dot_h = std::max(0.0f, glm::dot(wo, h));
   if (p_diffuse_ > 0.0f) {
@@ -142,12 +144,51 @@ BsdfValue Bsdf::eval_local(glm::vec3 wo, glm::vec3 wi, float* pdf) const {
 }
 
 BsdfValue Bsdf::eval(glm::vec3 wi, float* pdf) const {
-  // A direction below the geometric surface would leak light through it.
-  if (!(glm::dot(wi, ng_) > 0.0f)) {
+  // A direction below the geometric surface would leak light through it, unless the surface
+  // transmits; then the shading frame must agree on the side, or the lobes would swap.
+  const glm::vec3 local = frame_.to_local(wi);
+  const bool below = !(glm::dot(wi, ng_) > 0.0f);
+  if (below && !(rough_transmission() && local.z < 0.0f)) {
     if (pdf) *pdf = 0.0f;
     return {};
   }
-  return eval_local(wo_local_, frame_.to_local(wi), pdf);
+  if (!below && !(local.z > 0.0f)) {
+    if (pdf) *pdf = 0.0f;
+    return {};
+  }
+  return eval_local(wo_local_, local, pdf);
+}
+
+// The rough dielectric (Walter et al. 2007, in pbrt-v4's form): GGX microfacets that reflect
+// with the exact Fresnel F(wo·h) and refract the rest, tinted by the base colour, with the 1/η²
+// of radiance entering the denser medium. Sampled by the visible normal, then reflect with
+// probability F, so the density of wi is the visible-normal density times F or 1 − F and the
+// Jacobian of the reflected or refracted direction.
+void Bsdf::add_rough_dielectric(glm::vec3 wo, glm::vec3 wi, BsdfValue& f, float* pdf) const {
+  if (wi.z == 0.0f) return;
+  const bool reflect = wi.z > 0.0f;
+  // The generalized half vector, on wo's side.
+  glm::vec3 h = reflect ? wo + wi : wo + wi * eta_;
+  if (!(glm::dot(h, h) > 0.0f)) return;
+  h = glm::normalize(h);
+  if (h.z < 0.0f) h = -h;
+  const float wo_h = glm::dot(wo, h), wi_h = glm::dot(wi, h);
+  // Back-facing microfacets: wi must lie on its own side of the microsurface.
+  if (!(wo_h > 0.0f) || (reflect ? !(wi_h > 0.0f) : !(wi_h < 0.0f))) return;
+  const float F = fresnel_dielectric(wo_h, eta_);
+  const float d = ggx_d(h, alpha_);
+  const float g = ggx_g2(wo, glm::vec3(wi.x, wi.y, std::abs(wi.z)), alpha_);
+  const float visible = ggx_g1(wo, alpha_) * d * wo_h / wo.z;  // density of h seen from wo
+  if (reflect) {
+    f.specular += glm::vec3(transmission_weight_ * F * d * g / (4.0f * wo.z * wi.z));
+    if (pdf) *pdf += p_transmission_ * F * visible / (4.0f * wo_h);
+    return;
+  }
+  const float denom = wi_h + wo_h / eta_;
+  const float jacobian = std::abs(wi_h) / (denom * denom);  // dω_h / dω_i
+  const float value = (1.0f - F) * d * g * std::abs(wi_h * wo_h) / (wo.z * std::abs(wi.z) * denom * denom);
+  f.specular += base_ * (transmission_weight_ * value / (eta_ * eta_));
+  if (pdf) *pdf += p_transmission_ * (1.0f - F) * visible * jacobian;
 }
 
 BsdfValue Bsdf::eval(glm::vec3 wi) const { return eval(wi, nullptr); }
@@ -191,9 +232,38 @@ std::optional<BsdfSample> Bsdf::sample(float u_lobe, glm::vec2 u) const {
     return s;
   }
 
+  const float u_choice = std::min((u_lobe - p_diffuse_ - p_reflection_) / p_transmission_, 0x1.fffffep-1f);
+  if (rough_transmission()) {
+    // A visible microfacet normal, then reflection with probability F(wo·h), else refraction
+    // through it; the weight is that of the whole mixture, as for the other non-delta lobes.
+    const glm::vec3 h = ggx_sample_visible_normal(wo, alpha_, u);
+    const float wo_h = glm::dot(wo, h);
+    if (!(wo_h > 0.0f)) return std::nullopt;
+    glm::vec3 wi;
+    if (u_choice < fresnel_dielectric(wo_h, eta_)) {
+      wi = 2.0f * wo_h * h - wo;
+      if (!(wi.z > 0.0f)) return std::nullopt;
+    } else {
+      const float sin2_t = std::max(0.0f, 1.0f - wo_h * wo_h) / (eta_ * eta_);
+      if (sin2_t >= 1.0f) return std::nullopt;
+      wi = -wo / eta_ + (wo_h / eta_ - std::sqrt(1.0f - sin2_t)) * h;
+      if (!(wi.z < 0.0f)) return std::nullopt;
+      s.transmitted = true;
+      s.eta = eta_;
+    }
+    wi = glm::normalize(wi);
+    s.wi = frame_.to_world(wi);
+    if ((glm::dot(s.wi, ng_) > 0.0f) == s.transmitted) return std::nullopt;
+    const BsdfValue f = eval_local(wo, wi, &s.pdf);
+    if (!(s.pdf > 0.0f)) return std::nullopt;
+    s.lobe_width = alpha_;
+    s.weight_diffuse = f.diffuse * (std::abs(wi.z) / s.pdf);
+    s.weight_specular = f.specular * (std::abs(wi.z) / s.pdf);
+    return s;
+  }
+
   // Smooth dielectric: reflect with probability F, so both outcomes carry weight 1 (times the
   // tint and the radiance scaling of refraction).
-  const float u_choice = std::min((u_lobe - p_diffuse_ - p_reflection_) / p_transmission_, 0x1.fffffep-1f);
   const float f = fresnel_dielectric(wo.z, eta_);
   s.delta = true;
   if (u_choice < f) {

@@ -6,8 +6,9 @@
 //   reflection    GGX (Trowbridge–Reitz, α = roughness²) with Schlick Fresnel
 //                 F = (1−metallic)(1−transmission)·F_dielectric + metallic·F_Schlick(base);
 //                 a perfect mirror below roughness 0.01 (GGX is numerically degenerate there)
-//   transmission  (1−metallic)·transmission · smooth dielectric: exact Fresnel reflection,
-//                 refraction tinted by base, total internal reflection (roughness is ignored)
+//   transmission  (1−metallic)·transmission · dielectric: exact Fresnel reflection, refraction
+//                 tinted by base, total internal reflection; smooth below roughness 0.01, else
+//                 GGX microfacet reflection and refraction (Walter et al. 2007)
 // F_dielectric is Schlick from F0 = ((ior−1)/(ior+1))² (0.04 at ior 1.5) with F90 = min(1, 50·F0)
 // as in Filament, so ior 1 gives a purely Lambertian material with no specular lobe at all.
 
@@ -78,7 +79,9 @@ class Bsdf {
   Bsdf(const MaterialPoint& material, const SurfacePoint& point, glm::vec3 wo);
 
   // Whether light sampling can help: some lobe is not a delta.
-  bool has_non_delta() const { return p_diffuse_ > 0.0f || (p_reflection_ > 0.0f && !mirror_); }
+  bool has_non_delta() const { return p_diffuse_ > 0.0f || (p_reflection_ > 0.0f && !mirror_) || rough_transmission(); }
+  // A smooth dielectric part: delta refraction, which a light sample cannot reach.
+  bool smooth_transmission() const { return p_transmission_ > 0.0f && mirror_; }
   bool is_black() const { return !(p_diffuse_ + p_reflection_ + p_transmission_ > 0.0f); }
   // wo arrived on the glTF front side (outside a closed mesh).
   bool front_side() const { return front_side_; }
@@ -98,6 +101,8 @@ class Bsdf {
   glm::vec3 reflection_fresnel(float cos_theta) const;
   float dielectric_fresnel_schlick(float cos_theta) const;
   BsdfValue eval_local(glm::vec3 wo, glm::vec3 wi, float* pdf) const;
+  bool rough_transmission() const { return p_transmission_ > 0.0f && !mirror_; }
+  void add_rough_dielectric(glm::vec3 wo, glm::vec3 wi, BsdfValue& f, float* pdf) const;
 
   Frame frame_;
   glm::vec3 ng_;        // geometric normal flipped to wo's side

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <glm/common.hpp>
 #include <glm/geometric.hpp>
 
 #if defined(__SSE2__)
@@ -49,6 +50,23 @@ glm::vec3 offset_point(glm::vec3 p, glm::vec3 normal, glm::vec3 direction) {
 
 float max_component(glm::vec3 v) { return std::max({v.x, v.y, v.z}); }
 
+// Firefly control: a contribution split into its diffuse and specular parts, scaled together so
+// their channel sum is at most `limit` (0: no limit). Scaling both keeps the layers' sum the
+// clamped total, so combined = Σ layers still holds.
+void clamp_contribution(glm::vec3& diffuse, glm::vec3& specular, float limit) {
+  if (!(limit > 0.0f)) return;
+  const glm::vec3 total = diffuse + specular;
+  const float sum = std::abs(total.x) + std::abs(total.y) + std::abs(total.z);
+  if (sum > limit) {
+    const float scale = limit / sum;
+    diffuse *= scale;
+    specular *= scale;
+  }
+}
+
+// Shadow rays cross at most this many smooth-dielectric surfaces; a light behind more is shadowed.
+constexpr int kMaxGlassCrossings = 8;
+
 // The 2D samples of the first path vertex, stratified across the pixel's samples like the
 // film position (each dimension by its own permutation of the strata).
 struct FirstVertexSamples {
@@ -73,7 +91,8 @@ struct RayCounts {
 // Per-object material data the tracer needs at every hit.
 struct ObjectShading {
   const Material* material = nullptr;
-  glm::vec3 sigma{0.0f};  // Beer absorption coefficient inside (KHR_materials_volume), per metre
+  glm::vec3 sigma{0.0f};      // Beer absorption coefficient inside (KHR_materials_volume), per metre
+  bool smooth_glass = false;  // a smooth dielectric part, which shadow rays may cross
 };
 
 // What a path carries from one vertex to the next.
@@ -90,10 +109,19 @@ struct PathState {
   glm::vec3 previous_point{0.0f};
   float previous_pdf = 0.0f;
   bool previous_delta = true;
+  // Since its last non-delta scattering, where a light sample was taken, the path has only been
+  // refracted through smooth glass, this many times. A light it finds so, the light sample
+  // already found through the glass (shadows_through_glass), so it must not count twice.
+  bool after_light_sample = false;
+  int glass_crossings = 0;
 
-  void add(glm::vec3 radiance, SampleRadiance& out) const {
-    out.diffuse += beta_diffuse * radiance;
-    out.specular += beta_specular * radiance;
+  bool through_glass_after_light_sample() const { return after_light_sample && glass_crossings > 0; }
+
+  void add(glm::vec3 radiance, float clamp, SampleRadiance& out) const {
+    glm::vec3 diffuse = beta_diffuse * radiance, specular = beta_specular * radiance;
+    clamp_contribution(diffuse, specular, clamp);
+    out.diffuse += diffuse;
+    out.specular += specular;
   }
 };
 
@@ -117,6 +145,7 @@ class PathTracer {
     for (size_t i = 0; i < scene.objects.size(); ++i) {
       const Material& m = scene.material_of(scene.objects[i]);
       shading_[i].material = &m;
+      shading_[i].smooth_glass = m.transmission > 0.0f && m.metallic < 1.0f && m.roughness < kMirrorRoughness;
       if (m.transmission > 0.0f && std::isfinite(m.attenuation_distance) && m.attenuation_distance > 0.0f) {
         // σ = −ln(colour)/distance, so colour^(d/distance) = exp(−σ d); a black channel absorbs all.
         for (int c = 0; c < 3; ++c)
@@ -144,8 +173,15 @@ class PathTracer {
                     SampleRadiance& out) const;
   std::optional<BsdfSample> next_direction(const Bsdf& bsdf, int bounce, Rng& rng, const FirstVertexSamples& first,
                                            PathState& path) const;
-  bool follow(const BsdfSample& scatter, SurfacePoint& point, glm::vec3& wo, RayCounts& counts, PathState& path,
-              SampleRadiance& out) const;
+  bool follow(const BsdfSample& scatter, int bounce, SurfacePoint& point, glm::vec3& wo, RayCounts& counts,
+              PathState& path, SampleRadiance& out) const;
+  // What of a light sample's radiance reaches the shadow ray's origin: 0 behind an occluder, the
+  // product of the smooth dielectrics' transmission and absorption it crosses (`crossed`: any).
+  glm::vec3 shadow_transmittance(Ray ray, bool& crossed, RayCounts& counts) const;
+
+  // The clamp of light that reaches path vertex `vertex` (0: the first hit) from an emitter:
+  // direct at the first hit, indirect beyond it.
+  float clamp_at(int vertex) const { return vertex == 0 ? settings_.clamp_direct : settings_.clamp_indirect; }
 
   // footprint: the texture filter width in uv units (0: the finest level).
   MaterialPoint material_at(const SurfacePoint& point, float footprint) const {
@@ -191,12 +227,12 @@ void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, Rng& rng, const Fi
     const Bsdf bsdf(material_at(point, texture_footprint(path, point, wo)), point, wo);
     if (bsdf.is_black()) break;
     const bool continues = bounce < settings_.max_bounces;
-    if (bsdf.has_non_delta() && !lights_.empty())
+    if (settings_.light_sampling && bsdf.has_non_delta() && !lights_.empty())
       sample_light(point, bsdf, bounce, continues, rng, first, counts, path, out);
     if (!continues) break;
     const std::optional<BsdfSample> scatter = next_direction(bsdf, bounce, rng, first, path);
     if (!scatter) break;
-    if (!follow(*scatter, point, wo, counts, path, out)) break;
+    if (!follow(*scatter, bounce, point, wo, counts, path, out)) break;
   }
 }
 
@@ -207,12 +243,14 @@ void PathTracer::add_emission(const SurfacePoint& point, int bounce, const PathS
   const glm::vec3 emitted = lights_.emitted(point);
   if (max_component(emitted) > 0.0f) {
     if (bounce == 0) {
-      out.specular += emitted;
-    } else {
-      const float w = path.previous_delta
+      glm::vec3 none(0.0f), seen = emitted;
+      clamp_contribution(none, seen, settings_.clamp_direct);
+      out.specular += seen;
+    } else if (!(settings_.shadows_through_glass && path.through_glass_after_light_sample())) {
+      const float w = path.previous_delta || !settings_.light_sampling
                           ? 1.0f
                           : power_heuristic(path.previous_pdf, lights_.emitter_pdf(point, path.previous_point));
-      path.add(emitted * w, out);
+      path.add(emitted * w, clamp_at(bounce - 1), out);
     }
   }
 }
@@ -233,16 +271,21 @@ void PathTracer::sample_light(const SurfacePoint& point, const Bsdf& bsdf, int b
       shadow.direction = light->direction;
       shadow.tfar = light->infinite ? std::numeric_limits<float>::infinity()
                                     : glm::length(light->target - shadow.origin) - 2.0f * offset_scale(light->target);
-      ++counts.shadow;
-      if (shadow.tfar > 0.0f && !geometry_.occluded(shadow)) {
-        // With no BSDF sample to follow (the last vertex), light sampling carries it all.
-        const float w = light->delta || !continues ? 1.0f : power_heuristic(light->pdf, bsdf_pdf);
-        const glm::vec3 scale = light->radiance * (bsdf.cos_theta(light->direction) * w / light->pdf);
+      bool crossed = false;
+      const glm::vec3 transmittance =
+          shadow.tfar > 0.0f ? shadow_transmittance(shadow, crossed, counts) : glm::vec3(0.0f);
+      if (max_component(transmittance) > 0.0f) {
+        // With no BSDF sample to follow (the last vertex), light sampling carries it all; so it
+        // does through glass, where the BSDF sample is refracted away from the light.
+        const float w = light->delta || !continues || crossed ? 1.0f : power_heuristic(light->pdf, bsdf_pdf);
+        const glm::vec3 scale = light->radiance * transmittance * (bsdf.cos_theta(light->direction) * w / light->pdf);
         if (bounce == 0) {
-          out.diffuse += f.diffuse * scale;
-          out.specular += f.specular * scale;
+          glm::vec3 diffuse = f.diffuse * scale, specular = f.specular * scale;
+          clamp_contribution(diffuse, specular, settings_.clamp_direct);
+          out.diffuse += diffuse;
+          out.specular += specular;
         } else {
-          path.add((f.diffuse + f.specular) * scale, out);
+          path.add((f.diffuse + f.specular) * scale, clamp_at(bounce), out);
         }
       }
     }
@@ -267,6 +310,14 @@ std::optional<BsdfSample> PathTracer::next_direction(const Bsdf& bsdf, int bounc
   }
   if (scatter->transmitted) path.eta_scale *= scatter->eta * scatter->eta;
   path.cone_spread += kConeSpreadPerLobeWidth * scatter->lobe_width;
+  if (!scatter->delta) {
+    path.after_light_sample = settings_.light_sampling;
+    path.glass_crossings = 0;
+  } else if (scatter->transmitted) {
+    ++path.glass_crossings;
+  } else {
+    path.after_light_sample = false;  // a mirror: what it shows, no light sample looked for
+  }
   if (bounce >= settings_.roulette_after) {
     // Survive with probability ~ throughput, so dim paths end early without bias.
     const float survive = std::min(1.0f, max_component((path.beta_diffuse + path.beta_specular) * path.eta_scale));
@@ -279,7 +330,7 @@ std::optional<BsdfSample> PathTracer::next_direction(const Bsdf& bsdf, int bounc
 
 // Traces `scatter` from `point` to the path's next vertex, which becomes `point` (seen along
 // `wo`); false when the path ends there: on a sphere light, escaping, or with no throughput left.
-bool PathTracer::follow(const BsdfSample& scatter, SurfacePoint& point, glm::vec3& wo, RayCounts& counts,
+bool PathTracer::follow(const BsdfSample& scatter, int bounce, SurfacePoint& point, glm::vec3& wo, RayCounts& counts,
                         PathState& path, SampleRadiance& out) const {
   path.previous_point = point.position;
   path.previous_pdf = scatter.pdf;
@@ -304,10 +355,11 @@ bool PathTracer::follow(const BsdfSample& scatter, SurfacePoint& point, glm::vec
   }
 
   if (sphere) {
-    const float w = path.previous_delta
+    if (settings_.shadows_through_glass && path.through_glass_after_light_sample()) return false;
+    const float w = path.previous_delta || !settings_.light_sampling
                         ? 1.0f
                         : power_heuristic(path.previous_pdf, lights_.sphere_pdf(sphere->light, point.position));
-    path.add(lights_.sphere_radiance(sphere->light, point.position) * w, out);
+    path.add(lights_.sphere_radiance(sphere->light, point.position) * w, clamp_at(bounce), out);
     return false;  // lights are not scattering surfaces
   }
   if (!hit.found()) return false;  // glTF has no environment: escaping rays carry nothing
@@ -315,6 +367,38 @@ bool PathTracer::follow(const BsdfSample& scatter, SurfacePoint& point, glm::vec
   point = geometry_.surface_point(hit);
   wo = -glm::normalize(ray.direction);
   return true;
+}
+
+// Through a smooth dielectric a shadow ray goes straight on, losing the Fresnel reflection at each
+// surface and the transmission's tint, and inside it Beer's absorption: the caustic-free stand-in
+// for light refracted toward the point, which no light sample can find (docs/layers.md).
+glm::vec3 PathTracer::shadow_transmittance(Ray ray, bool& crossed, RayCounts& counts) const {
+  crossed = false;
+  if (!settings_.shadows_through_glass) return geometry_.occluded(ray) ? glm::vec3(0.0f) : glm::vec3(1.0f);
+  glm::vec3 transmittance(1.0f);
+  for (int crossing = 0;; ++crossing) {
+    const Hit hit = geometry_.intersect(ray);
+    if (!hit.found()) return transmittance;
+    const ObjectShading& glass = shading_[static_cast<size_t>(hit.object)];
+    if (!glass.smooth_glass || crossing == kMaxGlassCrossings) return glm::vec3(0.0f);
+    const SurfacePoint p = geometry_.surface_point(hit);
+    const MaterialPoint m = material_at(p, 0.0f);
+    // Positive: the ray enters through the glTF front side; negative: it leaves from inside.
+    const float cos_i = -glm::dot(ray.direction, p.geometric_normal);
+    const float reflected = fresnel_dielectric(cos_i, std::max(m.ior, 1.0f));
+    transmittance *= (1.0f - std::clamp(m.metallic, 0.0f, 1.0f)) * std::clamp(m.transmission, 0.0f, 1.0f) *
+                     (1.0f - reflected) * glm::clamp(m.base_color, 0.0f, 1.0f);
+    if (cos_i < 0.0f)
+      for (int c = 0; c < 3; ++c)
+        if (glass.sigma[c] > 0.0f) transmittance[c] *= std::exp(-glass.sigma[c] * hit.t);
+    crossed = true;
+    if (!(max_component(transmittance) > 0.0f)) return glm::vec3(0.0f);
+    ray.origin = offset_point(p.position, p.geometric_normal, ray.direction);
+    ray.tnear = 0.0f;
+    ray.tfar -= hit.t;
+    if (!(ray.tfar > 0.0f)) return transmittance;
+    ++counts.shadow;
+  }
 }
 
 // A pixel's sums over its samples, for the objects its samples hit first (a handful at most).
@@ -375,8 +459,29 @@ void validate_path_settings(const GoldRenderSettings& s) {
 void validate(const GoldRenderSettings& s) {
   if (s.width < 1 || s.height < 1) throw bad_input("gold render size {}x{} must be positive", s.width, s.height);
   if (s.samples_per_pixel < 1) throw bad_input("samples per pixel must be at least 1, not {}", s.samples_per_pixel);
+  if (!(s.clamp_direct >= 0.0f) || !(s.clamp_indirect >= 0.0f))
+    throw bad_input("clamps must not be negative (0 turns one off), not {} and {}", s.clamp_direct, s.clamp_indirect);
+  if (!(s.noise_threshold >= 0.0f) || !std::isfinite(s.noise_threshold))
+    throw bad_input("the noise threshold must not be negative (0 turns adaptive sampling off), not {}",
+                    s.noise_threshold);
+  if (s.noise_threshold > 0.0f && (s.min_samples < 1 || s.min_samples > s.samples_per_pixel))
+    throw bad_input("min_samples must be between 1 and samples_per_pixel ({}), not {}", s.samples_per_pixel,
+                    s.min_samples);
   validate_path_settings(s);
 }
+
+// Cycles' per-pixel error estimate (adaptive_sampling.h, after Dammertz et al. 2010): the
+// channel-summed difference between the mean of all n samples and the mean of the odd-numbered
+// ones, over the square root of the mean's channel sum.
+double pixel_error(const glm::dvec3& all, const glm::dvec3& odd, uint32_t n) {
+  if (n < 2) return INFINITY;
+  const glm::dvec3 mean = all / double(n), half = odd * (2.0 / double(n));
+  const glm::dvec3 d = glm::abs(mean - half);
+  return (d.x + d.y + d.z) / (1e-4 + std::sqrt(std::max(0.0, mean.x + mean.y + mean.z)));
+}
+
+// Adaptive sampling checks a pixel's error every this many samples past the minimum.
+constexpr uint32_t kAdaptiveStep = 4;
 
 }  // namespace
 
@@ -413,7 +518,10 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
   const int tiles_x = (width + kTileSize - 1) / kTileSize;
   const int tiles_y = (height + kTileSize - 1) / kTileSize;
   const size_t tile_count = static_cast<size_t>(tiles_x) * static_cast<size_t>(tiles_y);
-  std::atomic<uint64_t> primary{0}, secondary{0}, shadow{0}, tiles_done{0};
+  std::atomic<uint64_t> primary{0}, secondary{0}, shadow{0}, taken{0}, tiles_done{0};
+  std::vector<float> errors(static_cast<size_t>(width) * static_cast<size_t>(height));
+  const bool adaptive = settings.noise_threshold > 0.0f;
+  const auto min_samples = static_cast<uint32_t>(std::max(settings.min_samples, 2));
 
   pool.parallel_for(0, tile_count, [&](size_t tile) {
     const FastFloatMode float_mode;
@@ -422,15 +530,23 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
     const int x1 = std::min(width, x0 + kTileSize), y1 = std::min(height, y0 + kTileSize);
     RayCounts counts;
     PixelSums sums;
+    uint64_t tile_samples = 0;
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) {
         sums.clear();
         const uint64_t pixel_key = hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), ~0u);
         const auto light_permutation = static_cast<uint32_t>(pixel_key);
         const auto bsdf_permutation = static_cast<uint32_t>(pixel_key >> 32);
-        for (uint32_t s = 0; s < samples; ++s) {
+        // The film strata too are visited in a pseudo-random order, so any prefix of a pixel's
+        // samples — where adaptive sampling stops — covers the pixel evenly.
+        const auto film_permutation = static_cast<uint32_t>(mix64(pixel_key));
+        glm::dvec3 all(0.0), odd(0.0);  // combined radiance, for the error estimate
+        uint32_t s = 0;
+        while (s < samples) {
           Rng rng(hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), s));
-          const glm::vec2 film = film_position(settings.filter, x, y, static_cast<int>(s), strata, rng.uniform2());
+          const glm::vec2 film =
+              film_position(settings.filter, x, y, static_cast<int>(permutation_element(s, samples, film_permutation)),
+                            strata, rng.uniform2());
           FirstVertexSamples first;
           const auto n = static_cast<uint32_t>(strata);
           first.light = stratified_2d(permutation_element(s, samples, light_permutation), n, rng.uniform2());
@@ -441,8 +557,18 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
           if (!finite(r.diffuse) || !finite(r.specular) || !finite(r.background))
             r.diffuse = r.specular = r.background = glm::vec3(0.0f);
           sums.add(r);
+          const glm::dvec3 c(r.diffuse + r.specular + r.background);
+          all += c;
+          if (s % 2 == 1) odd += c;
+          ++s;
+          if (adaptive && s >= min_samples && s % kAdaptiveStep == 0 &&
+              pixel_error(all, odd, s) < double(settings.noise_threshold))
+            break;
         }
-        const double inv = 1.0 / static_cast<double>(samples);
+        errors[static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)] =
+            static_cast<float>(pixel_error(all, odd, s));
+        tile_samples += s;
+        const double inv = 1.0 / static_cast<double>(s);
         for (const PixelSums::Entry& e : sums.objects) {
           ObjectLayers& o = layers.objects[static_cast<size_t>(e.object)];
           const auto coverage = static_cast<float>(e.hits * inv);
@@ -458,6 +584,7 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
     primary += counts.primary;
     secondary += counts.secondary;
     shadow += counts.shadow;
+    taken += tile_samples;
     const uint64_t done = ++tiles_done;
     if (progress) progress(done);
   });
@@ -475,7 +602,7 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
   }
 
   layers.attributes["renderer"] = "rayfold-gold";
-  layers.attributes["renderer_version"] = "1";
+  layers.attributes["renderer_version"] = "2";
   layers.attributes["width"] = std::to_string(width);
   layers.attributes["height"] = std::to_string(height);
   layers.attributes["samples_per_pixel"] = std::to_string(samples);
@@ -483,6 +610,12 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
   layers.attributes["max_bounces"] = std::to_string(settings.max_bounces);
   layers.attributes["roulette_after"] = std::to_string(settings.roulette_after);
   layers.attributes["seed"] = std::to_string(settings.seed);
+  layers.attributes["clamp_direct"] = fmt::format("{}", settings.clamp_direct);
+  layers.attributes["clamp_indirect"] = fmt::format("{}", settings.clamp_indirect);
+  if (adaptive) {
+    layers.attributes["noise_threshold"] = fmt::format("{}", settings.noise_threshold);
+    layers.attributes["min_samples"] = std::to_string(min_samples);
+  }
   layers.attributes["filter"] =
       fmt::format("gaussian sigma={} radius={}", settings.filter.sigma(), settings.filter.radius());
   layers.attributes["camera"] = camera.name;
@@ -491,6 +624,18 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
     stats->primary_rays = primary;
     stats->secondary_rays = secondary;
     stats->shadow_rays = shadow;
+    stats->camera_samples = taken;
+    // A pixel that saw nothing has an error of 0; one with a single sample, none yet (infinite):
+    // the statistics take the finite ones.
+    std::erase_if(errors, [](float e) { return !std::isfinite(e); });
+    if (!errors.empty()) {
+      double sum = 0.0;
+      for (float e : errors) sum += e;
+      stats->noise_mean = sum / double(errors.size());
+      const size_t k = std::min(errors.size() - 1, static_cast<size_t>(0.99 * double(errors.size())));
+      std::nth_element(errors.begin(), errors.begin() + std::ptrdiff_t(k), errors.end());
+      stats->noise_p99 = errors[k];
+    }
     stats->threads = pool.size();
     stats->seconds = seconds_since(start);
   }

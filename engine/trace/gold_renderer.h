@@ -25,12 +25,36 @@ struct GoldRenderSettings {
   uint64_t seed = 0;           // mixed with the pixel and sample index
   unsigned threads = 0;        // 0: all cores
   PixelFilter filter;
+
+  // Firefly control, as Blender Cycles offers it (docs/layers.md, "Clamping"): a camera sample's
+  // contribution whose channel sum exceeds the limit is scaled down to it. Direct: light reaching
+  // the first hit from an emitter, and emission seen directly; indirect: every longer path.
+  // 0 turns a clamp off. Defaults are Cycles': direct off, indirect 10.
+  float clamp_direct = 0.0f;
+  float clamp_indirect = 10.0f;
+  // Adaptive sampling (docs/layers.md, "Adaptive sampling"): a pixel stops once it has at least
+  // min_samples and its error estimate — Cycles' definition, the difference between the mean of
+  // all its samples and of every second one, over the square root of the mean — is below the
+  // threshold; samples_per_pixel is then the most it takes. 0: every pixel takes them all.
+  float noise_threshold = 0.0f;
+  int min_samples = 16;
+  // Next-event estimation: a light sample at every non-delta vertex, weighed against the BSDF
+  // sample by multiple importance sampling. Off, light is found by BSDF sampling alone (for
+  // comparison; point and directional lights, which no ray can hit, then light nothing).
+  bool light_sampling = true;
+  // Shadow rays pass through smooth dielectrics, attenuated by their transmission (docs/layers.md,
+  // "Shadows through glass"); off, glass is opaque to them.
+  bool shadows_through_glass = true;
 };
 
 struct GoldRenderStats {
   uint64_t primary_rays = 0;
   uint64_t secondary_rays = 0;  // bounces
   uint64_t shadow_rays = 0;     // light-sampling occlusion tests
+  uint64_t camera_samples = 0;  // samples taken over all pixels (fewer than spp × pixels when adaptive)
+  // The per-pixel error estimate (as noise_threshold measures it) at the end: mean and 99th
+  // percentile over the pixels.
+  double noise_mean = 0.0, noise_p99 = 0.0;
   double seconds = 0.0;
   unsigned threads = 1;
   uint64_t total_rays() const { return primary_rays + secondary_rays + shadow_rays; }

@@ -33,6 +33,7 @@
 #include "engine/core/program.h"
 #include "engine/core/thread_pool.h"
 #include "engine/image/color.h"
+#include "engine/image/exr.h"
 #include "engine/image/metrics.h"
 #include "engine/scene/parameter_space.h"
 #include "engine/trace/camera.h"
@@ -52,6 +53,12 @@ struct Options {
   std::string out = "bench-results/trace.json";
   unsigned threads = 0;
   int reference_spp = 0;  // > 0: also the display-frame PSNR against a render at this count
+  // The reference's combined image: read from here if it exists, else rendered and written here.
+  std::string reference_exr;
+  // Another renderer's frame of the same view (a linear RGBA EXR, e.g. scripts/cycles-render.py):
+  // per-channel frame means side by side and the display-frame PSNR between the two.
+  std::string compare_exr;
+  GoldRenderSettings quality;  // the clamps, adaptive sampling, light sampling, glass shadows
 };
 
 struct BareResult {
@@ -163,19 +170,42 @@ std::vector<uint8_t> display_frame(const Image& image) {
   return out;
 }
 
-Convergence converge(const Scene& scene, const Camera& camera, GoldRenderSettings settings, const GoldLayers& rendered,
-                     int reference_spp) {
-  Convergence c;
-  settings.samples_per_pixel = reference_spp;
-  c.reference_spp = strata_per_axis(reference_spp) * strata_per_axis(reference_spp);
-  settings.seed += 7777777;
-  GoldRenderStats stats;
-  const GoldLayers reference = render_gold(scene, camera, settings, &stats);
-  c.reference_seconds = stats.seconds;
-  const std::vector<uint8_t> a = display_frame(rendered.combined), b = display_frame(reference.combined);
+double display_psnr(const Image& a_image, const Image& b_image) {
+  if (a_image.width() != b_image.width() || a_image.height() != b_image.height())
+    throw bad_input("frames of {}x{} and {}x{} cannot be compared", a_image.width(), a_image.height(), b_image.width(),
+                    b_image.height());
+  const std::vector<uint8_t> a = display_frame(a_image), b = display_frame(b_image);
   double sse = 0.0;
   for (size_t i = 0; i < a.size(); ++i) sse += (double(a[i]) - b[i]) * (double(a[i]) - b[i]);
-  c.display_psnr_db = psnr_db(sse / double(a.size()), 255.0);
+  return psnr_db(sse / double(a.size()), 255.0);
+}
+
+glm::dvec3 frame_mean(const Image& image) {
+  glm::dvec3 sum(0.0);
+  for (const glm::vec4& p : image.pixels()) sum += glm::dvec3(p);
+  return sum / double(image.pixel_count());
+}
+
+// The reference is unbiased: no clamps, every pixel at its full sample count, another seed; it
+// keeps the light-sampling and glass-shadow settings (the model the frames approximate).
+Convergence converge(const Scene& scene, const Camera& camera, GoldRenderSettings settings, const GoldLayers& rendered,
+                     int reference_spp, const std::string& reference_exr) {
+  Convergence c;
+  settings.samples_per_pixel = reference_spp;
+  settings.clamp_direct = settings.clamp_indirect = 0.0f;
+  settings.noise_threshold = 0.0f;
+  c.reference_spp = strata_per_axis(reference_spp) * strata_per_axis(reference_spp);
+  settings.seed += 7777777;
+  Image reference;
+  if (!reference_exr.empty() && std::filesystem::exists(reference_exr)) {
+    reference = read_exr_rgba(reference_exr);
+  } else {
+    GoldRenderStats stats;
+    reference = render_gold(scene, camera, settings, &stats).combined;
+    c.reference_seconds = stats.seconds;
+    if (!reference_exr.empty()) write_exr_rgba(reference_exr, reference);
+  }
+  c.display_psnr_db = display_psnr(rendered.combined, reference);
   double sum = 0.0, brightest = 0.0;
   for (const glm::vec4& p : rendered.combined.pixels()) sum += grey(p), brightest = std::max(brightest, grey(p));
   c.max_pixel_over_mean = brightest / std::max(sum / double(rendered.combined.pixel_count()), 1e-30);
@@ -190,7 +220,7 @@ int run(const Options& options) {
   space.apply(scene, options.sample);
   const Camera& camera = scene.cameras.at(static_cast<size_t>(space.camera_index()));
 
-  GoldRenderSettings settings;
+  GoldRenderSettings settings = options.quality;
   settings.width = options.width;
   settings.height = options.height;
   settings.samples_per_pixel = options.spp;
@@ -212,7 +242,10 @@ int run(const Options& options) {
   const Noise noise = estimate_noise(scene, camera, settings, options.spp);
   const int spp = strata_per_axis(options.spp) * strata_per_axis(options.spp);
   std::optional<Convergence> convergence;
-  if (options.reference_spp > 0) convergence = converge(scene, camera, settings, rendered, options.reference_spp);
+  if (options.reference_spp > 0)
+    convergence = converge(scene, camera, settings, rendered, options.reference_spp, options.reference_exr);
+  std::optional<Image> other;
+  if (!options.compare_exr.empty()) other = read_exr_rgba(options.compare_exr);
 
   nlohmann::json report = {
       {"benchmark", "trace"},
@@ -225,6 +258,22 @@ int run(const Options& options) {
       {"threads", stats.threads},
       {"hardware_threads", std::thread::hardware_concurrency()},
       {"seconds_per_sample", stats.seconds},
+      {"settings",
+       {{"clamp_direct", settings.clamp_direct},
+        {"clamp_indirect", settings.clamp_indirect},
+        {"noise_threshold", settings.noise_threshold},
+        {"min_samples", settings.min_samples},
+        {"light_sampling", settings.light_sampling},
+        {"shadows_through_glass", settings.shadows_through_glass}}},
+      {"camera_samples_per_pixel", double(stats.camera_samples) / (double(options.width) * options.height)},
+      {"noise_mean", stats.noise_mean},
+      {"noise_p99", stats.noise_p99},
+      {"max_pixel",
+       [&] {
+         double brightest = 0.0;
+         for (const glm::vec4& p : rendered.combined.pixels()) brightest = std::max(brightest, grey(p));
+         return brightest;
+       }()},
       {"renderer",
        {{"seconds", stats.seconds},
         {"rays",
@@ -256,6 +305,13 @@ int run(const Options& options) {
                              {"reference_seconds", convergence->reference_seconds},
                              {"display_psnr_db", convergence->display_psnr_db},
                              {"max_pixel_over_mean", convergence->max_pixel_over_mean}};
+  if (other) {
+    const glm::dvec3 ours = frame_mean(rendered.combined), theirs = frame_mean(*other);
+    report["compare"] = {{"file", options.compare_exr},
+                         {"frame_mean", {ours.x, ours.y, ours.z}},
+                         {"other_frame_mean", {theirs.x, theirs.y, theirs.z}},
+                         {"display_psnr_db", display_psnr(rendered.combined, *other)}};
+  }
   const std::filesystem::path out(options.out);
   if (out.has_parent_path()) std::filesystem::create_directories(out.parent_path());
   write_text_file_atomic(out, report.dump(2) + "\n");
@@ -278,6 +334,16 @@ int run(const Options& options) {
                convergence->display_psnr_db);
     fmt::print("| brightest pixel / mean pixel | {:.1f} |\n", convergence->max_pixel_over_mean);
   }
+  fmt::print("| camera samples per pixel | {:.1f} |\n", report["camera_samples_per_pixel"].get<double>());
+  fmt::print("| noise estimate, mean / 99th percentile | {:.4f} / {:.4f} |\n", stats.noise_mean, stats.noise_p99);
+  if (other)
+    fmt::print("| frame mean (R, G, B), ours / {} | {:.4f} {:.4f} {:.4f} / {:.4f} {:.4f} {:.4f}; PSNR {:.2f} dB |\n",
+               options.compare_exr, report["compare"]["frame_mean"][0].get<double>(),
+               report["compare"]["frame_mean"][1].get<double>(), report["compare"]["frame_mean"][2].get<double>(),
+               report["compare"]["other_frame_mean"][0].get<double>(),
+               report["compare"]["other_frame_mean"][1].get<double>(),
+               report["compare"]["other_frame_mean"][2].get<double>(),
+               report["compare"]["display_psnr_db"].get<double>());
   fmt::print("\nwrote {}\n", out.string());
   return 0;
 }
@@ -301,7 +367,23 @@ int main(int argc, char** argv) {
     app.add_option("--reference-spp", options.reference_spp,
                    "also render at this many samples per pixel and report the display-frame PSNR against it")
         ->check(CLI::PositiveNumber);
+    app.add_option("--reference-exr", options.reference_exr,
+                   "the reference's combined image: read if it exists, else rendered and written there");
+    app.add_option("--compare", options.compare_exr, "another renderer's frame of the view (linear RGBA EXR)");
+    GoldRenderSettings& q = options.quality;
+    app.add_option("--clamp-direct", q.clamp_direct, "direct-light clamp (0: off)")->check(CLI::NonNegativeNumber);
+    app.add_option("--clamp-indirect", q.clamp_indirect, "indirect-light clamp (0: off)")
+        ->check(CLI::NonNegativeNumber);
+    app.add_option("--noise-threshold", q.noise_threshold, "adaptive sampling's target (0: off)")
+        ->check(CLI::NonNegativeNumber);
+    app.add_option("--min-samples", q.min_samples, "samples before adaptive sampling may stop a pixel")
+        ->check(CLI::PositiveNumber);
+    bool no_light_sampling = false, no_glass_shadows = false;
+    app.add_flag("--no-light-sampling", no_light_sampling, "BSDF sampling alone");
+    app.add_flag("--no-glass-shadows", no_glass_shadows, "glass opaque to shadow rays");
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
+    q.light_sampling = !no_light_sampling;
+    q.shadows_through_glass = !no_glass_shadows;
     return run(options);
   });
 }

@@ -337,13 +337,15 @@ TEST_F(PlayerTest, BlendAtASampleIsThatSampleAndBetweenSamplesLiesBetween) {
       const int expected = int(std::lround(255 * std::pow(std::clamp(mix, 0.0, 1.0), 1.0 / gamma)));
       worst_code = std::max(worst_code, std::abs(int(m[i]) - expected));
       outside += m[i] + 1 < std::min(a[i], b[i]) || m[i] > std::max(a[i], b[i]) + 1;
-      moved += std::abs(int(a[i]) - int(b[i])) >= 8;
+      moved += std::abs(int(a[i]) - int(b[i])) >= 4;
     }
-  std::printf("blend at light %.2f: worst linear deviation %.3g, worst 8-bit deviation %d, %d values moved by >= 8\n",
+  std::printf("blend at light %.2f: worst linear deviation %.3g, worst 8-bit deviation %d, %d values moved by >= 4\n",
               kT, worst_linear, worst_code, moved);
-  // The light really moves the picture (measured: 84 values differ by 8 steps or more between
-  // the ends), so the mix is not trivially either end.
-  EXPECT_GE(moved, 40);
+  // The light really moves the picture (measured: 27 values differ by 4 steps or more between
+  // the ends; 84 by 8 steps before the gold frames clamped indirect light at Cycles' 10, which
+  // took the fireflies that swung with the light out of them), so the mix is not trivially
+  // either end.
+  EXPECT_GE(moved, 15);
   // Measured: linear deviation 5.2e-8 (float rounding of the weighted texture sum), 8-bit
   // deviation 0; one step allows the device's pow and rounding to fall the other way at a tie.
   EXPECT_LT(worst_linear, 1e-6);

@@ -106,6 +106,27 @@ TEST(ParameterSpace, DefaultsApply) {
   EXPECT_EQ(space.block_size(), (std::vector<int>{8, 3}));  // default 8, clamped to 3 samples
   EXPECT_EQ(space.block_grid(), (std::vector<int>{3, 1}));
   EXPECT_EQ(space.block_count(), 3u);
+  // Blender Cycles' defaults: no direct clamp, indirect clamped at 10, no adaptive sampling.
+  EXPECT_EQ(space.render_quality().clamp_direct, 0.0);
+  EXPECT_EQ(space.render_quality().clamp_indirect, 10.0);
+  EXPECT_EQ(space.render_quality().noise_threshold, 0.0);
+}
+
+TEST(ParameterSpace, ReadsClampsAndTheNoiseTarget) {
+  json d = demo_space();
+  d["clamp_direct"] = 50;
+  d["clamp_indirect"] = 0;
+  d["noise_threshold"] = 0.01;
+  d["min_samples"] = 4;
+  const ParameterSpace space = parse(d);
+  EXPECT_EQ(space.render_quality().clamp_direct, 50.0);
+  EXPECT_EQ(space.render_quality().clamp_indirect, 0.0);
+  EXPECT_EQ(space.render_quality().noise_threshold, 0.01);
+  EXPECT_EQ(space.render_quality().min_samples, 4);
+  // Without min_samples, the default 16 is capped at the space's samples per pixel (16 here).
+  d.erase("min_samples");
+  d["samples_per_pixel"] = 9;
+  EXPECT_EQ(parse(d).render_quality().min_samples, 9);
 }
 
 TEST(ParameterSpace, MultiIndexRoundTripsFirstDimensionFastest) {
@@ -326,9 +347,23 @@ TEST(ParameterSpace, BadInput) {
   expect_bad_space(d, "field 'samples' must be an integer");
   d = demo_space();
   d["blocks"] = {8, 8};
-  expect_bad_space(
-      d,
-      "unknown field 'blocks' (expected version, scene, camera, image, samples_per_pixel, block, stagger, dimensions)");
+  expect_bad_space(d,
+                   "unknown field 'blocks' (expected version, scene, camera, image, samples_per_pixel, clamp_direct, "
+                   "clamp_indirect, noise_threshold, min_samples, block, stagger, dimensions)");
+  d = demo_space();
+  d["clamp_indirect"] = -1;
+  expect_bad_space(d, "field 'clamp_indirect' must not be negative (0 turns it off), not -1");
+  d = demo_space();
+  d["noise_threshold"] = -0.01;
+  expect_bad_space(d, "field 'noise_threshold' must not be negative (0 turns it off), not -0.01");
+  d = demo_space();
+  d["samples_per_pixel"] = 64;
+  d["noise_threshold"] = 0.01;
+  d["min_samples"] = 128;
+  expect_bad_space(d, "field 'min_samples' must be an integer from 1 to 64, not 128");
+  d = demo_space();
+  d["min_samples"] = 8;
+  expect_bad_space(d, "field 'min_samples' needs a 'noise_threshold' above 0");
   d = demo_space();
   d["dimensions"][0]["centre"] = {0, 0, 0};
   expect_bad_space(d, "dimension 'view': unknown field 'centre' for kind camera_orbit");

@@ -68,11 +68,14 @@ Estimates estimate_albedo(const MaterialPoint& material, glm::vec3 wo, int n) {
       // pdf() must be the density sample() draws from, or MIS weights would be wrong.
       EXPECT_NEAR(bsdf.pdf(s->wi), s->pdf, 1e-3f * s->pdf);
     }
+    // Uniform over the hemisphere, or over the sphere where light is also transmitted.
+    const bool sphere = material.transmission > 0.0f;
     const glm::vec2 u = rng.uniform2();
-    const float z = u.x, r = std::sqrt(std::max(0.0f, 1.0f - z * z)), phi = 2.0f * kPi * u.y;
+    const float z = sphere ? 2.0f * u.x - 1.0f : u.x, r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+    const float phi = 2.0f * kPi * u.y;
     const glm::vec3 wi(r * std::cos(phi), r * std::sin(phi), z);
     const BsdfValue f = bsdf.eval(wi);
-    const glm::dvec3 w = glm::dvec3(f.diffuse + f.specular) * double(z * 2.0f * kPi);
+    const glm::dvec3 w = glm::dvec3(f.diffuse + f.specular) * double(std::abs(z) * (sphere ? 4.0f : 2.0f) * kPi);
     e.uniform += w;
     e.uniform_sq += w * w;
   }
@@ -97,11 +100,48 @@ TEST(Bsdf, SamplingMatchesEvaluation) {
   MaterialPoint plastic{.base_color = glm::vec3(0.3f, 0.6f, 0.9f), .metallic = 0.0f, .roughness = 0.4f};
   MaterialPoint metal{.base_color = glm::vec3(0.95f, 0.7f, 0.4f), .metallic = 1.0f, .roughness = 0.3f};
   MaterialPoint shiny{.base_color = glm::vec3(1.0f), .metallic = 1.0f, .roughness = 0.2f};
+  MaterialPoint frosted{.base_color = glm::vec3(0.9f, 1.0f, 0.8f),
+                        .metallic = 0.0f,
+                        .roughness = 0.3f,
+                        .transmission = 1.0f};
+  MaterialPoint satin_glass{
+      .base_color = glm::vec3(1.0f), .metallic = 0.0f, .roughness = 0.7f, .transmission = 0.6f, .ior = 1.33f};
   for (float theta : {0.1f, 0.7f, 1.3f}) {
     expect_consistent(lambert, theta, "lambert");
     expect_consistent(plastic, theta, "plastic");
     expect_consistent(metal, theta, "metal");
     expect_consistent(shiny, theta, "shiny metal");
+    expect_consistent(frosted, theta, "rough glass");
+    expect_consistent(satin_glass, theta, "rough, partly transmissive");
+  }
+}
+
+// Rough glass from inside (wo below the glTF front side, η = 1/1.5): a white rough dielectric
+// loses no energy, so its directional albedo, reflection plus transmission, is 1 − (the energy
+// single-scattering GGX misses, a few percent at roughness 0.3) — and never above 1, nor below
+// 0.9 here; with the 1/η² of radiance leaving the denser medium undone (×η² = 1/2.25 inside).
+TEST(Bsdf, RoughGlassConservesEnergyFromBothSides) {
+  MaterialPoint frosted{.base_color = glm::vec3(1.0f), .metallic = 0.0f, .roughness = 0.3f, .transmission = 1.0f};
+  for (bool inside : {false, true}) {
+    SurfacePoint p = flat_point();
+    if (inside) p.geometric_normal = p.shading_normal = glm::vec3(0.0f, 0.0f, -1.0f);
+    const Bsdf bsdf(frosted, p, direction_at(0.4f));
+    ASSERT_TRUE(bsdf.has_non_delta());
+    ASSERT_FALSE(bsdf.smooth_transmission());
+    Rng rng(11);
+    double reflected = 0.0, transmitted = 0.0;
+    const int n = 200000;
+    for (int i = 0; i < n; ++i) {
+      const auto s = bsdf.sample(rng.uniform(), rng.uniform2());
+      if (!s) continue;
+      EXPECT_FALSE(s->delta);
+      EXPECT_NEAR(bsdf.pdf(s->wi), s->pdf, 2e-3f * s->pdf);
+      (s->transmitted ? transmitted : reflected) += s->weight_specular.x * (s->transmitted ? s->eta * s->eta : 1.0f);
+    }
+    const double albedo = (reflected + transmitted) / n;
+    EXPECT_GT(albedo, 0.9) << (inside ? "inside" : "outside");
+    EXPECT_LT(albedo, 1.0 + 0.01) << (inside ? "inside" : "outside");
+    EXPECT_GT(transmitted, reflected) << (inside ? "inside" : "outside");
   }
 }
 

@@ -3,10 +3,12 @@
 // determinism across runs and thread counts. Every estimate is compared with its expected value
 // within a stated number of standard errors, computed from the spread of independent pixels.
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
 #include <numbers>
+#include <vector>
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -196,6 +198,241 @@ TEST(GoldLights, SphericalLightMatchesPointLightOfSameIntensity) {
   EXPECT_LT(std::abs(difference.mean) / level.mean, 0.01);
 }
 
+void expect_identical(const Image& a, const Image& b, const std::string& what) {
+  ASSERT_EQ(a.pixel_count(), b.pixel_count()) << what;
+  EXPECT_EQ(std::memcmp(a.floats().data(), b.floats().data(), a.floats().size_bytes()), 0) << what << " differs";
+}
+
+void expect_identical(const GoldLayers& a, const GoldLayers& b) {
+  expect_identical(a.combined, b.combined, "combined");
+  expect_identical(a.background, b.background, "background");
+  ASSERT_EQ(a.objects.size(), b.objects.size());
+  for (size_t o = 0; o < a.objects.size(); ++o) {
+    expect_identical(a.objects[o].coverage, b.objects[o].coverage, a.objects[o].name + " coverage");
+    expect_identical(a.objects[o].diffuse, b.objects[o].diffuse, a.objects[o].name + " diffuse");
+    expect_identical(a.objects[o].specular, b.objects[o].specular, a.objects[o].name + " specular");
+  }
+  EXPECT_EQ(a.attributes, b.attributes);
+}
+
+// Irradiance at `point` (surface normal n) from a uniform emitter polygon of radiance Le that it
+// sees whole: Lambert's formula, E = Le/2 · Σ_i θ_i · n·(v_i × v_(i+1))/|v_i × v_(i+1)|, with v_i
+// the directions to the vertices in order and θ_i the angle between consecutive ones.
+double polygon_irradiance(glm::dvec3 point, glm::dvec3 n, const std::vector<glm::dvec3>& polygon, double radiance) {
+  double sum = 0.0;
+  for (size_t i = 0; i < polygon.size(); ++i) {
+    const glm::dvec3 a = glm::normalize(polygon[i] - point),
+                     b = glm::normalize(polygon[(i + 1) % polygon.size()] - point);
+    const glm::dvec3 c = glm::cross(a, b);
+    sum += std::acos(std::clamp(glm::dot(a, b), -1.0, 1.0)) * glm::dot(n, c) / glm::length(c);
+  }
+  return 0.5 * radiance * std::abs(sum);
+}
+
+// A Lambertian floor (albedo 0.5) under a small emissive square (0.2 m wide, radiance 50, 1 m up),
+// seen from straight above through a narrow view (the irradiance varies by < 0.2% across it).
+// One bounce: the floor's light sample at the first hit, and its BSDF sample, which may hit the lamp.
+Scene small_lamp_scene() {
+  Scene scene;
+  add_object(scene, "floor", test::make_quad(3.0f, 3.0f), test::lambert(glm::vec3(0.5f)));
+  add_object(scene, "lamp", test::make_quad(0.1f, 0.1f), test::emitter(glm::vec3(50.0f)),
+             glm::translate(glm::mat4(1.0f), {0.0f, 0.0f, 1.0f}));
+  add_camera(scene, {0.0f, -0.3f, 0.6f}, glm::vec3(0.0f, 0.0f, 0.0f), 0.03f);
+  return scene;
+}
+
+double small_lamp_expected() {
+  // The camera sees the floor near the origin; the irradiance there, times albedo/π.
+  const std::vector<glm::dvec3> lamp = {{-0.1, -0.1, 1.0}, {0.1, -0.1, 1.0}, {0.1, 0.1, 1.0}, {-0.1, 0.1, 1.0}};
+  return 0.5 / std::numbers::pi * polygon_irradiance({0, 0, 0}, {0, 0, 1}, lamp, 50.0);
+}
+
+// Next-event estimation on the emissive triangles with MIS against BSDF sampling, and BSDF
+// sampling alone, both converge to the analytic value; light sampling gets there with far
+// fewer samples: its standard error at equal samples is at least 30× smaller (measured: ~1000×),
+// so BSDF sampling alone needs 900× the samples (and more) for the same error.
+TEST(GoldLights, SmallEmitterConvergesWithFewerSamplesThanBsdfSamplingAlone) {
+  const Scene scene = small_lamp_scene();
+  GoldRenderSettings settings = small_settings(48, 48, 16);
+  settings.max_bounces = 1;
+  settings.clamp_indirect = 0.0f;
+  const GoldLayers nee = render_gold(scene, scene.cameras[0], settings);
+  settings.light_sampling = false;
+  const GoldLayers bsdf = render_gold(scene, scene.cameras[0], settings);
+  const double expected = small_lamp_expected();
+  const PixelEstimate a = estimate(nee, fully_covered(nee, 0), combined(nee));
+  const PixelEstimate b = estimate(bsdf, fully_covered(bsdf, 0), combined(bsdf));
+  RecordProperty("small_emitter", fmt::format("expected {:.5f}; NEE+MIS {:.5f} ± {:.5f}; BSDF alone {:.5f} ± {:.5f}",
+                                              expected, a.mean, a.standard_error, b.mean, b.standard_error));
+  ASSERT_EQ(a.pixels, 48u * 48u);
+  EXPECT_NEAR(a.mean, expected, 3.0 * a.standard_error + 1e-3 * expected);
+  EXPECT_NEAR(b.mean, expected, 3.0 * b.standard_error + 1e-3 * expected);
+  EXPECT_LT(a.standard_error * 30.0, b.standard_error);
+}
+
+// The emitting enclosure of the first furnace, found by BSDF sampling alone, gives the same 0.5.
+TEST(GoldFurnace, BsdfSamplingAloneFindsTheSameFurnace) {
+  Scene scene;
+  const int ball = add_object(scene, "ball", test::make_flat_sphere(1.0f, 48, 24), test::lambert(glm::vec3(0.5f)));
+  add_object(scene, "enclosure", test::make_flat_sphere(6.0f, 32, 16), test::emitter(glm::vec3(1.0f)));
+  add_camera(scene, {0.0f, 0.0f, 3.5f}, glm::vec3(0.0f), 0.7f);
+  GoldRenderSettings settings = small_settings(64, 64, 16);
+  settings.light_sampling = false;
+  const GoldLayers layers = render_gold(scene, scene.cameras[0], settings);
+  const PixelEstimate e = estimate(layers, fully_covered(layers, ball), combined(layers));
+  // Cosine sampling in a uniform enclosure has no variance at all: the margin is float rounding.
+  EXPECT_NEAR(e.mean, 0.5, 3.0 * e.standard_error + 1e-6) << "SE " << e.standard_error;
+}
+
+// Firefly control: in the small-lamp scene a floor sample's one contribution is its light sample
+// (with no bounce there is nothing else), a channel sum of about 0.94; clamped at 0.5 (direct)
+// every pixel's channel sum stays at or below 0.5. The layers still sum to combined, and the clamp only lowers light.
+TEST(GoldClamp, DirectClampBoundsEverySampleAndKeepsTheLayerIdentity) {
+  const Scene scene = small_lamp_scene();
+  GoldRenderSettings settings = small_settings(32, 32, 16);
+  settings.max_bounces = 0;
+  settings.clamp_indirect = 0.0f;
+  const GoldLayers free = render_gold(scene, scene.cameras[0], settings);
+  settings.clamp_direct = 0.5f;
+  const GoldLayers clamped = render_gold(scene, scene.cameras[0], settings);
+  float brightest_free = 0.0f, brightest = 0.0f;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      const glm::vec4 f = free.combined.at(x, y), c = clamped.combined.at(x, y);
+      brightest_free = std::max(brightest_free, f.r + f.g + f.b);
+      brightest = std::max(brightest, c.r + c.g + c.b);
+      const glm::vec4 sum = clamped.background.at(x, y) + clamped.objects[0].diffuse.at(x, y) +
+                            clamped.objects[0].specular.at(x, y) + clamped.objects[1].diffuse.at(x, y) +
+                            clamped.objects[1].specular.at(x, y);
+      for (int k = 0; k < 3; ++k) ASSERT_NEAR(c[k], sum[k], 1e-6f * std::abs(sum[k]));
+      ASSERT_LE(c.r, f.r + 1e-6f);
+    }
+  RecordProperty("channel_sum", fmt::format("brightest {:.3f} clamped at 0.5, {:.3f} free", brightest, brightest_free));
+  EXPECT_GT(brightest_free, 0.75f) << "no sample exceeded the clamp: the test tests nothing";
+  EXPECT_LE(brightest, 0.5f + 1e-5f);
+}
+
+// Indirect clamping: a sphere in an enclosure lit only by a tiny, very bright emitter, seen via
+// the enclosure's diffuse walls. Clamped at 10 (Cycles' default) the pixel values stay within
+// what paths of at most max_bounces vertices can add below the clamp, the layers sum to combined,
+// and the mean drops (the bias clamping buys its variance with).
+TEST(GoldClamp, IndirectClampBoundsTheFurnaceWithATinyBrightEmitter) {
+  Scene scene;
+  add_object(scene, "ball", test::make_flat_sphere(0.5f, 32, 16), test::lambert(glm::vec3(0.8f)));
+  add_object(scene, "room", test::make_flat_sphere(4.0f, 32, 16), test::lambert(glm::vec3(0.8f)));
+  add_object(scene, "spark", test::make_quad(0.01f, 0.01f), test::emitter(glm::vec3(2e5f)),
+             glm::translate(glm::mat4(1.0f), {0.0f, 3.9f, 0.0f}) *
+                 glm::rotate(glm::mat4(1.0f), 0.5f * std::numbers::pi_v<float>, {1, 0, 0}));
+  add_camera(scene, {0.0f, -1.5f, 2.5f}, glm::vec3(0.0f), 0.9f);
+  GoldRenderSettings settings = small_settings(32, 32, 16);
+  settings.max_bounces = 3;
+  settings.clamp_indirect = 0.0f;
+  GoldRenderStats stats;
+  const GoldLayers free = render_gold(scene, scene.cameras[0], settings);
+  settings.clamp_indirect = 10.0f;
+  const GoldLayers clamped = render_gold(scene, scene.cameras[0], settings, &stats);
+  double mean_free = 0.0, mean = 0.0;
+  float brightest = 0.0f;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      const glm::vec4 c = clamped.combined.at(x, y), f = free.combined.at(x, y);
+      glm::vec4 sum = clamped.background.at(x, y);
+      for (const ObjectLayers& o : clamped.objects) sum += o.diffuse.at(x, y) + o.specular.at(x, y);
+      for (int k = 0; k < 3; ++k) ASSERT_NEAR(c[k], sum[k], 1e-6f * std::abs(sum[k]) + 1e-30f);
+      if (clamped.objects[2].coverage.at(x, y).r > 0.0f) continue;  // the spark itself, seen directly
+      mean += grey(c), mean_free += grey(f);
+      brightest = std::max(brightest, c.r + c.g + c.b);
+    }
+  // A ball or wall sample: its direct light (unclamped, but the spark lights the ball's upper
+  // half and the walls directly only through its tiny solid angle) plus at most 3 indirect
+  // contributions of at most 10 each. Direct light at those points is below 3e5·1e-4·0.8/π·… ≈ 0.6.
+  RecordProperty("indirect_clamp", fmt::format("mean {:.4f} clamped, {:.4f} free; brightest sum {:.3f}", mean / 1024,
+                                               mean_free / 1024, brightest));
+  EXPECT_LE(brightest, 3 * 10.0f + 1.0f);
+  EXPECT_LT(mean, mean_free);
+}
+
+// Adaptive sampling: an emitter seen directly has no noise at all, so every pixel stops at
+// min_samples; a lit diffuse floor under a small lamp takes more where it is noisy, up to the
+// maximum, and ends with less noise than min_samples alone give. Same bits on every run and
+// thread count.
+TEST(GoldAdaptive, FlatRegionStopsAtMinSamplesAndResultsAreBitIdentical) {
+  Scene flat;
+  add_object(flat, "wall", test::make_quad(5.0f, 5.0f), test::emitter(glm::vec3(0.7f)));
+  add_camera(flat, {0.0f, 0.0f, 2.0f}, glm::vec3(0.0f), 0.5f);
+  GoldRenderSettings settings = small_settings(24, 16, 256);
+  settings.noise_threshold = 0.01f;
+  settings.min_samples = 8;
+  GoldRenderStats stats;
+  render_gold(flat, flat.cameras[0], settings, &stats);
+  EXPECT_EQ(stats.camera_samples, 24u * 16u * 8u);
+  EXPECT_EQ(stats.noise_p99, 0.0);
+
+  const Scene lamp = small_lamp_scene();
+  GoldRenderSettings lit = small_settings(32, 32, 1024);
+  lit.max_bounces = 1;
+  lit.light_sampling = false;  // BSDF sampling alone: noisy enough that pixels need many samples
+  lit.noise_threshold = 0.02f;
+  lit.min_samples = 16;
+  GoldRenderStats adaptive, fixed;
+  const GoldLayers first = render_gold(lamp, lamp.cameras[0], lit, &adaptive);
+  lit.threads = 1;
+  const GoldLayers again = render_gold(lamp, lamp.cameras[0], lit);
+  expect_identical(first, again);
+  GoldRenderSettings minimum = lit;
+  minimum.noise_threshold = 0.0f;
+  minimum.samples_per_pixel = 16;
+  render_gold(lamp, lamp.cameras[0], minimum, &fixed);
+  const double per_pixel = double(adaptive.camera_samples) / (32 * 32);
+  RecordProperty("adaptive",
+                 fmt::format("{:.1f} samples a pixel; noise mean {:.4f} p99 {:.4f} (16 spp: {:.4f}, {:.4f})", per_pixel,
+                             adaptive.noise_mean, adaptive.noise_p99, fixed.noise_mean, fixed.noise_p99));
+  EXPECT_GT(per_pixel, 16.0);
+  EXPECT_LT(per_pixel, 1024.0);
+  EXPECT_LT(adaptive.noise_mean, fixed.noise_mean);
+  EXPECT_LT(adaptive.noise_mean, 0.02);
+}
+
+// Shadows through glass: a floor under a point light, with a thin clear glass pane (ior 1.5, no
+// absorption) between them. With shadow rays crossing smooth glass, the floor under the pane gets
+// the light's direct illumination times the pane's two Fresnel transmittances, (1 − 0.04)² at
+// normal incidence; with glass opaque to them, nothing (a point light is found by no BSDF sample).
+// A spherical light of the same intensity gives the same with bounces too: the BSDF paths
+// refracted through the pane that reach it are not counted a second time.
+TEST(GoldGlassShadows, ClearPaneTransmitsTheFresnelFactorAndCountsLightOnce) {
+  auto render = [](float radius, bool through, int bounces) {
+    Scene scene;
+    add_object(scene, "floor", test::make_quad(3.0f, 3.0f), test::lambert(glm::vec3(0.5f)));
+    add_object(scene, "pane", test::make_box({-1.0f, -1.0f, 0.50f}, {1.0f, 1.0f, 0.52f}), test::glass(1.5f));
+    test::add_point_light(scene, {0.0f, 0.0f, 1.5f}, glm::vec3(2.0f), radius);
+    add_camera(scene, {0.0f, -0.05f, 0.45f}, glm::vec3(0.0f), 0.05f);
+    GoldRenderSettings settings = small_settings(32, 32, 16);
+    settings.max_bounces = bounces;
+    settings.clamp_indirect = 0.0f;
+    settings.shadows_through_glass = through;
+    return render_gold(scene, scene.cameras[0], settings);
+  };
+  // Direct light alone for the analytic value; with 3 bounces a BSDF path from the floor can be
+  // refracted through both faces of the pane into the sphere (the floor–pane interreflection
+  // adds the same light under either lamp).
+  const GoldLayers point = render(0.0f, true, 0), opaque = render(0.0f, false, 0);
+  const GoldLayers point3 = render(0.0f, true, 3), sphere3 = render(0.05f, true, 3);
+  const PixelEstimate p = estimate(point, fully_covered(point, 0), combined(point));
+  const PixelEstimate p3 = estimate(point3, fully_covered(point3, 0), combined(point3));
+  const PixelEstimate s = estimate(sphere3, fully_covered(sphere3, 0), combined(sphere3));
+  const PixelEstimate o = estimate(opaque, fully_covered(opaque, 0), combined(opaque));
+  // E = I/d² at normal incidence (d = 1.5), L = albedo/π · E · T.
+  const double t = 0.96 * 0.96, expected = 0.5 / std::numbers::pi * 2.0 / (1.5 * 1.5) * t;
+  RecordProperty("glass_shadow",
+                 fmt::format("expected {:.5f}; point {:.5f}; 3 bounces: point {:.5f} ± {:.5f}, sphere {:.5f} ± {:.5f}; "
+                             "opaque {:.5f}",
+                             expected, p.mean, p3.mean, p3.standard_error, s.mean, s.standard_error, o.mean));
+  ASSERT_EQ(p.pixels, 32u * 32u);
+  EXPECT_NEAR(p.mean / expected, 1.0, 0.005);
+  EXPECT_NEAR(s.mean, p3.mean, 3.0 * std::hypot(s.standard_error, p3.standard_error) + 0.005 * p3.mean);
+  EXPECT_LT(o.mean, 0.01 * expected);
+}
+
 // A scene with one object of each kind, lit by an emissive quad and a visible spherical light.
 Scene layer_scene() {
   Scene scene;
@@ -269,23 +506,6 @@ TEST(GoldLayers, LayersSumToCombinedAndCoverageIsAPartition) {
   EXPECT_GT(background, 0.0) << "the spherical light seen directly is background";
 }
 
-void expect_identical(const Image& a, const Image& b, const std::string& what) {
-  ASSERT_EQ(a.pixel_count(), b.pixel_count()) << what;
-  EXPECT_EQ(std::memcmp(a.floats().data(), b.floats().data(), a.floats().size_bytes()), 0) << what << " differs";
-}
-
-void expect_identical(const GoldLayers& a, const GoldLayers& b) {
-  expect_identical(a.combined, b.combined, "combined");
-  expect_identical(a.background, b.background, "background");
-  ASSERT_EQ(a.objects.size(), b.objects.size());
-  for (size_t o = 0; o < a.objects.size(); ++o) {
-    expect_identical(a.objects[o].coverage, b.objects[o].coverage, a.objects[o].name + " coverage");
-    expect_identical(a.objects[o].diffuse, b.objects[o].diffuse, a.objects[o].name + " diffuse");
-    expect_identical(a.objects[o].specular, b.objects[o].specular, a.objects[o].name + " specular");
-  }
-  EXPECT_EQ(a.attributes, b.attributes);
-}
-
 TEST(GoldDeterminism, SameBitsOnEveryRunAndThreadCount) {
   const Scene scene = layer_scene();
   GoldRenderSettings settings = small_settings(40, 30, 4);
@@ -317,12 +537,21 @@ TEST(GoldRenderer, RejectsBadSettings) {
   GoldRenderSettings bounces = small_settings(8, 8, 1), roulette = small_settings(8, 8, 1);
   bounces.max_bounces = -1;
   roulette.roulette_after = -2;
+  GoldRenderSettings clamp = small_settings(8, 8, 1), threshold = small_settings(8, 8, 1),
+                     minimum = small_settings(8, 8, 4);
+  clamp.clamp_indirect = -1.0f;
+  threshold.noise_threshold = -0.5f;
+  minimum.noise_threshold = 0.01f;
+  minimum.min_samples = 5;
   const std::pair<GoldRenderSettings, std::string> cases[] = {
       {small_settings(0, 10, 1), "gold render size 0x10 must be positive"},
       {small_settings(8, -3, 1), "gold render size 8x-3 must be positive"},
       {small_settings(8, 8, 0), "samples per pixel must be at least 1, not 0"},
       {bounces, "max bounces must not be negative, not -1"},
-      {roulette, "roulette_after must not be negative, not -2"}};
+      {roulette, "roulette_after must not be negative, not -2"},
+      {clamp, "clamps must not be negative (0 turns one off), not 0 and -1"},
+      {threshold, "the noise threshold must not be negative (0 turns adaptive sampling off), not -0.5"},
+      {minimum, "min_samples must be between 1 and samples_per_pixel (4), not 5"}};
   for (const auto& [settings, message] : cases) {
     const Error e = test::expect_error([&] { (void)render_gold(scene, scene.cameras[0], settings); });
     EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
