@@ -11,6 +11,11 @@ import sys
 import time
 
 import bpy
+import numpy
+
+# Debian 12's Blender 3.4 glTF importer still uses numpy.bool, which its numpy 1.24 removed.
+if not hasattr(numpy, "bool"):
+    numpy.bool = bool
 
 args = sys.argv[sys.argv.index("--") + 1:]
 scene_path, out_path = args[0], args[1]

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 
 #include <fmt/format.h>
 #include <glm/common.hpp>
@@ -227,7 +228,7 @@ void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, Rng& rng, const Fi
     const Bsdf bsdf(material_at(point, texture_footprint(path, point, wo)), point, wo);
     if (bsdf.is_black()) break;
     const bool continues = bounce < settings_.max_bounces;
-    if (settings_.light_sampling && bsdf.has_non_delta() && !lights_.empty())
+    if (bsdf.has_non_delta() && !lights_.empty())
       sample_light(point, bsdf, bounce, continues, rng, first, counts, path, out);
     if (!continues) break;
     const std::optional<BsdfSample> scatter = next_direction(bsdf, bounce, rng, first, path);
@@ -246,8 +247,9 @@ void PathTracer::add_emission(const SurfacePoint& point, int bounce, const PathS
       glm::vec3 none(0.0f), seen = emitted;
       clamp_contribution(none, seen, settings_.clamp_direct);
       out.specular += seen;
-    } else if (!(settings_.shadows_through_glass && path.through_glass_after_light_sample())) {
-      const float w = path.previous_delta || !settings_.light_sampling
+    } else if (!(settings_.shadows_through_glass && lights_.samples_emissive_meshes() &&
+                 path.through_glass_after_light_sample())) {
+      const float w = path.previous_delta
                           ? 1.0f
                           : power_heuristic(path.previous_pdf, lights_.emitter_pdf(point, path.previous_point));
       path.add(emitted * w, clamp_at(bounce - 1), out);
@@ -311,7 +313,7 @@ std::optional<BsdfSample> PathTracer::next_direction(const Bsdf& bsdf, int bounc
   if (scatter->transmitted) path.eta_scale *= scatter->eta * scatter->eta;
   path.cone_spread += kConeSpreadPerLobeWidth * scatter->lobe_width;
   if (!scatter->delta) {
-    path.after_light_sample = settings_.light_sampling;
+    path.after_light_sample = true;
     path.glass_crossings = 0;
   } else if (scatter->transmitted) {
     ++path.glass_crossings;
@@ -356,7 +358,7 @@ bool PathTracer::follow(const BsdfSample& scatter, int bounce, SurfacePoint& poi
 
   if (sphere) {
     if (settings_.shadows_through_glass && path.through_glass_after_light_sample()) return false;
-    const float w = path.previous_delta || !settings_.light_sampling
+    const float w = path.previous_delta
                         ? 1.0f
                         : power_heuristic(path.previous_pdf, lights_.sphere_pdf(sphere->light, point.position));
     path.add(lights_.sphere_radiance(sphere->light, point.position) * w, clamp_at(bounce), out);
@@ -497,7 +499,7 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
   const EmbreeDevice device(pool.size());
   const EmbreeScene geometry(device, scene);
   const TextureSet textures(scene);
-  const LightSet lights(scene, geometry, textures);
+  const LightSet lights(scene, geometry, textures, settings.sample_emissive_meshes);
   const PinholeCamera pinhole(scene, camera, width, height);
   const PathTracer tracer(scene, geometry, textures, lights, settings);
 
@@ -523,26 +525,39 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
   const bool adaptive = settings.noise_threshold > 0.0f;
   const auto min_samples = static_cast<uint32_t>(std::max(settings.min_samples, 2));
 
-  pool.parallel_for(0, tile_count, [&](size_t tile) {
+  // Every pixel's running sums. Without adaptive sampling one round takes all the samples; with it,
+  // rounds of kAdaptiveStep samples each, and after each round (past min_samples) the convergence
+  // test of every pixel, then Cycles' neighbour filter: a pixel stops only when it and the eight
+  // around it pass, so one lucky estimate does not stop a noisy region. Each pixel's samples are
+  // its own random streams whatever the rounds, and the rounds are fixed, so the bits are too.
+  struct PixelState {
+    PixelSums sums;
+    glm::dvec3 all{0.0}, odd{0.0};  // combined radiance of all samples and of the odd-numbered ones
+    uint32_t taken = 0;
+    bool done = false;
+  };
+  std::vector<PixelState> pixels(static_cast<size_t>(width) * static_cast<size_t>(height));
+  auto pixel_at = [&](int x, int y) -> PixelState& {
+    return pixels[static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)];
+  };
+  auto render_tile = [&](size_t tile, uint32_t until) {
     const FastFloatMode float_mode;
     const int x0 = static_cast<int>(tile % static_cast<size_t>(tiles_x)) * kTileSize;
     const int y0 = static_cast<int>(tile / static_cast<size_t>(tiles_x)) * kTileSize;
     const int x1 = std::min(width, x0 + kTileSize), y1 = std::min(height, y0 + kTileSize);
     RayCounts counts;
-    PixelSums sums;
     uint64_t tile_samples = 0;
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) {
-        sums.clear();
+        PixelState& pixel = pixel_at(x, y);
+        if (pixel.done) continue;
         const uint64_t pixel_key = hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), ~0u);
         const auto light_permutation = static_cast<uint32_t>(pixel_key);
         const auto bsdf_permutation = static_cast<uint32_t>(pixel_key >> 32);
         // The film strata too are visited in a pseudo-random order, so any prefix of a pixel's
         // samples — where adaptive sampling stops — covers the pixel evenly.
         const auto film_permutation = static_cast<uint32_t>(mix64(pixel_key));
-        glm::dvec3 all(0.0), odd(0.0);  // combined radiance, for the error estimate
-        uint32_t s = 0;
-        while (s < samples) {
+        for (uint32_t s = pixel.taken; s < until; ++s) {
           Rng rng(hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), s));
           const glm::vec2 film =
               film_position(settings.filter, x, y, static_cast<int>(permutation_element(s, samples, film_permutation)),
@@ -556,38 +571,66 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
           // the sample keeps its coverage and loses its radiance.
           if (!finite(r.diffuse) || !finite(r.specular) || !finite(r.background))
             r.diffuse = r.specular = r.background = glm::vec3(0.0f);
-          sums.add(r);
+          pixel.sums.add(r);
           const glm::dvec3 c(r.diffuse + r.specular + r.background);
-          all += c;
-          if (s % 2 == 1) odd += c;
-          ++s;
-          if (adaptive && s >= min_samples && s % kAdaptiveStep == 0 &&
-              pixel_error(all, odd, s) < double(settings.noise_threshold))
-            break;
+          pixel.all += c;
+          if (s % 2 == 1) pixel.odd += c;
         }
-        errors[static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)] =
-            static_cast<float>(pixel_error(all, odd, s));
-        tile_samples += s;
-        const double inv = 1.0 / static_cast<double>(s);
-        for (const PixelSums::Entry& e : sums.objects) {
-          ObjectLayers& o = layers.objects[static_cast<size_t>(e.object)];
-          const auto coverage = static_cast<float>(e.hits * inv);
-          o.coverage.at(x, y) = glm::vec4(coverage);
-          // Radiance premultiplied by coverage (the sum over all samples, not just o's, over N);
-          // alpha 1, as docs/layers.md has readers return it.
-          o.diffuse.at(x, y) = glm::vec4(glm::vec3(e.diffuse * inv), 1.0f);
-          o.specular.at(x, y) = glm::vec4(glm::vec3(e.specular * inv), 1.0f);
-        }
-        layers.background.at(x, y) = glm::vec4(glm::vec3(sums.background * inv), 1.0f);
+        tile_samples += until - pixel.taken;
+        pixel.taken = until;
       }
     }
     primary += counts.primary;
     secondary += counts.secondary;
     shadow += counts.shadow;
     taken += tile_samples;
-    const uint64_t done = ++tiles_done;
-    if (progress) progress(done);
-  });
+    if (progress && !adaptive) progress(++tiles_done);
+  };
+  const uint32_t first_check = std::min(samples, (min_samples + kAdaptiveStep - 1) / kAdaptiveStep * kAdaptiveStep);
+  for (uint32_t until = adaptive ? first_check : samples;; until = std::min(samples, until + kAdaptiveStep)) {
+    pool.parallel_for(0, tile_count, [&](size_t tile) { render_tile(tile, until); });
+    if (!adaptive || until >= samples) break;
+    std::vector<uint8_t> passes(pixels.size());
+    for (size_t i = 0; i < pixels.size(); ++i)
+      passes[i] = pixels[i].done ||
+                  pixel_error(pixels[i].all, pixels[i].odd, pixels[i].taken) < double(settings.noise_threshold);
+    bool all_done = true;
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) {
+        PixelState& pixel = pixel_at(x, y);
+        if (pixel.done) continue;
+        bool neighbourhood = true;
+        for (int dy = -1; dy <= 1 && neighbourhood; ++dy)
+          for (int dx = -1; dx <= 1 && neighbourhood; ++dx) {
+            const int nx = x + dx, ny = y + dy;
+            if (nx >= 0 && ny >= 0 && nx < width && ny < height)
+              neighbourhood = passes[static_cast<size_t>(ny) * static_cast<size_t>(width) + static_cast<size_t>(nx)];
+          }
+        pixel.done = neighbourhood;
+        all_done = all_done && pixel.done;
+      }
+    if (all_done) break;
+  }
+
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const PixelState& pixel = pixel_at(x, y);
+      errors[static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)] =
+          static_cast<float>(pixel_error(pixel.all, pixel.odd, pixel.taken));
+      const double inv = 1.0 / static_cast<double>(pixel.taken);
+      for (const PixelSums::Entry& e : pixel.sums.objects) {
+        ObjectLayers& o = layers.objects[static_cast<size_t>(e.object)];
+        const auto coverage = static_cast<float>(e.hits * inv);
+        o.coverage.at(x, y) = glm::vec4(coverage);
+        // Radiance premultiplied by coverage (the sum over all samples, not just o's, over N);
+        // alpha 1, as docs/layers.md has readers return it.
+        o.diffuse.at(x, y) = glm::vec4(glm::vec3(e.diffuse * inv), 1.0f);
+        o.specular.at(x, y) = glm::vec4(glm::vec3(e.specular * inv), 1.0f);
+      }
+      layers.background.at(x, y) = glm::vec4(glm::vec3(pixel.sums.background * inv), 1.0f);
+    }
+  }
+  if (progress && adaptive) progress(tile_count);
 
   // combined from the stored layers in one fixed order, so the identity
   // combined = Σ_o (diffuse_o + specular_o) + background holds to one float rounding.
@@ -650,7 +693,7 @@ struct SurfaceTracer::State {
         device(pool.size()),
         geometry(device, scene),
         textures(scene),
-        lights(scene, geometry, textures),
+        lights(scene, geometry, textures, settings.sample_emissive_meshes),
         tracer(scene, geometry, textures, lights, settings) {}
 
   GoldRenderSettings settings;

@@ -35,13 +35,14 @@ struct GoldRenderSettings {
   // Adaptive sampling (docs/layers.md, "Adaptive sampling"): a pixel stops once it has at least
   // min_samples and its error estimate — Cycles' definition, the difference between the mean of
   // all its samples and of every second one, over the square root of the mean — is below the
-  // threshold; samples_per_pixel is then the most it takes. 0: every pixel takes them all.
+  // threshold there and at its eight neighbours; samples_per_pixel is then the most it takes.
+  // 0: every pixel takes them all.
   float noise_threshold = 0.0f;
   int min_samples = 16;
-  // Next-event estimation: a light sample at every non-delta vertex, weighed against the BSDF
-  // sample by multiple importance sampling. Off, light is found by BSDF sampling alone (for
-  // comparison; point and directional lights, which no ray can hit, then light nothing).
-  bool light_sampling = true;
+  // Next-event estimation on emissive triangles (power-proportional choice, area sampling),
+  // weighed against the BSDF sample by multiple importance sampling. Off, emissive meshes are
+  // found by BSDF samples alone (for comparison); other lights are always sampled.
+  bool sample_emissive_meshes = true;
   // Shadow rays pass through smooth dielectrics, attenuated by their transmission (docs/layers.md,
   // "Shadows through glass"); off, glass is opaque to them.
   bool shadows_through_glass = true;
@@ -61,7 +62,8 @@ struct GoldRenderStats {
 };
 
 // Renders `scene` as it is posed now (Scene::world) from `camera`. `progress`, if set, is
-// called with the number of finished tiles from worker threads.
+// called with the number of finished tiles from worker threads (with adaptive sampling, once
+// with all of them at the end).
 GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRenderSettings& settings,
                        GoldRenderStats* stats = nullptr, const std::function<void(uint64_t)>& progress = {});
 

@@ -20,8 +20,9 @@ float sphere_cone_one_minus_cos(float radius, float distance) {
 
 }  // namespace
 
-LightSet::LightSet(const Scene& scene, const EmbreeScene& geometry, const TextureSet& textures)
-    : geometry_(geometry), textures_(textures) {
+LightSet::LightSet(const Scene& scene, const EmbreeScene& geometry, const TextureSet& textures,
+                   bool sample_emissive_meshes)
+    : geometry_(geometry), textures_(textures), sample_emissive_meshes_(sample_emissive_meshes) {
   std::vector<double> weights;
   const float scene_radius = geometry.bounds_radius() > 0.0f ? geometry.bounds_radius() : 1.0f;
   for (const Light& light : scene.lights) {
@@ -65,7 +66,9 @@ LightSet::LightSet(const Scene& scene, const EmbreeScene& geometry, const Textur
     const double radiance = std::max(0.0f, luminance(e.factor * textures.mean(e.texture)));
     for (size_t t = 0; t < mesh.triangle_count(); ++t) {
       triangles_.emplace_back(static_cast<int>(i), static_cast<int>(t));
-      weights.push_back(2.0 * kPi * static_cast<double>(mesh.triangle_area(t)) * radiance);
+      // Weight 0: never chosen, and emitter_pdf() is 0, so BSDF samples carry it all.
+      weights.push_back(sample_emissive_meshes ? 2.0 * kPi * static_cast<double>(mesh.triangle_area(t)) * radiance
+                                               : 0.0);
     }
   }
   distribution_ = DiscreteDistribution(weights);

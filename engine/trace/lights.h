@@ -10,7 +10,8 @@
 //                  analytic ray–sphere test; the range window is not applied;
 //   emissive mesh  every triangle of an emissive material, radiance emissive × texture, from
 //                  both faces; sampled uniformly by area.
-// One light is chosen per sample in proportion to its power.
+// One light is chosen per sample in proportion to its power. Without `sample_emissive_meshes`
+// the emissive triangles are not sampled (found by BSDF samples alone, for comparison).
 
 #include <optional>
 #include <vector>
@@ -41,7 +42,8 @@ struct SphereLightHit {
 
 class LightSet {
  public:
-  LightSet(const Scene& scene, const EmbreeScene& geometry, const TextureSet& textures);
+  LightSet(const Scene& scene, const EmbreeScene& geometry, const TextureSet& textures,
+           bool sample_emissive_meshes = true);
 
   bool empty() const { return distribution_.empty(); }
 
@@ -59,6 +61,7 @@ class LightSet {
   // sample() gives its direction as seen from `viewer`.
   glm::vec3 emitted(const SurfacePoint& point) const;
   float emitter_pdf(const SurfacePoint& point, glm::vec3 viewer) const;
+  bool samples_emissive_meshes() const { return sample_emissive_meshes_; }
 
  private:
   struct Punctual {
@@ -88,6 +91,7 @@ class LightSet {
   std::vector<EmissiveObject> emissive_;
   std::vector<std::pair<int, int>> triangles_;  // distribution index − punctual count → (object, triangle)
   DiscreteDistribution distribution_;
+  bool sample_emissive_meshes_ = true;
 };
 
 }  // namespace rayfold

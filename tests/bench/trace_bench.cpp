@@ -55,6 +55,7 @@ struct Options {
   int reference_spp = 0;  // > 0: also the display-frame PSNR against a render at this count
   // The reference's combined image: read from here if it exists, else rendered and written here.
   std::string reference_exr;
+  float reference_clamp_indirect = 0.0f;  // the reference's indirect clamp: 0, unbiased
   // Another renderer's frame of the same view (a linear RGBA EXR, e.g. scripts/cycles-render.py):
   // per-channel frame means side by side and the display-frame PSNR between the two.
   std::string compare_exr;
@@ -170,6 +171,18 @@ std::vector<uint8_t> display_frame(const Image& image) {
   return out;
 }
 
+// The brightest pixel (grey) where no emissive object is seen: the fireflies, not the lamps.
+double brightest_off_emitters(const Scene& scene, const GoldLayers& layers) {
+  double brightest = 0.0;
+  for (size_t i = 0; i < layers.combined.pixel_count(); ++i) {
+    bool emitter = false;
+    for (size_t o = 0; o < scene.objects.size() && !emitter; ++o)
+      emitter = scene.material_of(scene.objects[o]).is_emissive() && layers.objects[o].coverage.pixels()[i].r > 0.0f;
+    if (!emitter) brightest = std::max(brightest, grey(layers.combined.pixels()[i]));
+  }
+  return brightest;
+}
+
 double display_psnr(const Image& a_image, const Image& b_image) {
   if (a_image.width() != b_image.width() || a_image.height() != b_image.height())
     throw bad_input("frames of {}x{} and {}x{} cannot be compared", a_image.width(), a_image.height(), b_image.width(),
@@ -186,13 +199,15 @@ glm::dvec3 frame_mean(const Image& image) {
   return sum / double(image.pixel_count());
 }
 
-// The reference is unbiased: no clamps, every pixel at its full sample count, another seed; it
-// keeps the light-sampling and glass-shadow settings (the model the frames approximate).
+// The reference: every pixel at its full sample count, another seed, no direct clamp and the
+// given indirect clamp (0: unbiased); it keeps the light-sampling and glass-shadow settings (the
+// model the frames approximate).
 Convergence converge(const Scene& scene, const Camera& camera, GoldRenderSettings settings, const GoldLayers& rendered,
-                     int reference_spp, const std::string& reference_exr) {
+                     int reference_spp, const std::string& reference_exr, float reference_clamp_indirect) {
   Convergence c;
   settings.samples_per_pixel = reference_spp;
-  settings.clamp_direct = settings.clamp_indirect = 0.0f;
+  settings.clamp_direct = 0.0f;
+  settings.clamp_indirect = reference_clamp_indirect;
   settings.noise_threshold = 0.0f;
   c.reference_spp = strata_per_axis(reference_spp) * strata_per_axis(reference_spp);
   settings.seed += 7777777;
@@ -243,7 +258,8 @@ int run(const Options& options) {
   const int spp = strata_per_axis(options.spp) * strata_per_axis(options.spp);
   std::optional<Convergence> convergence;
   if (options.reference_spp > 0)
-    convergence = converge(scene, camera, settings, rendered, options.reference_spp, options.reference_exr);
+    convergence = converge(scene, camera, settings, rendered, options.reference_spp, options.reference_exr,
+                           options.reference_clamp_indirect);
   std::optional<Image> other;
   if (!options.compare_exr.empty()) other = read_exr_rgba(options.compare_exr);
 
@@ -263,7 +279,7 @@ int run(const Options& options) {
         {"clamp_indirect", settings.clamp_indirect},
         {"noise_threshold", settings.noise_threshold},
         {"min_samples", settings.min_samples},
-        {"light_sampling", settings.light_sampling},
+        {"sample_emissive_meshes", settings.sample_emissive_meshes},
         {"shadows_through_glass", settings.shadows_through_glass}}},
       {"camera_samples_per_pixel", double(stats.camera_samples) / (double(options.width) * options.height)},
       {"noise_mean", stats.noise_mean},
@@ -274,6 +290,7 @@ int run(const Options& options) {
          for (const glm::vec4& p : rendered.combined.pixels()) brightest = std::max(brightest, grey(p));
          return brightest;
        }()},
+      {"max_pixel_off_emitters", brightest_off_emitters(scene, rendered)},
       {"renderer",
        {{"seconds", stats.seconds},
         {"rays",
@@ -334,6 +351,8 @@ int run(const Options& options) {
                convergence->display_psnr_db);
     fmt::print("| brightest pixel / mean pixel | {:.1f} |\n", convergence->max_pixel_over_mean);
   }
+  fmt::print("| brightest pixel off the emitters / mean pixel | {:.1f} |\n",
+             report["max_pixel_off_emitters"].get<double>() / std::max(noise.mean_pixel, 1e-30));
   fmt::print("| camera samples per pixel | {:.1f} |\n", report["camera_samples_per_pixel"].get<double>());
   fmt::print("| noise estimate, mean / 99th percentile | {:.4f} / {:.4f} |\n", stats.noise_mean, stats.noise_p99);
   if (other)
@@ -369,6 +388,9 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber);
     app.add_option("--reference-exr", options.reference_exr,
                    "the reference's combined image: read if it exists, else rendered and written there");
+    app.add_option("--reference-clamp-indirect", options.reference_clamp_indirect,
+                   "the reference's indirect clamp (default 0: unbiased)")
+        ->check(CLI::NonNegativeNumber);
     app.add_option("--compare", options.compare_exr, "another renderer's frame of the view (linear RGBA EXR)");
     GoldRenderSettings& q = options.quality;
     app.add_option("--clamp-direct", q.clamp_direct, "direct-light clamp (0: off)")->check(CLI::NonNegativeNumber);
@@ -378,11 +400,11 @@ int main(int argc, char** argv) {
         ->check(CLI::NonNegativeNumber);
     app.add_option("--min-samples", q.min_samples, "samples before adaptive sampling may stop a pixel")
         ->check(CLI::PositiveNumber);
-    bool no_light_sampling = false, no_glass_shadows = false;
-    app.add_flag("--no-light-sampling", no_light_sampling, "BSDF sampling alone");
+    bool no_emissive_sampling = false, no_glass_shadows = false;
+    app.add_flag("--no-emissive-sampling", no_emissive_sampling, "emissive meshes found by BSDF samples alone");
     app.add_flag("--no-glass-shadows", no_glass_shadows, "glass opaque to shadow rays");
     if (const int code = cli::parse(app, argc, argv); code >= 0) return code;
-    q.light_sampling = !no_light_sampling;
+    q.sample_emissive_meshes = !no_emissive_sampling;
     q.shadows_through_glass = !no_glass_shadows;
     return run(options);
   });
