@@ -5,10 +5,12 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -101,6 +103,39 @@ TEST(Render, OutOfRangeSampleListWritesNothing) {
       << output;
   EXPECT_NE(output.find("out of range"), std::string::npos) << output;
   EXPECT_FALSE(fs::exists(dir / "work"));
+}
+
+// A negative clamp or threshold, or min_samples above the samples per pixel: one bad-input line
+// naming the field, exit 65, and no work directory.
+TEST(Render, BadSamplingSettingsAreOneLineAndWriteNothing) {
+  test::ScratchDir dir;
+  const std::vector<std::byte> text = read_file(small_space());
+  nlohmann::json base = nlohmann::json::parse(reinterpret_cast<const char*>(text.data()),
+                                              reinterpret_cast<const char*>(text.data()) + text.size());
+  base["scene"] = (test::source_dir() / "assets/demo/demo.glb").string();
+  const std::pair<const char*, nlohmann::json> cases[] = {
+      {"clamp_indirect", -1.0}, {"clamp_direct", -0.5}, {"noise_threshold", -0.01}};
+  int k = 0;
+  auto expect_refused = [&](const nlohmann::json& doc, const std::string& needle) {
+    const fs::path space = dir / fmt::format("bad-sampling-{}.json", k++);
+    write_text_file_atomic(space, doc.dump());
+    std::string output;
+    const int code = test::run_command(compile() + " render " + space.string() + " --work " + (dir / "work").string(),
+                                       &output);
+    EXPECT_EQ(code, 65) << output;
+    EXPECT_NE(output.find(needle), std::string::npos) << output;
+    EXPECT_EQ(std::count(output.begin(), output.end(), '\n'), 1) << output;
+    EXPECT_FALSE(fs::exists(dir / "work"));
+  };
+  for (const auto& [field, value] : cases) {
+    nlohmann::json doc = base;
+    doc[field] = value;
+    expect_refused(doc, fmt::format("field '{}' must not be negative", field));
+  }
+  nlohmann::json doc = base;
+  doc["noise_threshold"] = 0.01;
+  doc["min_samples"] = 17;  // the small space has 16 samples per pixel
+  expect_refused(doc, "field 'min_samples' must be an integer from 1 to 16, not 17");
 }
 
 }  // namespace
