@@ -147,6 +147,7 @@ class PathTracer {
       const Material& m = scene.material_of(scene.objects[i]);
       shading_[i].material = &m;
       shading_[i].smooth_glass = m.transmission > 0.0f && m.metallic < 1.0f && m.roughness < kMirrorRoughness;
+      has_smooth_glass_ = has_smooth_glass_ || shading_[i].smooth_glass;
       if (m.transmission > 0.0f && std::isfinite(m.attenuation_distance) && m.attenuation_distance > 0.0f) {
         // σ = −ln(colour)/distance, so colour^(d/distance) = exp(−σ d); a black channel absorbs all.
         for (int c = 0; c < 3; ++c)
@@ -203,6 +204,7 @@ class PathTracer {
   const LightSet& lights_;
   const GoldRenderSettings& settings_;
   std::vector<ObjectShading> shading_;
+  bool has_smooth_glass_ = false;
 };
 
 SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& first, RayCounts& counts) const {
@@ -376,7 +378,10 @@ bool PathTracer::follow(const BsdfSample& scatter, int bounce, SurfacePoint& poi
 // for light refracted toward the point, which no light sample can find (docs/layers.md).
 glm::vec3 PathTracer::shadow_transmittance(Ray ray, bool& crossed, RayCounts& counts) const {
   crossed = false;
-  if (!settings_.shadows_through_glass) return geometry_.occluded(ray) ? glm::vec3(0.0f) : glm::vec3(1.0f);
+  // Most shadow rays meet nothing: Embree's any-hit query answers those fastest. Only a blocked
+  // one, in a scene with glass, is walked hit by hit to see whether glass alone blocks it.
+  if (!geometry_.occluded(ray)) return glm::vec3(1.0f);
+  if (!settings_.shadows_through_glass || !has_smooth_glass_) return glm::vec3(0.0f);
   glm::vec3 transmittance(1.0f);
   for (int crossing = 0;; ++crossing) {
     const Hit hit = geometry_.intersect(ray);
