@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <numbers>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -384,6 +385,25 @@ struct ObjectSummary {
   size_t triangles;
 };
 
+// An object of a scene: one node with one single-primitive mesh.
+struct ObjectSpec {
+  const char* name;
+  MeshData mesh;
+  int material;
+  glm::vec3 translation;
+};
+
+// Adds each object's mesh and node to the file and the scene; returns what was added.
+std::vector<ObjectSummary> add_objects(GlbBuilder& glb, std::span<const ObjectSpec> objects, tinygltf::Scene& scene) {
+  std::vector<ObjectSummary> summary;
+  for (const ObjectSpec& o : objects) {
+    const int mesh = glb.add_mesh(o.name, o.mesh, o.material);
+    scene.nodes.push_back(glb.add_node(mesh_node(o.name, mesh, o.translation)));
+    summary.push_back({o.name, o.mesh.triangle_count()});
+  }
+  return summary;
+}
+
 int run(const std::filesystem::path& out_dir) {
   GlbBuilder glb;
 
@@ -422,12 +442,6 @@ int run(const std::filesystem::path& out_dir) {
   glb.use_extension("KHR_materials_ior");
 
   // The objects, one node and one single-primitive mesh each.
-  struct ObjectSpec {
-    const char* name;
-    MeshData mesh;
-    int material;
-    glm::vec3 translation;
-  };
   const ObjectSpec objects[] = {
       {"floor", make_floor(), floor_mat, glm::vec3(0.0f)},
       {"walls", make_walls(), wall_mat, glm::vec3(0.0f)},
@@ -439,14 +453,9 @@ int run(const std::filesystem::path& out_dir) {
   };
   tinygltf::Scene scene;
   scene.name = "demo";
-  std::vector<ObjectSummary> summary;
+  const std::vector<ObjectSummary> summary = add_objects(glb, objects, scene);
   size_t triangles = 0;
-  for (const ObjectSpec& o : objects) {
-    const int mesh = glb.add_mesh(o.name, o.mesh, o.material);
-    scene.nodes.push_back(glb.add_node(mesh_node(o.name, mesh, o.translation)));
-    summary.push_back({o.name, o.mesh.triangle_count()});
-    triangles += o.mesh.triangle_count();
-  }
+  for (const ObjectSummary& o : summary) triangles += o.triangles;
 
   // The camera, at the middle of its arc.
   tinygltf::Camera camera;
@@ -574,12 +583,6 @@ void write_glass_room(const std::filesystem::path& out_dir) {
        {"KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume", "KHR_materials_emissive_strength"})
     glb.use_extension(e);
 
-  struct ObjectSpec {
-    const char* name;
-    MeshData mesh;
-    int material;
-    glm::vec3 translation;
-  };
   const ObjectSpec objects[] = {
       {"floor", make_floor(), floor_mat, glm::vec3(0.0f)},
       {"walls", make_walls(), wall_mat, glm::vec3(0.0f)},
@@ -593,8 +596,7 @@ void write_glass_room(const std::filesystem::path& out_dir) {
   };
   tinygltf::Scene scene;
   scene.name = "glass_room";
-  for (const ObjectSpec& o : objects)
-    scene.nodes.push_back(glb.add_node(mesh_node(o.name, glb.add_mesh(o.name, o.mesh, o.material), o.translation)));
+  add_objects(glb, objects, scene);
 
   tinygltf::Camera camera;
   camera.name = "camera";
