@@ -117,8 +117,12 @@ test::CachedWork animated_work(const test::TestContent& orbit) {
                      root / "camera-animation" / "work",
                      false,
                      {}};
-  const std::string stamp =
-      test::compiler_stamp(space_text + "\n" + read_text_file(orbit.pack.parent_path() / "stamp.txt"));
+  const std::vector<std::string> stages = {" infer " + w.space.string() + " --work " + w.work.string(),
+                                           " encode " + w.space.string() + " --work " + w.work.string() +
+                                               " --ratio 16 -o " + (w.dir / "content.rfpack").string()};
+  std::string inputs = space_text + "\n" + read_text_file(orbit.pack.parent_path() / "stamp.txt");
+  for (const std::string& stage : stages) inputs += stage + "\n";
+  const std::string stamp = test::compiler_stamp(inputs);
   if (fs::exists(w.dir / "stamp.txt") && read_text_file(w.dir / "stamp.txt") == stamp) {
     w.ready = true;
     return w;
@@ -131,9 +135,7 @@ test::CachedWork animated_work(const test::TestContent& orbit) {
   }
   std::ofstream(w.space) << space_text;
   const std::string compile = test::program("rayfold-compile").string();
-  for (const std::string& stage : {" infer " + w.space.string() + " --work " + w.work.string(),
-                                   " encode " + w.space.string() + " --work " + w.work.string() + " --ratio 48 -o " +
-                                       (w.dir / "content.rfpack").string()})
+  for (const std::string& stage : stages)
     if (test::run_command(compile + stage, &w.output) != 0) {
       w.output = compile + stage + "\n" + w.output;
       return w;

@@ -341,13 +341,12 @@ TEST_F(PlayerTest, BlendAtASampleIsThatSampleAndBetweenSamplesLiesBetween) {
     }
   std::printf("blend at light %.2f: worst linear deviation %.3g, worst 8-bit deviation %d, %d values moved by >= 4\n",
               kT, worst_linear, worst_code, moved);
-  // The light really moves the picture (measured: 27 values differ by 4 steps or more between
-  // the ends; 84 by 8 steps before the gold frames clamped indirect light at Cycles' 10, which
-  // took the fireflies that swung with the light out of them), so the mix is not trivially
-  // either end.
-  EXPECT_GE(moved, 15);
-  // Measured: linear deviation 5.2e-8 (float rounding of the weighted texture sum), 8-bit
-  // deviation 0; one step allows the device's pow and rounding to fall the other way at a tie.
+  // The light really moves the picture (measured: 3,138 values differ by 4 steps or more
+  // between the ends; the fixture is coded at 16:1 since clean gold frames at 48:1 left the two
+  // light samples one coarse level, identical), so the mix is not trivially either end.
+  EXPECT_GE(moved, 500);
+  // Measured: linear deviation 1.3e-7 (float rounding of the weighted texture sum), 8-bit
+  // deviation 1; one step allows the device's pow and rounding to fall the other way at a tie.
   EXPECT_LT(worst_linear, 1e-6);
   EXPECT_LE(worst_code, 1);
   EXPECT_EQ(outside, 0) << "8-bit values outside the two end frames (by more than one step)";

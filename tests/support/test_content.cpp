@@ -13,7 +13,7 @@ std::string space_text() { return tiny_demo_space({.block_views = 2, .block_ligh
 
 TestContent test_content(std::string* error) {
   const CachedWork cached =
-      cached_work("player", space_text(), {"all {space} --work {work} -o {dir}/content.rfpack --ratio 48"});
+      cached_work("player", space_text(), {"all {space} --work {work} -o {dir}/content.rfpack --ratio 16"});
   if (!cached.ready && error) *error = cached.output;
   return {cached.ready ? cached.dir / "content.rfpack" : std::filesystem::path(), cached.space, cached.work};
 }
