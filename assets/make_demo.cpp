@@ -404,6 +404,25 @@ std::vector<ObjectSummary> add_objects(GlbBuilder& glb, std::span<const ObjectSp
   return summary;
 }
 
+// The scene's one camera (glTF camera 0, node "camera"): perspective, 4:3, 5 cm to 50 m; returns
+// its node.
+int add_camera(GlbBuilder& glb, double yfov, const Placement& placement) {
+  tinygltf::Camera camera;
+  camera.name = "camera";
+  camera.type = "perspective";
+  camera.perspective.yfov = yfov;
+  camera.perspective.aspectRatio = 4.0 / 3.0;
+  camera.perspective.znear = 0.05;
+  camera.perspective.zfar = 50.0;
+  glb.model().cameras.push_back(camera);
+  tinygltf::Node node;
+  node.name = "camera";
+  node.camera = int(glb.model().cameras.size()) - 1;
+  node.translation = to_doubles(placement.translation);
+  node.rotation = to_doubles(placement.rotation);
+  return glb.add_node(node);
+}
+
 int run(const std::filesystem::path& out_dir) {
   GlbBuilder glb;
 
@@ -458,21 +477,7 @@ int run(const std::filesystem::path& out_dir) {
   for (const ObjectSummary& o : summary) triangles += o.triangles;
 
   // The camera, at the middle of its arc.
-  tinygltf::Camera camera;
-  camera.name = "camera";
-  camera.type = "perspective";
-  camera.perspective.yfov = 0.9;
-  camera.perspective.aspectRatio = 4.0 / 3.0;
-  camera.perspective.znear = 0.05;
-  camera.perspective.zfar = 50.0;
-  glb.model().cameras.push_back(camera);
-  const Placement rest = camera_on_arc(0.0f);
-  tinygltf::Node camera_node;
-  camera_node.name = "camera";
-  camera_node.camera = 0;
-  camera_node.translation = to_doubles(rest.translation);
-  camera_node.rotation = to_doubles(rest.rotation);
-  const int camera_index = glb.add_node(camera_node);
+  const int camera_index = add_camera(glb, 0.9, camera_on_arc(0.0f));
   scene.nodes.push_back(camera_index);
 
   // The light: a warm point light that the extras make a sphere, hanging at rest on its rod.
@@ -598,21 +603,8 @@ void write_glass_room(const std::filesystem::path& out_dir) {
   scene.name = "glass_room";
   add_objects(glb, objects, scene);
 
-  tinygltf::Camera camera;
-  camera.name = "camera";
-  camera.type = "perspective";
-  camera.perspective.yfov = 0.75;
-  camera.perspective.aspectRatio = 4.0 / 3.0;
-  camera.perspective.znear = 0.05;
-  camera.perspective.zfar = 50.0;
-  glb.model().cameras.push_back(camera);
-  tinygltf::Node camera_node;
-  camera_node.name = "camera";
-  camera_node.camera = 0;
-  const glm::vec3 eye{0.0f, 1.3f, 1.7f}, target{0.0f, 0.85f, 0.0f};
-  camera_node.translation = to_doubles(eye);
-  camera_node.rotation = to_doubles(look_at(eye, target));
-  scene.nodes.push_back(glb.add_node(camera_node));
+  const glm::vec3 eye{0.0f, 1.3f, 1.7f};
+  scene.nodes.push_back(add_camera(glb, 0.75, {eye, look_at(eye, {0.0f, 0.85f, 0.0f})}));
 
   // 2 W/sr once divided by 683 lm/W (docs/layers.md, Units), in the front-left corner.
   tinygltf::Light light;
