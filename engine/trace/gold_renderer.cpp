@@ -51,20 +51,6 @@ glm::vec3 offset_point(glm::vec3 p, glm::vec3 normal, glm::vec3 direction) {
 
 float max_component(glm::vec3 v) { return std::max({v.x, v.y, v.z}); }
 
-// Firefly control: a contribution split into its diffuse and specular parts, scaled together so
-// their channel sum is at most `limit` (0: no limit). Scaling both keeps the layers' sum the
-// clamped total, so combined = Σ layers still holds.
-void clamp_contribution(glm::vec3& diffuse, glm::vec3& specular, float limit) {
-  if (!(limit > 0.0f)) return;
-  const glm::vec3 total = diffuse + specular;
-  const float sum = std::abs(total.x) + std::abs(total.y) + std::abs(total.z);
-  if (sum > limit) {
-    const float scale = limit / sum;
-    diffuse *= scale;
-    specular *= scale;
-  }
-}
-
 // Shadow rays cross at most this many smooth-dielectric surfaces; a light behind more is shadowed.
 constexpr int kMaxGlassCrossings = 8;
 
@@ -82,6 +68,23 @@ struct SampleRadiance {
   glm::vec3 specular{0.0f};
   glm::vec3 background{0.0f};
 };
+
+// Adds a contribution, split into its diffuse and specular parts, to a sample's layers. Firefly
+// control: both parts are scaled together so their channel sum is at most `limit` (0: no limit),
+// which keeps the layers' sum the clamped total, so combined = Σ layers still holds.
+void add_clamped(SampleRadiance& out, glm::vec3 diffuse, glm::vec3 specular, float limit) {
+  if (limit > 0.0f) {
+    const glm::vec3 total = diffuse + specular;
+    const float sum = std::abs(total.x) + std::abs(total.y) + std::abs(total.z);
+    if (sum > limit) {
+      const float scale = limit / sum;
+      diffuse *= scale;
+      specular *= scale;
+    }
+  }
+  out.diffuse += diffuse;
+  out.specular += specular;
+}
 
 struct RayCounts {
   uint64_t primary = 0;
@@ -119,10 +122,7 @@ struct PathState {
   bool through_glass_after_light_sample() const { return after_light_sample && glass_crossings > 0; }
 
   void add(glm::vec3 radiance, float clamp, SampleRadiance& out) const {
-    glm::vec3 diffuse = beta_diffuse * radiance, specular = beta_specular * radiance;
-    clamp_contribution(diffuse, specular, clamp);
-    out.diffuse += diffuse;
-    out.specular += specular;
+    add_clamped(out, beta_diffuse * radiance, beta_specular * radiance, clamp);
   }
 };
 
@@ -246,9 +246,7 @@ void PathTracer::add_emission(const SurfacePoint& point, int bounce, const PathS
   const glm::vec3 emitted = lights_.emitted(point);
   if (max_component(emitted) > 0.0f) {
     if (bounce == 0) {
-      glm::vec3 none(0.0f), seen = emitted;
-      clamp_contribution(none, seen, settings_.clamp_direct);
-      out.specular += seen;
+      add_clamped(out, glm::vec3(0.0f), emitted, settings_.clamp_direct);
     } else if (!(settings_.shadows_through_glass && lights_.samples_emissive_meshes() &&
                  path.through_glass_after_light_sample())) {
       const float w = path.previous_delta
@@ -284,10 +282,7 @@ void PathTracer::sample_light(const SurfacePoint& point, const Bsdf& bsdf, int b
         const float w = light->delta || !continues || crossed ? 1.0f : power_heuristic(light->pdf, bsdf_pdf);
         const glm::vec3 scale = light->radiance * transmittance * (bsdf.cos_theta(light->direction) * w / light->pdf);
         if (bounce == 0) {
-          glm::vec3 diffuse = f.diffuse * scale, specular = f.specular * scale;
-          clamp_contribution(diffuse, specular, settings_.clamp_direct);
-          out.diffuse += diffuse;
-          out.specular += specular;
+          add_clamped(out, f.diffuse * scale, f.specular * scale, settings_.clamp_direct);
         } else {
           path.add((f.diffuse + f.specular) * scale, clamp_at(bounce), out);
         }
