@@ -195,7 +195,8 @@ class InferStage {
   int run() {
     // Each object belongs to one of the staggered block grids; a sample is visited once per grid,
     // for the objects of that grid.
-    const size_t grids = std::min<size_t>(size_t(space_.block_grids()), scene_.objects.size());
+    grids_ = std::min<size_t>(size_t(space_.block_grids()), scene_.objects.size());
+    const size_t grids = grids_;
     // With staggered grids each sample is visited once per grid: counting those as "samples"
     // made a 256-sample space read "69/512 samples".
     progress_.emplace("infer", samples_.size() * grids, grids > 1 ? "sample visits" : "samples");
@@ -386,6 +387,7 @@ class InferStage {
         throw bad_input("gold layers are {}x{}, the space asks for {}x{}", gold.width, gold.height, width_, height_)
             .in_file(paths.gold.string());
 
+      std::optional<TextureTracer> tracer;  // the ray-traced baseline's, built once per sample
       for (size_t o = 0; o < scene_.objects.size(); ++o) {
         if (!work.charts[o]) continue;
         const std::string& name = scene_.objects[o].name;
@@ -398,7 +400,9 @@ class InferStage {
         }
         if (options_.baselines && !imported) {
           const auto start = Clock::now();
-          const TracedTexture traced = trace_texture(posed, camera, o, *work.charts[o], s);
+          if (!tracer) tracer.emplace(posed, GoldRenderSettings(), options_.threads);
+          const TracedTexture traced =
+              trace_texture(*tracer, posed, camera, o, *work.charts[o], s, work.inference->texel_levels_to_trace(o));
           work.inference->measure_traced(o, traced.diffuse, traced.specular);
           traced_seconds += seconds_since(start);
         }
@@ -428,9 +432,9 @@ class InferStage {
   }
 
   // The ray-traced baseline (docs/design.md, "Baselines"): our renderer's transport traced
-  // straight into the object's chart texture at this sample.
-  TracedTexture trace_texture(const Scene& posed, const Camera& camera, size_t o, const Chart& chart,
-                              size_t sample) const {
+  // straight into the object's chart texture at this sample, at the texels its rows see and as finely as they see them.
+  TracedTexture trace_texture(const TextureTracer& tracer, const Scene& posed, const Camera& camera, size_t o,
+                              const Chart& chart, size_t sample, std::vector<uint8_t> texel_levels) const {
     TextureTraceRequest trace;
     trace.object = o;
     trace.width = chart.width;
@@ -440,8 +444,8 @@ class InferStage {
     trace.eye = glm::vec3(glm::inverse(posed.view_matrix(camera))[3]);
     trace.samples_per_texel = options_.baseline_spp;
     trace.seed = sample;
-    trace.threads = options_.threads;
-    return trace_into_texture(posed, trace, GoldRenderSettings());
+    trace.texel_levels = std::move(texel_levels);
+    return tracer.trace(trace);
   }
 
   // One line per object however many samples: a camera path through a room leaves walls out
@@ -483,7 +487,9 @@ class InferStage {
   }
 
   json report_section(const GroupStats& total, size_t skipped) const {
-    const double n = std::max<int64_t>(total.samples, 1);
+    // Per sample, not per visit: with staggered grids each sample is visited once per grid, and
+    // a sample's cost is what all its visits took.
+    const double n = std::max<double>(double(total.samples) / double(std::max<size_t>(grids_, 1)), 1.0);
     json objects = json::object();
     for (const auto& [object, layers] : total.objects)
       for (const auto& [layer, s] : layers) {
@@ -551,6 +557,7 @@ class InferStage {
   uint32_t width_ = 0, height_ = 0;
   int supersampling_ = 1;
   size_t camera_ = 0;
+  size_t grids_ = 1;  // staggered block grids: visits per sample
   std::vector<size_t> samples_;
   std::map<size_t, std::string> gold_keys_;
   std::string scene_hash_;

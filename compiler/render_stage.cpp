@@ -28,7 +28,7 @@ namespace {
 Hash128 gold_key(const Hash128& scene_file, const Scene& posed, int camera, size_t sample,
                  const GoldRenderSettings& s) {
   Hasher h;
-  h.add("rayfold-gold-3").add(scene_file.hex()).add(static_cast<int64_t>(camera)).add(static_cast<int64_t>(sample));
+  h.add("rayfold-gold-4").add(scene_file.hex()).add(static_cast<int64_t>(camera)).add(static_cast<int64_t>(sample));
   for (const Node& node : posed.nodes) h.add(std::as_bytes(std::span(&node.world, 1)));
   h.add(int64_t{s.width}).add(int64_t{s.height}).add(int64_t{s.samples_per_pixel}).add(int64_t{s.max_bounces});
   h.add(int64_t{s.roulette_after}).add(static_cast<int64_t>(s.seed));

@@ -29,6 +29,51 @@ uint32_t TexelLayout::texel_count() const {
   return level_offset.back() + level_width(levels - 1) * level_height(levels - 1);
 }
 
+std::vector<uint8_t> level0_finest_levels(const RenderingMatrix& a, uint32_t margin) {
+  const TexelLayout& layout = a.texels;
+  const uint32_t w = layout.width, h = layout.height;
+  std::vector<uint8_t> used_column(layout.texel_count(), 0);
+  for (size_t e = 0; e < a.nonzeros(); ++e)
+    if (a.weight[e] != 0.0f) used_column[a.column[e]] = 1;
+  std::vector<uint8_t> finest(size_t{w} * h, kUnseenLevel);
+  // Coarsest level first, so finer ones overwrite. Each level's used texels mark their level-0
+  // blocks, grown by the margin, as rectangles in a 2D difference array; a prefix sum then
+  // says which texels any of them covers.
+  std::vector<int32_t> delta(size_t{w + 1} * (h + 1));
+  for (uint32_t l = layout.levels; l-- > 0;) {
+    std::fill(delta.begin(), delta.end(), 0);
+    bool any = false;
+    const uint32_t lw = layout.level_width(l), lh = layout.level_height(l);
+    for (uint32_t y = 0; y < lh; ++y)
+      for (uint32_t x = 0; x < lw; ++x) {
+        if (!used_column[layout.column(l, x, y)]) continue;
+        any = true;
+        const uint64_t x0 = uint64_t{x} * w / lw, x1 = uint64_t{x + 1} * w / lw;
+        const uint64_t y0 = uint64_t{y} * h / lh, y1 = uint64_t{y + 1} * h / lh;
+        const auto gx0 = static_cast<uint32_t>(x0 > margin ? x0 - margin : 0);
+        const auto gy0 = static_cast<uint32_t>(y0 > margin ? y0 - margin : 0);
+        const auto gx1 = static_cast<uint32_t>(std::min<uint64_t>(w, x1 + margin));
+        const auto gy1 = static_cast<uint32_t>(std::min<uint64_t>(h, y1 + margin));
+        delta[size_t{gy0} * (w + 1) + gx0] += 1;
+        delta[size_t{gy0} * (w + 1) + gx1] -= 1;
+        delta[size_t{gy1} * (w + 1) + gx0] -= 1;
+        delta[size_t{gy1} * (w + 1) + gx1] += 1;
+      }
+    if (!any) continue;
+    for (uint32_t y = 0; y <= h; ++y)
+      for (uint32_t x = 0; x <= w; ++x) {
+        int32_t& d = delta[size_t{y} * (w + 1) + x];
+        if (x > 0) d += delta[size_t{y} * (w + 1) + x - 1];
+        if (y > 0) d += delta[size_t{y - 1} * (w + 1) + x];
+        if (x > 0 && y > 0) d -= delta[size_t{y - 1} * (w + 1) + x - 1];
+      }
+    for (uint32_t y = 0; y < h; ++y)
+      for (uint32_t x = 0; x < w; ++x)
+        if (delta[size_t{y} * (w + 1) + x] > 0) finest[size_t{y} * w + x] = static_cast<uint8_t>(l);
+  }
+  return finest;
+}
+
 std::vector<float> RenderingMatrix::multiply(const std::vector<float>& x) const {
   if (x.size() != texels.texel_count())
     throw internal_error("A·x with {} values for {} texels", x.size(), texels.texel_count());

@@ -52,6 +52,15 @@ struct RenderingMatrix {
 // e.g. only the pixels a gold layer's coverage lets constrain the texture.
 RenderingMatrix keep_rows(const RenderingMatrix& a, const std::vector<bool>& keep);
 
+// Per level-0 texel (row-major), the finest MIP level a's rows see it through — used itself
+// (0), or under a used texel of level l, which box-filters it — with each used texel's block
+// grown by `margin` texels each way; kUnseenLevel where no row sees it. A texture traced at
+// level 0 needs only the seen texels for A·x to see it whole (the margin holds what the fill of
+// off-surface texels draws on beside them), and a texel seen only through level l only as
+// finely as that level.
+inline constexpr uint8_t kUnseenLevel = 0xff;
+std::vector<uint8_t> level0_finest_levels(const RenderingMatrix& a, uint32_t margin);
+
 // The colour of `image` (of a's pixel grid) at every row's pixel: the right-hand side b.
 std::vector<glm::vec3> row_values(const RenderingMatrix& a, const Image& image);
 

@@ -167,6 +167,15 @@ bool TextureInference::observe(size_t object, const Scene& posed, const Camera& 
   return true;
 }
 
+std::vector<uint8_t> TextureInference::texel_levels_to_trace(size_t object) const {
+  if (object >= views_.size() || views_[object].empty())
+    throw internal_error("texels to trace of object {}, which has no observation in this group", object);
+  // Off-surface texels the rows use are filled from the pull pyramid's nearest defined parent:
+  // a few texels of margin keep those parents' inputs traced for texels beside the surface.
+  constexpr uint32_t kFillMargin = 4;
+  return level0_finest_levels(views_[object].back().matrix, kFillMargin);
+}
+
 void TextureInference::measure_traced(size_t object, const Image& diffuse, const Image& specular) {
   if (object >= views_.size() || views_[object].empty())
     throw internal_error("ray-traced texture of object {}, which has no observation in this group", object);

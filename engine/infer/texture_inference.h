@@ -100,6 +100,11 @@ class TextureInference {
   // sample poses it. False when it covers no pixel enough there: it gets no texture at that sample.
   bool observe(size_t object, const Scene& posed, const Camera& camera, const ObjectGold& gold, size_t sample);
 
+  // Per level-0 texel, the finest level the object's latest observation sees it through
+  // (level0_finest_levels with the fill's margin): what a ray-traced texture for measure_traced
+  // must hold, and how finely.
+  std::vector<uint8_t> texel_levels_to_trace(size_t object) const;
+
   // Measures the ray-traced textures (level 0, alpha the fraction of the texel on the surface)
   // through the object's latest observation; off-surface texels and coarser levels are filled
   // as for forward mapping.

@@ -43,15 +43,8 @@ Ray PinholeCamera::ray(glm::vec2 film) const {
   return r;
 }
 
-int strata_per_axis(int samples_per_pixel) {
-  int n = 1;
-  while (n * n < samples_per_pixel) ++n;
-  return n;
-}
-
-glm::vec2 film_position(const PixelFilter& filter, int x, int y, int sample, int strata, glm::vec2 jitter) {
-  const glm::vec2 u = stratified_2d(static_cast<uint32_t>(sample), static_cast<uint32_t>(strata), jitter);
-  return glm::vec2(static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f) + filter.sample(u);
+glm::vec2 film_position(const PixelFilter& filter, int x, int y, glm::vec4 u) {
+  return glm::vec2(static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f) + filter.sample(glm::vec2(u.x, u.y));
 }
 
 }  // namespace rayfold

@@ -8,6 +8,7 @@
 #include <glm/mat3x3.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 #include "engine/image/pixel_filter.h"
 #include "engine/scene/scene.h"
@@ -33,12 +34,9 @@ class PinholeCamera {
   float znear_, zfar_;
 };
 
-// The side of the square stratification grid for a requested sample count: ⌈√spp⌉ (≥ 1).
-int strata_per_axis(int samples_per_pixel);
-
-// Where camera sample `sample` of pixel (x, y) lands on the film: stratum (sample mod n,
-// sample div n) of the n×n grid, jittered by `jitter`, then moved by the pixel filter's inverse
-// CDF, so the plain average of a pixel's samples is its filtered value.
-glm::vec2 film_position(const PixelFilter& filter, int x, int y, int sample, int strata, glm::vec2 jitter);
+// Where a camera sample of pixel (x, y) lands on the film: the point (u.x, u.y) of the unit
+// square (the sample's group 0, sampling.h) moved by the pixel filter's inverse CDF, so the plain
+// average of a pixel's samples is its filtered value.
+glm::vec2 film_position(const PixelFilter& filter, int x, int y, glm::vec4 u);
 
 }  // namespace rayfold

@@ -54,11 +54,34 @@ float max_component(glm::vec3 v) { return std::max({v.x, v.y, v.z}); }
 // Shadow rays cross at most this many smooth-dielectric surfaces; a light behind more is shadowed.
 constexpr int kMaxGlassCrossings = 8;
 
-// The 2D samples of the first path vertex, stratified across the pixel's samples like the
-// film position (each dimension by its own permutation of the strata).
-struct FirstVertexSamples {
-  glm::vec2 light{0.0f};
-  glm::vec2 bsdf{0.0f};
+// The numbers one path vertex draws (PathSample says which are Sobol points): the first two
+// vertices' BSDF directions and light samples from groups 1 and 2, the rest from the stream, in
+// trace_from's order.
+struct VertexSamples {
+  glm::vec2 direction{0.0f}, light{0.0f};
+  float light_choice = 0.0f, lobe = 0.0f, roulette = 0.0f;
+
+  static VertexSamples at(PathSample& u, int bounce) {
+    VertexSamples v;
+    Rng& rng = u.rng();
+    if (bounce < 2) {
+      const glm::vec4 g = u.group(static_cast<uint32_t>(1 + bounce));
+      v.direction = {g.x, g.y};
+      v.light = {g.z, g.w};
+    } else {
+      v.direction = rng.uniform2();
+      v.light = rng.uniform2();
+    }
+    if (bounce == 0) {
+      v.lobe = u.first().z;
+      v.light_choice = u.first().w;
+    } else {
+      v.lobe = rng.uniform();
+      v.light_choice = rng.uniform();
+    }
+    v.roulette = rng.uniform();
+    return v;
+  }
 };
 
 // What one camera sample contributes, by layer.
@@ -159,22 +182,18 @@ class PathTracer {
   }
 
   // A camera ray's contribution: what it hits first, and the path from there.
-  SampleRadiance trace(Ray ray, Rng& rng, const FirstVertexSamples& first, RayCounts& counts) const;
+  SampleRadiance trace(Ray ray, PathSample& u, RayCounts& counts) const;
   // The path from a first hit at `point` seen from direction `wo` (unit, towards the viewer):
   // adds its radiance to out.diffuse and out.specular. The camera ray and the texture tracer
   // (texture_tracer.h) both enter here, so their light transport is the same.
-  void trace_from(SurfacePoint point, glm::vec3 wo, Rng& rng, const FirstVertexSamples& first, RayCounts& counts,
-                  SampleRadiance& out) const;
+  void trace_from(SurfacePoint point, glm::vec3 wo, PathSample& u, RayCounts& counts, SampleRadiance& out) const;
 
  private:
-  // The steps of one path vertex, in trace_from's order (which fixes the order the random
-  // numbers are drawn in, so the same seed gives the same bits).
+  // The steps of one path vertex, in trace_from's order.
   void add_emission(const SurfacePoint& point, int bounce, const PathState& path, SampleRadiance& out) const;
-  void sample_light(const SurfacePoint& point, const Bsdf& bsdf, int bounce, bool continues, Rng& rng,
-                    const FirstVertexSamples& first, RayCounts& counts, const PathState& path,
-                    SampleRadiance& out) const;
-  std::optional<BsdfSample> next_direction(const Bsdf& bsdf, int bounce, Rng& rng, const FirstVertexSamples& first,
-                                           PathState& path) const;
+  void sample_light(const SurfacePoint& point, const Bsdf& bsdf, int bounce, bool continues, const VertexSamples& u,
+                    RayCounts& counts, const PathState& path, SampleRadiance& out) const;
+  std::optional<BsdfSample> next_direction(const Bsdf& bsdf, int bounce, const VertexSamples& u, PathState& path) const;
   bool follow(const BsdfSample& scatter, int bounce, SurfacePoint& point, glm::vec3& wo, RayCounts& counts,
               PathState& path, SampleRadiance& out) const;
   // What of a light sample's radiance reaches the shadow ray's origin: 0 behind an occluder, the
@@ -207,7 +226,7 @@ class PathTracer {
   bool has_smooth_glass_ = false;
 };
 
-SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& first, RayCounts& counts) const {
+SampleRadiance PathTracer::trace(Ray ray, PathSample& u, RayCounts& counts) const {
   SampleRadiance out;
   const Hit hit = geometry_.intersect(ray, RayCoherence::Coherent);
   ++counts.primary;
@@ -218,22 +237,23 @@ SampleRadiance PathTracer::trace(Ray ray, Rng& rng, const FirstVertexSamples& fi
   }
   if (!hit.found()) return out;
   out.object = hit.object;
-  trace_from(geometry_.surface_point(hit), -glm::normalize(ray.direction), rng, first, counts, out);
+  trace_from(geometry_.surface_point(hit), -glm::normalize(ray.direction), u, counts, out);
   return out;
 }
 
-void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, Rng& rng, const FirstVertexSamples& first,
-                            RayCounts& counts, SampleRadiance& out) const {
+void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, PathSample& u, RayCounts& counts,
+                            SampleRadiance& out) const {
   PathState path;
   for (int bounce = 0;; ++bounce) {
     add_emission(point, bounce, path, out);
     const Bsdf bsdf(material_at(point, texture_footprint(path, point, wo)), point, wo);
     if (bsdf.is_black()) break;
     const bool continues = bounce < settings_.max_bounces;
+    const VertexSamples vertex = VertexSamples::at(u, bounce);
     if (bsdf.has_non_delta() && !lights_.empty())
-      sample_light(point, bsdf, bounce, continues, rng, first, counts, path, out);
+      sample_light(point, bsdf, bounce, continues, vertex, counts, path, out);
     if (!continues) break;
-    const std::optional<BsdfSample> scatter = next_direction(bsdf, bounce, rng, first, path);
+    const std::optional<BsdfSample> scatter = next_direction(bsdf, bounce, vertex, path);
     if (!scatter) break;
     if (!follow(*scatter, bounce, point, wo, counts, path, out)) break;
   }
@@ -259,12 +279,10 @@ void PathTracer::add_emission(const SurfacePoint& point, int bounce, const PathS
 
 // Next-event estimation through the non-delta lobes: a light sample and its shadow ray. At the
 // first hit the BSDF's own split by family decides the layer; later, the path's throughput.
-void PathTracer::sample_light(const SurfacePoint& point, const Bsdf& bsdf, int bounce, bool continues, Rng& rng,
-                              const FirstVertexSamples& first, RayCounts& counts, const PathState& path,
+void PathTracer::sample_light(const SurfacePoint& point, const Bsdf& bsdf, int bounce, bool continues,
+                              const VertexSamples& u, RayCounts& counts, const PathState& path,
                               SampleRadiance& out) const {
-  const float u_select = rng.uniform();
-  const glm::vec2 u_light = bounce == 0 ? first.light : rng.uniform2();
-  if (const std::optional<LightSample> light = lights_.sample(point.position, u_select, u_light)) {
+  if (const std::optional<LightSample> light = lights_.sample(point.position, u.light_choice, u.light)) {
     float bsdf_pdf = 0.0f;
     const BsdfValue f = bsdf.eval(light->direction, &bsdf_pdf);
     if (max_component(f.diffuse + f.specular) > 0.0f) {
@@ -293,11 +311,9 @@ void PathTracer::sample_light(const SurfacePoint& point, const Bsdf& bsdf, int b
 
 // The BSDF sample the path continues along, with the throughput, η² and cone spread updated
 // for it; nothing when the BSDF gives none or Russian roulette ends the path.
-std::optional<BsdfSample> PathTracer::next_direction(const Bsdf& bsdf, int bounce, Rng& rng,
-                                                     const FirstVertexSamples& first, PathState& path) const {
-  const float u_lobe = rng.uniform();
-  const glm::vec2 u_direction = bounce == 0 ? first.bsdf : rng.uniform2();
-  std::optional<BsdfSample> scatter = bsdf.sample(u_lobe, u_direction);
+std::optional<BsdfSample> PathTracer::next_direction(const Bsdf& bsdf, int bounce, const VertexSamples& u,
+                                                     PathState& path) const {
+  std::optional<BsdfSample> scatter = bsdf.sample(u.lobe, u.direction);
   if (!scatter) return std::nullopt;
   if (bounce == 0) {
     path.beta_diffuse = scatter->weight_diffuse;
@@ -320,7 +336,7 @@ std::optional<BsdfSample> PathTracer::next_direction(const Bsdf& bsdf, int bounc
   if (bounce >= settings_.roulette_after) {
     // Survive with probability ~ throughput, so dim paths end early without bias.
     const float survive = std::min(1.0f, max_component((path.beta_diffuse + path.beta_specular) * path.eta_scale));
-    if (!(rng.uniform() < survive)) return std::nullopt;
+    if (!(u.roulette < survive)) return std::nullopt;
     path.beta_diffuse /= survive;
     path.beta_specular /= survive;
   }
@@ -375,6 +391,7 @@ glm::vec3 PathTracer::shadow_transmittance(Ray ray, bool& crossed, RayCounts& co
   crossed = false;
   // Most shadow rays meet nothing: Embree's any-hit query answers those fastest. Only a blocked
   // one, in a scene with glass, is walked hit by hit to see whether glass alone blocks it.
+  ++counts.shadow;
   if (!geometry_.occluded(ray)) return glm::vec3(1.0f);
   if (!settings_.shadows_through_glass || !has_smooth_glass_) return glm::vec3(0.0f);
   glm::vec3 transmittance(1.0f);
@@ -492,8 +509,7 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
   const auto start = Clock::now();
   validate(settings);
   const int width = settings.width, height = settings.height;
-  const int strata = strata_per_axis(settings.samples_per_pixel);
-  const uint32_t samples = static_cast<uint32_t>(strata * strata);
+  const auto samples = static_cast<uint32_t>(settings.samples_per_pixel);
 
   ThreadPool pool(settings.threads);
   const EmbreeDevice device(pool.size());
@@ -552,21 +568,10 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
         PixelState& pixel = pixel_at(x, y);
         if (pixel.done) continue;
         const uint64_t pixel_key = hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), ~0u);
-        const auto light_permutation = static_cast<uint32_t>(pixel_key);
-        const auto bsdf_permutation = static_cast<uint32_t>(pixel_key >> 32);
-        // The film strata too are visited in a pseudo-random order, so any prefix of a pixel's
-        // samples — where adaptive sampling stops — covers the pixel evenly.
-        const auto film_permutation = static_cast<uint32_t>(mix64(pixel_key));
         for (uint32_t s = pixel.taken; s < until; ++s) {
-          Rng rng(hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), s));
-          const glm::vec2 film =
-              film_position(settings.filter, x, y, static_cast<int>(permutation_element(s, samples, film_permutation)),
-                            strata, rng.uniform2());
-          FirstVertexSamples first;
-          const auto n = static_cast<uint32_t>(strata);
-          first.light = stratified_2d(permutation_element(s, samples, light_permutation), n, rng.uniform2());
-          first.bsdf = stratified_2d(permutation_element(s, samples, bsdf_permutation), n, rng.uniform2());
-          SampleRadiance r = tracer.trace(pinhole.ray(film), rng, first, counts);
+          PathSample u(pixel_key, s);
+          const glm::vec2 film = film_position(settings.filter, x, y, u.first());
+          SampleRadiance r = tracer.trace(pinhole.ray(film), u, counts);
           // A NaN or infinity from a degenerate configuration would poison the pixel's mean;
           // the sample keeps its coverage and loses its radiance.
           if (!finite(r.diffuse) || !finite(r.specular) || !finite(r.background))
@@ -719,20 +724,17 @@ void SurfaceTracer::parallel_for(size_t count, const std::function<void(size_t)>
   });
 }
 
-SurfaceRadiance SurfaceTracer::radiance(int object, int triangle, glm::vec2 barycentrics, glm::vec3 eye, Rng& rng,
-                                        glm::vec2 u_light, glm::vec2 u_bsdf) const {
+SurfaceRadiance SurfaceTracer::radiance(int object, int triangle, glm::vec2 barycentrics, glm::vec3 eye,
+                                        PathSample& u) const {
   const SurfacePoint point = state_->geometry.surface_point(object, triangle, barycentrics.x, barycentrics.y);
   const glm::vec3 to_eye = eye - point.position;
   // An eye on the surface itself has no direction to it; the normal is the view that sees the point.
   const float distance = glm::length(to_eye);
   const glm::vec3 wo = distance > 0.0f ? to_eye / distance : point.geometric_normal;
-  FirstVertexSamples first;
-  first.light = u_light;
-  first.bsdf = u_bsdf;
   RayCounts counts;
   SampleRadiance out;
   out.object = object;
-  state_->tracer.trace_from(point, wo, rng, first, counts, out);
+  state_->tracer.trace_from(point, wo, u, counts, out);
   if (!finite(out.diffuse) || !finite(out.specular)) return {};
   return {out.diffuse, out.specular};
 }

@@ -19,7 +19,7 @@ namespace rayfold {
 struct GoldRenderSettings {
   int width = 640;
   int height = 480;
-  int samples_per_pixel = 64;  // rounded up to a square for stratification
+  int samples_per_pixel = 64;  // Owen-scrambled Sobol points (sampling.h): powers of two are the most even
   int max_bounces = 6;         // path vertices after the first hit
   int roulette_after = 3;      // Russian roulette from this bounce on
   uint64_t seed = 0;           // mixed with the pixel and sample index

@@ -1,7 +1,7 @@
 #pragma once
 // Random numbers and the warps that turn them into directions and points (pbrt-v4 style).
-// Every camera sample owns a PCG32 stream seeded by a hash of (seed, pixel, sample index), so
-// what a pixel gets never depends on which thread rendered it or in which order.
+// A camera sample's numbers are a function of (seed, pixel, sample index) alone, so what a pixel
+// gets never depends on which thread rendered it or in which order.
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +13,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
 
 namespace rayfold {
 
@@ -60,46 +61,124 @@ class Rng {
   uint64_t increment_;
 };
 
-// The element at index i of a pseudo-random permutation of [0, n) chosen by `key` (Kensler,
-// "Correlated Multi-Jittered Sampling", 2013): stratifies a dimension across a pixel's samples
-// without storing a permutation. Every step is invertible on the low bits; values ≥ n are
-// cycle-walked away.
-inline uint32_t permutation_element(uint32_t i, uint32_t n, uint32_t key) {
-  uint32_t w = n - 1;
-  w |= w >> 1;
-  w |= w >> 2;
-  w |= w >> 4;
-  w |= w >> 8;
-  w |= w >> 16;
-  do {
-    i ^= key;
-    i *= 0xe170893du;
-    i ^= key >> 16;
-    i ^= (i & w) >> 4;
-    i ^= key >> 8;
-    i *= 0x0929eb3fu;
-    i ^= key >> 23;
-    i ^= (i & w) >> 1;
-    i *= 1u | key >> 27;
-    i *= 0x6935fa69u;
-    i ^= (i & w) >> 11;
-    i *= 0x74dcb303u;
-    i ^= (i & w) >> 2;
-    i *= 0x9e501cc3u;
-    i ^= (i & w) >> 2;
-    i *= 0xc860a3dfu;
-    i &= w;
-    i ^= i >> 5;
-  } while (i >= n);
-  return (i + key) % n;
+// Owen-scrambled Sobol points (Burley, "Practical Hash-based Owen Scrambling", JCGT 2020), four
+// dimensions at a time: a group is the sample's index, shuffled, into a 4D Sobol sequence
+// scrambled by the group's own seed. Any power-of-two prefix of a pixel's samples is a
+// (0, m, 2)-net in a group's first two dimensions (one point in every elementary interval) and
+// stratified in each dimension alone, so what a group drives converges faster than with
+// independent random numbers, and a prefix (where adaptive sampling stops) is as even as a whole
+// pixel. Groups decorrelate by their seeds.
+namespace sobol {
+
+// Generator matrices of Sobol's first four dimensions as direction numbers: van der Corput, then
+// Joe and Kuo's primitive polynomials x + 1, x² + x + 1 and x³ + x + 1 with their initial numbers
+// (new-joe-kuo-6.21201), by the Bratley–Fox recurrence.
+struct Directions {
+  uint32_t v[4][32];
+};
+constexpr Directions make_directions() {
+  Directions d{};
+  for (int k = 0; k < 32; ++k) d.v[0][k] = 1u << (31 - k);
+  struct Polynomial {
+    int degree;
+    uint32_t coefficients;  // a: the inner coefficients, highest first
+    uint32_t initial[3];    // m_1 … m_degree
+  };
+  constexpr Polynomial polynomials[3] = {{1, 0, {1, 0, 0}}, {2, 1, {1, 3, 0}}, {3, 1, {1, 3, 1}}};
+  for (int j = 0; j < 3; ++j) {
+    const Polynomial& p = polynomials[j];
+    uint32_t* v = d.v[j + 1];
+    for (int k = 0; k < p.degree; ++k) v[k] = p.initial[k] << (31 - k);
+    for (int k = p.degree; k < 32; ++k) {
+      uint32_t x = v[k - p.degree] ^ (v[k - p.degree] >> p.degree);
+      for (int i = 1; i < p.degree; ++i)
+        if ((p.coefficients >> (p.degree - 1 - i)) & 1u) x ^= v[k - i];
+      v[k] = x;
+    }
+  }
+  return d;
 }
 
-// A point in stratum `stratum` of an n×n grid over [0,1)², jittered by `jitter` ∈ [0,1)².
-inline glm::vec2 stratified_2d(uint32_t stratum, uint32_t n, glm::vec2 jitter) {
-  const float inv = 1.0f / static_cast<float>(n);
-  const glm::vec2 cell(static_cast<float>(stratum % n), static_cast<float>(stratum / n));
-  return glm::min((cell + jitter) * inv, glm::vec2(0x1.fffffep-1f));
+inline uint32_t reverse_bits(uint32_t x) {
+  x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+  x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+  x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+  return __builtin_bswap32(x);
 }
+
+// The direction numbers bit-reversed: a point then comes out reversed, the order the scramble
+// works in, which saves a reversal per dimension.
+constexpr Directions make_reversed_directions() {
+  Directions d = make_directions();
+  for (auto& dimension : d.v)
+    for (uint32_t& v : dimension) {
+      uint32_t r = 0;
+      for (int b = 0; b < 32; ++b) r |= ((v >> b) & 1u) << (31 - b);
+      v = r;
+    }
+  return d;
+}
+inline constexpr Directions kReversedDirections = make_reversed_directions();
+
+// Laine and Karras's hash with Burley's constants, on a bit-reversed value: each output bit depends
+// only on the input bits below it, the nested structure of Owen's scrambling.
+inline uint32_t laine_karras(uint32_t x, uint32_t seed) {
+  x += seed;
+  x ^= x * 0x6c50b47cu;
+  x ^= x * 0xb82f1e52u;
+  x ^= x * 0xc7afe638u;
+  x ^= x * 0x8d22f6e6u;
+  return x;
+}
+
+// Nested uniform (Owen) scrambling of x.
+inline uint32_t owen_scramble(uint32_t x, uint32_t seed) { return reverse_bits(laine_karras(reverse_bits(x), seed)); }
+
+// The four dimensions of the index-th Sobol point, Owen-scrambled by seeds[d].
+inline void scrambled_point(uint32_t index, const uint32_t seeds[4], uint32_t out[4]) {
+  uint32_t x[4] = {0, 0, 0, 0};
+  for (; index != 0; index &= index - 1) {
+    const int bit = __builtin_ctz(index);
+    for (int d = 0; d < 4; ++d) x[d] ^= kReversedDirections.v[d][bit];
+  }
+  for (int d = 0; d < 4; ++d) out[d] = reverse_bits(laine_karras(x[d], seeds[d]));
+}
+
+// 32 bits to [0, 1): the top 24, so the value is exact and never 1.
+inline float to_unit(uint32_t x) { return static_cast<float>(x >> 8) * 0x1p-24f; }
+
+}  // namespace sobol
+
+// The random numbers of one camera sample (or texel subsample): sample `index` of the pixel whose
+// sequence `key` selects. The dimensions that matter most are Owen-scrambled Sobol points, four
+// per group: group 0 places the sample in the pixel (x, y) and picks the first vertex's lobe and
+// light (z, w); groups 1 and 2 are the first two vertices' BSDF directions and light samples.
+// The rest — deeper vertices, Russian roulette — come from a PCG32 stream of the sample, where a
+// Sobol group would cost more (~80 ns each) than its stratification gains.
+class PathSample {
+ public:
+  PathSample(uint64_t key, uint32_t index) : key_(key), index_(index), first_(group(0)), rng_(mix64(key ^ index)) {}
+
+  // Group 0: the position in the pixel (or texel) and the first vertex's lobe and light choice.
+  const glm::vec4& first() const { return first_; }
+  glm::vec4 group(uint32_t g) const {
+    // Five seeds: the index's shuffle and each dimension's scramble.
+    const uint64_t a = mix64(key_ ^ (uint64_t{g} * 0x9e3779b97f4a7c15ull)), b = mix64(a);
+    const uint32_t shuffled = sobol::owen_scramble(index_, static_cast<uint32_t>(a) ^ static_cast<uint32_t>(b >> 32));
+    const uint32_t seeds[4] = {static_cast<uint32_t>(a), static_cast<uint32_t>(a >> 32), static_cast<uint32_t>(b),
+                               static_cast<uint32_t>(b >> 32) * 0x9e3779b9u};
+    uint32_t bits[4];
+    sobol::scrambled_point(shuffled, seeds, bits);
+    return {sobol::to_unit(bits[0]), sobol::to_unit(bits[1]), sobol::to_unit(bits[2]), sobol::to_unit(bits[3])};
+  }
+  Rng& rng() { return rng_; }
+
+ private:
+  uint64_t key_;
+  uint32_t index_;
+  glm::vec4 first_;
+  Rng rng_;
+};
 
 // An orthonormal basis around a unit normal (Duff et al., "Building an Orthonormal Basis,
 // Revisited", 2017): continuous everywhere, no branch on a reference axis.

@@ -36,11 +36,11 @@ class SurfaceTracer {
   void parallel_for(size_t count, const std::function<void(size_t)>& body);
 
   // The radiance leaving triangle `triangle` of `object` at Embree barycentrics (b1, b2)
-  // towards `eye`, as render_gold estimates it at a camera ray's first hit there: u_light and
-  // u_bsdf are that vertex's stratified light and BSDF samples, `rng` supplies the rest.
-  // Non-finite estimates come back as 0, as render_gold drops them.
-  SurfaceRadiance radiance(int object, int triangle, glm::vec2 barycentrics, glm::vec3 eye, Rng& rng, glm::vec2 u_light,
-                           glm::vec2 u_bsdf) const;
+  // towards `eye`, as render_gold estimates it at a camera ray's first hit there, with the
+  // numbers of `u` past the position its first() gives (the camera's film position there, the
+  // texture tracer's point in the texel here). Non-finite estimates come back as 0, as
+  // render_gold drops them.
+  SurfaceRadiance radiance(int object, int triangle, glm::vec2 barycentrics, glm::vec3 eye, PathSample& u) const;
 
  private:
   struct State;

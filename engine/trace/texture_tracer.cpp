@@ -172,6 +172,9 @@ void validate(const Scene& scene, const TextureTraceRequest& r) {
         .for_object(object.name);
   if (r.samples_per_texel < 1)
     throw internal_error("samples per texel must be at least 1, not {}", r.samples_per_texel).for_object(object.name);
+  if (!r.texel_levels.empty() && r.texel_levels.size() != size_t{r.width} * r.height)
+    throw internal_error("texture trace has {} texel levels for {}x{} texels", r.texel_levels.size(), r.width, r.height)
+        .for_object(object.name);
   const glm::dvec2 size(r.width, r.height);
   for (const glm::vec2& c : r.texture_coordinates) {
     const glm::dvec2 texel = glm::dvec2(c) * size;
@@ -183,18 +186,26 @@ void validate(const Scene& scene, const TextureTraceRequest& r) {
 
 }  // namespace
 
+// The tracer first: building its geometry checks the meshes' indices before trace uses them.
+TextureTracer::TextureTracer(const Scene& scene, const GoldRenderSettings& settings, unsigned threads)
+    : scene_(scene), tracer_(std::make_unique<SurfaceTracer>(scene, settings, threads)) {}
+
+TextureTracer::~TextureTracer() = default;
+
 TracedTexture trace_into_texture(const Scene& scene, const TextureTraceRequest& request,
                                  const GoldRenderSettings& settings) {
+  return TextureTracer(scene, settings, request.threads).trace(request);
+}
+
+TracedTexture TextureTracer::trace(const TextureTraceRequest& request) const {
+  const Scene& scene = scene_;
+  SurfaceTracer& tracer = *tracer_;
   validate(scene, request);
   const uint32_t width = request.width, height = request.height;
   const Object& object = scene.objects[request.object];
-  // The tracer first: building its geometry checks the mesh's indices before they are used here.
-  SurfaceTracer tracer(scene, settings, request.threads);
   const TexelFootprints footprints(object.mesh, request.texture_coordinates, width, height);
 
-  const int strata = strata_per_axis(request.samples_per_texel);
-  const auto n = static_cast<uint32_t>(strata);
-  const uint32_t samples = n * n;
+  const auto spp = static_cast<uint32_t>(request.samples_per_texel);
   const uint64_t seed = request.seed ^ kTextureSeedSalt;
   const int object_index = static_cast<int>(request.object);
 
@@ -210,24 +221,23 @@ TracedTexture trace_into_texture(const Scene& scene, const TextureTraceRequest& 
     const uint32_t x1 = std::min(width, x0 + kTileSize), y1 = std::min(height, y0 + kTileSize);
     for (uint32_t y = y0; y < y1; ++y) {
       for (uint32_t x = x0; x < x1; ++x) {
-        // The same per-texel, per-subsample streams and stratified first-vertex dimensions as
-        // render_gold's pixels, so the estimate is as good and independent of the schedule.
+        // The same per-texel sequences as render_gold's pixels, so the estimate is as good and
+        // independent of the schedule; group 0 places the subsample in the texel.
+        uint32_t samples = spp;
+        if (!request.texel_levels.empty()) {
+          const uint32_t level = request.texel_levels[size_t{y} * width + x];
+          if (level == 0xff) continue;
+          samples = std::max(1u, level < 16 ? spp >> (2 * level) : 0u);
+        }
         const uint64_t texel_key = hash_sample(seed, x, y, ~0u);
-        const auto light_permutation = static_cast<uint32_t>(texel_key);
-        const auto bsdf_permutation = static_cast<uint32_t>(texel_key >> 32);
         uint32_t hits = 0;
         glm::dvec3 diffuse(0.0), specular(0.0);
         for (uint32_t s = 0; s < samples; ++s) {
-          Rng rng(hash_sample(seed, x, y, s));
-          const glm::vec2 offset = stratified_2d(s, n, rng.uniform2());
-          const glm::vec2 u_light =
-              stratified_2d(permutation_element(s, samples, light_permutation), n, rng.uniform2());
-          const glm::vec2 u_bsdf = stratified_2d(permutation_element(s, samples, bsdf_permutation), n, rng.uniform2());
-          const std::optional<std::pair<int, glm::vec2>> found = footprints.find(x, y, offset);
+          PathSample u(texel_key, s);
+          const std::optional<std::pair<int, glm::vec2>> found = footprints.find(x, y, glm::vec2(u.first()));
           if (!found) continue;
           ++hits;
-          const SurfaceRadiance r =
-              tracer.radiance(object_index, found->first, found->second, request.eye, rng, u_light, u_bsdf);
+          const SurfaceRadiance r = tracer.radiance(object_index, found->first, found->second, request.eye, u);
           diffuse += glm::dvec3(r.diffuse);
           specular += glm::dvec3(r.specular);
         }

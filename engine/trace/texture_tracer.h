@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include <glm/vec2.hpp>
@@ -18,6 +19,8 @@
 
 namespace rayfold {
 
+class SurfaceTracer;
+
 struct TextureTraceRequest {
   size_t object = 0;               // index into Scene::objects
   uint32_t width = 0, height = 0;  // level-0 texel grid of the texture
@@ -26,9 +29,14 @@ struct TextureTraceRequest {
   // texel (x,y) covers [x/width,(x+1)/width]×[y/height,(y+1)/height], top row y=0 at coordinate 0.
   std::vector<glm::vec2> texture_coordinates;
   glm::vec3 eye{0.0f};         // world-space camera position: outgoing direction of each texel's radiance is towards it
-  int samples_per_texel = 16;  // rounded up to a square, stratified over the texel's area
+  int samples_per_texel = 16;  // Sobol points over the texel's area, as a pixel's samples
   uint64_t seed = 0;
-  unsigned threads = 0;  // 0: all cores; result must be bit-identical for any thread count
+  unsigned threads = 0;  // trace_into_texture's: 0 all cores; the result is bit-identical for any count
+  // Per texel (row-major, width×height), the finest MIP level the texture will be seen through
+  // there: a texel seen only through level l takes samples_per_texel / 4^l subsamples (at least
+  // one), so a texel of that level, the mean of 4^l, still averages samples_per_texel; 0xff: not
+  // seen, not traced (it comes back as off the surface). Empty: every texel at level 0.
+  std::vector<uint8_t> texel_levels;
 };
 
 struct TracedTexture {
@@ -38,10 +46,27 @@ struct TracedTexture {
   Image specular;  // same alpha
 };
 
-// The scene as posed now (Scene::world). Settings supply max_bounces, roulette_after
-// (width/height/spp/filter are ignored). Throws an internal Error for an invalid request (a
-// texture-coordinate count other than the vertex count, a zero size, an object out of range,
-// non-finite coordinates).
+// The scene as posed now (Scene::world), ready to be traced into its objects' textures: the
+// geometry, textures and lights are built once for every object traced at this pose. Settings
+// supply max_bounces, roulette_after (width/height/spp/filter are ignored); threads == 0: all
+// cores, and the result is bit-identical for any count.
+class TextureTracer {
+ public:
+  TextureTracer(const Scene& scene, const GoldRenderSettings& settings, unsigned threads);
+  ~TextureTracer();
+  TextureTracer(const TextureTracer&) = delete;
+  TextureTracer& operator=(const TextureTracer&) = delete;
+
+  // Throws an internal Error for an invalid request (a texture-coordinate count other than the
+  // vertex count, a zero size, an object out of range, non-finite coordinates).
+  TracedTexture trace(const TextureTraceRequest& request) const;
+
+ private:
+  const Scene& scene_;
+  std::unique_ptr<SurfaceTracer> tracer_;
+};
+
+// One texture at one pose, on request.threads threads.
 TracedTexture trace_into_texture(const Scene& scene, const TextureTraceRequest& request,
                                  const GoldRenderSettings& settings);
 

@@ -82,8 +82,7 @@ BareResult bare_primary_loop(const Scene& scene, const Camera& camera, const Gol
   const EmbreeDevice device(pool.size());
   const EmbreeScene geometry(device, scene);
   const PinholeCamera pinhole(scene, camera, settings.width, settings.height);
-  const int strata = strata_per_axis(settings.samples_per_pixel);
-  const auto samples = static_cast<uint32_t>(strata * strata);
+  const auto samples = static_cast<uint32_t>(settings.samples_per_pixel);
   constexpr int kTile = 16;
   const int tiles_x = (settings.width + kTile - 1) / kTile, tiles_y = (settings.height + kTile - 1) / kTile;
   std::atomic<uint64_t> rays{0}, hits{0};
@@ -99,9 +98,8 @@ BareResult bare_primary_loop(const Scene& scene, const Camera& camera, const Gol
     for (int y = y0; y < std::min(settings.height, y0 + kTile); ++y)
       for (int x = x0; x < std::min(settings.width, x0 + kTile); ++x)
         for (uint32_t s = 0; s < samples; ++s) {
-          Rng rng(hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), s));
-          const Ray ray =
-              pinhole.ray(film_position(settings.filter, x, y, static_cast<int>(s), strata, rng.uniform2()));
+          const PathSample u(hash_sample(settings.seed, static_cast<uint32_t>(x), static_cast<uint32_t>(y), ~0u), s);
+          const Ray ray = pinhole.ray(film_position(settings.filter, x, y, u.first()));
           RTCRayHit rh = embree_ray_hit(ray);
           rtcIntersect1(geometry.handle(), &context, &rh);
           ++local_rays;
@@ -129,10 +127,9 @@ double grey(const glm::vec4& c) { return (double(c.r) + double(c.g) + double(c.b
 
 Noise estimate_noise(const Scene& scene, const Camera& camera, GoldRenderSettings settings, int full_spp) {
   Noise n;
-  const int full = strata_per_axis(full_spp) * strata_per_axis(full_spp);
   // A sixteenth of the samples (at least one): cheap, and still a sample of the same noise.
-  settings.samples_per_pixel = std::max(1, full / 16);
-  n.reduced_spp = strata_per_axis(settings.samples_per_pixel) * strata_per_axis(settings.samples_per_pixel);
+  settings.samples_per_pixel = std::max(1, full_spp / 16);
+  n.reduced_spp = settings.samples_per_pixel;
   settings.seed += 1000003;
   const GoldLayers a = render_gold(scene, camera, settings);
   settings.seed += 1000003;
@@ -144,7 +141,7 @@ Noise estimate_noise(const Scene& scene, const Camera& camera, GoldRenderSetting
     variance_sum += 0.5 * (ca - cb) * (ca - cb);
     mean_sum += 0.5 * (ca + cb);
   }
-  const double scale = static_cast<double>(n.reduced_spp) / static_cast<double>(full);
+  const double scale = static_cast<double>(n.reduced_spp) / static_cast<double>(full_spp);
   const double mean_variance = variance_sum / static_cast<double>(pixels) * scale;  // per pixel, at full spp
   n.pixel_rms_standard_error = std::sqrt(mean_variance);
   n.mean_pixel_standard_error = std::sqrt(mean_variance / static_cast<double>(pixels));
@@ -209,7 +206,7 @@ Convergence converge(const Scene& scene, const Camera& camera, GoldRenderSetting
   settings.clamp_direct = 0.0f;
   settings.clamp_indirect = reference_clamp_indirect;
   settings.noise_threshold = 0.0f;
-  c.reference_spp = strata_per_axis(reference_spp) * strata_per_axis(reference_spp);
+  c.reference_spp = reference_spp;
   settings.seed += 7777777;
   Image reference;
   if (!reference_exr.empty() && std::filesystem::exists(reference_exr)) {
@@ -255,7 +252,7 @@ int run(const Options& options) {
   const double bare_per_cpu_second = static_cast<double>(bare.rays) / bare.cpu_seconds;
 
   const Noise noise = estimate_noise(scene, camera, settings, options.spp);
-  const int spp = strata_per_axis(options.spp) * strata_per_axis(options.spp);
+  const int spp = options.spp;
   std::optional<Convergence> convergence;
   if (options.reference_spp > 0)
     convergence = converge(scene, camera, settings, rendered, options.reference_spp, options.reference_exr,
@@ -312,7 +309,8 @@ int run(const Options& options) {
       {"ratio_cpu_time", renderer_per_cpu_second / bare_per_cpu_second},
       {"noise",
        {{"method",
-         "two renders at reduced_spp with other seeds; per-pixel variance (c1-c2)^2/2 scaled by reduced_spp/spp"},
+         "two renders at reduced_spp with other seeds; per-pixel variance (c1-c2)^2/2 scaled by reduced_spp/spp "
+         "(an upper bound: Sobol samples converge faster than 1/spp)"},
         {"reduced_spp", noise.reduced_spp},
         {"mean_pixel", noise.mean_pixel},
         {"pixel_rms_standard_error", noise.pixel_rms_standard_error},
@@ -378,7 +376,7 @@ int main(int argc, char** argv) {
                  "rayfold-bench-trace"};
     app.add_option("--width", options.width, "image width")->check(CLI::PositiveNumber);
     app.add_option("--height", options.height, "image height")->check(CLI::PositiveNumber);
-    app.add_option("--spp", options.spp, "samples per pixel (rounded up to a square)")->check(CLI::PositiveNumber);
+    app.add_option("--spp", options.spp, "samples per pixel")->check(CLI::PositiveNumber);
     app.add_option("--sample", options.sample, "parameter sample to render");
     app.add_option("--space", options.space, "space.json of the scene");
     app.add_option("--out", options.out, "where to write the JSON results");

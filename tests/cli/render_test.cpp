@@ -113,6 +113,7 @@ TEST(Render, BadSamplingSettingsAreOneLineAndWriteNothing) {
   nlohmann::json base = nlohmann::json::parse(reinterpret_cast<const char*>(text.data()),
                                               reinterpret_cast<const char*>(text.data()) + text.size());
   base["scene"] = (test::source_dir() / "assets/demo/demo.glb").string();
+  base["samples_per_pixel"] = 16;
   const std::pair<const char*, nlohmann::json> cases[] = {
       {"clamp_indirect", -1.0}, {"clamp_direct", -0.5}, {"noise_threshold", -0.01}};
   int k = 0;
@@ -134,7 +135,7 @@ TEST(Render, BadSamplingSettingsAreOneLineAndWriteNothing) {
   }
   nlohmann::json doc = base;
   doc["noise_threshold"] = 0.01;
-  doc["min_samples"] = 17;  // the small space has 16 samples per pixel
+  doc["min_samples"] = 17;  // above the 16 samples per pixel set above
   expect_refused(doc, "field 'min_samples' must be an integer from 1 to 16, not 17");
 }
 

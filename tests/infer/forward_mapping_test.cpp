@@ -1,4 +1,5 @@
 #include "engine/infer/forward_mapping.h"
+#include "engine/infer/rendering_matrix.h"
 
 #include <cmath>
 
@@ -73,6 +74,42 @@ TEST_F(ForwardMapping, RecoversASmoothTextureAndKeepsConstantsExact) {
   const double psnr = psnr_db(rendered, reference);
   RecordProperty("psnr_db", std::to_string(psnr));
   EXPECT_GT(psnr, 30.0);
+}
+
+// Which level-0 texels a matrix sees, and how finely: a texel used at level 0 is 0, the block
+// under a used level-2 texel is 2 (where no finer use overrides it), the margin grows each
+// block, and the rest is unseen.
+TEST(RenderingMatrix, Level0FinestLevelsMarkUsedBlocksGrownByTheMargin) {
+  RenderingMatrix a;
+  a.image_width = 4;
+  a.image_height = 1;
+  a.texels = TexelLayout::full_chain(16, 16);
+  // Row 0 uses level-0 texel (1, 1); row 1 level-2 texel (3, 3), i.e. level-0 block 12..15;
+  // row 2 a zero weight on level-0 texel (8, 0), which uses nothing.
+  a.row_pixel = {0, 1, 2};
+  a.row_start = {0, 1, 2, 3};
+  a.column = {a.texels.column(0, 1, 1), a.texels.column(2, 3, 3), a.texels.column(0, 8, 0)};
+  a.weight = {1.0f, 0.5f, 0.0f};
+  const std::vector<uint8_t> tight = level0_finest_levels(a, 0);
+  const std::vector<uint8_t> grown = level0_finest_levels(a, 1);
+  ASSERT_EQ(tight.size(), 256u);
+  auto at = [](const std::vector<uint8_t>& v, int x, int y) { return int(v[size_t(y * 16 + x)]); };
+  int seen = 0;
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) {
+      const bool in_block = x >= 12 && y >= 12;
+      const int expected = x == 1 && y == 1 ? 0 : in_block ? 2 : int(kUnseenLevel);
+      ASSERT_EQ(at(tight, x, y), expected) << x << ", " << y;
+      seen += at(tight, x, y) != int(kUnseenLevel);
+    }
+  EXPECT_EQ(seen, 1 + 16);
+  // A margin of 1: texel (1, 1) grows to 0..2 × 0..2 at level 0; the block to 11..15.
+  EXPECT_EQ(at(grown, 0, 0), 0);
+  EXPECT_EQ(at(grown, 2, 2), 0);
+  EXPECT_EQ(at(grown, 3, 3), int(kUnseenLevel));
+  EXPECT_EQ(at(grown, 11, 11), 2);
+  EXPECT_EQ(at(grown, 10, 11), int(kUnseenLevel));
+  EXPECT_EQ(at(grown, 8, 0), int(kUnseenLevel)) << "a zero weight uses nothing";
 }
 
 }  // namespace

@@ -2,9 +2,11 @@
 // consistent with evaluation (the estimator sample() feeds the tracer is unbiased), energy
 // conservation, and the stratification permutation.
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
@@ -190,15 +192,56 @@ TEST(Bsdf, MirrorAndGlassAreDeltaSpecular) {
   EXPECT_NEAR(static_cast<double>(reflected) / n, 0.04, 0.0025);
 }
 
-TEST(Sampling, PermutationElementIsAPermutation) {
-  for (uint32_t n : {1u, 2u, 5u, 16u, 64u, 100u}) {
-    for (uint32_t key : {0u, 1u, 0xdeadbeefu}) {
-      std::set<uint32_t> seen;
-      for (uint32_t i = 0; i < n; ++i) seen.insert(permutation_element(i, n, key));
-      EXPECT_EQ(seen.size(), n);
-      EXPECT_LT(*seen.rbegin(), n);
+// Burley's construction keeps the net property of Sobol's points under scrambling and shuffling:
+// any power-of-two prefix of a pixel's samples has one point in every elementary interval of a
+// group's first two dimensions, and one in each of 2^m equal intervals of every dimension alone.
+TEST(Sampling, PathSamplesArePowerOfTwoNets) {
+  for (uint64_t key : {uint64_t{0}, uint64_t{12345}, hash_sample(7, 3, 4, ~0u)}) {
+    for (uint32_t group : {0u, 1u, 9u}) {
+      for (int m : {2, 4, 6, 8}) {
+        const uint32_t n = 1u << m;
+        std::vector<glm::vec4> points;
+        for (uint32_t i = 0; i < n; ++i) points.push_back(PathSample(key, i).group(group));
+        for (int a = 0; a <= m; ++a) {  // elementary intervals of 2^-a × 2^-(m-a)
+          std::vector<int> counts(n, 0);
+          for (const glm::vec4& p : points) {
+            const auto cx = static_cast<uint32_t>(p.x * float(1u << a));
+            const auto cy = static_cast<uint32_t>(p.y * float(1u << (m - a)));
+            ++counts[(cy << a) | cx];
+          }
+          ASSERT_EQ(*std::min_element(counts.begin(), counts.end()), 1)
+              << "key " << key << ", group " << group << ", 2^" << m << " points, intervals 2^-" << a;
+          ASSERT_EQ(*std::max_element(counts.begin(), counts.end()), 1);
+        }
+        for (int d = 0; d < 4; ++d) {
+          std::set<uint32_t> strata;
+          for (const glm::vec4& p : points) {
+            ASSERT_GE(p[d], 0.0f);
+            ASSERT_LT(p[d], 1.0f);
+            strata.insert(static_cast<uint32_t>(p[d] * float(n)));
+          }
+          EXPECT_EQ(strata.size(), n) << "dimension " << d << " of group " << group << " at 2^" << m;
+        }
+      }
     }
   }
+}
+
+// Different pixels and different groups of one sample get different, uncorrelated numbers:
+// the first two dimensions' sample correlation over many pixels is near 0 (σ ≈ 1/√N = 0.01).
+TEST(Sampling, PathSampleGroupsAndPixelsAreDecorrelated) {
+  constexpr int kPixels = 10000;
+  double sum_xy = 0, sum_x = 0, sum_y = 0, sum_xx = 0, sum_yy = 0;
+  for (int p = 0; p < kPixels; ++p) {
+    const PathSample u(hash_sample(1, uint32_t(p), 0, ~0u), 3);
+    const double x = u.group(1).x, y = u.group(2).x;
+    sum_x += x, sum_y += y, sum_xy += x * y, sum_xx += x * x, sum_yy += y * y;
+  }
+  const double n = kPixels;
+  const double cov = sum_xy / n - sum_x / n * sum_y / n;
+  const double r = cov / std::sqrt((sum_xx / n - sum_x * sum_x / n / n) * (sum_yy / n - sum_y * sum_y / n / n));
+  EXPECT_LT(std::abs(r), 0.04);
+  EXPECT_NEAR(sum_x / n, 0.5, 0.01);  // uniform over pixels: standard error 0.003
 }
 
 TEST(Sampling, DiscreteDistributionFollowsItsWeights) {

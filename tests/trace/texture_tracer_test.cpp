@@ -25,6 +25,7 @@ using test::add_directional_light;
 using test::add_object;
 
 constexpr float kPi = std::numbers::pi_v<float>;
+constexpr uint8_t kUnseen = 0xff;
 
 TextureTraceRequest request_for(const Scene& scene, int object, uint32_t width, uint32_t height) {
   TextureTraceRequest r;
@@ -139,6 +140,39 @@ TEST(TextureTracer, TexelsOffTheFootprintHaveNoAlphaAndEdgeTexelsAFraction) {
   TextureTraceRequest request = request_for(scene, 0, 16, 16);
   request.texture_coordinates = half_texture_coordinates(glm::vec2(0.0f));
   expect_half_texture(trace_into_texture(scene, request, GoldRenderSettings()), 16, 4, 0);
+}
+
+// Texel levels: an unseen texel is not traced, one seen only through level l takes
+// samples_per_texel / 4^l subsamples (its alpha on an edge moves in steps of that count), and
+// a level-0 texel is traced exactly as without levels.
+TEST(TextureTracer, TexelLevelsSkipUnseenTexelsAndThinCoarseOnes) {
+  const Scene scene = sunlit_quad();
+  TextureTraceRequest request = request_for(scene, 0, 16, 16);
+  request.texture_coordinates = half_texture_coordinates(glm::vec2(0.0f));
+  const TracedTexture all = trace_into_texture(scene, request, GoldRenderSettings());
+  request.texel_levels.assign(16 * 16, 0);
+  for (int x = 0; x < 16; ++x) {
+    request.texel_levels[size_t(3 * 16 + x)] = kUnseen;   // row 3 unseen
+    request.texel_levels[size_t(x * 16 + (15 - x))] = 2;  // the diagonal, cut in half, at level 2
+  }
+  const TracedTexture some = trace_into_texture(scene, request, GoldRenderSettings());
+  int diagonal_alphas_off_quarters = 0;
+  for (int y = 0; y < 16; ++y)
+    for (int x = 0; x < 16; ++x) {
+      const std::string where = fmt::format("texel ({}, {})", x, y);
+      if (y == 3) {
+        ASSERT_EQ(some.diffuse.at(x, y), glm::vec4(0.0f)) << where << ": unseen, not traced";
+      } else if (x + y == 15) {
+        // 16 / 4² = 1 subsample: the texel is in or out, never a fraction.
+        const float a = some.diffuse.at(x, y).a;
+        ASSERT_TRUE(a == 0.0f || a == 1.0f) << where << " alpha " << a;
+        if (all.diffuse.at(x, y).a != 0.0f && all.diffuse.at(x, y).a != 1.0f) ++diagonal_alphas_off_quarters;
+      } else {
+        ASSERT_EQ(some.diffuse.at(x, y), all.diffuse.at(x, y)) << where;
+        ASSERT_EQ(some.specular.at(x, y), all.specular.at(x, y)) << where;
+      }
+    }
+  EXPECT_GT(diagonal_alphas_off_quarters, 8) << "at 16 subsamples the cut diagonal texels have fractional alpha";
 }
 
 TEST(TextureTracer, CoordinatesOutsideTheUnitSquareRepeat) {
