@@ -3,7 +3,7 @@
 # dependency of the build or the tests.
 #
 #   blender -b --factory-startup --python scripts/cycles-render.py -- \
-#       SCENE.glb OUT.exr WIDTH HEIGHT MAX_SAMPLES NOISE_THRESHOLD MIN_SAMPLES THREADS
+#       SCENE.glb OUT.exr WIDTH HEIGHT MAX_SAMPLES NOISE_THRESHOLD MIN_SAMPLES THREADS [SEED]
 #
 # Cycles' defaults otherwise (clamps, light paths, filter), denoising off (the gold renderer
 # does not denoise). Prints one line: the render's wall seconds, excluding start-up and import.
@@ -21,6 +21,7 @@ args = sys.argv[sys.argv.index("--") + 1:]
 scene_path, out_path = args[0], args[1]
 width, height, max_samples = int(args[2]), int(args[3]), int(args[4])
 threshold, min_samples, threads = float(args[5]), int(args[6]), int(args[7])
+seed = int(args[8]) if len(args) > 8 else 0
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
 bpy.ops.import_scene.gltf(filepath=scene_path)
@@ -46,7 +47,7 @@ scene.cycles.use_adaptive_sampling = threshold > 0
 scene.cycles.adaptive_threshold = threshold
 scene.cycles.adaptive_min_samples = min_samples
 scene.cycles.use_denoising = False
-scene.cycles.seed = 0
+scene.cycles.seed = seed
 scene.render.image_settings.file_format = "OPEN_EXR"
 scene.render.image_settings.color_depth = "32"
 scene.render.image_settings.color_mode = "RGBA"

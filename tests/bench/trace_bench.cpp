@@ -52,6 +52,7 @@ struct Options {
   std::string space = "assets/demo/space.json";
   std::string out = "bench-results/trace.json";
   unsigned threads = 0;
+  std::optional<uint64_t> seed;  // default: the sample index, as render seeds it
   int reference_spp = 0;  // > 0: also the display-frame PSNR against a render at this count
   // The reference's combined image: read from here if it exists, else rendered and written here.
   std::string reference_exr;
@@ -237,7 +238,7 @@ int run(const Options& options) {
   settings.height = options.height;
   settings.samples_per_pixel = options.spp;
   settings.threads = options.threads;
-  settings.seed = options.sample;
+  settings.seed = options.seed.value_or(options.sample);
 
   GoldRenderStats stats;
   const double cpu_start = process_cpu_seconds();
@@ -381,6 +382,7 @@ int main(int argc, char** argv) {
     app.add_option("--space", options.space, "space.json of the scene");
     app.add_option("--out", options.out, "where to write the JSON results");
     app.add_option("--threads", options.threads, "worker threads (0: all cores)");
+    app.add_option("--seed", options.seed, "the render's seed (default: the sample index; the reference's is offset)");
     app.add_option("--reference-spp", options.reference_spp,
                    "also render at this many samples per pixel and report the display-frame PSNR against it")
         ->check(CLI::PositiveNumber);
