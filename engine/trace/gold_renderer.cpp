@@ -491,12 +491,16 @@ void validate(const GoldRenderSettings& s) {
 
 // Cycles' per-pixel error estimate (adaptive_sampling.h, after Dammertz et al. 2010): the
 // channel-summed difference between the mean of all n samples and the mean of the odd-numbered
-// ones, over the square root of the mean's channel sum.
+// ones, over the square root of the mean's channel sum — divided by 5, because Cycles compares
+// that estimate with five times the threshold its user sets (Integrator::get_adaptive_sampling,
+// "an arbitrary factor that ... gives arguably more intuitive values"). In these units a pixel
+// stops where its error is below noise_threshold, as a Cycles pixel does at the same setting.
+constexpr double kCyclesThresholdScale = 5.0;
 double pixel_error(const glm::dvec3& all, const glm::dvec3& odd, uint32_t n) {
   if (n < 2) return INFINITY;
   const glm::dvec3 mean = all / double(n), half = odd * (2.0 / double(n));
   const glm::dvec3 d = glm::abs(mean - half);
-  return (d.x + d.y + d.z) / (1e-4 + std::sqrt(std::max(0.0, mean.x + mean.y + mean.z)));
+  return (d.x + d.y + d.z) / (1e-4 + std::sqrt(std::max(0.0, mean.x + mean.y + mean.z))) / kCyclesThresholdScale;
 }
 
 // Adaptive sampling checks a pixel's error every this many samples past the minimum.

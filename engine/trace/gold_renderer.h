@@ -34,8 +34,9 @@ struct GoldRenderSettings {
   float clamp_indirect = 10.0f;
   // Adaptive sampling (docs/layers.md, "Adaptive sampling"): a pixel stops once it has at least
   // min_samples and its error estimate — Cycles' definition, the difference between the mean of
-  // all its samples and of every second one, over the square root of the mean — is below the
-  // threshold there and at its eight neighbours; samples_per_pixel is then the most it takes.
+  // all its samples and of every second one, over the square root of the mean, over Cycles' 5 —
+  // is below the threshold there and at its eight neighbours; samples_per_pixel is then the most
+  // it takes.
   // 0: every pixel takes them all.
   float noise_threshold = 0.0f;
   int min_samples = 16;

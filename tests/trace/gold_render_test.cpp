@@ -370,7 +370,7 @@ TEST(GoldAdaptive, FlatRegionStopsAtMinSamplesAndResultsAreBitIdentical) {
   const Scene lamp = small_lamp_scene();
   GoldRenderSettings lit = small_settings(32, 32, 1024);
   lit.max_bounces = 1;
-  lit.noise_threshold = 0.002f;
+  lit.noise_threshold = 0.0004f;  // Cycles units: the raw estimate below 0.002
   lit.min_samples = 16;
   GoldRenderStats adaptive, fixed;
   const GoldLayers first = render_gold(lamp, lamp.cameras[0], lit, &adaptive);
