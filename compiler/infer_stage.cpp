@@ -195,8 +195,7 @@ class InferStage {
   int run() {
     // Each object belongs to one of the staggered block grids; a sample is visited once per grid,
     // for the objects of that grid.
-    grids_ = std::min<size_t>(size_t(space_.block_grids()), scene_.objects.size());
-    const size_t grids = grids_;
+    const size_t grids = grid_count();
     // With staggered grids each sample is visited once per grid: counting those as "samples"
     // made a 256-sample space read "69/512 samples".
     progress_.emplace("infer", samples_.size() * grids, grids > 1 ? "sample visits" : "samples");
@@ -220,6 +219,9 @@ class InferStage {
   }
 
  private:
+  // The staggered block grids that hold objects: how many times each sample is visited.
+  size_t grid_count() const { return std::min<size_t>(size_t(space_.block_grids()), scene_.objects.size()); }
+
   // A diffuse group: the samples of a block that differ only along viewpoint dimensions.
   std::map<std::vector<int>, std::vector<size_t>> diffuse_groups(const std::vector<size_t>& samples) const {
     std::map<std::vector<int>, std::vector<size_t>> groups;
@@ -489,7 +491,7 @@ class InferStage {
   json report_section(const GroupStats& total, size_t skipped) const {
     // Per sample, not per visit: with staggered grids each sample is visited once per grid, and
     // a sample's cost is what all its visits took.
-    const double n = std::max<double>(double(total.samples) / double(std::max<size_t>(grids_, 1)), 1.0);
+    const double n = std::max<double>(double(total.samples) / double(std::max<size_t>(grid_count(), 1)), 1.0);
     json objects = json::object();
     for (const auto& [object, layers] : total.objects)
       for (const auto& [layer, s] : layers) {
@@ -557,7 +559,6 @@ class InferStage {
   uint32_t width_ = 0, height_ = 0;
   int supersampling_ = 1;
   size_t camera_ = 0;
-  size_t grids_ = 1;  // staggered block grids: visits per sample
   std::vector<size_t> samples_;
   std::map<size_t, std::string> gold_keys_;
   std::string scene_hash_;
