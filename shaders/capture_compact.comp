@@ -1,6 +1,6 @@
 #version 450
-// Compacts one capture rendering on the device: every selected pixel whose probe weight is
-// non-zero becomes one (pixel, texel id, weight) entry, so only the few covered texels' rows
+// Compacts one capture rendering on the device: every non-zero probe weight of a selected pixel
+// becomes one (pixel, texel id, weight) entry, so only the few covered texels' rows
 // travel back instead of the whole float target. Passes of one submission append to the same
 // entries; their order depends on scheduling, and the host sorts. A pixel where two probed
 // neighbourhoods met is flagged instead: its row is incomplete in this pass set.
@@ -15,12 +15,35 @@ layout(std430, binding = 4) buffer Conflicted { uint conflicted[]; };       // p
 
 uint check_code(uint id) { return ((id * 2654435761u) >> 16) & 0xFFFFu; }
 
+void flag_conflict(uint pixel) {
+  conflicted[pixel] = 1u;
+  atomicAdd(conflicts, 1u);
+}
+
+void append(uint pixel, uint id, float weight) {
+  uint slot = atomicAdd(entry_count, 1u);
+  if (slot < params.capacity) entries[slot] = uvec4(pixel, id, floatBitsToUint(weight), 0u);
+}
+
 void main() {
   if (gl_GlobalInvocationID.x >= params.w || gl_GlobalInvocationID.y >= params.h) return;
   uvec2 p = gl_GlobalInvocationID.xy + uvec2(params.x0, params.y0);
   uint pixel = p.y * params.width + p.x;
   if (selected[pixel] == 0u) return;
   vec4 v = imageLoad(capture_image, ivec2(p));
+  if (params.clustered != 0u) {
+    if (!(v.r > 0.0 || v.g > 0.0 || v.b > 0.0)) return;
+    // Trilinear and bilinear filters return a constant's value exactly; a non-integral cell name
+    // means two cells met, which these filters' spacings exclude.
+    float cell = round(v.a);
+    if (!(abs(v.a - cell) < 0.25)) {
+      flag_conflict(pixel);
+      return;
+    }
+    for (uint j = 0u; j < 3u; ++j)
+      if (v[j] > 0.0) append(pixel, uint(cell) + j, v[j]);
+    return;
+  }
   if (!(v.r > 0.0)) return;
   // Identifiers are interpolated constants: they come back near-integral unless two probed
   // neighbourhoods met in one footprint, which the check channel then exposes. The anisotropic
@@ -33,10 +56,8 @@ void main() {
   bool clean = abs(v.g - lo) < 0.25 + 1e-5 * lo && abs(v.b - hi) < 0.25 + 1e-5 * hi &&
                abs(v.a - check) < 0.25 + 1e-5 * check;
   if (!clean) {
-    conflicted[pixel] = 1u;
-    atomicAdd(conflicts, 1u);
+    flag_conflict(pixel);
     return;
   }
-  uint slot = atomicAdd(entry_count, 1u);
-  if (slot < params.capacity) entries[slot] = uvec4(pixel, id, floatBitsToUint(v.r), 0u);
+  append(pixel, id, v.r);
 }

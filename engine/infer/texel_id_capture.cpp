@@ -23,14 +23,16 @@ struct CompactParams {
   uint32_t width;         // of the whole target: pixel indices are y·width + x
   uint32_t x0, y0, w, h;  // the rectangle to scan
   uint32_t capacity;      // entries the entry buffer holds
+  uint32_t clustered;     // 1: R, G, B weigh a cluster's three probes and A names it (ProbeGrid::cluster)
 };
-static_assert(sizeof(CompactParams) == 24);
+static_assert(sizeof(CompactParams) == 28);
 static_assert(offsetof(CompactParams, width) == 0);
 static_assert(offsetof(CompactParams, x0) == 4);
 static_assert(offsetof(CompactParams, y0) == 8);
 static_assert(offsetof(CompactParams, w) == 12);
 static_assert(offsetof(CompactParams, h) == 16);
 static_assert(offsetof(CompactParams, capacity) == 20);
+static_assert(offsetof(CompactParams, clustered) == 24);
 
 // The pixels the object can cover: its vertices' projections, widened by two pixels for the
 // rasterizer's and the filter's reach, clamped to the target. The whole target when a vertex
@@ -58,12 +60,25 @@ vk::Rect2D screen_rectangle(const Mesh& mesh, const glm::mat4& clip_from_object,
 uint32_t check_code(uint32_t id) { return ((id * 2654435761u) >> 16) & 0xFFFFu; }
 
 // Which texels one pass probes: a grid of spacing (sx, sy) at offset (ox, oy) on the levels
-// ≡ phase (mod level_spacing). Along an axis that wraps the grid is cyclic.
+// ≡ phase (mod level_spacing). Along an axis that wraps the grid is cyclic. With a cluster of 3,
+// each grid point probes the texels ox, ox+1, ox+2 of its cell along x (those before the next
+// cell's offset), weighed in R, G and B, and A names the cell; otherwise one texel, weighed in R.
 struct ProbeGrid {
   uint32_t sx, sy, ox, oy;
   uint32_t level_spacing, phase;
   bool wrap_x = false, wrap_y = false;
+  uint32_t cluster = 1;
+
+  // The probes of this pass's clusters along x: fewer in the last cluster of a cell.
+  uint32_t cluster_probes() const { return std::min(cluster, sx - ox); }
 };
+
+// The most probe weights one pixel reports per pass: the clustered encoding's three channels.
+constexpr uint32_t kClusterProbes = 3;
+// Cell identifiers in one float channel stay integral through filtering (a lerp of equal values
+// is that value) and round back exactly while well below 2^24; past this the split encoding's
+// two 16-bit channels are used.
+constexpr uint32_t kClusteredMaxTexels = 1u << 22;
 
 // Nearest grid coordinate to texel coordinate t on an axis of `size` texels, or -1 if the
 // grid has no point on this axis. On a wrapping axis distance is taken modulo `size`: the
@@ -103,6 +118,10 @@ uint32_t wrapping_spacing(uint32_t minimum, const TexelLayout& layout, bool x_ax
 // The probe texture of one pass, every level, in TexelLayout order, written into `texels`.
 void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::span<glm::vec4> texels) {
   std::fill(texels.begin(), texels.end(), glm::vec4(0.0f));
+  const uint32_t probes = grid.cluster_probes();
+  // Texels are labelled by the nearest cluster's centre, so the cell holds every probe's
+  // neighbourhood with the same margin a single probe has in a cell of sx − (probes − 1).
+  const double centre = 0.5 * (probes - 1);
   for (uint32_t m = 0; m < layout.levels; ++m) {
     // The probed level whose neighbourhoods this level's texels belong to: itself, or the
     // adjacent probed level (trilinear mixes each probed level with one neighbour).
@@ -119,22 +138,31 @@ void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::s
     const uint32_t mw = layout.level_width(m), mh = layout.level_height(m);
     // The grid coordinate nearest each column's and each row's texel centre (in level l's
     // coordinates), once per axis rather than once per texel.
-    auto nearest_per_axis = [](uint32_t n, uint32_t ln, uint32_t spacing, uint32_t offset, bool wraps) {
+    auto nearest_per_axis = [](uint32_t n, uint32_t ln, uint32_t spacing, uint32_t offset, bool wraps, double shift) {
       std::vector<int> g(n);
-      for (uint32_t i = 0; i < n; ++i) g[i] = nearest_grid((i + 0.5) * ln / n - 0.5, spacing, offset, ln, wraps);
+      for (uint32_t i = 0; i < n; ++i)
+        g[i] = nearest_grid((i + 0.5) * ln / n - 0.5 - shift, spacing, offset, ln, wraps);
       return g;
     };
-    const std::vector<int> gx = nearest_per_axis(mw, lw, grid.sx, grid.ox, grid.wrap_x);
-    const std::vector<int> gy = nearest_per_axis(mh, lh, grid.sy, grid.oy, grid.wrap_y);
+    const std::vector<int> gx = nearest_per_axis(mw, lw, grid.sx, grid.ox, grid.wrap_x, centre);
+    const std::vector<int> gy = nearest_per_axis(mh, lh, grid.sy, grid.oy, grid.wrap_y, 0.0);
     for (uint32_t y = 0; y < mh; ++y) {
       if (gy[y] < 0) continue;
       for (uint32_t x = 0; x < mw; ++x) {
         if (gx[x] < 0) continue;
         const uint32_t id =
             layout.column(static_cast<uint32_t>(l), static_cast<uint32_t>(gx[x]), static_cast<uint32_t>(gy[y]));
-        const bool probed = static_cast<int>(m) == l && static_cast<int>(x) == gx[x] && static_cast<int>(y) == gy[y];
-        texels[layout.column(m, x, y)] = glm::vec4(probed ? 1.0f : 0.0f, static_cast<float>(id & 0xFFFFu),
-                                                   static_cast<float>(id >> 16), static_cast<float>(check_code(id)));
+        const bool probed_row = static_cast<int>(m) == l && static_cast<int>(y) == gy[y];
+        glm::vec4& texel = texels[layout.column(m, x, y)];
+        if (grid.cluster > 1) {
+          texel = glm::vec4(0.0f, 0.0f, 0.0f, static_cast<float>(id));
+          const int j = static_cast<int>(x) - gx[x];
+          if (probed_row && j >= 0 && j < static_cast<int>(probes)) texel[j] = 1.0f;
+        } else {
+          const bool probed = probed_row && static_cast<int>(x) == gx[x];
+          texel = glm::vec4(probed ? 1.0f : 0.0f, static_cast<float>(id & 0xFFFFu), static_cast<float>(id >> 16),
+                            static_cast<float>(check_code(id)));
+        }
       }
     }
   }
@@ -185,7 +213,7 @@ struct ProbePlan {
 };
 
 ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera& camera, const CaptureRequest& request,
-                      const TexelLayout& layout, uint32_t& renderings) {
+                      const TexelLayout& layout, bool clustered, uint32_t& renderings) {
   const bool wrap_x = request.address_u == gpu::AddressMode::Repeat,
              wrap_y = request.address_v == gpu::AddressMode::Repeat;
   auto spacing_x = [&](uint32_t s) { return axis_spacing(s, layout, wrap_x, true); };
@@ -193,9 +221,18 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
   ProbePlan plan;
   ProbeGrid& grid = plan.grid;
   switch (request.filter) {
+    // A probe's neighbourhood reaches 1 texel for bilinear filtering and 2.5 for trilinear (the
+    // coarser level's taps, in the probed level's texels), so cells of 3 and 6 texels; a cluster
+    // of three probes along x widens its cell by 2.
     case FilterMode::Nearest:
-    case FilterMode::Bilinear: grid = {spacing_x(3), spacing_y(3), 0, 0, 1, 0}; break;
-    case FilterMode::Trilinear: grid = {spacing_x(6), spacing_y(6), 0, 0, 3, 0}; break;
+    case FilterMode::Bilinear:
+      grid = clustered ? ProbeGrid{spacing_x(5), spacing_y(3), 0, 0, 1, 0}
+                       : ProbeGrid{spacing_x(3), spacing_y(3), 0, 0, 1, 0};
+      break;
+    case FilterMode::Trilinear:
+      grid = clustered ? ProbeGrid{spacing_x(8), spacing_y(6), 0, 0, 3, 0}
+                       : ProbeGrid{spacing_x(6), spacing_y(6), 0, 0, 3, 0};
+      break;
     case FilterMode::Anisotropic: {
       const Image moments = capture.render_textured(scene, camera, request, moment_texels(layout));
       ++renderings;
@@ -231,6 +268,7 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
   }
   grid.wrap_x = wrap_x;
   grid.wrap_y = wrap_y;
+  if (clustered) grid.cluster = kClusterProbes;
   return plan;
 }
 
@@ -239,8 +277,8 @@ std::vector<ProbeGrid> passes_of(const ProbeGrid& grid) {
   std::vector<ProbeGrid> passes;
   for (uint32_t phase = 0; phase < grid.level_spacing; ++phase)
     for (uint32_t oy = 0; oy < grid.sy; ++oy)
-      for (uint32_t ox = 0; ox < grid.sx; ++ox)
-        passes.push_back({grid.sx, grid.sy, ox, oy, grid.level_spacing, phase, grid.wrap_x, grid.wrap_y});
+      for (uint32_t ox = 0; ox < grid.sx; ox += grid.cluster)
+        passes.push_back({grid.sx, grid.sy, ox, oy, grid.level_spacing, phase, grid.wrap_x, grid.wrap_y, grid.cluster});
   return passes;
 }
 
@@ -253,7 +291,7 @@ class ProbePasses {
  public:
   ProbePasses(gpu::Context& context, gpu::ObjectRaster& raster, const gpu::ComputePipeline& compact_pipeline,
               const Scene& scene, const glm::mat4& clip_from_world, const CaptureRequest& request,
-              const TexelLayout& layout, gpu::RenderTarget& target)
+              const TexelLayout& layout, gpu::RenderTarget& target, bool clustered)
       : context_(context),
         raster_(raster),
         compact_pipeline_(compact_pipeline),
@@ -262,13 +300,15 @@ class ProbePasses {
         request_(request),
         layout_(layout),
         target_(target),
-        capacity_(uint32_t(target.width()) * target.height()),
+        pixel_count_(uint32_t(target.width()) * target.height()),
+        entries_per_pixel_(clustered ? kClusterProbes : 1u),
+        capacity_(pixel_count_ * entries_per_pixel_),
         entries_(context, size_t{capacity_} * sizeof(glm::uvec4), vk::BufferUsageFlagBits::eStorageBuffer,
                  gpu::MemoryUse::Readback),
         counters_(context, 2 * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
-        selected_(context, size_t{capacity_} * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer,
+        selected_(context, size_t{pixel_count_} * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer,
                   gpu::MemoryUse::Upload),
-        conflicted_(context, size_t{capacity_} * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer,
+        conflicted_(context, size_t{pixel_count_} * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer,
                     gpu::MemoryUse::Readback),
         sampler_(gpu::make_sampler(context, request.filter, request.address_u, request.address_v)),
         texture_(context,
@@ -301,7 +341,7 @@ class ProbePasses {
   // The pixels (ascending target indices) whose entries the next passes find; their conflict
   // flags start clear.
   void select(std::span<const uint32_t> pixels) {
-    std::vector<uint32_t> mask(capacity_, 0u);
+    std::vector<uint32_t> mask(pixel_count_, 0u);
     uint32_t x0 = target_.width(), y0 = target_.height(), x1 = 0, y1 = 0;
     for (uint32_t p : pixels) {
       mask[p] = 1u;
@@ -321,14 +361,20 @@ class ProbePasses {
     const int32_t rx0 = std::max(ax0, int32_t(x0) - 2), ry0 = std::max(ay0, int32_t(y0) - 2);
     const int32_t rx1 = std::min(ax1, int32_t(x1) + 2), ry1 = std::min(ay1, int32_t(y1) + 2);
     area_ = vk::Rect2D{{rx0, ry0}, {uint32_t(rx1 - rx0), uint32_t(ry1 - ry0)}};
-    compact_ = {target_.width(), uint32_t(rx0), uint32_t(ry0), area_.extent.width, area_.extent.height, capacity_};
+    compact_ = {target_.width(),
+                uint32_t(rx0),
+                uint32_t(ry0),
+                area_.extent.width,
+                area_.extent.height,
+                capacity_,
+                entries_per_pixel_ > 1 ? 1u : 0u};
   }
 
   // Runs the passes, as many to a submission as the entry buffer (one entry per selected pixel
-  // and pass at most) and the staging memory allow, appending their entries to `found`.
+  // and probe channel at most) and the staging memory allow, appending their entries to `found`.
   void run(std::span<const ProbeGrid> passes, std::vector<CaptureEntry>& found) {
     if (selected_count_ == 0) return;
-    const size_t batch = std::clamp<size_t>(capacity_ / selected_count_, 1, slots_);
+    const size_t batch = std::clamp<size_t>(capacity_ / (size_t{selected_count_} * entries_per_pixel_), 1, slots_);
     for (size_t first = 0; first < passes.size(); first += batch) {
       const size_t count = std::min(batch, passes.size() - first);
       auto start = Clock::now();
@@ -391,8 +437,8 @@ class ProbePasses {
   std::vector<uint32_t> conflicted() const {
     std::vector<uint32_t> pixels;
     if (conflicts_ == 0) return pixels;
-    const auto flags = conflicted_.download<uint32_t>(context_, capacity_);
-    for (uint32_t p = 0; p < capacity_; ++p)
+    const auto flags = conflicted_.download<uint32_t>(context_, pixel_count_);
+    for (uint32_t p = 0; p < pixel_count_; ++p)
       if (flags[p] != 0) pixels.push_back(p);
     return pixels;
   }
@@ -409,7 +455,9 @@ class ProbePasses {
   const CaptureRequest& request_;
   const TexelLayout& layout_;
   gpu::RenderTarget& target_;
-  uint32_t capacity_;  // entries: one per target pixel
+  uint32_t pixel_count_;        // of the whole target
+  uint32_t entries_per_pixel_;  // per pass: the probe channels a pixel reports
+  uint32_t capacity_;           // entries: that many per target pixel
   gpu::Buffer entries_;
   gpu::Buffer counters_;
   gpu::Buffer selected_;    // per target pixel: 1 where the passes find entries
@@ -660,9 +708,15 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
   gpu::RenderTarget target(context_, W, H, {gpu::kObjectRasterFormat}, true);
   raster_.render_depth(scene, clip_from_world, target);
 
+  // Three probes to a pass where the filter returns a constant region's value exactly (not the
+  // anisotropic filter's normalized sum), the cell names fit one float channel, and the entry
+  // buffer for three weights a pixel fits one storage binding.
+  const bool clustered = request.clustered_probes && request.filter != FilterMode::Anisotropic &&
+                         layout.texel_count() <= kClusteredMaxTexels &&
+                         uint64_t{W} * H * kClusterProbes * sizeof(glm::uvec4) <= context_.info().max_storage_range;
   CaptureStats run;
-  const ProbePlan plan = plan_probes(*this, scene, camera, request, layout, run.renderings);
-  ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target);
+  const ProbePlan plan = plan_probes(*this, scene, camera, request, layout, clustered, run.renderings);
+  ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target, clustered);
   const auto passes_start = Clock::now();
   std::vector<CaptureEntry> found = run_probe_passes(passes, plan, request, layout, run);
   const double passes_seconds = seconds_since(passes_start);

@@ -7,7 +7,10 @@
 // channel A a check code of that identifier. A pixel's R is then the filter weight of one texel,
 // and G,B name its column. Probed texels are spaced so no two neighbourhoods meet in one footprint:
 // every 6th texel on every 3rd level for trilinear (6·6·3 = 108 passes whatever the texture size),
-// every 3rd texel of level 0 for bilinear (9 passes). Anisotropic filtering (one level per pixel,
+// every 3rd texel of level 0 for bilinear (9 passes). These two filters return a constant region's
+// value exactly, so a pass can probe three texels side by side instead: R, G and B weigh them and
+// A names their cell in one channel, whose spacing along x grows by 2 (trilinear 8·6·3/3 = 54
+// passes, bilinear 2·3 = 6). Anisotropic filtering (one level per pixel,
 // an unbounded footprint) measures each pixel's footprint first and captures pixels in pass sets by
 // the spacing they need, so a few grazing silhouette pixels pay for their wide spacing alone
 // instead of setting it for every pixel. Where the check channel still reports a collision, only
@@ -15,7 +18,8 @@
 // Along a texture dimension the sampler repeats (a chart's wraps_u / wraps_v) a footprint can
 // straddle the seam, so neighbourhoods are cyclic (distance modulo the level size) and the
 // spacing must tile every level's period: every 8th texel for trilinear (8·6·3 = 144 passes with
-// one repeating dimension, 8·8·3 = 192 with two), every 4th for bilinear, and the anisotropic
+// one repeating dimension, 8·8·3 = 192 with two, a third of that clustered), every 4th for
+// bilinear (every 8th clustered), and the anisotropic
 // spacing rounded up to a divisor of the levels (a power of two). A level narrower than the
 // spacing holds one probe per pass, whose neighbourhood is the whole level.
 
@@ -52,6 +56,9 @@ struct CaptureRequest {
   // instead of sets by each pixel's measured need (0). Pixels whose footprints reach past it are
   // captured again in wider sets of their own, so the rows are the same and only the passes change.
   uint32_t first_spacing = 0;
+  // Trilinear, bilinear and nearest filtering: three probes to a pass where the layout allows it
+  // (false: one, the plain scheme the clustered rows are tested against).
+  bool clustered_probes = true;
 };
 
 struct CaptureStats {

@@ -35,9 +35,9 @@ TEST(InferBench, TinyRunWritesItsFigures) {
     EXPECT_LT(report["peak_resident_mib"][program].get<double>(), 8192.0) << program;
   }
   EXPECT_GT(report["fraction_of_gold_render"].get<double>(), 0.0);
-  // Trilinear capture is 108 passes per object without a repeating axis (more with one), and never
-  // splits off wide footprints.
-  EXPECT_GE(report["renderings_per_sample"].get<double>(), 108.0);
+  // Trilinear capture is 54 passes per object without a repeating axis (three probes to a pass; more
+  // with one), and never splits off wide footprints.
+  EXPECT_GE(report["renderings_per_sample"].get<double>(), 54.0);
   EXPECT_EQ(report["wide_pixel_share"].get<double>(), 0.0);
   ASSERT_TRUE(report["objects"].contains("floor"));
   for (const char* key : {"gain_over_forward_mapping_db", "gain_over_raytraced_texture_db"})

@@ -120,9 +120,9 @@ TEST_F(Infer, ReportsEveryLayerOfEverySeenObject) {
     for (const char* name : {"diffuse", "specular"}) {
       const json& l = layer(object, name);
       SCOPED_TRACE(std::string(object) + "." + name);
-      // 108 renderings for trilinear whatever the texture size; more when a dimension wraps.
-      if (std::string(object) == "floor") EXPECT_EQ(l.at("renderings_per_sample").get<double>(), 108.0);
-      else EXPECT_GE(l.at("renderings_per_sample").get<double>(), 108.0);
+      // 54 renderings for trilinear whatever the texture size (three probes to a pass); more when v wraps.
+      if (std::string(object) == "floor") EXPECT_EQ(l.at("renderings_per_sample").get<double>(), 54.0);
+      else EXPECT_GE(l.at("renderings_per_sample").get<double>(), 54.0);
       EXPECT_GT(l.at("cg_iterations").get<double>(), 0.0);
       for (const char* method : {"least_squares", "forward_mapping", "raytraced_texture"})
         EXPECT_TRUE(std::isfinite(l.at("psnr_db").at(method).get<double>())) << method;  // none is exact here

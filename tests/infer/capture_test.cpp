@@ -80,21 +80,17 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
   RecordProperty("renderings", std::to_string(stats.renderings));
   RecordProperty("nonzeros", std::to_string(A.nonzeros()));
   ASSERT_GT(A.rows(), 1000u);
+  // Three probes to a pass: every 8th texel along x, every 6th along y, every 3rd level for
+  // trilinear; every 5th and 3rd for bilinear.
   if (c.filter == gpu::FilterMode::Trilinear) {
-    EXPECT_EQ(stats.renderings, 108u);
+    EXPECT_EQ(stats.renderings, 54u);
   }
   if (c.filter == gpu::FilterMode::Bilinear) {
-    EXPECT_EQ(stats.renderings, 9u);
+    EXPECT_EQ(stats.renderings, 6u);
   }
 
   test::expect_conformant_capture(capture, scene, request, A);
 }
-
-// Anisotropic footprints wider than the first pass set's spacing are captured again in sets of
-// their own, over their rectangle only; their rows must be those of the plain scheme, where one
-// pass set is wide enough for every pixel (32 texels here). A first spacing of 3 texels on the
-// grazing floor puts every stretched footprint through the split path.
-using WideFootprints = test::VulkanTest;
 
 void expect_same_rows(const RenderingMatrix& a, const RenderingMatrix& b) {
   // Same pixels, same columns, same weights: each weight is the sampler's for that texel, whichever
@@ -104,6 +100,38 @@ void expect_same_rows(const RenderingMatrix& a, const RenderingMatrix& b) {
   EXPECT_EQ(a.column, b.column);
   EXPECT_EQ(a.weight, b.weight);
 }
+
+// Three probes to a pass find exactly the rows one probe to a pass finds: the same sampler weights,
+// reported in another channel.
+class ClusteredProbes : public test::VulkanTest, public testing::WithParamInterface<Case> {};
+
+TEST_P(ClusteredProbes, HaveThePlainSchemesRows) {
+  const Case c = GetParam();
+  const Scene scene = floor_scene(c.grazing);
+  TexelIdCapture capture(context(), scene);
+  CaptureRequest request{.object = 0,
+                         .texture_width = c.texture_size,
+                         .texture_height = c.texture_size,
+                         .filter = c.filter,
+                         .image_width = 160,
+                         .image_height = 120};
+  CaptureStats clustered_stats, plain_stats;
+  const RenderingMatrix clustered = capture.capture(scene, scene.cameras[0], request, &clustered_stats);
+  request.clustered_probes = false;
+  const RenderingMatrix plain = capture.capture(scene, scene.cameras[0], request, &plain_stats);
+  RecordProperty("renderings",
+                 fmt::format("{} clustered, {} plain", clustered_stats.renderings, plain_stats.renderings));
+  ASSERT_GT(plain.rows(), 1000u);
+  EXPECT_EQ(plain_stats.renderings, c.filter == gpu::FilterMode::Trilinear ? 108u : 9u);
+  EXPECT_LT(clustered_stats.renderings, plain_stats.renderings);
+  expect_same_rows(clustered, plain);
+}
+
+// Anisotropic footprints wider than the first pass set's spacing are captured again in sets of
+// their own, over their rectangle only; their rows must be those of the plain scheme, where one
+// pass set is wide enough for every pixel (32 texels here). A first spacing of 3 texels on the
+// grazing floor puts every stretched footprint through the split path.
+using WideFootprints = test::VulkanTest;
 
 CaptureRequest grazing_anisotropic_request() {
   return {.object = 0,
@@ -225,6 +253,13 @@ INSTANTIATE_TEST_SUITE_P(
                     Case{gpu::FilterMode::Anisotropic, false, 64}, Case{gpu::FilterMode::Anisotropic, true, 64},
                     Case{gpu::FilterMode::Anisotropic, false, 512}, Case{gpu::FilterMode::Anisotropic, true, 512}),
     case_name);
+
+INSTANTIATE_TEST_SUITE_P(Filters, ClusteredProbes,
+                         testing::Values(Case{gpu::FilterMode::Bilinear, false, 64},
+                                         Case{gpu::FilterMode::Bilinear, true, 512},
+                                         Case{gpu::FilterMode::Trilinear, false, 64},
+                                         Case{gpu::FilterMode::Trilinear, true, 512}),
+                         case_name);
 
 }  // namespace
 }  // namespace rayfold

@@ -89,12 +89,13 @@ TEST_P(WrappingCapture, RenderEqualsAxAcrossTheSeam) {
   RecordProperty("spacing", fmt::format("{}x{}", stats.spacing_x, stats.spacing_y));
   RecordProperty("nonzeros", std::to_string(A.nonzeros()));
   ASSERT_GT(A.rows(), 1000u);
+  // Three probes to a pass along u, which repeats: every 8th texel, the cell tiling the period.
   if (c.filter == gpu::FilterMode::Trilinear) {
-    // Every 8th texel along a repeating axis, every 6th along a clamped one, every 3rd level.
-    EXPECT_EQ(stats.renderings, c.repeat_v ? 192u : 144u);
+    // Along v every 8th texel where it repeats, every 6th where it is clamped; every 3rd level.
+    EXPECT_EQ(stats.renderings, c.repeat_v ? 72u : 54u);
   }
   if (c.filter == gpu::FilterMode::Bilinear) {
-    EXPECT_EQ(stats.renderings, c.repeat_v ? 16u : 12u);  // every 4th texel along a repeating axis, 3rd otherwise
+    EXPECT_EQ(stats.renderings, c.repeat_v ? 12u : 9u);  // along v every 4th texel where it repeats, 3rd otherwise
   }
   // The spacing along a repeating axis tiles the texture's period.
   EXPECT_EQ(c.texture_size % stats.spacing_x, 0u);
