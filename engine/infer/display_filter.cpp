@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 
 #include <glm/vec3.hpp>
 
@@ -15,9 +14,14 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
   if (s < 1 || A.image_width % s || A.image_height % s)
     throw internal_error("capture size {}x{} is not a multiple of supersampling {}", A.image_width, A.image_height, s);
   const int W = static_cast<int>(A.image_width) / s, H = static_cast<int>(A.image_height) / s;
-  // Row index of every supersampled pixel, or -1.
+  // Row index of every supersampled pixel, or -1, and the rectangle the rows lie in.
   std::vector<int> row_of(size_t(A.image_width) * A.image_height, -1);
-  for (size_t r = 0; r < A.rows(); ++r) row_of[A.row_pixel[r]] = static_cast<int>(r);
+  int x0 = int(A.image_width), y0 = int(A.image_height), x1 = -1, y1 = -1;
+  for (size_t r = 0; r < A.rows(); ++r) {
+    row_of[A.row_pixel[r]] = static_cast<int>(r);
+    const int x = int(A.row_pixel[r] % A.image_width), y = int(A.row_pixel[r] / A.image_width);
+    x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+  }
 
   RenderingMatrix out;
   out.image_width = W;
@@ -25,12 +29,27 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
   out.texels = A.texels;
   out.row_start.push_back(0);
   if (coverage) coverage->assign(size_t(W) * H, 0.0f);
+  if (A.rows() == 0) return out;
 
-  std::map<uint32_t, double> accumulated;  // column → weight, ordered for determinism
-  for (int Y = 0; Y < H; ++Y)
-    for (int X = 0; X < W; ++X) {
+  // Only display pixels whose window reaches a row can cover anything: the window of X spans
+  // [X·s + s/2 − reach, X·s + s/2 + reach].
+  const int reach = static_cast<int>(std::ceil(filter.radius() * s));
+  auto first_display = [&](int lo) { return std::max(0, (lo - s / 2 - reach + s - 1) / s); };
+  auto last_display = [&](int hi, int n) { return std::min(n - 1, (hi - s / 2 + reach) / s); };
+  const int X0 = first_display(std::max(0, x0)), X1 = last_display(x1, W);
+  const int Y0 = first_display(std::max(0, y0)), Y1 = last_display(y1, H);
+
+  // Column → weight, summed per column in the order the entries come (as a map would) after a
+  // stable sort: the same sums, without a tree node per entry.
+  struct Contribution {
+    uint32_t column;
+    double weight;
+  };
+  std::vector<Contribution> contributions;
+  for (int Y = Y0; Y <= Y1; ++Y)
+    for (int X = X0; X <= X1; ++X) {
       const PixelFootprint f = pixel_footprint(X, Y, s, filter);
-      accumulated.clear();
+      contributions.clear();
       double covered = 0;
       for (int j = 0; j < f.size; ++j)
         for (int i = 0; i < f.size; ++i) {
@@ -40,18 +59,30 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
           if (r < 0) continue;
           const double w = f.weight[size_t(j) * f.size + i];
           covered += w;
-          for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) accumulated[A.column[e]] += w * A.weight[e];
+          for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e)
+            contributions.push_back({A.column[e], w * A.weight[e]});
         }
       const double c = covered / f.total;
       if (coverage) (*coverage)[size_t(Y) * W + X] = static_cast<float>(c);
       if (c < settings.coverage_threshold || covered <= 0) continue;
-      // Divide by coverage, then spread any rounding remainder so the row sums to one.
+      std::stable_sort(contributions.begin(), contributions.end(),
+                       [](const Contribution& a, const Contribution& b) { return a.column < b.column; });
+      // Merge each column's contributions, then divide by coverage, spreading any rounding
+      // remainder so the row sums to one.
+      size_t merged = 0;
+      for (size_t k = 0; k < contributions.size(); ++merged) {
+        const uint32_t column = contributions[k].column;
+        double w = 0.0;
+        for (; k < contributions.size() && contributions[k].column == column; ++k) w += contributions[k].weight;
+        contributions[merged] = {column, w};
+      }
+      contributions.resize(merged);
       double sum = 0;
-      for (const auto& [col, w] : accumulated) sum += w;
+      for (const Contribution& a : contributions) sum += a.weight;
       out.row_pixel.push_back(static_cast<uint32_t>(Y * W + X));
-      for (const auto& [col, w] : accumulated) {
-        out.column.push_back(col);
-        out.weight.push_back(static_cast<float>(w / sum));
+      for (const Contribution& a : contributions) {
+        out.column.push_back(a.column);
+        out.weight.push_back(static_cast<float>(a.weight / sum));
       }
       out.row_start.push_back(static_cast<uint32_t>(out.weight.size()));
     }
