@@ -86,11 +86,11 @@ void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<c
 // underdetermined bilinear system has no pyramid to pin them), and a start worse than zero can
 // leave CG further from the minimiser after its iterations than a cold start; scaled by s it is
 // never worse than zero nor than itself.
-glm::vec3 warm_start_scale(const RegularizedSystem& system, std::span<const glm::vec3> x0) {
-  const std::vector<glm::dvec3> mx0 = multiply(system.matrix, x0);
+glm::vec3 warm_start_scale(const SparseMatrix& matrix, std::span<const glm::vec3> rhs, std::span<const glm::vec3> x0) {
+  const std::vector<glm::dvec3> mx0 = multiply(matrix, x0);
   glm::dvec3 along(0.0), norm(0.0);
   for (size_t r = 0; r < mx0.size(); ++r) {
-    along += mx0[r] * glm::dvec3(system.rhs[r]);
+    along += mx0[r] * glm::dvec3(rhs[r]);
     norm += mx0[r] * mx0[r];
   }
   glm::vec3 s(0.0f);
@@ -98,21 +98,18 @@ glm::vec3 warm_start_scale(const RegularizedSystem& system, std::span<const glm:
   return s;
 }
 
-}  // namespace
-
-SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system, const SolveSettings& settings,
-                         std::span<const glm::vec3> initial) {
-  check_settings(settings);
-  const auto start = Clock::now();
-  const uint32_t texels = system.matrix.columns;
+// CG with the range passes on min ‖matrix·x − rhs‖², from `initial` when given.
+SolveResult solve_least_squares(gpu::Context& context, const SparseMatrix& matrix, std::span<const glm::vec3> rhs,
+                                const SolveSettings& settings, std::span<const glm::vec3> initial) {
+  const uint32_t texels = matrix.columns;
 
   // Jacobi (column) scaling: CG runs on y = D·x with M·D⁻¹, Dᵢ = √(MᵀM)ᵢᵢ, so every texel has
   // unit hold. A texel near the camera is seen by many pixels and one far along a grazing floor
   // by a sliver of one; unscaled, that spread of the diagonal stalls CG for hundreds of steps.
-  const std::vector<double> diagonal = normal_diagonal(system.matrix);
+  const std::vector<double> diagonal = normal_diagonal(matrix);
   std::vector<float> scale(texels);  // Dᵢ
   for (uint32_t i = 0; i < texels; ++i) scale[i] = diagonal[i] > 0 ? static_cast<float>(std::sqrt(diagonal[i])) : 1.0f;
-  SparseMatrix scaled = system.matrix;
+  SparseMatrix scaled = matrix;
   for (size_t e = 0; e < scaled.nonzeros(); ++e) scaled.value[e] /= scale[scaled.column[e]];
 
   std::vector<glm::vec3> y(texels, glm::vec3(0.0f));
@@ -123,29 +120,55 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
     std::vector<glm::vec3> x0(initial.begin(), initial.end());
     for (glm::vec3& v : x0)
       if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) v = glm::vec3(0.0f);
-    const glm::vec3 shrink = warm_start_scale(system, x0);
+    const glm::vec3 shrink = warm_start_scale(matrix, rhs, x0);
     for (size_t i = 0; i < texels; ++i) y[i] = shrink * x0[i] * scale[i];
   }
 
   SolveResult result;
   result.used_normal_matrix = settings.path == SolvePath::NormalMatrix ||
-                              (settings.path == SolvePath::Auto && 2ull * system.matrix.rows > 4ull * texels);
+                              (settings.path == SolvePath::Auto && 2ull * matrix.rows > 4ull * texels);
   result.on_host =
       settings.device == SolveDevice::Host || (settings.device == SolveDevice::Auto && context.info().is_cpu());
   const CgForm form = result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares;
   ThreadPool pool;
   if (result.on_host) {
-    HostCglsSolver solver(std::move(scaled), system.rhs, form, pool);  // the host keeps the scaled copy
+    HostCglsSolver solver(std::move(scaled), rhs, form, pool);  // the host keeps the scaled copy
     run_range_passes(solver, settings, scale, y, result);
   } else {
-    CglsSolver solver(context, scaled, system.rhs, form,
+    CglsSolver solver(context, scaled, rhs, form,
                       settings.matrix_chunk_bytes ? settings.matrix_chunk_bytes : context.info().max_storage_range,
                       pool);
     run_range_passes(solver, settings, scale, y, result);
   }
-  log::debug("texture solve: {} texels, {} rows, {} nonzeros: {} iterations in {} passes on the {}, {:.2f} s", texels,
-             system.matrix.rows, system.matrix.nonzeros(), result.iterations, result.range_passes,
-             result.on_host ? "host" : "device", seconds_since(start));
+  return result;
+}
+
+}  // namespace
+
+SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system, const SolveSettings& settings,
+                         std::span<const glm::vec3> initial) {
+  check_settings(settings);
+  const auto start = Clock::now();
+  const uint32_t texels = system.matrix.columns;
+  if (!initial.empty() && initial.size() != texels)
+    throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), texels);
+  // CG iterates on the held texels only; the others, which a view's rows never reach (most of a
+  // large texture's finer levels, for one view), follow from the pyramid in closed form. Their
+  // pyramidal rows were most of the matrix and of every step's cost.
+  const std::vector<uint8_t> held = held_texels(system);
+  const HeldSystem reduced = held_system(system, held);
+  std::vector<glm::vec3> start_held;
+  if (!initial.empty())
+    for (uint32_t c : reduced.texel) start_held.push_back(initial[c]);
+  SolveResult result = solve_least_squares(context, reduced.matrix, reduced.rhs, settings, start_held);
+  std::vector<glm::vec3> x(texels, glm::vec3(0.0f));
+  for (size_t i = 0; i < reduced.texel.size(); ++i) x[reduced.texel[i]] = result.texels[i];
+  fill_from_pyramid(system, held, x);
+  result.texels = std::move(x);
+  log::debug(
+      "texture solve: {} of {} texels held, {} of {} rows, {} nonzeros: {} iterations in {} passes on the {}, {:.2f} s",
+      reduced.texel.size(), texels, reduced.matrix.rows, system.matrix.rows, reduced.matrix.nonzeros(),
+      result.iterations, result.range_passes, result.on_host ? "host" : "device", seconds_since(start));
   return result;
 }
 

@@ -107,4 +107,83 @@ RegularizedSystem build_regularized_system(std::span<const Observation> views, f
   return system;
 }
 
+namespace {
+
+// The pyramidal row of texel c, if it has one (the coarsest level's texels do not).
+bool has_pyramid_row(const RegularizedSystem& system, uint32_t c) {
+  return system.data_rows + size_t{c} < system.matrix.rows;
+}
+
+void check_pyramid_rows(const RegularizedSystem& system) {
+  const size_t pyramid_rows = system.matrix.rows - system.data_rows;
+  const TexelLayout& layout = system.texels;
+  if (pyramid_rows != 0 && pyramid_rows != layout.level_offset.back())
+    throw internal_error("{} pyramidal rows for {} texels above the coarsest level", pyramid_rows,
+                         layout.level_offset.back());
+}
+
+}  // namespace
+
+std::vector<uint8_t> held_texels(const RegularizedSystem& system) {
+  check_pyramid_rows(system);
+  const SparseMatrix& m = system.matrix;
+  std::vector<uint8_t> held(m.columns, 0);
+  for (uint32_t e = 0; e < m.row_start[system.data_rows]; ++e) held[m.column[e]] = 1;
+  // Texels in column order run fine to coarse, and a pyramidal row reads its own texel and
+  // coarser ones: one ascending sweep carries the marks up the chain.
+  for (uint32_t c = 0; c < m.columns; ++c) {
+    if (!held[c] || !has_pyramid_row(system, c)) continue;
+    const uint32_t row = system.data_rows + c;
+    for (uint32_t e = m.row_start[row]; e < m.row_start[row + 1]; ++e) held[m.column[e]] = 1;
+  }
+  return held;
+}
+
+HeldSystem held_system(const RegularizedSystem& system, std::span<const uint8_t> held) {
+  const SparseMatrix& m = system.matrix;
+  HeldSystem out;
+  std::vector<uint32_t> renumbered(m.columns, UINT32_MAX);
+  for (uint32_t c = 0; c < m.columns; ++c)
+    if (held[c]) {
+      renumbered[c] = uint32_t(out.texel.size());
+      out.texel.push_back(c);
+    }
+  out.matrix.columns = uint32_t(out.texel.size());
+  auto copy_row = [&](uint32_t row) {
+    for (uint32_t e = m.row_start[row]; e < m.row_start[row + 1]; ++e) {
+      if (renumbered[m.column[e]] == UINT32_MAX)
+        throw internal_error("row {} reads texel {}, which is not held", row, m.column[e]);
+      out.matrix.column.push_back(renumbered[m.column[e]]);
+      out.matrix.value.push_back(m.value[e]);
+    }
+    out.matrix.end_row();
+    out.rhs.push_back(system.rhs[row]);
+  };
+  for (uint32_t row = 0; row < system.data_rows; ++row) copy_row(row);
+  for (uint32_t c : out.texel)
+    if (has_pyramid_row(system, c)) copy_row(system.data_rows + c);
+  return out;
+}
+
+void fill_from_pyramid(const RegularizedSystem& system, std::span<const uint8_t> held, std::span<glm::vec3> x) {
+  const SparseMatrix& m = system.matrix;
+  // Coarse to fine: the texels a row reads besides its own are coarser, so already final.
+  for (uint32_t c = m.columns; c-- > 0;) {
+    if (held[c]) continue;
+    if (!has_pyramid_row(system, c)) {
+      x[c] = glm::vec3(0.0f);
+      continue;
+    }
+    // own·x_c + Σ parent·x_p = 0
+    const uint32_t row = system.data_rows + c;
+    float own = 0.0f;
+    glm::vec3 rest(0.0f);
+    for (uint32_t e = m.row_start[row]; e < m.row_start[row + 1]; ++e) {
+      if (m.column[e] == c) own = m.value[e];
+      else rest += m.value[e] * x[m.column[e]];
+    }
+    x[c] = own != 0.0f ? -rest / own : glm::vec3(0.0f);
+  }
+}
+
 }  // namespace rayfold

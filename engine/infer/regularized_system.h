@@ -23,7 +23,7 @@ struct Observation {
 
 struct RegularizedSystem {
   TexelLayout texels;          // the views' layout, or its full chain when they read level 0 only
-  SparseMatrix matrix;         // data rows first, then pyramidal rows
+  SparseMatrix matrix;         // data rows first, then pyramidal rows: row data_rows + c is texel c's
   std::vector<glm::vec3> rhs;  // a colour per row of matrix; zero on pyramidal rows
   uint32_t data_rows = 0;
 };
@@ -34,6 +34,26 @@ struct RegularizedSystem {
 // Throws a BadInput error when the views disagree on the texel layout or a view's pixel count
 // differs from its row count.
 RegularizedSystem build_regularized_system(std::span<const Observation> views, float pyramid_weight);
+
+// The texels a solve must iterate on, "held" ones: those the data rows read, and those the
+// pyramidal rows of held texels read (their coarser neighbours), up the chain. Every other texel
+// is reached by its own pyramidal row alone, and at the minimiser that row's residual vanishes
+// (the pyramidal rows make the minimiser unique, and the rows reading the texel are its own and
+// those of finer texels that are not held either): it is the prolongation of the next level.
+std::vector<uint8_t> held_texels(const RegularizedSystem& system);
+
+// The system over the held texels alone, columns renumbered in ascending order: every data row
+// and the held texels' pyramidal rows. Its minimiser is the whole system's on those texels.
+struct HeldSystem {
+  SparseMatrix matrix;
+  std::vector<glm::vec3> rhs;
+  std::vector<uint32_t> texel;  // per column, the whole system's column
+};
+HeldSystem held_system(const RegularizedSystem& system, std::span<const uint8_t> held);
+
+// The texels of x that are not held (x over the whole system's columns, held ones solved) from
+// their pyramidal rows, coarse to fine; zero where a texel has none.
+void fill_from_pyramid(const RegularizedSystem& system, std::span<const uint8_t> held, std::span<glm::vec3> x);
 
 // The bilinear prolongation `upsample`: texel i of a level n_fine wide reads the next coarser
 // level (n_coarse wide) at its own centre, (i + ½)·n_coarse/n_fine − ½ in coarse texels, with

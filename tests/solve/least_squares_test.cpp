@@ -219,6 +219,24 @@ TEST_P(Solve, PyramidDefinesTexelsOfAHalfOccludedObject) {
   EXPECT_LE(coarse_vs_box, 0.05);
 }
 
+// A view of a quarter of a 32×32 texture leaves most texels to the pyramid: CG iterates on the held
+// ones only and the rest follow in closed form, yet every texel is the whole system's minimiser.
+TEST_P(Solve, TexelsNoRowReachesFollowThePyramidAtTheWholeSystemsMinimiser) {
+  const RenderingMatrix a = test::random_samples(32, 3000, 0.0f, 1.5f, 41, 0.25f);
+  const std::vector<glm::vec3> b = test::random_texture(static_cast<uint32_t>(a.rows()), 0.0f, 1.0f, 42);
+  const Observation view{&a, b};
+  const RegularizedSystem system = build_regularized_system(std::span(&view, 1), 0.01f);
+  const std::vector<uint8_t> held = held_texels(system);
+  const size_t held_count = size_t(std::count(held.begin(), held.end(), uint8_t{1}));
+  std::cout << "[ solve    ] " << held_count << " of " << held.size() << " texels held\n";
+  EXPECT_LT(held_count, held.size() / 2);
+  for (uint32_t e = 0; e < system.matrix.row_start[system.data_rows]; ++e)
+    ASSERT_TRUE(held[system.matrix.column[e]]) << "a texel a data row reads";
+  const SolveResult result = solve(system, exact_settings(SolvePath::Cgls));
+  report("quarter seen", result);
+  EXPECT_LE(relative_error(result.texels, cpu_reference(system)), 1e-4);
+}
+
 // ‖M·x − rhs‖² of the regularized system: the data and pyramidal terms.
 double objective(const RegularizedSystem& system, std::span<const glm::vec3> x) {
   const std::vector<glm::dvec3> mx = multiply(system.matrix, x);
