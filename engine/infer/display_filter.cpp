@@ -6,6 +6,7 @@
 #include <glm/vec3.hpp>
 
 #include "engine/core/error.h"
+#include "engine/core/thread_pool.h"
 
 namespace rayfold {
 RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& filter,
@@ -39,53 +40,75 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
   const int X0 = first_display(std::max(0, x0)), X1 = last_display(x1, W);
   const int Y0 = first_display(std::max(0, y0)), Y1 = last_display(y1, H);
 
-  // Column → weight, summed per column in the order the entries come (as a map would) after a
-  // stable sort: the same sums, without a tree node per entry.
-  struct Contribution {
-    uint32_t column;
-    double weight;
+  // Display rows in parallel, each into its own part, joined in row order: the same matrix
+  // whatever the thread count.
+  struct Part {
+    std::vector<uint32_t> row_pixel, row_length, column;
+    std::vector<float> weight;
   };
-  std::vector<Contribution> contributions;
-  for (int Y = Y0; Y <= Y1; ++Y)
-    for (int X = X0; X <= X1; ++X) {
-      const PixelFootprint f = pixel_footprint(X, Y, s, filter);
-      contributions.clear();
-      double covered = 0;
-      for (int j = 0; j < f.size; ++j)
-        for (int i = 0; i < f.size; ++i) {
-          const int qx = f.first_x + i, qy = f.first_y + j;
-          if (qx < 0 || qy < 0 || qx >= int(A.image_width) || qy >= int(A.image_height)) continue;
-          const int r = row_of[size_t(qy) * A.image_width + qx];
-          if (r < 0) continue;
-          const double w = f.weight[size_t(j) * f.size + i];
-          covered += w;
-          for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e)
-            contributions.push_back({A.column[e], w * A.weight[e]});
+  std::vector<Part> parts(size_t(Y1 - Y0 + 1));
+  ThreadPool pool;
+  pool.parallel_for(
+      size_t(Y0), size_t(Y1) + 1,
+      [&](size_t y) {
+        const int Y = int(y);
+        Part& part = parts[y - size_t(Y0)];
+        // Column → weight, summed per column in the order the entries come (as a map would)
+        // after a stable sort: the same sums, without a tree node per entry.
+        struct Contribution {
+          uint32_t column;
+          double weight;
+        };
+        std::vector<Contribution> contributions;
+        for (int X = X0; X <= X1; ++X) {
+          const PixelFootprint f = pixel_footprint(X, Y, s, filter);
+          contributions.clear();
+          double covered = 0;
+          for (int j = 0; j < f.size; ++j)
+            for (int i = 0; i < f.size; ++i) {
+              const int qx = f.first_x + i, qy = f.first_y + j;
+              if (qx < 0 || qy < 0 || qx >= int(A.image_width) || qy >= int(A.image_height)) continue;
+              const int r = row_of[size_t(qy) * A.image_width + qx];
+              if (r < 0) continue;
+              const double w = f.weight[size_t(j) * f.size + i];
+              covered += w;
+              for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e)
+                contributions.push_back({A.column[e], w * A.weight[e]});
+            }
+          const double c = covered / f.total;
+          if (coverage) (*coverage)[size_t(Y) * W + X] = static_cast<float>(c);
+          if (c < settings.coverage_threshold || covered <= 0) continue;
+          std::stable_sort(contributions.begin(), contributions.end(),
+                           [](const Contribution& a, const Contribution& b) { return a.column < b.column; });
+          // Merge each column's contributions, then divide by coverage, spreading any rounding
+          // remainder so the row sums to one.
+          size_t merged = 0;
+          for (size_t k = 0; k < contributions.size(); ++merged) {
+            const uint32_t column = contributions[k].column;
+            double w = 0.0;
+            for (; k < contributions.size() && contributions[k].column == column; ++k) w += contributions[k].weight;
+            contributions[merged] = {column, w};
+          }
+          contributions.resize(merged);
+          double sum = 0;
+          for (const Contribution& a : contributions) sum += a.weight;
+          part.row_pixel.push_back(static_cast<uint32_t>(Y * W + X));
+          part.row_length.push_back(static_cast<uint32_t>(merged));
+          for (const Contribution& a : contributions) {
+            part.column.push_back(a.column);
+            part.weight.push_back(static_cast<float>(a.weight / sum));
+          }
         }
-      const double c = covered / f.total;
-      if (coverage) (*coverage)[size_t(Y) * W + X] = static_cast<float>(c);
-      if (c < settings.coverage_threshold || covered <= 0) continue;
-      std::stable_sort(contributions.begin(), contributions.end(),
-                       [](const Contribution& a, const Contribution& b) { return a.column < b.column; });
-      // Merge each column's contributions, then divide by coverage, spreading any rounding
-      // remainder so the row sums to one.
-      size_t merged = 0;
-      for (size_t k = 0; k < contributions.size(); ++merged) {
-        const uint32_t column = contributions[k].column;
-        double w = 0.0;
-        for (; k < contributions.size() && contributions[k].column == column; ++k) w += contributions[k].weight;
-        contributions[merged] = {column, w};
-      }
-      contributions.resize(merged);
-      double sum = 0;
-      for (const Contribution& a : contributions) sum += a.weight;
-      out.row_pixel.push_back(static_cast<uint32_t>(Y * W + X));
-      for (const Contribution& a : contributions) {
-        out.column.push_back(a.column);
-        out.weight.push_back(static_cast<float>(a.weight / sum));
-      }
-      out.row_start.push_back(static_cast<uint32_t>(out.weight.size()));
+      },
+      4);
+  for (const Part& part : parts) {
+    for (size_t i = 0; i < part.row_pixel.size(); ++i) {
+      out.row_pixel.push_back(part.row_pixel[i]);
+      out.row_start.push_back(out.row_start.back() + part.row_length[i]);
     }
+    out.column.insert(out.column.end(), part.column.begin(), part.column.end());
+    out.weight.insert(out.weight.end(), part.weight.begin(), part.weight.end());
+  }
   return out;
 }
 

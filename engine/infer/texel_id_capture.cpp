@@ -10,6 +10,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
+#include "engine/core/thread_pool.h"
 #include "engine/core/timing.h"
 #include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
@@ -115,9 +116,10 @@ uint32_t wrapping_spacing(uint32_t minimum, const TexelLayout& layout, bool x_ax
   }
 }
 
-// The probe texture of one pass, every level, in TexelLayout order, written into `texels`.
-void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::span<glm::vec4> texels) {
-  std::fill(texels.begin(), texels.end(), glm::vec4(0.0f));
+// The probe texture of one pass, every level, in TexelLayout order, written into `texels`; the
+// rows of large levels in parallel (a 1024² chain is 22 MB a pass).
+void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::span<glm::vec4> texels,
+                        ThreadPool& pool) {
   const uint32_t probes = grid.cluster_probes();
   // Texels are labelled by the nearest cluster's centre, so the cell holds every probe's
   // neighbourhood with the same margin a single probe has in a cell of sx − (probes − 1).
@@ -130,8 +132,12 @@ void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::s
       const int r = static_cast<int>((m + grid.level_spacing - grid.phase) % grid.level_spacing);
       if (r == 1) l = static_cast<int>(m) - 1;                                              // just above a probed level
       else if (r == static_cast<int>(grid.level_spacing) - 1) l = static_cast<int>(m) + 1;  // just below one
-      else if (r != 0) continue;                                                            // touches no probed level
-      if (l < 0 || l >= static_cast<int>(layout.levels)) continue;
+      else if (r != 0) l = -1;                                                              // touches no probed level
+    }
+    if (l < 0 || l >= static_cast<int>(layout.levels)) {
+      const auto level = texels.begin() + layout.level_offset[m];
+      std::fill_n(level, size_t{layout.level_width(m)} * layout.level_height(m), glm::vec4(0.0f));
+      continue;
     }
     const uint32_t lw = layout.level_width(static_cast<uint32_t>(l)),
                    lh = layout.level_height(static_cast<uint32_t>(l));
@@ -146,8 +152,10 @@ void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::s
     };
     const std::vector<int> gx = nearest_per_axis(mw, lw, grid.sx, grid.ox, grid.wrap_x, centre);
     const std::vector<int> gy = nearest_per_axis(mh, lh, grid.sy, grid.oy, grid.wrap_y, 0.0);
-    for (uint32_t y = 0; y < mh; ++y) {
-      if (gy[y] < 0) continue;
+    auto write_row = [&](size_t row) {
+      const uint32_t y = uint32_t(row);
+      std::fill_n(texels.begin() + layout.column(m, 0, y), mw, glm::vec4(0.0f));
+      if (gy[y] < 0) return;
       for (uint32_t x = 0; x < mw; ++x) {
         if (gx[x] < 0) continue;
         const uint32_t id =
@@ -164,7 +172,11 @@ void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::s
                             static_cast<float>(check_code(id)));
         }
       }
-    }
+    };
+    constexpr size_t kRowsInParallel = 256;  // levels below this write serially, not worth the tasks
+    if (mh >= kRowsInParallel) pool.parallel_for(0, mh, write_row, 16);
+    else
+      for (uint32_t y = 0; y < mh; ++y) write_row(y);
   }
 }
 
@@ -383,7 +395,8 @@ class ProbePasses {
       for (size_t k = 0; k < count; ++k)
         write_probe_texels(layout_, passes[first + k],
                            std::span(reinterpret_cast<glm::vec4*>(staging_.mapped() + k * chain_bytes_),
-                                     layout_.texel_count()));
+                                     layout_.texel_count()),
+                           pool_);
       staging_.flush();
       seconds_.probes += seconds_since(start);
       start = Clock::now();
@@ -472,6 +485,7 @@ class ProbePasses {
   uint32_t selected_count_ = 0;
   uint64_t conflicts_ = 0;
   Seconds seconds_;
+  ThreadPool pool_;
 };
 
 // Pixels captured together: every pass of one probe grid over them.
