@@ -650,11 +650,23 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
 
 // The entries as A's rows, in a deterministic order whatever the device's atomics did: by pixel,
 // then column.
-RenderingMatrix compact_rows(std::vector<CaptureEntry> found, const TexelLayout& layout, uint32_t width,
+RenderingMatrix compact_rows(std::vector<CaptureEntry> entries, const TexelLayout& layout, uint32_t width,
                              uint32_t height) {
-  std::sort(found.begin(), found.end(), [](const CaptureEntry& a, const CaptureEntry& b) {
-    return a.pixel != b.pixel ? a.pixel < b.pixel : a.column < b.column;
-  });
+  // Bucketed by pixel (a counting sort: millions of entries over a target's pixels), then each
+  // pixel's few entries by column.
+  std::vector<uint32_t> first(size_t{width} * height + 1, 0);
+  for (const CaptureEntry& e : entries) ++first[e.pixel + 1];
+  for (size_t p = 1; p < first.size(); ++p) first[p] += first[p - 1];
+  std::vector<CaptureEntry> found(entries.size());
+  {
+    std::vector<uint32_t> next(first.begin(), first.end() - 1);
+    for (const CaptureEntry& e : entries) found[next[e.pixel]++] = e;
+    std::vector<CaptureEntry>().swap(entries);
+  }
+  for (size_t p = 0; p + 1 < first.size(); ++p)
+    if (first[p + 1] - first[p] > 1)
+      std::sort(found.begin() + first[p], found.begin() + first[p + 1],
+                [](const CaptureEntry& a, const CaptureEntry& b) { return a.column < b.column; });
   RenderingMatrix A;
   A.image_width = width;
   A.image_height = height;
