@@ -22,6 +22,7 @@ void check_settings(const SolveSettings& s) {
     throw bad_input("range weight {} is not ≥ 0", s.range_weight);
   if (!(s.range_max > 0.0f) || !std::isfinite(s.range_max)) throw bad_input("range maximum {} is not > 0", s.range_max);
   if (s.range_passes < 1) throw bad_input("range_passes {} is below 1", s.range_passes);
+  if (!(s.first_pass_tolerance >= 0.0f)) throw bad_input("first pass tolerance {} is not ≥ 0", s.first_pass_tolerance);
 }
 
 // Grows the range penalty's active set by the channels of x outside [0,top]: weight mu[i], target
@@ -60,8 +61,13 @@ void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<c
   std::vector<glm::vec3> weight(texels, glm::vec3(0.0f)), target(texels, glm::vec3(0.0f)), next_weight, next_target;
   std::vector<glm::vec3> scaled_target(texels);
   const std::vector<float> mu(settings.range ? texels : 0, settings.range_weight);
-  for (int pass = 0; pass < settings.range_passes; ++pass) {
-    const CglsSolver::Run run = solver.solve(y, settings.max_iterations, settings.tolerance);
+  bool converged = false;  // the last pass ran to `tolerance`
+  for (int pass = 0; pass < settings.range_passes || !converged; ++pass) {
+    const bool first_loose = pass == 0 && settings.range && settings.range_passes > 1;
+    const double tolerance =
+        first_loose ? std::max(settings.tolerance, settings.first_pass_tolerance) : settings.tolerance;
+    converged = tolerance == settings.tolerance;
+    const CglsSolver::Run run = solver.solve(y, settings.max_iterations, tolerance);
     result.iterations += run.iterations;
     result.range_passes = pass + 1;
     log::debug("texture solve pass {}: {} iterations, relative residual {:.3g}", pass, run.iterations,
@@ -71,7 +77,9 @@ void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<c
     next_weight = weight;
     next_target = target;
     grow_range_penalty(x, mu, settings.range_max, next_weight, next_target);
-    if ((next_weight == weight && next_target == target) || pass + 1 == settings.range_passes) break;
+    const bool unchanged = next_weight == weight && next_target == target;
+    if (unchanged && !converged) continue;  // the loose first pass found nothing: finish it
+    if (unchanged || pass + 1 >= settings.range_passes) break;
     weight.swap(next_weight);
     target.swap(next_target);
     for (size_t i = 0; i < texels; ++i) scaled_target[i] = target[i] * scale[i];

@@ -47,6 +47,10 @@ struct SolveSettings {
   // data holds, so the penalty stops overshoot without clipping highlights the gold image has.
   float range_max = 1.0f;
   int range_passes = 6;  // at most, including the unpenalized first one
+  // The unpenalized first pass only finds where the texture leaves the range, so it stops at this
+  // looser tolerance (or `tolerance`, if looser); the passes after it, and a last one when the
+  // first found nothing out of range, converge to `tolerance`.
+  float first_pass_tolerance = 5e-3f;
   SolvePath path = SolvePath::Auto;
   SolveDevice device = SolveDevice::Auto;
   // Largest storage binding a matrix chunk may use; 0 is the device's max_storage_range. Tests

@@ -293,6 +293,18 @@ TEST_F(SolveOnVulkan, ChunkedMatricesGiveBitIdenticalSolves) {
   }
 }
 
+// The range passes' first, unpenalized pass stops at a looser tolerance: when it finds nothing out
+// of range, one more pass still brings the solve to the tolerance asked for.
+TEST_P(Solve, ALooseFirstRangePassThatFindsNothingIsFinishedToTheTolerance) {
+  const RenderingMatrix a = test::texel_centre_samples(16, 4, 51);
+  const std::vector<glm::vec3> truth = test::random_texture(a.texels.texel_count(), 0.3f, 0.7f, 52);
+  const SolveSettings settings{.max_iterations = 2000, .tolerance = 1e-6f, .range = true};
+  const SolveResult result = solve(a, test::render(a, truth), settings);
+  report("in range", result);
+  EXPECT_EQ(result.range_passes, 2);
+  EXPECT_LE(result.relative_residual, 2e-6);
+}
+
 TEST_P(Solve, TwoSolvesAreBitIdentical) {
   const TrilinearCase problem;
   for (SolvePath path : {SolvePath::Cgls, SolvePath::NormalMatrix}) {
