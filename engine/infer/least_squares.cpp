@@ -164,19 +164,27 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
   // large texture's finer levels, for one view), follow from the pyramid in closed form. Their
   // pyramidal rows were most of the matrix and of every step's cost.
   const std::vector<uint8_t> held = held_texels(system);
-  const HeldSystem reduced = held_system(system, held);
-  std::vector<glm::vec3> start_held;
-  if (!initial.empty())
-    for (uint32_t c : reduced.texel) start_held.push_back(initial[c]);
-  SolveResult result = solve_least_squares(context, reduced.matrix, reduced.rhs, settings, start_held);
-  std::vector<glm::vec3> x(texels, glm::vec3(0.0f));
-  for (size_t i = 0; i < reduced.texel.size(); ++i) x[reduced.texel[i]] = result.texels[i];
-  fill_from_pyramid(system, held, x);
-  result.texels = std::move(x);
+  const size_t held_count = size_t(std::count(held.begin(), held.end(), uint8_t{1}));
+  SolveResult result;
+  size_t rows = system.matrix.rows, nonzeros = system.matrix.nonzeros();
+  if (held_count == texels) {
+    result = solve_least_squares(context, system.matrix, system.rhs, settings, initial);  // nothing to leave out
+  } else {
+    const HeldSystem reduced = held_system(system, held);
+    std::vector<glm::vec3> start_held;
+    if (!initial.empty())
+      for (uint32_t c : reduced.texel) start_held.push_back(initial[c]);
+    result = solve_least_squares(context, reduced.matrix, reduced.rhs, settings, start_held);
+    std::vector<glm::vec3> x(texels, glm::vec3(0.0f));
+    for (size_t i = 0; i < reduced.texel.size(); ++i) x[reduced.texel[i]] = result.texels[i];
+    fill_from_pyramid(system, held, x);
+    result.texels = std::move(x);
+    rows = reduced.matrix.rows, nonzeros = reduced.matrix.nonzeros();
+  }
   log::debug(
       "texture solve: {} of {} texels held, {} of {} rows, {} nonzeros: {} iterations in {} passes on the {}, {:.2f} s",
-      reduced.texel.size(), texels, reduced.matrix.rows, system.matrix.rows, reduced.matrix.nonzeros(),
-      result.iterations, result.range_passes, result.on_host ? "host" : "device", seconds_since(start));
+      held_count, texels, rows, system.matrix.rows, nonzeros, result.iterations, result.range_passes,
+      result.on_host ? "host" : "device", seconds_since(start));
   return result;
 }
 
