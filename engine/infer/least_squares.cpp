@@ -106,7 +106,7 @@ glm::vec3 warm_start_scale(const SparseMatrix& matrix, std::span<const glm::vec3
   return s;
 }
 
-// CG with the range passes on min ‖matrix·x − rhs‖², from `initial` when given.
+// CG with the range passes on min ‖matrix·x − rhs‖², from `initial` (one value per column) when given.
 SolveResult solve_least_squares(gpu::Context& context, const SparseMatrix& matrix, std::span<const glm::vec3> rhs,
                                 const SolveSettings& settings, std::span<const glm::vec3> initial) {
   const uint32_t texels = matrix.columns;
@@ -121,9 +121,7 @@ SolveResult solve_least_squares(gpu::Context& context, const SparseMatrix& matri
   for (size_t e = 0; e < scaled.nonzeros(); ++e) scaled.value[e] /= scale[scaled.column[e]];
 
   std::vector<glm::vec3> y(texels, glm::vec3(0.0f));
-  if (!initial.empty()) {
-    if (initial.size() != texels)
-      throw bad_input("a warm start of {} texels for a texture of {}", initial.size(), texels);
+  if (!initial.empty()) {  // sized by solve_system, which checked the caller's
     // Non-finite texels (a texture nothing held) start at zero.
     std::vector<glm::vec3> x0(initial.begin(), initial.end());
     for (glm::vec3& v : x0)

@@ -303,7 +303,7 @@ class ProbePasses {
  public:
   ProbePasses(gpu::Context& context, gpu::ObjectRaster& raster, const gpu::ComputePipeline& compact_pipeline,
               const Scene& scene, const glm::mat4& clip_from_world, const CaptureRequest& request,
-              const TexelLayout& layout, gpu::RenderTarget& target, bool clustered)
+              const TexelLayout& layout, gpu::RenderTarget& target, uint32_t probes_per_cell)
       : context_(context),
         raster_(raster),
         compact_pipeline_(compact_pipeline),
@@ -313,7 +313,7 @@ class ProbePasses {
         layout_(layout),
         target_(target),
         pixel_count_(uint32_t(target.width()) * target.height()),
-        entries_per_pixel_(clustered ? kClusterProbes : 1u),
+        entries_per_pixel_(probes_per_cell),
         capacity_(pixel_count_ * entries_per_pixel_),
         entries_(context, size_t{capacity_} * sizeof(glm::uvec4), vk::BufferUsageFlagBits::eStorageBuffer,
                  gpu::MemoryUse::Readback),
@@ -742,7 +742,8 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
                          uint64_t{W} * H * kClusterProbes * sizeof(glm::uvec4) <= context_.info().max_storage_range;
   CaptureStats run;
   const ProbePlan plan = plan_probes(*this, scene, camera, request, layout, clustered, run.renderings);
-  ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target, clustered);
+  ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target,
+                     plan.grid.cluster);
   const auto passes_start = Clock::now();
   std::vector<CaptureEntry> found = run_probe_passes(passes, plan, request, layout, run);
   const double passes_seconds = seconds_since(passes_start);
