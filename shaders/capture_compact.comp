@@ -22,8 +22,15 @@ void flag_conflict(uint pixel) {
 
 void append(uint pixel, uint id, float weight) {
   uint slot = atomicAdd(entry_count, 1u);
-  if (slot < params.capacity) entries[slot] = uvec4(pixel, id, floatBitsToUint(weight), 0u);
+  if (slot < params.capacity) entries[slot] = uvec4(pixel, id, floatBitsToUint(weight), params.pass);
 }
+
+// Identifiers are interpolated constants: they come back near-integral unless two probed
+// neighbourhoods met in one footprint, which the check channel then exposes. The anisotropic
+// filter's normalization scales a constant by 1 ± ε; over the thousands of texels of a grazing
+// silhouette ε passed 0.25/65535 (demo-320: a table-stand pixel flagged at every spacing, up to
+// one probe per level), so the tolerance grows with the value.
+bool near_integral(float v, float n) { return abs(v - n) < 0.25 + 1e-5 * n; }
 
 void main() {
   if (gl_GlobalInvocationID.x >= params.w || gl_GlobalInvocationID.y >= params.h) return;
@@ -31,7 +38,7 @@ void main() {
   uint pixel = p.y * params.width + p.x;
   if (selected[pixel] == 0u) return;
   vec4 v = imageLoad(capture_image, ivec2(p));
-  if (params.clustered != 0u) {
+  if (params.encoding == kEncodingClustered) {
     if (!(v.r > 0.0 || v.g > 0.0 || v.b > 0.0)) return;
     // Trilinear and bilinear filters return a constant's value exactly; a non-integral cell name
     // means two cells met, which these filters' spacings exclude.
@@ -44,18 +51,23 @@ void main() {
       if (v[j] > 0.0) append(pixel, uint(cell) + j, v[j]);
     return;
   }
+  if (params.encoding == kEncodingPaired) {
+    // R and B weigh the cell's two probes, G names the cell among the pass's, A checks it; the
+    // entry's id is 2·cell + probe, which the host maps to a column.
+    if (!(v.r > 0.0 || v.b > 0.0)) return;
+    float cell = round(v.g);
+    if (!(near_integral(v.g, cell) && near_integral(v.a, float(check_code(uint(cell)))))) {
+      flag_conflict(pixel);
+      return;
+    }
+    if (v.r > 0.0) append(pixel, 2u * uint(cell), v.r);
+    if (v.b > 0.0) append(pixel, 2u * uint(cell) + 1u, v.b);
+    return;
+  }
   if (!(v.r > 0.0)) return;
-  // Identifiers are interpolated constants: they come back near-integral unless two probed
-  // neighbourhoods met in one footprint, which the check channel then exposes. The anisotropic
-  // filter's normalization scales a constant by 1 ± ε; over the thousands of texels of a grazing
-  // silhouette ε passed 0.25/65535 (demo-320: a table-stand pixel flagged at every spacing, up to
-  // one probe per level), so the tolerance grows with the value.
   float lo = round(v.g), hi = round(v.b);
   uint id = uint(lo) | (uint(hi) << 16);
-  float check = float(check_code(id));
-  bool clean = abs(v.g - lo) < 0.25 + 1e-5 * lo && abs(v.b - hi) < 0.25 + 1e-5 * hi &&
-               abs(v.a - check) < 0.25 + 1e-5 * check;
-  if (!clean) {
+  if (!(near_integral(v.g, lo) && near_integral(v.b, hi) && near_integral(v.a, float(check_code(id))))) {
     flag_conflict(pixel);
     return;
   }

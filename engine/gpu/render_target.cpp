@@ -86,6 +86,11 @@ std::vector<uint32_t> RenderTarget::read_uint(Context& context, size_t index) {
   return values;
 }
 
+GpuImage& RenderTarget::depth() {
+  if (!depth_) throw internal_error("render target has no depth attachment");
+  return *depth_;
+}
+
 std::vector<float> RenderTarget::read_depth(Context& context) {
   if (!depth_) throw internal_error("render target has no depth attachment");
   const auto bytes = depth_->download_level(context, 0, 0);

@@ -21,6 +21,7 @@ class RenderTarget {
   const std::vector<vk::Format>& color_formats() const { return color_formats_; }
   vk::Format depth_format() const { return depth_ ? vk::Format::eD32Sfloat : vk::Format::eUndefined; }
   GpuImage& color(size_t index) { return colors_[index]; }
+  GpuImage& depth();
 
   // Clears every attachment (colours to `clear`, integer targets to 0, depth to 1) and begins rendering.
   void begin(const vk::raii::CommandBuffer& cmd, std::array<float, 4> clear = {0, 0, 0, 0});

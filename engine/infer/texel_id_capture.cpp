@@ -24,16 +24,18 @@ struct CompactParams {
   uint32_t width;         // of the whole target: pixel indices are y·width + x
   uint32_t x0, y0, w, h;  // the rectangle to scan
   uint32_t capacity;      // entries the entry buffer holds
-  uint32_t clustered;     // 1: R, G, B weigh a cluster's three probes and A names it (ProbeGrid::cluster)
+  uint32_t encoding;      // ProbeEncoding
+  uint32_t pass;          // the pass's index in its submission, written into each entry
 };
-static_assert(sizeof(CompactParams) == 28);
+static_assert(sizeof(CompactParams) == 32);
 static_assert(offsetof(CompactParams, width) == 0);
 static_assert(offsetof(CompactParams, x0) == 4);
 static_assert(offsetof(CompactParams, y0) == 8);
 static_assert(offsetof(CompactParams, w) == 12);
 static_assert(offsetof(CompactParams, h) == 16);
 static_assert(offsetof(CompactParams, capacity) == 20);
-static_assert(offsetof(CompactParams, clustered) == 24);
+static_assert(offsetof(CompactParams, encoding) == 24);
+static_assert(offsetof(CompactParams, pass) == 28);
 
 // The pixels the object can cover: its vertices' projections, widened by two pixels for the
 // rasterizer's and the filter's reach, clamped to the target. The whole target when a vertex
@@ -60,10 +62,28 @@ vk::Rect2D screen_rectangle(const Mesh& mesh, const glm::mat4& clip_from_object,
 
 uint32_t check_code(uint32_t id) { return ((id * 2654435761u) >> 16) & 0xFFFFu; }
 
+// How a probe texture's channels report a pixel's probe weights, mirrored by
+// shaders/capture_compact.comp (CompactParams::encoding).
+enum class ProbeEncoding : uint32_t {
+  // R weighs the one probe; G, B name its column in 16-bit halves and A checks them.
+  Split = 0,
+  // R, G, B weigh three probes side by side and A names the first one's column: for the filters
+  // that return a constant region's value exactly, which then needs no check.
+  Clustered = 1,
+  // R and B weigh two probes side by side, G names their cell among the pass's cells and A checks
+  // it: the anisotropic filter's normalization keeps a constant only to 1 ± ε, so the name must
+  // stay small (below 2^16) and checked, and the host maps it back to a column.
+  Paired = 2,
+};
+
+static_assert(uint32_t(ProbeEncoding::Split) == glsl::capture_compact::kEncodingSplit &&
+              uint32_t(ProbeEncoding::Clustered) == glsl::capture_compact::kEncodingClustered &&
+              uint32_t(ProbeEncoding::Paired) == glsl::capture_compact::kEncodingPaired);
+
 // Which texels one pass probes: a grid of spacing (sx, sy) at offset (ox, oy) on the levels
-// ≡ phase (mod level_spacing). Along an axis that wraps the grid is cyclic. With a cluster of 3,
-// each grid point probes the texels ox, ox+1, ox+2 of its cell along x (those before the next
-// cell's offset), weighed in R, G and B, and A names the cell; otherwise one texel, weighed in R.
+// ≡ phase (mod level_spacing). Along an axis that wraps the grid is cyclic. With a cluster of 3
+// or 2, each grid point probes the texels ox, ox+1 (, ox+2) of its cell along x (those before the
+// next cell's offset), as ProbeEncoding::Clustered or Paired say; otherwise one texel.
 struct ProbeGrid {
   uint32_t sx, sy, ox, oy;
   uint32_t level_spacing, phase;
@@ -72,7 +92,50 @@ struct ProbeGrid {
 
   // The probes of this pass's clusters along x: fewer in the last cluster of a cell.
   uint32_t cluster_probes() const { return std::min(cluster, sx - ox); }
+  ProbeEncoding encoding() const {
+    return cluster == 3 ? ProbeEncoding::Clustered : cluster == 2 ? ProbeEncoding::Paired : ProbeEncoding::Split;
+  }
 };
+
+// The cells of one pass, numbered level by level (the probed ones), row by row: the names the
+// paired encoding gives them. Their count bounds whether a grid can be paired.
+class PassCells {
+ public:
+  PassCells(const ProbeGrid& grid, const TexelLayout& layout) : grid_(grid), layout_(layout) {
+    first_.assign(layout.levels + 1, 0);
+    for (uint32_t m = 0; m < layout.levels; ++m) {
+      const bool probed = (m + grid.level_spacing - grid.phase % grid.level_spacing) % grid.level_spacing == 0;
+      columns_.push_back(probed ? points(layout.level_width(m), grid.sx, grid.ox) : 0);
+      const uint32_t rows = probed ? points(layout.level_height(m), grid.sy, grid.oy) : 0;
+      first_[m + 1] = first_[m] + uint64_t{columns_[m]} * rows;
+    }
+  }
+  uint64_t count() const { return first_.back(); }
+  // The name of the cell of grid point (gx, gy) on level m.
+  uint32_t name(uint32_t m, uint32_t gx, uint32_t gy) const {
+    return uint32_t(first_[m] + uint64_t{(gy - grid_.oy) / grid_.sy} * columns_[m] + (gx - grid_.ox) / grid_.sx);
+  }
+  // The column of probe j (along x) of the cell named `cell`.
+  uint32_t column(uint32_t cell, uint32_t j) const {
+    const auto m = uint32_t(std::upper_bound(first_.begin(), first_.end(), uint64_t{cell}) - first_.begin()) - 1;
+    const uint64_t i = cell - first_[m];
+    return layout_.column(m, grid_.ox + uint32_t(i % columns_[m]) * grid_.sx + j,
+                          grid_.oy + uint32_t(i / columns_[m]) * grid_.sy);
+  }
+
+ private:
+  // Grid points along an axis of `size` texels (one, the offset's, where the spacing exceeds it).
+  static uint32_t points(uint32_t size, uint32_t spacing, uint32_t offset) {
+    return offset < size ? (size - 1 - offset) / spacing + 1 : 0;
+  }
+  ProbeGrid grid_;
+  const TexelLayout& layout_;
+  std::vector<uint64_t> first_;    // per level: the name of its first cell; last: the count
+  std::vector<uint32_t> columns_;  // per level: grid points along x
+};
+
+// Paired cell names stay well below 2^16, where the anisotropic filter's 1 ± ε keeps them integral.
+constexpr uint64_t kPairedMaxCells = 1u << 16;
 
 // The most probe weights one pixel reports per pass: the clustered encoding's three channels.
 constexpr uint32_t kClusterProbes = 3;
@@ -121,6 +184,9 @@ uint32_t wrapping_spacing(uint32_t minimum, const TexelLayout& layout, bool x_ax
 void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::span<glm::vec4> texels,
                         ThreadPool& pool) {
   const uint32_t probes = grid.cluster_probes();
+  const ProbeEncoding encoding = grid.encoding();
+  const std::optional<PassCells> cells =
+      encoding == ProbeEncoding::Paired ? std::optional<PassCells>(std::in_place, grid, layout) : std::nullopt;
   // Texels are labelled by the nearest cluster's centre, so the cell holds every probe's
   // neighbourhood with the same margin a single probe has in a cell of sx − (probes − 1).
   const double centre = 0.5 * (probes - 1);
@@ -162,10 +228,15 @@ void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::s
             layout.column(static_cast<uint32_t>(l), static_cast<uint32_t>(gx[x]), static_cast<uint32_t>(gy[y]));
         const bool probed_row = static_cast<int>(m) == l && static_cast<int>(y) == gy[y];
         glm::vec4& texel = texels[layout.column(m, x, y)];
-        if (grid.cluster > 1) {
+        const int j = static_cast<int>(x) - gx[x];
+        const bool probe = probed_row && j >= 0 && j < static_cast<int>(probes);
+        if (encoding == ProbeEncoding::Clustered) {
           texel = glm::vec4(0.0f, 0.0f, 0.0f, static_cast<float>(id));
-          const int j = static_cast<int>(x) - gx[x];
-          if (probed_row && j >= 0 && j < static_cast<int>(probes)) texel[j] = 1.0f;
+          if (probe) texel[j] = 1.0f;
+        } else if (encoding == ProbeEncoding::Paired) {
+          const uint32_t cell = cells->name(uint32_t(l), uint32_t(gx[x]), uint32_t(gy[y]));
+          texel = glm::vec4(probe && j == 0 ? 1.0f : 0.0f, static_cast<float>(cell), probe && j == 1 ? 1.0f : 0.0f,
+                            static_cast<float>(check_code(cell)));
         } else {
           const bool probed = probed_row && static_cast<int>(x) == gx[x];
           texel = glm::vec4(probed ? 1.0f : 0.0f, static_cast<float>(id & 0xFFFFu), static_cast<float>(id >> 16),
@@ -220,6 +291,7 @@ uint32_t axis_spacing(uint32_t minimum, const TexelLayout& layout, bool wraps, b
 struct ProbePlan {
   ProbeGrid grid;                         // every pixel's, where one pass set serves them all
   bool per_pixel = false;                 // anisotropic: pass sets by each pixel's own spacing
+  bool paired = false;                    // anisotropic: those sets probe two texels a pass where they can
   std::vector<glm::uvec2> pixel_spacing;  // per target pixel (anisotropic only)
   std::vector<uint8_t> covered;           // per target pixel: the object is visible there (anisotropic only)
 };
@@ -273,6 +345,7 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
         widest = glm::max(widest, plan.pixel_spacing[i]);
       }
       plan.per_pixel = request.first_spacing == 0;
+      plan.paired = plan.per_pixel && request.clustered_probes;
       if (request.first_spacing > 0) widest = glm::uvec2(request.first_spacing);
       grid = {std::min(spacing_x(widest.x), layout.width), std::min(spacing_y(widest.y), layout.height), 0, 0, 1, 0};
       break;
@@ -298,7 +371,11 @@ std::vector<ProbeGrid> passes_of(const ProbeGrid& grid) {
 // with its probe texture, then capture_compact.comp turns the selected pixels into entries on the
 // device and flags those where two neighbourhoods met. Passes draw and scan only the rectangle
 // around the selected pixels: a small object's thousands of anisotropic passes would otherwise
-// clear and compact the whole target each time, and the pixels captured again are a few.
+// clear and compact the whole target each time, and the pixels captured again are a few. Where
+// the selected pixels are sparse in that rectangle (silhouette pixels along an edge), the depth
+// buffer holds the pre-pass depth only in their 2×2 quads and 0 elsewhere, so the draw shades
+// those quads alone: a wide footprint's fragment is the costly part of a pass, and a selected
+// pixel's quad, hence its derivatives and footprint, is shaded as before.
 class ProbePasses {
  public:
   ProbePasses(gpu::Context& context, gpu::ObjectRaster& raster, const gpu::ComputePipeline& compact_pipeline,
@@ -331,13 +408,21 @@ class ProbePasses {
                                 .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst}),
         chain_bytes_(texture_.level_chain_bytes()),
         slots_(uint32_t(std::clamp<size_t>(kStagingBudget / chain_bytes_, 1, kMaxBatch))),
-        staging_(context, chain_bytes_ * slots_, vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload) {
+        staging_(context, chain_bytes_ * slots_, vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload),
+        prepass_depth_(context, gpu::ImageDesc{.format = target.depth().desc().format,
+                                               .width = target.width(),
+                                               .height = target.height(),
+                                               .usage = vk::ImageUsageFlagBits::eSampled}) {
     if (!staging_.host_visible() || chain_bytes_ != size_t{layout.texel_count()} * sizeof(glm::vec4))
       throw internal_error("capture: probe staging is not mapped, or a chain is not {} RGBA32F texels",
                            layout.texel_count());
     const Object& object = scene.objects[request.object];
     object_area_ =
         screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
+    context.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+      const vk::Rect2D whole{{0, 0}, {target.width(), target.height()}};
+      copy_depth(cmd, target_.depth(), prepass_depth_, std::span(&whole, 1));
+    });
   }
 
   // Every pixel of the object's rectangle on screen: what the first pass set captures.
@@ -373,19 +458,21 @@ class ProbePasses {
     const int32_t rx0 = std::max(ax0, int32_t(x0) - 2), ry0 = std::max(ay0, int32_t(y0) - 2);
     const int32_t rx1 = std::min(ax1, int32_t(x1) + 2), ry1 = std::min(ay1, int32_t(y1) + 2);
     area_ = vk::Rect2D{{rx0, ry0}, {uint32_t(rx1 - rx0), uint32_t(ry1 - ry0)}};
-    compact_ = {target_.width(),
-                uint32_t(rx0),
-                uint32_t(ry0),
-                area_.extent.width,
-                area_.extent.height,
-                capacity_,
-                entries_per_pixel_ > 1 ? 1u : 0u};
+    mask_depth(pixels);
+    compact_ = {
+        target_.width(), uint32_t(rx0), uint32_t(ry0), area_.extent.width, area_.extent.height, capacity_, 0, 0};
   }
 
-  // Runs the passes, as many to a submission as the entry buffer (one entry per selected pixel
-  // and probe channel at most) and the staging memory allow, appending their entries to `found`.
+  // Runs the passes (of one grid, so one encoding), as many to a submission as the entry buffer
+  // (one entry per selected pixel and probe channel at most) and the staging memory allow,
+  // appending their entries to `found`.
   void run(std::span<const ProbeGrid> passes, std::vector<CaptureEntry>& found) {
-    if (selected_count_ == 0) return;
+    if (selected_count_ == 0 || passes.empty()) return;
+    const ProbeEncoding encoding = passes[0].encoding();
+    if (passes[0].cluster_probes() > entries_per_pixel_)
+      throw internal_error("capture: {} probes a cell, the entry buffer holds {} a pixel", passes[0].cluster,
+                           entries_per_pixel_);
+    compact_.encoding = uint32_t(encoding);
     const size_t batch = std::clamp<size_t>(capacity_ / (size_t{selected_count_} * entries_per_pixel_), 1, slots_);
     for (size_t first = 0; first < passes.size(); first += batch) {
       const size_t count = std::min(batch, passes.size() - first);
@@ -415,6 +502,7 @@ class ProbePasses {
                                           .storage_buffer(2, counters_)
                                           .storage_buffer(3, selected_)
                                           .storage_buffer(4, conflicted_));
+          compact_.pass = uint32_t(k);
           compact_pipeline_.push_constants(cmd, compact_);
           constexpr uint32_t group = glsl::capture_compact::kGroupSize;
           cmd.dispatch((compact_.w + group - 1) / group, (compact_.h + group - 1) / group, 1);
@@ -430,14 +518,22 @@ class ProbePasses {
                              capacity_);
       conflicts_ += counts[1];
       const auto raw = entries_.download<glm::uvec4>(context_, counts[0]);
+      // Paired entries name a cell of their pass and the probe in it (2·cell + probe).
+      std::vector<PassCells> cells;
+      if (encoding == ProbeEncoding::Paired)
+        for (size_t k = 0; k < count; ++k) cells.emplace_back(passes[first + k], layout_);
       for (const glm::uvec4& e : raw) {
         float w;
         std::memcpy(&w, &e.z, sizeof w);
-        found.push_back({e.x, e.y, w});
+        const uint32_t column = cells.empty() ? e.y : cells.at(e.w).column(e.y / 2, e.y % 2);
+        found.push_back({e.x, column, w});
       }
       seconds_.readback += seconds_since(start);
     }
   }
+
+  // Whether the passes since select() shade only the selected pixels' quads.
+  bool masked() const { return masked_; }
 
   // Where the passes' time went: probe textures written on the host, the device's submissions,
   // the entries read back.
@@ -457,6 +553,62 @@ class ProbePasses {
   }
 
  private:
+  static void copy_depth(const vk::raii::CommandBuffer& cmd, gpu::GpuImage& from, gpu::GpuImage& to,
+                         std::span<const vk::Rect2D> rects) {
+    from.transition(cmd, vk::ImageLayout::eTransferSrcOptimal);
+    to.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
+    std::vector<vk::ImageCopy> regions;
+    regions.reserve(rects.size());
+    const vk::ImageSubresourceLayers depth{vk::ImageAspectFlagBits::eDepth, 0, 0, 1};
+    for (const vk::Rect2D& r : rects)
+      regions.push_back({.srcSubresource = depth,
+                         .srcOffset = {r.offset.x, r.offset.y, 0},
+                         .dstSubresource = depth,
+                         .dstOffset = {r.offset.x, r.offset.y, 0},
+                         .extent = {r.extent.width, r.extent.height, 1}});
+    cmd.copyImage(from.handle(), vk::ImageLayout::eTransferSrcOptimal, to.handle(),
+                  vk::ImageLayout::eTransferDstOptimal, regions);
+  }
+
+  // The depth the passes test against: the pre-pass's where the selected pixels' quads (2×2,
+  // at even coordinates) cover at most half the drawn rectangle, 0 (nothing passes) in the rest
+  // of it; otherwise the pre-pass's everywhere.
+  void mask_depth(std::span<const uint32_t> pixels) {
+    const uint32_t width = target_.width(), height = target_.height(), quads_x = (width + 1) / 2;
+    std::vector<uint32_t> quads;
+    quads.reserve(pixels.size());
+    for (uint32_t p : pixels) quads.push_back((p / width / 2) * quads_x + (p % width) / 2);
+    std::sort(quads.begin(), quads.end());
+    quads.erase(std::unique(quads.begin(), quads.end()), quads.end());
+    const bool sparse = 4 * uint64_t(quads.size()) * 2 <= uint64_t{area_.extent.width} * area_.extent.height;
+    if (!sparse && !masked_) return;
+    std::vector<vk::Rect2D> runs;
+    if (!sparse) {
+      runs.push_back({{0, 0}, {width, height}});
+    } else {
+      // Quads side by side in a row of quads, one copy region each run.
+      for (size_t i = 0; i < quads.size();) {
+        size_t j = i + 1;
+        while (j < quads.size() && quads[j] == quads[j - 1] + 1 && quads[j] % quads_x != 0) ++j;
+        const uint32_t x = (quads[i] % quads_x) * 2, y = (quads[i] / quads_x) * 2;
+        runs.push_back(
+            {{int32_t(x), int32_t(y)}, {std::min(uint32_t(j - i) * 2, width - x), std::min(2u, height - y)}});
+        i = j;
+      }
+    }
+    context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+      gpu::GpuImage& depth = target_.depth();
+      if (sparse) {
+        depth.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
+        cmd.clearDepthStencilImage(depth.handle(), vk::ImageLayout::eTransferDstOptimal,
+                                   vk::ClearDepthStencilValue{0.0f, 0},
+                                   vk::ImageSubresourceRange{vk::ImageAspectFlagBits::eDepth, 0, 1, 0, 1});
+      }
+      copy_depth(cmd, prepass_depth_, depth, runs);
+    });
+    masked_ = sparse;
+  }
+
   static constexpr size_t kStagingBudget = size_t{64} << 20;  // bytes of probe textures in flight
   static constexpr size_t kMaxBatch = 64;                     // passes to a submission
 
@@ -480,6 +632,8 @@ class ProbePasses {
   size_t chain_bytes_;     // one probe texture, every level, in TexelLayout order
   uint32_t slots_;         // probe textures the staging buffer holds
   gpu::Buffer staging_;
+  gpu::GpuImage prepass_depth_;  // the pre-pass's depth, which the target's is restored from
+  bool masked_ = false;          // the target's depth blocks all but the selected pixels' quads
   vk::Rect2D object_area_{}, area_{};
   CompactParams compact_{};
   uint32_t selected_count_ = 0;
@@ -521,33 +675,51 @@ struct PixelBounds {
   double area() const { return x1 > x0 ? double(x1 - x0 + 4) * double(y1 - y0 + 4) : 0.0; }
 };
 
+// The passes of a grid: each cluster offset along x, each offset along y, each level phase.
+uint64_t pass_count(const ProbeGrid& grid) {
+  return uint64_t{(grid.sx + grid.cluster - 1) / grid.cluster} * grid.sy * grid.level_spacing;
+}
+
 double pass_set_cost(const ProbeGrid& grid, const PixelBounds& bounds, const TexelLayout& layout) {
   const double overhead = kPassFixedPixels + kPassPixelsPerTexel * double(layout.texel_count());
-  return double(grid.sx) * grid.sy * (overhead + bounds.area());
+  return double(pass_count(grid)) * (overhead + bounds.area());
 }
 
 // Anisotropic pass sets by each pixel's own spacing: pixels grouped by spacing tier, then a tier
 // merged into a wider set wherever drawing its pixels in that set's passes costs less than passes
 // of its own (by pass_set_cost). The widest footprints, a few silhouette pixels, so pay for their
-// spacing alone instead of setting it for every pixel of the object.
+// spacing alone instead of setting it for every pixel of the object. With `paired`, a tier probes
+// two texels a pass (ProbeEncoding::Paired) where its cells fit the encoding's names: its spacing
+// along x grows by one, since the cell, centred between the pair, must hold a footprint around
+// either of them, and its passes halve.
 std::vector<PassSet> pass_sets_by_spacing(std::span<const uint32_t> pixels, std::span<const glm::uvec2> need,
-                                          const ProbeGrid& base, const TexelLayout& layout, uint32_t width) {
+                                          const ProbeGrid& base, const TexelLayout& layout, uint32_t width,
+                                          bool paired) {
   struct Tier {
     ProbeGrid grid;
     PixelBounds bounds;
     std::vector<uint32_t> pixels;
   };
-  auto tier_grid = [&](glm::uvec2 n) {
+  auto spaced_grid = [&](glm::uvec2 n, uint32_t cluster) {
     ProbeGrid grid = base;
-    grid.sx = std::min(axis_spacing(tier_spacing(n.x), layout, base.wrap_x, true), layout.width);
+    grid.cluster = cluster;
+    grid.sx = std::min(axis_spacing(tier_spacing(n.x + cluster - 1), layout, base.wrap_x, true), layout.width);
     grid.sy = std::min(axis_spacing(tier_spacing(n.y), layout, base.wrap_y, false), layout.height);
     return grid;
+  };
+  auto tier_grid = [&](glm::uvec2 n) {
+    if (paired) {
+      const ProbeGrid grid = spaced_grid(n, 2);
+      if (PassCells(grid, layout).count() < kPairedMaxCells) return grid;
+    }
+    return spaced_grid(n, 1);
   };
   std::vector<Tier> tiers;
   for (uint32_t p : pixels) {
     const ProbeGrid grid = tier_grid(need[p]);
-    auto it = std::find_if(tiers.begin(), tiers.end(),
-                           [&](const Tier& t) { return t.grid.sx == grid.sx && t.grid.sy == grid.sy; });
+    auto it = std::find_if(tiers.begin(), tiers.end(), [&](const Tier& t) {
+      return t.grid.sx == grid.sx && t.grid.sy == grid.sy && t.grid.cluster == grid.cluster;
+    });
     if (it == tiers.end()) it = tiers.insert(tiers.end(), Tier{grid, {}, {}});
     it->bounds.add(p % width, p / width);
     it->pixels.push_back(p);
@@ -561,9 +733,15 @@ std::vector<PassSet> pass_sets_by_spacing(std::span<const uint32_t> pixels, std:
   for (Tier& tier : tiers) {
     double best = pass_set_cost(tier.grid, tier.bounds, layout);
     Tier* into = nullptr;
+    // A merged set pairs its probes only if both did: an unpaired tier's spacing leaves a pair no margin.
+    auto merge = [](const ProbeGrid& a, const ProbeGrid& b) {
+      ProbeGrid merged = a;
+      merged.sx = std::max(a.sx, b.sx), merged.sy = std::max(a.sy, b.sy),
+      merged.cluster = std::min(a.cluster, b.cluster);
+      return merged;
+    };
     for (Tier& set : sets) {
-      ProbeGrid merged = set.grid;
-      merged.sx = std::max(set.grid.sx, tier.grid.sx), merged.sy = std::max(set.grid.sy, tier.grid.sy);
+      const ProbeGrid merged = merge(set.grid, tier.grid);
       PixelBounds bounds = set.bounds;
       bounds.add(tier.bounds);
       const double added = pass_set_cost(merged, bounds, layout) - pass_set_cost(set.grid, set.bounds, layout);
@@ -573,7 +751,7 @@ std::vector<PassSet> pass_sets_by_spacing(std::span<const uint32_t> pixels, std:
       sets.push_back(std::move(tier));
       continue;
     }
-    into->grid.sx = std::max(into->grid.sx, tier.grid.sx), into->grid.sy = std::max(into->grid.sy, tier.grid.sy);
+    into->grid = merge(into->grid, tier.grid);
     into->bounds.add(tier.bounds);
     into->pixels.insert(into->pixels.end(), tier.pixels.begin(), tier.pixels.end());
   }
@@ -599,7 +777,7 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
   std::vector<PassSet> sets;
   if (request.filter == FilterMode::Anisotropic) {
     std::erase_if(pixels, [&](uint32_t p) { return !plan.covered[p]; });
-    if (plan.per_pixel) sets = pass_sets_by_spacing(pixels, need, plan.grid, layout, width);
+    if (plan.per_pixel) sets = pass_sets_by_spacing(pixels, need, plan.grid, layout, width, plan.paired);
   }
   if (sets.empty()) sets.push_back({plan.grid, std::move(pixels)});
   size_t main_set = 0;
@@ -619,9 +797,11 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
       passes.run(grids, found);
       stats.renderings += uint32_t(grids.size());
       ++stats.pass_sets;
+      stats.masked_sets += passes.masked() ? 1 : 0;
       std::vector<uint32_t> conflicted = passes.conflicted();
-      log::debug("capture pass set {}.{}: {} pixels, {} passes at {}x{}, {:.2f} s{}", round, i, set.pixels.size(),
-                 grids.size(), set.grid.sx, set.grid.sy, seconds_since(set_start),
+      log::debug("capture pass set {}.{}: {} pixels{}, {} passes at {}x{}{}, {:.2f} s{}", round, i, set.pixels.size(),
+                 passes.masked() ? " (their quads alone)" : "", grids.size(), set.grid.sx, set.grid.sy,
+                 set.grid.cluster > 1 ? fmt::format(" by {}", set.grid.cluster) : "", seconds_since(set_start),
                  conflicted.empty() ? "" : fmt::format("; {} footprints reach past it", conflicted.size()));
       if (conflicted.empty()) continue;
       if (request.filter != FilterMode::Anisotropic)
@@ -640,7 +820,8 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
       again.insert(again.end(), conflicted.begin(), conflicted.end());
     }
     std::sort(again.begin(), again.end());
-    sets = again.empty() ? std::vector<PassSet>{} : pass_sets_by_spacing(again, need, plan.grid, layout, width);
+    sets = again.empty() ? std::vector<PassSet>{}
+                         : pass_sets_by_spacing(again, need, plan.grid, layout, width, plan.paired);
   }
   stats.spacing_x = plan.grid.sx;
   stats.spacing_y = plan.grid.sy;
@@ -736,14 +917,18 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
 
   // Three probes to a pass where the filter returns a constant region's value exactly (not the
   // anisotropic filter's normalized sum), the cell names fit one float channel, and the entry
-  // buffer for three weights a pixel fits one storage binding.
+  // buffer for three weights a pixel fits one storage binding. The anisotropic filter's pass sets
+  // pair their probes where the buffer holds two weights a pixel.
+  auto entries_fit = [&](uint32_t probes) {
+    return uint64_t{W} * H * probes * sizeof(glm::uvec4) <= context_.info().max_storage_range;
+  };
   const bool clustered = request.clustered_probes && request.filter != FilterMode::Anisotropic &&
-                         layout.texel_count() <= kClusteredMaxTexels &&
-                         uint64_t{W} * H * kClusterProbes * sizeof(glm::uvec4) <= context_.info().max_storage_range;
+                         layout.texel_count() <= kClusteredMaxTexels && entries_fit(kClusterProbes);
   CaptureStats run;
-  const ProbePlan plan = plan_probes(*this, scene, camera, request, layout, clustered, run.renderings);
+  ProbePlan plan = plan_probes(*this, scene, camera, request, layout, clustered, run.renderings);
+  plan.paired = plan.paired && entries_fit(2);
   ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target,
-                     plan.grid.cluster);
+                     plan.paired ? 2 : plan.grid.cluster);
   const auto passes_start = Clock::now();
   std::vector<CaptureEntry> found = run_probe_passes(passes, plan, request, layout, run);
   const double passes_seconds = seconds_since(passes_start);

@@ -13,8 +13,11 @@
 // passes, bilinear 2·3 = 6). Anisotropic filtering (one level per pixel,
 // an unbounded footprint) measures each pixel's footprint first and captures pixels in pass sets by
 // the spacing they need, so a few grazing silhouette pixels pay for their wide spacing alone
-// instead of setting it for every pixel. Where the check channel still reports a collision, only
-// the pixels it names are captured again, spaced wider.
+// instead of setting it for every pixel. Its sets probe two texels side by side a pass (R and B
+// weigh them, G names their cell among the pass's few, below 2^16, and A checks the name), which
+// halves their passes for a spacing one texel wider along x; a set sparse in its rectangle shades
+// only its pixels' 2×2 quads (the depth buffer blocks the rest). Where the check channel still
+// reports a collision, only the pixels it names are captured again, spaced wider.
 // Along a texture dimension the sampler repeats (a chart's wraps_u / wraps_v) a footprint can
 // straddle the seam, so neighbourhoods are cyclic (distance modulo the level size) and the
 // spacing must tile every level's period: every 8th texel for trilinear (8·6·3 = 144 passes with
@@ -56,8 +59,9 @@ struct CaptureRequest {
   // instead of sets by each pixel's measured need (0). Pixels whose footprints reach past it are
   // captured again in wider sets of their own, so the rows are the same and only the passes change.
   uint32_t first_spacing = 0;
-  // Trilinear, bilinear and nearest filtering: three probes to a pass where the layout allows it
-  // (false: one, the plain scheme the clustered rows are tested against).
+  // Three probes to a pass for trilinear, bilinear and nearest filtering, two for the anisotropic
+  // filter's pass sets by spacing, where the layout allows it (false: one, the plain scheme the
+  // clustered rows are tested against).
   bool clustered_probes = true;
 };
 
@@ -69,6 +73,7 @@ struct CaptureStats {
   // footprints wider than most, and ones that reached past the spacing their measured spread
   // asked for and were captured again.
   uint32_t wide_pixels = 0;
+  uint32_t masked_sets = 0;  // pass sets sparse enough in their rectangle to shade their pixels' quads alone
   double seconds = 0.0;
 };
 

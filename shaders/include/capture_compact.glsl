@@ -6,8 +6,11 @@ const uint kGroupSize = 8;  // local size in x and y
 
 // width: the whole target's (pixel indices are y·width + x); (x0, y0, w, h): the rectangle to scan;
 // capacity: the entries the entry buffer holds (the count keeps growing past it, so the host sees
-// an overflow); clustered: 1 where R, G, B weigh the probes id, id + 1, id + 2 of the cell A names,
-// 0 where R weighs the one probe G and B name (split in 16-bit halves) and A checks.
+// an overflow); encoding: how the channels report (ProbeEncoding); pass: the pass's index in its
+// submission, the fourth component of each entry.
+const uint kEncodingSplit = 0;      // R weighs the one probe G and B name (16-bit halves), A checks
+const uint kEncodingClustered = 1;  // R, G, B weigh the probes id, id + 1, id + 2 of the cell A names
+const uint kEncodingPaired = 2;     // R, B weigh the two probes of the cell G names, A checks
 layout(push_constant) uniform Params {
   uint width;
   uint x0;
@@ -15,5 +18,6 @@ layout(push_constant) uniform Params {
   uint w;
   uint h;
   uint capacity;
-  uint clustered;
+  uint encoding;
+  uint pass;
 } params;

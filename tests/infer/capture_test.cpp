@@ -183,6 +183,30 @@ TEST_F(WideFootprints, PassSetsBySpacingHaveThePlainSchemesRowsInFewerPasses) {
   test::expect_conformant_capture(capture, scene, request, tiered);
 }
 
+// The anisotropic pass sets probe two texels side by side a pass (R and B, their cell named in G
+// among the pass's cells and checked in A): the rows are bit for bit those of one probe a pass,
+// whether the texture clamps or repeats, in fewer passes.
+TEST_F(WideFootprints, PairedProbesHaveTheSingleProbesRowsInFewerPasses) {
+  const Scene scene = floor_scene(/*grazing=*/true);
+  TexelIdCapture capture(context(), scene);
+  for (const gpu::AddressMode u : {gpu::AddressMode::Clamp, gpu::AddressMode::Repeat}) {
+    SCOPED_TRACE(u == gpu::AddressMode::Clamp ? "clamped" : "repeating along u");
+    CaptureRequest request = grazing_anisotropic_request();
+    request.address_u = u;
+    CaptureStats paired_stats, single_stats;
+    const RenderingMatrix paired = capture.capture(scene, scene.cameras[0], request, &paired_stats);
+    request.clustered_probes = false;
+    const RenderingMatrix single = capture.capture(scene, scene.cameras[0], request, &single_stats);
+    RecordProperty(u == gpu::AddressMode::Clamp ? "renderings_clamped" : "renderings_repeating",
+                   fmt::format("{} paired, {} single", paired_stats.renderings, single_stats.renderings));
+    ASSERT_GT(single.rows(), 1000u);
+    // Two probes a pass in every set but the few whose cells outnumber the paired names: well
+    // under three quarters of the passes.
+    EXPECT_LT(paired_stats.renderings, single_stats.renderings * 3 / 4);
+    expect_same_rows(paired, single);
+  }
+}
+
 // Captured at 2× and filtered to display pixels, A still predicts the render — now the render
 // filtered with the segmentation's Gaussian and divided by coverage, as gold layers are.
 using DisplayFilter = test::VulkanTest;

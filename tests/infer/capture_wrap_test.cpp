@@ -109,6 +109,35 @@ TEST_P(WrappingCapture, RenderEqualsAxAcrossTheSeam) {
   test::expect_conformant_capture(capture, scene, request, A);
 }
 
+// The cylinder's silhouette pixels, grazing, need a wider spacing than the rest: their pass set
+// is two thin columns of pixels at the sides of its rectangle, and shades their quads alone. Same
+// rows as one pass set wide enough for every pixel, which covers the whole rectangle.
+using SilhouettePixels = test::VulkanTest;
+
+TEST_F(SilhouettePixels, CapturedInTheirQuadsAloneHaveThePlainSchemesRows) {
+  const Scene scene = cylinder_scene();
+  TexelIdCapture capture(context(), scene);
+  CaptureRequest request{.object = 0,
+                         .texture_width = 256,
+                         .texture_height = 256,
+                         .filter = gpu::FilterMode::Anisotropic,
+                         .image_width = 160,
+                         .image_height = 120,
+                         .address_u = gpu::AddressMode::Repeat};
+  CaptureStats by_spacing_stats, plain_stats;
+  const RenderingMatrix by_spacing = capture.capture(scene, scene.cameras[0], request, &by_spacing_stats);
+  request.first_spacing = 64;
+  const RenderingMatrix plain = capture.capture(scene, scene.cameras[0], request, &plain_stats);
+  RecordProperty("masked_sets", fmt::format("{} of {}", by_spacing_stats.masked_sets, by_spacing_stats.pass_sets));
+  ASSERT_GT(plain.rows(), 1000u);
+  ASSERT_EQ(plain_stats.masked_sets, 0u) << "one set over the whole object is not sparse";
+  EXPECT_GT(by_spacing_stats.masked_sets, 0u);
+  EXPECT_EQ(by_spacing.row_pixel, plain.row_pixel);
+  EXPECT_EQ(by_spacing.row_start, plain.row_start);
+  EXPECT_EQ(by_spacing.column, plain.column);
+  EXPECT_EQ(by_spacing.weight, plain.weight);
+}
+
 INSTANTIATE_TEST_SUITE_P(Filters, WrappingCapture,
                          testing::Values(Case{gpu::FilterMode::Bilinear, 64}, Case{gpu::FilterMode::Bilinear, 256},
                                          Case{gpu::FilterMode::Trilinear, 64}, Case{gpu::FilterMode::Trilinear, 256},
