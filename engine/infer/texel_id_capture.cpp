@@ -218,29 +218,32 @@ void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::s
     };
     const std::vector<int> gx = nearest_per_axis(mw, lw, grid.sx, grid.ox, grid.wrap_x, centre);
     const std::vector<int> gy = nearest_per_axis(mh, lh, grid.sy, grid.oy, grid.wrap_y, 0.0);
+    // Per column, the cell's place in its row of cells (paired names are row + column).
+    std::vector<uint32_t> cell_x(cells ? mw : 0);
+    for (size_t x = 0; x < cell_x.size(); ++x) cell_x[x] = gx[x] < 0 ? 0 : (uint32_t(gx[x]) - grid.ox) / grid.sx;
     auto write_row = [&](size_t row) {
       const uint32_t y = uint32_t(row);
-      std::fill_n(texels.begin() + layout.column(m, 0, y), mw, glm::vec4(0.0f));
+      glm::vec4* out = texels.data() + layout.column(m, 0, y);
+      std::fill_n(out, mw, glm::vec4(0.0f));
       if (gy[y] < 0) return;
+      const uint32_t row_id = layout.column(uint32_t(l), 0, uint32_t(gy[y]));
+      const uint32_t row_cell = cells ? cells->name(uint32_t(l), grid.ox, uint32_t(gy[y])) : 0;
+      const bool probed_row = static_cast<int>(m) == l && static_cast<int>(y) == gy[y];
       for (uint32_t x = 0; x < mw; ++x) {
         if (gx[x] < 0) continue;
-        const uint32_t id =
-            layout.column(static_cast<uint32_t>(l), static_cast<uint32_t>(gx[x]), static_cast<uint32_t>(gy[y]));
-        const bool probed_row = static_cast<int>(m) == l && static_cast<int>(y) == gy[y];
-        glm::vec4& texel = texels[layout.column(m, x, y)];
+        const uint32_t id = row_id + uint32_t(gx[x]);
         const int j = static_cast<int>(x) - gx[x];
         const bool probe = probed_row && j >= 0 && j < static_cast<int>(probes);
         if (encoding == ProbeEncoding::Clustered) {
-          texel = glm::vec4(0.0f, 0.0f, 0.0f, static_cast<float>(id));
-          if (probe) texel[j] = 1.0f;
+          out[x] = glm::vec4(0.0f, 0.0f, 0.0f, static_cast<float>(id));
+          if (probe) out[x][j] = 1.0f;
         } else if (encoding == ProbeEncoding::Paired) {
-          const uint32_t cell = cells->name(uint32_t(l), uint32_t(gx[x]), uint32_t(gy[y]));
-          texel = glm::vec4(probe && j == 0 ? 1.0f : 0.0f, static_cast<float>(cell), probe && j == 1 ? 1.0f : 0.0f,
-                            static_cast<float>(check_code(cell)));
+          const uint32_t cell = row_cell + cell_x[x];
+          out[x] = glm::vec4(probe && j == 0 ? 1.0f : 0.0f, static_cast<float>(cell), probe && j == 1 ? 1.0f : 0.0f,
+                             static_cast<float>(check_code(cell)));
         } else {
-          const bool probed = probed_row && static_cast<int>(x) == gx[x];
-          texel = glm::vec4(probed ? 1.0f : 0.0f, static_cast<float>(id & 0xFFFFu), static_cast<float>(id >> 16),
-                            static_cast<float>(check_code(id)));
+          out[x] = glm::vec4(probe ? 1.0f : 0.0f, static_cast<float>(id & 0xFFFFu), static_cast<float>(id >> 16),
+                             static_cast<float>(check_code(id)));
         }
       }
     };
