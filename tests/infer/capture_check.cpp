@@ -67,4 +67,11 @@ void expect_conformant_capture(TexelIdCapture& capture, const Scene& scene, cons
   EXPECT_EQ(check.stray_pixels, 0);
 }
 
+void expect_same_rows(const RenderingMatrix& a, const RenderingMatrix& b) {
+  EXPECT_EQ(a.row_pixel, b.row_pixel);
+  EXPECT_EQ(a.row_start, b.row_start);
+  EXPECT_EQ(a.column, b.column);
+  EXPECT_EQ(a.weight, b.weight);
+}
+
 }  // namespace rayfold::test

@@ -32,4 +32,8 @@ CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const Ca
 void expect_conformant_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
                                const RenderingMatrix& A);
 
+// Two captures of one object by different schemes: the same pixels, columns and weights bit for
+// bit (each weight is the sampler's for that texel, whichever pass found it).
+void expect_same_rows(const RenderingMatrix& a, const RenderingMatrix& b);
+
 }  // namespace rayfold::test

@@ -92,15 +92,6 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
   test::expect_conformant_capture(capture, scene, request, A);
 }
 
-void expect_same_rows(const RenderingMatrix& a, const RenderingMatrix& b) {
-  // Same pixels, same columns, same weights: each weight is the sampler's for that texel, whichever
-  // pass found it.
-  EXPECT_EQ(a.row_pixel, b.row_pixel);
-  EXPECT_EQ(a.row_start, b.row_start);
-  EXPECT_EQ(a.column, b.column);
-  EXPECT_EQ(a.weight, b.weight);
-}
-
 // Three probes to a pass find exactly the rows one probe to a pass finds: the same sampler weights,
 // reported in another channel.
 class ClusteredProbes : public test::VulkanTest, public testing::WithParamInterface<Case> {};
@@ -124,7 +115,7 @@ TEST_P(ClusteredProbes, HaveThePlainSchemesRows) {
   ASSERT_GT(plain.rows(), 1000u);
   EXPECT_EQ(plain_stats.renderings, c.filter == gpu::FilterMode::Trilinear ? 108u : 9u);
   EXPECT_LT(clustered_stats.renderings, plain_stats.renderings);
-  expect_same_rows(clustered, plain);
+  test::expect_same_rows(clustered, plain);
 }
 
 // Anisotropic footprints wider than the first pass set's spacing are captured again in sets of
@@ -156,7 +147,7 @@ TEST_F(WideFootprints, PixelsCapturedInTheirOwnPassSetHaveThePlainSchemesRows) {
   ASSERT_EQ(plain_stats.wide_pixels, 0u) << "the plain capture itself split its pixels";
   ASSERT_GT(split_stats.wide_pixels, 0u) << "no footprint was wider than 3 texels: the test tests nothing";
   ASSERT_LT(split_stats.wide_pixels, split.rows());
-  expect_same_rows(split, plain);
+  test::expect_same_rows(split, plain);
   test::expect_conformant_capture(capture, scene, request, split);
 }
 
@@ -179,7 +170,7 @@ TEST_F(WideFootprints, PassSetsBySpacingHaveThePlainSchemesRowsInFewerPasses) {
                                            tiered_stats.pass_sets));
   ASSERT_GE(tiered_stats.pass_sets, 2u) << "every footprint needed one spacing: the test tests nothing";
   EXPECT_LT(tiered_stats.renderings, plain_stats.renderings);
-  expect_same_rows(tiered, plain);
+  test::expect_same_rows(tiered, plain);
   test::expect_conformant_capture(capture, scene, request, tiered);
 }
 
@@ -203,7 +194,7 @@ TEST_F(WideFootprints, PairedProbesHaveTheSingleProbesRowsInFewerPasses) {
     // Two probes a pass in every set but the few whose cells outnumber the paired names: well
     // under three quarters of the passes.
     EXPECT_LT(paired_stats.renderings, single_stats.renderings * 3 / 4);
-    expect_same_rows(paired, single);
+    test::expect_same_rows(paired, single);
   }
 }
 

@@ -132,10 +132,7 @@ TEST_F(SilhouettePixels, CapturedInTheirQuadsAloneHaveThePlainSchemesRows) {
   ASSERT_GT(plain.rows(), 1000u);
   ASSERT_EQ(plain_stats.masked_sets, 0u) << "one set over the whole object is not sparse";
   EXPECT_GT(by_spacing_stats.masked_sets, 0u);
-  EXPECT_EQ(by_spacing.row_pixel, plain.row_pixel);
-  EXPECT_EQ(by_spacing.row_start, plain.row_start);
-  EXPECT_EQ(by_spacing.column, plain.column);
-  EXPECT_EQ(by_spacing.weight, plain.weight);
+  test::expect_same_rows(by_spacing, plain);
 }
 
 INSTANTIATE_TEST_SUITE_P(Filters, WrappingCapture,
