@@ -106,6 +106,15 @@ glm::vec3 warm_start_scale(const SparseMatrix& matrix, std::span<const glm::vec3
   return s;
 }
 
+// SolvePath::Auto. The thesis's rule, 2·rows > 4·texels, weighs one product with AᵀA against two
+// with A; it holds for raw sampler rows (≤ 8 entries), but building AᵀA costs Σ (row entries)²,
+// and display-filtered rows hold 20-30 entries: on the demo's stacked diffuse systems the normal
+// matrix took 8.68 s for the floor where CGLS took 4.75 s, in the same iterations (docs/benchmarks.md).
+bool normal_matrix_pays(const SparseMatrix& matrix) {
+  constexpr uint64_t kShortRow = 8;  // entries, on average: a trilinear sample's
+  return 2ull * matrix.rows > 4ull * matrix.columns && matrix.nonzeros() <= kShortRow * matrix.rows;
+}
+
 // CG with the range passes on min ‖matrix·x − rhs‖², from `initial` (one value per column) when given.
 SolveResult solve_least_squares(gpu::Context& context, const SparseMatrix& matrix, std::span<const glm::vec3> rhs,
                                 const SolveSettings& settings, std::span<const glm::vec3> initial) {
@@ -131,8 +140,8 @@ SolveResult solve_least_squares(gpu::Context& context, const SparseMatrix& matri
   }
 
   SolveResult result;
-  result.used_normal_matrix = settings.path == SolvePath::NormalMatrix ||
-                              (settings.path == SolvePath::Auto && 2ull * matrix.rows > 4ull * texels);
+  result.used_normal_matrix =
+      settings.path == SolvePath::NormalMatrix || (settings.path == SolvePath::Auto && normal_matrix_pays(matrix));
   result.on_host =
       settings.device == SolveDevice::Host || (settings.device == SolveDevice::Auto && context.info().is_cpu());
   const CgForm form = result.used_normal_matrix ? CgForm::NormalMatrix : CgForm::LeastSquares;
@@ -180,9 +189,10 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
     rows = reduced.matrix.rows, nonzeros = reduced.matrix.nonzeros();
   }
   log::debug(
-      "texture solve: {} of {} texels held, {} of {} rows, {} nonzeros: {} iterations in {} passes on the {}, {:.2f} s",
+      "texture solve: {} of {} texels held, {} of {} rows, {} nonzeros: {} iterations in {} passes ({}) on the {}, "
+      "{:.2f} s",
       held_count, texels, rows, system.matrix.rows, nonzeros, result.iterations, result.range_passes,
-      result.on_host ? "host" : "device", seconds_since(start));
+      result.used_normal_matrix ? "normal matrix" : "CGLS", result.on_host ? "host" : "device", seconds_since(start));
   return result;
 }
 

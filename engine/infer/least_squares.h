@@ -18,8 +18,8 @@
 namespace rayfold {
 
 enum class SolvePath {
-  Auto,          // normal matrix when 2·rows > 4·texels, rows counting the pyramidal ones (thesis 3.5)
-  Cgls,          // products with A and Aᵀ each step
+  Auto,  // normal matrix when 2·rows > 4·texels (rows counting the pyramidal ones, thesis 3.5) and rows are short
+  Cgls,  // products with A and Aᵀ each step
   NormalMatrix,  // one product with the CPU-built AᵀA each step
 };
 

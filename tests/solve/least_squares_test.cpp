@@ -14,6 +14,7 @@
 #include <glm/common.hpp>
 
 #include "engine/core/error.h"
+#include "engine/infer/display_filter.h"
 #include "engine/infer/least_squares.h"
 #include "engine/infer/regularized_system.h"
 #include "tests/support/synthetic_matrix.h"
@@ -145,6 +146,19 @@ TEST_P(Solve, PathFollowsTheRowsToTexelsHeuristic) {
   EXPECT_TRUE(solve(many.a, many.b, settings).used_normal_matrix);
   const RenderingMatrix few = test::random_samples(16, 100, 0.0f, 3.5f, 3);
   EXPECT_FALSE(solve(few, test::render(few, test::random_texture(341, 0, 1, 4)), settings).used_normal_matrix);
+}
+
+// Display-filtered rows (a supersampled view combined by the pixel filter) hold tens of entries:
+// building AᵀA would cost more than the CGLS steps it saves, whatever the rows-to-texels ratio.
+TEST_P(Solve, PathTakesCglsForDisplayFilteredRows) {
+  const RenderingMatrix fine = test::floor_view(16, 64, 48, 0.5f, 3.0f);
+  const RenderingMatrix a = filter_to_display(fine, PixelFilter{}, {.supersampling = 2, .coverage_threshold = 0.5f});
+  const RegularizedSystem system =
+      build_regularized_system(std::array{Observation{&a, test::render(a, test::random_texture(341, 0, 1, 5))}}, 0.01f);
+  ASSERT_GT(2 * system.matrix.rows, 4 * size_t{system.matrix.columns}) << "the thesis's rule would take AᵀA";
+  ASSERT_GT(system.matrix.nonzeros(), 8 * system.matrix.rows) << "the rows are not long";
+  SolveSettings settings{.max_iterations = 5, .path = SolvePath::Auto};
+  EXPECT_FALSE(solve(system, settings).used_normal_matrix);
 }
 
 TEST_P(Solve, RecoversAFullyObservedTrilinearTexture) {
