@@ -95,6 +95,8 @@ struct ProbeGrid {
   ProbeEncoding encoding() const {
     return cluster == 3 ? ProbeEncoding::Clustered : cluster == 2 ? ProbeEncoding::Paired : ProbeEncoding::Split;
   }
+  // Level m's place in the level phase: 0 where this pass probes it.
+  uint32_t level_phase(uint32_t m) const { return (m + level_spacing - phase) % level_spacing; }
 };
 
 // The cells of one pass, numbered level by level (the probed ones), row by row: the names the
@@ -104,7 +106,7 @@ class PassCells {
   PassCells(const ProbeGrid& grid, const TexelLayout& layout) : grid_(grid), layout_(layout) {
     first_.assign(layout.levels + 1, 0);
     for (uint32_t m = 0; m < layout.levels; ++m) {
-      const bool probed = (m + grid.level_spacing - grid.phase % grid.level_spacing) % grid.level_spacing == 0;
+      const bool probed = grid.level_phase(m) == 0;
       columns_.push_back(probed ? points(layout.level_width(m), grid.sx, grid.ox) : 0);
       const uint32_t rows = probed ? points(layout.level_height(m), grid.sy, grid.oy) : 0;
       first_[m + 1] = first_[m] + uint64_t{columns_[m]} * rows;
@@ -195,7 +197,7 @@ void write_probe_texels(const TexelLayout& layout, const ProbeGrid& grid, std::s
     // adjacent probed level (trilinear mixes each probed level with one neighbour).
     int l = static_cast<int>(m);
     if (grid.level_spacing > 1) {
-      const int r = static_cast<int>((m + grid.level_spacing - grid.phase) % grid.level_spacing);
+      const int r = static_cast<int>(grid.level_phase(m));
       if (r == 1) l = static_cast<int>(m) - 1;                                              // just above a probed level
       else if (r == static_cast<int>(grid.level_spacing) - 1) l = static_cast<int>(m) + 1;  // just below one
       else if (r != 0) l = -1;                                                              // touches no probed level
