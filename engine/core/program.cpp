@@ -8,13 +8,33 @@
 
 #include "engine/core/error.h"
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace rayfold {
+namespace {
+
+// The compiler builds and drops matrices and vectors of tens to hundreds of MiB per sample. glibc
+// maps each allocation above 32 MiB afresh and unmaps it when freed, so every sample page-faulted
+// its way through zeroed memory again: a third of the texture solve's time and most of its
+// system time (docs/benchmarks.md, "Freed memory kept for reuse"). Kept in the heap, the
+// next sample's buffers reuse it, for a peak resident memory about a quarter higher.
+void keep_freed_memory() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, -1);  // never give the heap's top back
+#endif
+}
+
+}  // namespace
 
 int run_program(std::string_view program, const std::function<int()>& body) {
   auto fail = [&](const std::string& message, int code) {
     std::fprintf(stderr, "%.*s: error: %s\n", static_cast<int>(program.size()), program.data(), message.c_str());
     return code;
   };
+  keep_freed_memory();
   try {
     return body();
   } catch (const Error& e) {

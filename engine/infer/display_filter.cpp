@@ -53,16 +53,29 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
       [&](size_t y) {
         const int Y = int(y);
         Part& part = parts[y - size_t(Y0)];
-        // Column → weight, summed per column in the order the entries come (as a map would)
-        // after a stable sort: the same sums, without a tree node per entry.
+        // Column → weight, summed per column in the order the entries come (as a map would),
+        // through a small open-addressed table, then ordered by column: the same sums, without a
+        // tree node or a sort of every entry.
         struct Contribution {
           uint32_t column;
           double weight;
         };
         std::vector<Contribution> contributions;
+        std::vector<int32_t> slot_of;  // hash slot → index into contributions, −1 empty
         for (int X = X0; X <= X1; ++X) {
           const PixelFootprint f = pixel_footprint(X, Y, s, filter);
           contributions.clear();
+          size_t entries = 0;
+          for (int j = 0; j < f.size; ++j)
+            for (int i = 0; i < f.size; ++i) {
+              const int qx = f.first_x + i, qy = f.first_y + j;
+              if (qx < 0 || qy < 0 || qx >= int(A.image_width) || qy >= int(A.image_height)) continue;
+              const int r = row_of[size_t(qy) * A.image_width + qx];
+              if (r >= 0) entries += A.row_start[r + 1] - A.row_start[r];
+            }
+          size_t slots = 16;
+          while (slots < 2 * entries) slots *= 2;
+          slot_of.assign(slots, -1);
           double covered = 0;
           for (int j = 0; j < f.size; ++j)
             for (int i = 0; i < f.size; ++i) {
@@ -72,24 +85,24 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
               if (r < 0) continue;
               const double w = f.weight[size_t(j) * f.size + i];
               covered += w;
-              for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e)
-                contributions.push_back({A.column[e], w * A.weight[e]});
+              for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) {
+                const uint32_t column = A.column[e];
+                size_t h = (column * 2654435761u) & (slots - 1);
+                while (slot_of[h] >= 0 && contributions[size_t(slot_of[h])].column != column) h = (h + 1) & (slots - 1);
+                if (slot_of[h] < 0) {
+                  slot_of[h] = int32_t(contributions.size());
+                  contributions.push_back({column, w * A.weight[e]});
+                } else {
+                  contributions[size_t(slot_of[h])].weight += w * A.weight[e];
+                }
+              }
             }
           const double c = covered / f.total;
           if (coverage) (*coverage)[size_t(Y) * W + X] = static_cast<float>(c);
           if (c < settings.coverage_threshold || covered <= 0) continue;
-          std::stable_sort(contributions.begin(), contributions.end(),
-                           [](const Contribution& a, const Contribution& b) { return a.column < b.column; });
-          // Merge each column's contributions, then divide by coverage, spreading any rounding
-          // remainder so the row sums to one.
-          size_t merged = 0;
-          for (size_t k = 0; k < contributions.size(); ++merged) {
-            const uint32_t column = contributions[k].column;
-            double w = 0.0;
-            for (; k < contributions.size() && contributions[k].column == column; ++k) w += contributions[k].weight;
-            contributions[merged] = {column, w};
-          }
-          contributions.resize(merged);
+          std::sort(contributions.begin(), contributions.end(),
+                    [](const Contribution& a, const Contribution& b) { return a.column < b.column; });
+          const size_t merged = contributions.size();
           double sum = 0;
           for (const Contribution& a : contributions) sum += a.weight;
           part.row_pixel.push_back(static_cast<uint32_t>(Y * W + X));

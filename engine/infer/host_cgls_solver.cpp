@@ -18,6 +18,12 @@ constexpr size_t kBlock = 4096;
 
 }  // namespace
 
+HostCglsSolver::Vector HostCglsSolver::to_rgb4(std::span<const glm::vec3> v) {
+  Vector out(v.size());
+  for (size_t i = 0; i < v.size(); ++i) out[i] = Rgb4{v[i].x, v[i].y, v[i].z, 0.0f};
+  return out;
+}
+
 HostCglsSolver::HostCglsSolver(SparseMatrix m, std::span<const glm::vec3> rhs, CgForm form, ThreadPool& pool)
     : form_(form), pool_(pool), texels_(m.columns) {
   if (rhs.size() != m.rows) throw internal_error("{} right-hand sides for {} rows", rhs.size(), m.rows);
@@ -28,11 +34,14 @@ HostCglsSolver::HostCglsSolver(SparseMatrix m, std::span<const glm::vec3> rhs, C
     q_.resize(m.rows);
     forward_ = std::move(m);
     adjoint_ = std::move(mt);
-    rhs_.assign(rhs.begin(), rhs.end());
+    rhs_ = to_rgb4(rhs);
   } else {
     forward_ = normal_matrix(m, mt, pool);
     rhs_.resize(texels_);
-    for (uint32_t i = 0; i < texels_; ++i) rhs_[i] = glm::vec3(mt_rhs_[i]);
+    for (uint32_t i = 0; i < texels_; ++i) {
+      const glm::vec3 b(mt_rhs_[i]);
+      rhs_[i] = Rgb4{b.x, b.y, b.z, 0.0f};
+    }
     q_.resize(texels_);
   }
   x_.resize(texels_);
@@ -44,8 +53,10 @@ void HostCglsSolver::set_penalty(std::span<const glm::vec3> weight, std::span<co
   has_penalty_ = !weight.empty();
   if (has_penalty_ && (weight.size() != texels_ || target.size() != texels_))
     throw internal_error("a penalty of {} weights for {} texels", weight.size(), texels_);
-  penalty_weight_.assign(weight.begin(), weight.end());
-  penalty_target_.assign(target.begin(), target.end());
+  penalty_weight3_.assign(weight.begin(), weight.end());
+  penalty_target3_.assign(target.begin(), target.end());
+  penalty_weight_ = to_rgb4(weight);
+  penalty_target_ = to_rgb4(target);
 }
 
 template <class Body>
@@ -56,27 +67,27 @@ void HostCglsSolver::for_blocks(size_t n, Body&& body) const {
       std::max<size_t>(1, blocks / (4 * pool_.size())));
 }
 
-void HostCglsSolver::multiply(const SparseMatrix& matrix, std::span<const glm::vec3> v,
-                              std::vector<glm::vec3>& y) const {
+void HostCglsSolver::multiply(const SparseMatrix& matrix, const Vector& v, Vector& y) const {
   for_blocks(matrix.rows, [&](size_t begin, size_t end) {
+    const uint32_t* column = matrix.column.data();
+    const float* value = matrix.value.data();
+    const Rgb4* in = v.data();
     for (size_t r = begin; r < end; ++r) {
-      glm::vec3 sum(0.0f);
-      for (uint32_t e = matrix.row_start[r]; e < matrix.row_start[r + 1]; ++e)
-        sum += matrix.value[e] * v[matrix.column[e]];
+      Rgb4 sum = {0.0f, 0.0f, 0.0f, 0.0f};
+      for (uint32_t e = matrix.row_start[r]; e < matrix.row_start[r + 1]; ++e) sum += value[e] * in[column[e]];
       y[r] = sum;
     }
   });
 }
 
-glm::dvec3 HostCglsSolver::dot(std::span<const glm::vec3> a, std::span<const glm::vec3> b,
-                               std::span<const glm::vec3> w) const {
+glm::dvec3 HostCglsSolver::dot(const Vector& a, const Vector& b, const Vector* w) const {
   std::vector<glm::dvec3> partial((a.size() + kBlock - 1) / kBlock, glm::dvec3(0.0));
   for_blocks(a.size(), [&](size_t begin, size_t end) {
     glm::dvec3 sum(0.0);
-    if (w.empty())
-      for (size_t i = begin; i < end; ++i) sum += glm::dvec3(a[i] * b[i]);
-    else
-      for (size_t i = begin; i < end; ++i) sum += glm::dvec3(w[i] * a[i] * b[i]);
+    for (size_t i = begin; i < end; ++i) {
+      const Rgb4 product = w ? (*w)[i] * a[i] * b[i] : a[i] * b[i];
+      sum += glm::dvec3(product[0], product[1], product[2]);
+    }
     partial[begin / kBlock] = sum;
   });
   glm::dvec3 total(0.0);
@@ -107,15 +118,19 @@ glm::dvec3 HostCglsSolver::start() {
 
 HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance) {
   if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
-  x_ = x;
-  CgChannels channels(reference_norms(mt_rhs_, penalty_weight_, penalty_target_), start(), tolerance);
+  x_ = to_rgb4(x);
+  CgChannels channels(reference_norms(mt_rhs_, penalty_weight3_, penalty_target3_), start(), tolerance);
   glm::dvec3 beta(0.0);
+  auto lanes = [](const glm::dvec3& s) {
+    const glm::vec3 f(s);
+    return Rgb4{f.x, f.y, f.z, 0.0f};
+  };
 
   Run run;
   for (; run.iterations < max_iterations && channels.any_active(); ++run.iterations) {
     // q = (M or MᵀM + D)·p after p = z + β·p; δ = the step's curvature p·(MᵀM + D)·p.
     if (run.iterations > 0) {
-      const glm::vec3 b(beta);
+      const Rgb4 b = lanes(beta);
       for_blocks(texels_, [&](size_t begin, size_t end) {
         for (size_t i = begin; i < end; ++i) p_[i] = z_[i] + b * p_[i];
       });
@@ -124,7 +139,7 @@ HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_ite
     glm::dvec3 delta;
     if (form_ == CgForm::LeastSquares) {
       delta = dot(q_, q_);
-      if (has_penalty_) delta += dot(p_, p_, penalty_weight_);
+      if (has_penalty_) delta += dot(p_, p_, &penalty_weight_);
     } else {
       if (has_penalty_)
         for_blocks(texels_, [&](size_t begin, size_t end) {
@@ -132,10 +147,9 @@ HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_ite
         });
       delta = dot(p_, q_);
     }
-    const glm::dvec3 alpha = channels.step(delta);
+    const Rgb4 a = lanes(channels.step(delta));
 
     // x += α·p, then z = the new normal residual and γ = z·z.
-    const glm::vec3 a(alpha);
     for_blocks(texels_, [&](size_t begin, size_t end) {
       for (size_t i = begin; i < end; ++i) x_[i] += a * p_[i];
     });
@@ -156,15 +170,15 @@ HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_ite
     beta = channels.next(dot(z_, z_));
   }
   run.relative_residual = channels.relative_residual();
-  x = x_;
+  for (size_t i = 0; i < texels_; ++i) x[i] = glm::vec3(x_[i][0], x_[i][1], x_[i][2]);
   return run;
 }
 
 double HostCglsSolver::relative_residual(std::span<const glm::vec3> x) {
   if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
-  x_.assign(x.begin(), x.end());
+  x_ = to_rgb4(x);
   const glm::dvec3 gamma = start();
-  return worst_relative_residual(gamma, reference_norms(mt_rhs_, penalty_weight_, penalty_target_));
+  return worst_relative_residual(gamma, reference_norms(mt_rhs_, penalty_weight3_, penalty_target3_));
 }
 
 }  // namespace rayfold

@@ -35,15 +35,22 @@ class HostCglsSolver {
   CgForm form() const { return form_; }
 
  private:
+  // One texel's (or row's) RGB in the lanes of a 16-byte vector, the fourth lane 0: a product's
+  // entry is one gather, one multiply and one add instead of three of each, in the same float
+  // operations per channel as glm::vec3, so the results do not change.
+  typedef float Rgb4 __attribute__((vector_size(16)));
+  using Vector = std::vector<Rgb4>;
+
   // z = the normal-equations residual at x_; returns z·z per channel.
   glm::dvec3 start();
   // y = matrix·v, rows in parallel.
-  void multiply(const SparseMatrix& matrix, std::span<const glm::vec3> v, std::vector<glm::vec3>& y) const;
+  void multiply(const SparseMatrix& matrix, const Vector& v, Vector& y) const;
   // Σ a[i]·b[i] (weighted by w[i] when given) per channel.
-  glm::dvec3 dot(std::span<const glm::vec3> a, std::span<const glm::vec3> b, std::span<const glm::vec3> w = {}) const;
+  glm::dvec3 dot(const Vector& a, const Vector& b, const Vector* w = nullptr) const;
   // body(begin, end) over fixed blocks of [0, n), in parallel.
   template <class Body>
   void for_blocks(size_t n, Body&& body) const;
+  static Vector to_rgb4(std::span<const glm::vec3> v);
 
   CgForm form_;
   ThreadPool& pool_;
@@ -51,9 +58,10 @@ class HostCglsSolver {
   SparseMatrix forward_;  // M or MᵀM
   SparseMatrix adjoint_;  // Mᵀ (LeastSquares only)
   std::vector<glm::dvec3> mt_rhs_;
-  std::vector<glm::vec3> rhs_;  // rhs (LeastSquares) or Mᵀ·rhs (NormalMatrix)
-  std::vector<glm::vec3> x_, p_, z_, q_, r_;
-  std::vector<glm::vec3> penalty_weight_, penalty_target_;
+  std::vector<glm::vec3> penalty_weight3_, penalty_target3_;  // as given, for the reference norms
+  Vector rhs_;                                                // rhs (LeastSquares) or Mᵀ·rhs (NormalMatrix)
+  Vector x_, p_, z_, q_, r_;
+  Vector penalty_weight_, penalty_target_;
   bool has_penalty_ = false;
 };
 

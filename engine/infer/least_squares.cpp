@@ -116,7 +116,7 @@ bool normal_matrix_pays(const SparseMatrix& matrix) {
 }
 
 // CG with the range passes on min ‖matrix·x − rhs‖², from `initial` (one value per column) when given.
-SolveResult solve_least_squares(gpu::Context& context, const SparseMatrix& matrix, std::span<const glm::vec3> rhs,
+SolveResult solve_least_squares(gpu::Context& context, SparseMatrix matrix, std::span<const glm::vec3> rhs,
                                 const SolveSettings& settings, std::span<const glm::vec3> initial) {
   const uint32_t texels = matrix.columns;
 
@@ -126,8 +126,6 @@ SolveResult solve_least_squares(gpu::Context& context, const SparseMatrix& matri
   const std::vector<double> diagonal = normal_diagonal(matrix);
   std::vector<float> scale(texels);  // Dᵢ
   for (uint32_t i = 0; i < texels; ++i) scale[i] = diagonal[i] > 0 ? static_cast<float>(std::sqrt(diagonal[i])) : 1.0f;
-  SparseMatrix scaled = matrix;
-  for (size_t e = 0; e < scaled.nonzeros(); ++e) scaled.value[e] /= scale[scaled.column[e]];
 
   std::vector<glm::vec3> y(texels, glm::vec3(0.0f));
   if (!initial.empty()) {  // sized by solve_system, which checked the caller's
@@ -138,6 +136,8 @@ SolveResult solve_least_squares(gpu::Context& context, const SparseMatrix& matri
     const glm::vec3 shrink = warm_start_scale(matrix, rhs, x0);
     for (size_t i = 0; i < texels; ++i) y[i] = shrink * x0[i] * scale[i];
   }
+  SparseMatrix& scaled = matrix;  // scaled in place: the caller's copy is not needed again
+  for (size_t e = 0; e < scaled.nonzeros(); ++e) scaled.value[e] /= scale[scaled.column[e]];
 
   SolveResult result;
   result.used_normal_matrix =
@@ -175,18 +175,19 @@ SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system,
   SolveResult result;
   size_t rows = system.matrix.rows, nonzeros = system.matrix.nonzeros();
   if (held_count == texels) {
-    result = solve_least_squares(context, system.matrix, system.rhs, settings, initial);  // nothing to leave out
+    result =
+        solve_least_squares(context, system.matrix, system.rhs, settings, initial);  // nothing to leave out (a copy)
   } else {
-    const HeldSystem reduced = held_system(system, held);
+    HeldSystem reduced = held_system(system, held);
     std::vector<glm::vec3> start_held;
     if (!initial.empty())
       for (uint32_t c : reduced.texel) start_held.push_back(initial[c]);
-    result = solve_least_squares(context, reduced.matrix, reduced.rhs, settings, start_held);
+    rows = reduced.matrix.rows, nonzeros = reduced.matrix.nonzeros();
+    result = solve_least_squares(context, std::move(reduced.matrix), reduced.rhs, settings, start_held);
     std::vector<glm::vec3> x(texels, glm::vec3(0.0f));
     for (size_t i = 0; i < reduced.texel.size(); ++i) x[reduced.texel[i]] = result.texels[i];
     fill_from_pyramid(system, held, x);
     result.texels = std::move(x);
-    rows = reduced.matrix.rows, nonzeros = reduced.matrix.nonzeros();
   }
   log::debug(
       "texture solve: {} of {} texels held, {} of {} rows, {} nonzeros: {} iterations in {} passes ({}) on the {}, "

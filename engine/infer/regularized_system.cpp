@@ -92,6 +92,14 @@ RegularizedSystem build_regularized_system(std::span<const Observation> views, f
   system.texels = seen.levels == 1 && pyramid_weight > 0.0f ? TexelLayout::full_chain(seen.width, seen.height) : seen;
   const uint32_t texel_count = system.texels.texel_count();
   system.matrix.columns = texel_count;
+  // Room for every view's rows and the pyramidal ones (at most 5 entries each) up front: these
+  // arrays reach hundreds of MiB, and growing them by doubling copied them over and over.
+  size_t rows = texel_count, entries = 5 * size_t{texel_count};
+  for (const Observation& view : views) rows += view.matrix->rows(), entries += view.matrix->nonzeros();
+  system.matrix.row_start.reserve(rows + 1);
+  system.matrix.column.reserve(entries);
+  system.matrix.value.reserve(entries);
+  system.rhs.reserve(rows);
   for (const Observation& view : views) {
     if (!same_layout(view.matrix->texels, seen)) throw bad_input("stacked views disagree on the texel layout");
     append_data_rows(view, seen.texel_count(), system);
@@ -149,6 +157,10 @@ HeldSystem held_system(const RegularizedSystem& system, std::span<const uint8_t>
       out.texel.push_back(c);
     }
   out.matrix.columns = uint32_t(out.texel.size());
+  out.matrix.row_start.reserve(m.rows + 1);
+  out.matrix.column.reserve(m.nonzeros());
+  out.matrix.value.reserve(m.nonzeros());
+  out.rhs.reserve(m.rows);
   auto copy_row = [&](uint32_t row) {
     for (uint32_t e = m.row_start[row]; e < m.row_start[row + 1]; ++e) {
       if (renumbered[m.column[e]] == UINT32_MAX)

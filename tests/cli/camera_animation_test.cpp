@@ -243,12 +243,15 @@ TEST_F(CameraAnimation, CodesAPackOfTheSameSize) {
   const double counted_a = orbit - double(a.scene_glb().size()) - double(a.space_json().size());
   const double counted_b = animated - double(b.scene_glb().size()) - double(b.space_json().size());
   EXPECT_NEAR(counted_b / counted_a, 1.0, 0.01) << counted_a << " vs " << counted_b << " bytes";
-  // And the played frames are as good: encode's evaluation of both packs within 0.1 dB.
+  // And the played frames are as good: encode's evaluation of both packs within 0.2 dB. The
+  // codec's choices (which levels a pyramid keeps, each quantizer) are discontinuous in the
+  // textures, which differ by the poses' rounding: measured 0.10 dB apart at 19.1-19.2 dB on one
+  // machine (AVX-512, where Embree and llvmpipe take other code paths) and less on another.
   const double psnr_a =
       json::parse(read_text_file(orbit_.work / "report.json")).at("encode").at("psnr_db").get<double>();
   const double psnr_b =
       json::parse(read_text_file(animated_.work / "report.json")).at("encode").at("psnr_db").get<double>();
-  EXPECT_NEAR(psnr_b, psnr_a, 0.1);
+  EXPECT_NEAR(psnr_b, psnr_a, 0.2);
 }
 
 }  // namespace
