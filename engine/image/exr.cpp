@@ -10,13 +10,16 @@
 #include <OpenEXR/ImfOutputPart.h>
 #include <OpenEXR/ImfPartType.h>
 #include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfThreading.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <exception>
+#include <mutex>
 #include <new>
 #include <set>
+#include <thread>
 #include <utility>
 
 #include <fmt/ranges.h>
@@ -314,7 +317,15 @@ const ExrPart& ExrFile::part(std::string_view name) const {
   throw bad_input("EXR has no part '{}'", name);
 }
 
+void use_all_cores_for_exr() {
+  // Zip (de)compression was a tenth of `infer`'s CPU time, on one core: the gold frames read and
+  // every inferred texture written.
+  static std::once_flag once;
+  std::call_once(once, [] { Imf::setGlobalThreadCount(int(std::max(1u, std::thread::hardware_concurrency()))); });
+}
+
 ExrFile read_exr(const fs::path& path, const ExrReadOptions& options) {
+  use_all_cores_for_exr();
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw bad_input("cannot read EXR: no such file").in_file(path.string());
   ExrFile file;
@@ -336,6 +347,7 @@ ExrFile read_exr(const fs::path& path, const ExrReadOptions& options) {
 }
 
 void write_exr(const fs::path& path, const ExrFile& file, ExrCompression compression) {
+  use_all_cores_for_exr();
   try {
     validate_for_writing(file);
     AtomicOutput output(path);

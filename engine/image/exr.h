@@ -91,4 +91,8 @@ Image read_exr_rgba(const std::filesystem::path& path, std::string_view layer = 
 void write_exr_rgba(const std::filesystem::path& path, const Image& image,
                     ExrCompression compression = ExrCompression::Zip);
 
+// Lets OpenEXR (de)compress a file's blocks on every core, once per process; the files' bytes do
+// not change (blocks stay in file order). The readers and writers here call it themselves.
+void use_all_cores_for_exr();
+
 }  // namespace rayfold

@@ -21,6 +21,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
+#include "engine/image/exr.h"
 
 namespace rayfold {
 namespace fs = std::filesystem;
@@ -87,6 +88,7 @@ Imf::FrameBuffer level_frame_buffer(glm::vec4* pixels, int width, int channels) 
 }  // namespace
 
 void write_mipmap_exr(const fs::path& path, const MipmapExr& texture, bool write_alpha) {
+  use_all_cores_for_exr();
   try {
     validate_for_writing(texture);
     const int channels = write_alpha ? 4 : 3;
@@ -115,6 +117,7 @@ void write_mipmap_exr(const fs::path& path, const MipmapExr& texture, bool write
 }
 
 MipmapExr read_mipmap_exr(const fs::path& path) {
+  use_all_cores_for_exr();
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw bad_input("cannot read MIP-mapped EXR: no such file").in_file(path.string());

@@ -71,10 +71,31 @@ void HostCglsSolver::multiply(const SparseMatrix& matrix, const Vector& v, Vecto
   for_blocks(matrix.rows, [&](size_t begin, size_t end) {
     const uint32_t* column = matrix.column.data();
     const float* value = matrix.value.data();
+    const uint32_t* row_start = matrix.row_start.data();
     const Rgb4* in = v.data();
-    for (size_t r = begin; r < end; ++r) {
+    // Four rows at a time, each summing its own entries in order: one row's sum is a chain of
+    // dependent adds (4 cycles each) that left the cores idle between gathers; four chains in
+    // flight overlap them, and every row's sum is still the same sequence of float operations.
+    size_t r = begin;
+    for (; r + 4 <= end; r += 4) {
+      uint32_t e0 = row_start[r], e1 = row_start[r + 1], e2 = row_start[r + 2], e3 = row_start[r + 3];
+      const uint32_t n = std::min({e1 - e0, e2 - e1, e3 - e2, row_start[r + 4] - e3});
+      Rgb4 s0 = {0.0f, 0.0f, 0.0f, 0.0f}, s1 = s0, s2 = s0, s3 = s0;
+      for (uint32_t k = 0; k < n; ++k, ++e0, ++e1, ++e2, ++e3) {
+        s0 += value[e0] * in[column[e0]];
+        s1 += value[e1] * in[column[e1]];
+        s2 += value[e2] * in[column[e2]];
+        s3 += value[e3] * in[column[e3]];
+      }
+      for (; e0 < row_start[r + 1]; ++e0) s0 += value[e0] * in[column[e0]];
+      for (; e1 < row_start[r + 2]; ++e1) s1 += value[e1] * in[column[e1]];
+      for (; e2 < row_start[r + 3]; ++e2) s2 += value[e2] * in[column[e2]];
+      for (; e3 < row_start[r + 4]; ++e3) s3 += value[e3] * in[column[e3]];
+      y[r] = s0, y[r + 1] = s1, y[r + 2] = s2, y[r + 3] = s3;
+    }
+    for (; r < end; ++r) {
       Rgb4 sum = {0.0f, 0.0f, 0.0f, 0.0f};
-      for (uint32_t e = matrix.row_start[r]; e < matrix.row_start[r + 1]; ++e) sum += value[e] * in[column[e]];
+      for (uint32_t e = row_start[r]; e < row_start[r + 1]; ++e) sum += value[e] * in[column[e]];
       y[r] = sum;
     }
   });
