@@ -62,20 +62,17 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
         };
         std::vector<Contribution> contributions;
         std::vector<int32_t> slot_of;  // hash slot → index into contributions, −1 empty
+        struct Source {
+          uint32_t row;
+          double weight;
+        };
+        std::vector<Source> sources;
         for (int X = X0; X <= X1; ++X) {
           const PixelFootprint f = pixel_footprint(X, Y, s, filter);
+          // The supersampled rows under the window with their filter weights, then their entries.
           contributions.clear();
+          sources.clear();
           size_t entries = 0;
-          for (int j = 0; j < f.size; ++j)
-            for (int i = 0; i < f.size; ++i) {
-              const int qx = f.first_x + i, qy = f.first_y + j;
-              if (qx < 0 || qy < 0 || qx >= int(A.image_width) || qy >= int(A.image_height)) continue;
-              const int r = row_of[size_t(qy) * A.image_width + qx];
-              if (r >= 0) entries += A.row_start[r + 1] - A.row_start[r];
-            }
-          size_t slots = 16;
-          while (slots < 2 * entries) slots *= 2;
-          slot_of.assign(slots, -1);
           double covered = 0;
           for (int j = 0; j < f.size; ++j)
             for (int i = 0; i < f.size; ++i) {
@@ -85,21 +82,27 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
               if (r < 0) continue;
               const double w = f.weight[size_t(j) * f.size + i];
               covered += w;
-              for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) {
-                const uint32_t column = A.column[e];
-                size_t h = (column * 2654435761u) & (slots - 1);
-                while (slot_of[h] >= 0 && contributions[size_t(slot_of[h])].column != column) h = (h + 1) & (slots - 1);
-                if (slot_of[h] < 0) {
-                  slot_of[h] = int32_t(contributions.size());
-                  contributions.push_back({column, w * A.weight[e]});
-                } else {
-                  contributions[size_t(slot_of[h])].weight += w * A.weight[e];
-                }
-              }
+              sources.push_back({uint32_t(r), w});
+              entries += A.row_start[r + 1] - A.row_start[r];
             }
           const double c = covered / f.total;
           if (coverage) (*coverage)[size_t(Y) * W + X] = static_cast<float>(c);
           if (c < settings.coverage_threshold || covered <= 0) continue;
+          size_t slots = 16;
+          while (slots < 2 * entries) slots *= 2;
+          slot_of.assign(slots, -1);
+          for (const auto& [r, w] : sources)
+            for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) {
+              const uint32_t column = A.column[e];
+              size_t h = (column * 2654435761u) & (slots - 1);
+              while (slot_of[h] >= 0 && contributions[size_t(slot_of[h])].column != column) h = (h + 1) & (slots - 1);
+              if (slot_of[h] < 0) {
+                slot_of[h] = int32_t(contributions.size());
+                contributions.push_back({column, w * A.weight[e]});
+              } else {
+                contributions[size_t(slot_of[h])].weight += w * A.weight[e];
+              }
+            }
           std::sort(contributions.begin(), contributions.end(),
                     [](const Contribution& a, const Contribution& b) { return a.column < b.column; });
           const size_t merged = contributions.size();
