@@ -276,6 +276,16 @@ std::vector<glm::vec4> moment_texels(const TexelLayout& layout, bool shift_x = f
   return texels;
 }
 
+// Per texel: its level's number plus one, so a trilinear render gives each pixel m + 1 + f where
+// it blends levels m and m + 1 by (1 − f, f), and 0 where the object does not cover it.
+std::vector<glm::vec4> level_texels(const TexelLayout& layout) {
+  std::vector<glm::vec4> texels(layout.texel_count());
+  for (uint32_t m = 0; m < layout.levels; ++m)
+    std::fill_n(texels.begin() + layout.level_offset[m], size_t{layout.level_width(m)} * layout.level_height(m),
+                glm::vec4(float(m + 1), 0.0f, 0.0f, 0.0f));
+  return texels;
+}
+
 // One (pixel, column, weight) entry of A as a probe pass found it.
 struct CaptureEntry {
   uint32_t pixel, column;
@@ -299,6 +309,10 @@ struct ProbePlan {
   bool paired = false;                    // anisotropic: those sets probe two texels a pass where they can
   std::vector<glm::uvec2> pixel_spacing;  // per target pixel (anisotropic only)
   std::vector<uint8_t> covered;           // per target pixel: the object is visible there (anisotropic only)
+  // Trilinear: per target pixel, a bit for each level phase whose probed levels it reads (0 where
+  // the object does not cover it). A pixel blends two adjacent levels, so it needs two of the
+  // three phases' passes, and the third would shade it for nothing.
+  std::vector<uint8_t> level_phases;
 };
 
 ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera& camera, const CaptureRequest& request,
@@ -318,10 +332,26 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
       grid = clustered ? ProbeGrid{spacing_x(5), spacing_y(3), 0, 0, 1, 0}
                        : ProbeGrid{spacing_x(3), spacing_y(3), 0, 0, 1, 0};
       break;
-    case FilterMode::Trilinear:
+    case FilterMode::Trilinear: {
       grid = clustered ? ProbeGrid{spacing_x(8), spacing_y(6), 0, 0, 3, 0}
                        : ProbeGrid{spacing_x(6), spacing_y(6), 0, 0, 3, 0};
+      const Image levels = capture.render_textured(scene, camera, request, level_texels(layout));
+      ++renderings;
+      // The levels a pixel reads, from m + 1 + f: widened by a margin either way, so a blend
+      // within rounding of a whole level counts both of its neighbours (a phase too many costs
+      // shading, one too few would lose entries).
+      constexpr double kLevelMargin = 1e-3;
+      plan.level_phases.assign(levels.pixel_count(), 0);
+      for (size_t i = 0; i < levels.pixel_count(); ++i) {
+        const double v = levels.pixels()[i].x;
+        if (!(v > 0.0)) continue;
+        const double top = layout.levels - 1.0;
+        const auto lo = uint32_t(std::clamp(std::floor(v - 1.0 - kLevelMargin), 0.0, top));
+        const auto hi = uint32_t(std::clamp(std::ceil(v - 1.0 + kLevelMargin), 0.0, top));
+        for (uint32_t m = lo; m <= hi; ++m) plan.level_phases[i] |= uint8_t(1u << (m % grid.level_spacing));
+      }
       break;
+    }
     case FilterMode::Anisotropic: {
       const Image moments = capture.render_textured(scene, camera, request, moment_texels(layout));
       ++renderings;
@@ -362,13 +392,15 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
   return plan;
 }
 
-// Every pass of a grid: each probe offset on each level phase.
-std::vector<ProbeGrid> passes_of(const ProbeGrid& grid) {
+// Every pass of a grid: each probe offset on each level phase, or on `only_phase` alone.
+std::vector<ProbeGrid> passes_of(const ProbeGrid& grid, int32_t only_phase = -1) {
   std::vector<ProbeGrid> passes;
   for (uint32_t phase = 0; phase < grid.level_spacing; ++phase)
-    for (uint32_t oy = 0; oy < grid.sy; ++oy)
-      for (uint32_t ox = 0; ox < grid.sx; ox += grid.cluster)
-        passes.push_back({grid.sx, grid.sy, ox, oy, grid.level_spacing, phase, grid.wrap_x, grid.wrap_y, grid.cluster});
+    if (only_phase < 0 || phase == uint32_t(only_phase))
+      for (uint32_t oy = 0; oy < grid.sy; ++oy)
+        for (uint32_t ox = 0; ox < grid.sx; ox += grid.cluster)
+          passes.push_back(
+              {grid.sx, grid.sy, ox, oy, grid.level_spacing, phase, grid.wrap_x, grid.wrap_y, grid.cluster});
   return passes;
 }
 
@@ -442,7 +474,8 @@ class ProbePasses {
 
   // The pixels (ascending target indices) whose entries the next passes find; their conflict
   // flags start clear.
-  void select(std::span<const uint32_t> pixels) {
+  // `covered`, where known (else 0), is how many pixels a pass shades unmasked.
+  void select(std::span<const uint32_t> pixels, uint32_t covered = 0) {
     std::vector<uint32_t> mask(pixel_count_, 0u);
     uint32_t x0 = target_.width(), y0 = target_.height(), x1 = 0, y1 = 0;
     for (uint32_t p : pixels) {
@@ -463,7 +496,7 @@ class ProbePasses {
     const int32_t rx0 = std::max(ax0, int32_t(x0) - 2), ry0 = std::max(ay0, int32_t(y0) - 2);
     const int32_t rx1 = std::min(ax1, int32_t(x1) + 2), ry1 = std::min(ay1, int32_t(y1) + 2);
     area_ = vk::Rect2D{{rx0, ry0}, {uint32_t(rx1 - rx0), uint32_t(ry1 - ry0)}};
-    mask_depth(pixels);
+    mask_depth(pixels, covered);
     compact_ = {
         target_.width(), uint32_t(rx0), uint32_t(ry0), area_.extent.width, area_.extent.height, capacity_, 0, 0};
   }
@@ -576,16 +609,18 @@ class ProbePasses {
   }
 
   // The depth the passes test against: the pre-pass's where the selected pixels' quads (2×2,
-  // at even coordinates) cover at most half the drawn rectangle, 0 (nothing passes) in the rest
-  // of it; otherwise the pre-pass's everywhere.
-  void mask_depth(std::span<const uint32_t> pixels) {
+  // at even coordinates) cover at most half the drawn rectangle, or at most three quarters of
+  // the `covered` pixels a pass would shade unmasked, 0 (nothing passes) in the rest of it;
+  // otherwise the pre-pass's everywhere.
+  void mask_depth(std::span<const uint32_t> pixels, uint32_t covered) {
     const uint32_t width = target_.width(), height = target_.height(), quads_x = (width + 1) / 2;
     std::vector<uint32_t> quads;
     quads.reserve(pixels.size());
     for (uint32_t p : pixels) quads.push_back((p / width / 2) * quads_x + (p % width) / 2);
     std::sort(quads.begin(), quads.end());
     quads.erase(std::unique(quads.begin(), quads.end()), quads.end());
-    const bool sparse = 4 * uint64_t(quads.size()) * 2 <= uint64_t{area_.extent.width} * area_.extent.height;
+    const bool sparse = 4 * uint64_t(quads.size()) * 2 <= uint64_t{area_.extent.width} * area_.extent.height ||
+                        4 * uint64_t(quads.size()) * 4 <= 3 * uint64_t{covered};
     if (!sparse && !masked_) return;
     std::vector<vk::Rect2D> runs;
     if (!sparse) {
@@ -651,6 +686,7 @@ class ProbePasses {
 struct PassSet {
   ProbeGrid grid;
   std::vector<uint32_t> pixels;  // ascending target indices
+  int32_t level_phase = -1;      // the one level phase its passes probe, or −1: every one
 };
 
 // The spacing tiers of anisotropic pass sets, 3, 4, 6, 8, 12, 16, 24 …: at most 1.5× what a
@@ -780,25 +816,40 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
   std::vector<uint32_t> pixels = passes.object_pixels();
   std::vector<glm::uvec2> need = plan.pixel_spacing;
   std::vector<PassSet> sets;
+  uint32_t covered = 0;  // the pixels a pass shades unmasked, where known
   if (request.filter == FilterMode::Anisotropic) {
     std::erase_if(pixels, [&](uint32_t p) { return !plan.covered[p]; });
     if (plan.per_pixel) sets = pass_sets_by_spacing(pixels, need, plan.grid, layout, width, plan.paired);
+  } else if (!plan.level_phases.empty()) {
+    // Trilinear: one set per level phase, of the pixels that read its levels.
+    std::erase_if(pixels, [&](uint32_t p) { return plan.level_phases[p] == 0; });
+    covered = uint32_t(pixels.size());
+    for (uint32_t phase = 0; phase < plan.grid.level_spacing; ++phase) {
+      PassSet set{plan.grid, {}, int32_t(phase)};
+      for (uint32_t p : pixels)
+        if (plan.level_phases[p] & (1u << phase)) set.pixels.push_back(p);
+      if (!set.pixels.empty()) sets.push_back(std::move(set));
+    }
+    if (sets.empty()) return {};
   }
   if (sets.empty()) sets.push_back({plan.grid, std::move(pixels)});
+  // Anisotropic pixels outside the main set (the one of most pixels) are wide ones; the
+  // trilinear phase sets split every pixel's passes, not its footprint.
   size_t main_set = 0;
   for (size_t i = 0; i < sets.size(); ++i)
     if (sets[i].pixels.size() > sets[main_set].pixels.size()) main_set = i;
-  for (size_t i = 0; i < sets.size(); ++i)
-    if (i != main_set) stats.wide_pixels += uint32_t(sets[i].pixels.size());
+  if (request.filter == FilterMode::Anisotropic)
+    for (size_t i = 0; i < sets.size(); ++i)
+      if (i != main_set) stats.wide_pixels += uint32_t(sets[i].pixels.size());
 
   for (uint32_t round = 0; !sets.empty(); ++round) {
     std::vector<uint32_t> again;
     for (size_t i = 0; i < sets.size(); ++i) {
       const PassSet& set = sets[i];
       const auto set_start = Clock::now();
-      passes.select(set.pixels);
+      passes.select(set.pixels, covered);
       const size_t first_new = found.size();
-      const std::vector<ProbeGrid> grids = passes_of(set.grid);
+      const std::vector<ProbeGrid> grids = passes_of(set.grid, set.level_phase);
       passes.run(grids, found);
       stats.renderings += uint32_t(grids.size());
       ++stats.pass_sets;

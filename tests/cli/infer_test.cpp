@@ -120,9 +120,11 @@ TEST_F(Infer, ReportsEveryLayerOfEverySeenObject) {
     for (const char* name : {"diffuse", "specular"}) {
       const json& l = layer(object, name);
       SCOPED_TRACE(std::string(object) + "." + name);
-      // 54 renderings for trilinear whatever the texture size (three probes to a pass); more when v wraps.
-      if (std::string(object) == "floor") EXPECT_EQ(l.at("renderings_per_sample").get<double>(), 54.0);
-      else EXPECT_GE(l.at("renderings_per_sample").get<double>(), 54.0);
+      // Trilinear whatever the texture size: 18 renderings a level phase some pixel reads (three
+      // probes to a pass), one to tell which; 24 a phase when v wraps.
+      const double renderings = l.at("renderings_per_sample").get<double>();
+      EXPECT_GE(renderings, 1.0 + 18.0);
+      EXPECT_LE(renderings, 1.0 + 3 * (std::string(object) == "floor" ? 18.0 : 24.0));
       EXPECT_GT(l.at("cg_iterations").get<double>(), 0.0);
       for (const char* method : {"least_squares", "forward_mapping", "raytraced_texture"})
         EXPECT_TRUE(std::isfinite(l.at("psnr_db").at(method).get<double>())) << method;  // none is exact here

@@ -81,9 +81,11 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
   RecordProperty("nonzeros", std::to_string(A.nonzeros()));
   ASSERT_GT(A.rows(), 1000u);
   // Three probes to a pass: every 8th texel along x, every 6th along y, every 3rd level for
-  // trilinear; every 5th and 3rd for bilinear.
+  // trilinear (18 passes a level phase, run only for the phases whose levels some pixel reads,
+  // after one render that tells which: a frontal view reads levels 0 and 1, two phases);
+  // every 5th and 3rd for bilinear.
   if (c.filter == gpu::FilterMode::Trilinear) {
-    EXPECT_EQ(stats.renderings, 54u);
+    EXPECT_EQ(stats.renderings, c.grazing ? 1u + 3 * 18 : 1u + 2 * 18);
   }
   if (c.filter == gpu::FilterMode::Bilinear) {
     EXPECT_EQ(stats.renderings, 6u);
@@ -113,7 +115,10 @@ TEST_P(ClusteredProbes, HaveThePlainSchemesRows) {
   RecordProperty("renderings",
                  fmt::format("{} clustered, {} plain", clustered_stats.renderings, plain_stats.renderings));
   ASSERT_GT(plain.rows(), 1000u);
-  EXPECT_EQ(plain_stats.renderings, c.filter == gpu::FilterMode::Trilinear ? 108u : 9u);
+  // Plain probes: 36 passes a trilinear level phase (every 6th texel both ways), 9 bilinear.
+  if (c.filter == gpu::FilterMode::Trilinear)
+    EXPECT_EQ((plain_stats.renderings - 1) % 36, 0u) << plain_stats.renderings;
+  else EXPECT_EQ(plain_stats.renderings, 9u);
   EXPECT_LT(clustered_stats.renderings, plain_stats.renderings);
   test::expect_same_rows(clustered, plain);
 }

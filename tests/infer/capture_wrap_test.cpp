@@ -91,8 +91,13 @@ TEST_P(WrappingCapture, RenderEqualsAxAcrossTheSeam) {
   ASSERT_GT(A.rows(), 1000u);
   // Three probes to a pass along u, which repeats: every 8th texel, the cell tiling the period.
   if (c.filter == gpu::FilterMode::Trilinear) {
-    // Along v every 8th texel where it repeats, every 6th where it is clamped; every 3rd level.
-    EXPECT_EQ(stats.renderings, c.repeat_v ? 72u : 54u);
+    // Along v every 8th texel where it repeats, every 6th where it is clamped; every 3rd level,
+    // the passes of a level phase run where some pixel reads its levels (after one render that
+    // tells which).
+    const uint32_t per_phase = c.repeat_v ? 24u : 18u;
+    EXPECT_EQ((stats.renderings - 1) % per_phase, 0u) << stats.renderings;
+    EXPECT_GE(stats.renderings, 1 + per_phase);
+    EXPECT_LE(stats.renderings, 1 + 3 * per_phase);
   }
   if (c.filter == gpu::FilterMode::Bilinear) {
     EXPECT_EQ(stats.renderings, c.repeat_v ? 12u : 9u);  // along v every 4th texel where it repeats, 3rd otherwise
