@@ -29,6 +29,7 @@ HostCglsSolver::HostCglsSolver(SparseMatrix m, std::span<const glm::vec3> rhs, C
   if (rhs.size() != m.rows) throw internal_error("{} right-hand sides for {} rows", rhs.size(), m.rows);
   SparseMatrix mt = transpose(m);
   mt_rhs_ = rayfold::multiply(mt, rhs);
+  reference_ = reference_norms(mt_rhs_, {}, {});
   if (form == CgForm::LeastSquares) {
     r_.resize(m.rows);
     q_.resize(m.rows);
@@ -53,8 +54,7 @@ void HostCglsSolver::set_penalty(std::span<const glm::vec3> weight, std::span<co
   has_penalty_ = !weight.empty();
   if (has_penalty_ && (weight.size() != texels_ || target.size() != texels_))
     throw internal_error("a penalty of {} weights for {} texels", weight.size(), texels_);
-  penalty_weight3_.assign(weight.begin(), weight.end());
-  penalty_target3_.assign(target.begin(), target.end());
+  reference_ = reference_norms(mt_rhs_, weight, target);
   penalty_weight_ = to_rgb4(weight);
   penalty_target_ = to_rgb4(target);
 }
@@ -140,7 +140,7 @@ glm::dvec3 HostCglsSolver::start() {
 HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance) {
   if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
   x_ = to_rgb4(x);
-  CgChannels channels(reference_norms(mt_rhs_, penalty_weight3_, penalty_target3_), start(), tolerance);
+  CgChannels channels(reference_, start(), tolerance);
   glm::dvec3 beta(0.0);
   auto lanes = [](const glm::dvec3& s) {
     const glm::vec3 f(s);
@@ -199,7 +199,7 @@ double HostCglsSolver::relative_residual(std::span<const glm::vec3> x) {
   if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
   x_ = to_rgb4(x);
   const glm::dvec3 gamma = start();
-  return worst_relative_residual(gamma, reference_norms(mt_rhs_, penalty_weight3_, penalty_target3_));
+  return worst_relative_residual(gamma, reference_);
 }
 
 }  // namespace rayfold

@@ -58,7 +58,7 @@ class HostCglsSolver {
   SparseMatrix forward_;  // M or MᵀM
   SparseMatrix adjoint_;  // Mᵀ (LeastSquares only)
   std::vector<glm::dvec3> mt_rhs_;
-  std::vector<glm::vec3> penalty_weight3_, penalty_target3_;  // as given, for the reference norms
+  glm::dvec3 reference_;  // ‖Mᵀrhs + d·t‖ per channel, the residual's yardstick
   Vector rhs_;                                                // rhs (LeastSquares) or Mᵀ·rhs (NormalMatrix)
   Vector x_, p_, z_, q_, r_;
   Vector penalty_weight_, penalty_target_;
