@@ -20,7 +20,7 @@ constexpr size_t kBlock = 4096;
 
 HostCglsSolver::Vector HostCglsSolver::to_rgb4(std::span<const glm::vec3> v) {
   Vector out(v.size());
-  for (size_t i = 0; i < v.size(); ++i) out[i] = Rgb4{v[i].x, v[i].y, v[i].z, 0.0f};
+  for (size_t i = 0; i < v.size(); ++i) out[i] = rgb4(v[i]);
   return out;
 }
 
@@ -39,10 +39,7 @@ HostCglsSolver::HostCglsSolver(SparseMatrix m, std::span<const glm::vec3> rhs, C
   } else {
     forward_ = normal_matrix(m, mt, pool);
     rhs_.resize(texels_);
-    for (uint32_t i = 0; i < texels_; ++i) {
-      const glm::vec3 b(mt_rhs_[i]);
-      rhs_[i] = Rgb4{b.x, b.y, b.z, 0.0f};
-    }
+    for (uint32_t i = 0; i < texels_; ++i) rhs_[i] = rgb4(glm::vec3(mt_rhs_[i]));
     q_.resize(texels_);
   }
   x_.resize(texels_);
@@ -105,10 +102,11 @@ glm::dvec3 HostCglsSolver::dot(const Vector& a, const Vector& b, const Vector* w
   std::vector<glm::dvec3> partial((a.size() + kBlock - 1) / kBlock, glm::dvec3(0.0));
   for_blocks(a.size(), [&](size_t begin, size_t end) {
     glm::dvec3 sum(0.0);
-    for (size_t i = begin; i < end; ++i) {
-      const Rgb4 product = w ? (*w)[i] * a[i] * b[i] : a[i] * b[i];
-      sum += glm::dvec3(product[0], product[1], product[2]);
-    }
+    auto add = [&sum](const Rgb4& product) { sum += glm::dvec3(product[0], product[1], product[2]); };
+    if (w)
+      for (size_t i = begin; i < end; ++i) add((*w)[i] * a[i] * b[i]);
+    else
+      for (size_t i = begin; i < end; ++i) add(a[i] * b[i]);
     partial[begin / kBlock] = sum;
   });
   glm::dvec3 total(0.0);
@@ -142,10 +140,7 @@ HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_ite
   x_ = to_rgb4(x);
   CgChannels channels(reference_, start(), tolerance);
   glm::dvec3 beta(0.0);
-  auto lanes = [](const glm::dvec3& s) {
-    const glm::vec3 f(s);
-    return Rgb4{f.x, f.y, f.z, 0.0f};
-  };
+  auto lanes = [](const glm::dvec3& s) { return rgb4(glm::vec3(s)); };
 
   Run run;
   for (; run.iterations < max_iterations && channels.any_active(); ++run.iterations) {

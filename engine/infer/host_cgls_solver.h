@@ -50,6 +50,7 @@ class HostCglsSolver {
   // body(begin, end) over fixed blocks of [0, n), in parallel.
   template <class Body>
   void for_blocks(size_t n, Body&& body) const;
+  static Rgb4 rgb4(const glm::vec3& v) { return Rgb4{v.x, v.y, v.z, 0.0f}; }
   static Vector to_rgb4(std::span<const glm::vec3> v);
 
   CgForm form_;
