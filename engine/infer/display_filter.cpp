@@ -117,6 +117,12 @@ RenderingMatrix filter_to_display(const RenderingMatrix& A, const PixelFilter& f
         }
       },
       4);
+  size_t rows = 0, entries = 0;
+  for (const Part& part : parts) rows += part.row_pixel.size(), entries += part.column.size();
+  out.row_pixel.reserve(rows);
+  out.row_start.reserve(rows + 1);
+  out.column.reserve(entries);
+  out.weight.reserve(entries);
   for (const Part& part : parts) {
     for (size_t i = 0; i < part.row_pixel.size(); ++i) {
       out.row_pixel.push_back(part.row_pixel[i]);

@@ -18,21 +18,29 @@ void append_data_rows(const Observation& view, uint32_t texel_count, Regularized
     throw bad_input("a view has {} target pixels for a rendering matrix of {} rows", view.pixels.size(), a.rows());
   if (a.row_start.size() != a.rows() + 1 || a.row_start.back() != a.nonzeros() || a.column.size() != a.nonzeros())
     throw bad_input("a rendering matrix's row-compressed arrays disagree in length");
-  SparseMatrix& m = system.matrix;
+  // Checked in one sweep, then copied whole: these arrays hold tens of millions of entries.
+  bool bad = false;
+  for (size_t e = 0; e < a.nonzeros(); ++e) bad |= a.column[e] >= texel_count || !std::isfinite(a.weight[e]);
+  if (bad)
+    for (size_t r = 0; r < a.rows(); ++r)
+      for (uint32_t e = a.row_start[r]; e < a.row_start[r + 1]; ++e) {
+        if (a.column[e] >= texel_count)
+          throw bad_input("a rendering matrix names texel {} of {}", a.column[e], texel_count);
+        if (!std::isfinite(a.weight[e])) throw bad_input("a rendering matrix holds a non-finite weight in row {}", r);
+      }
   for (size_t r = 0; r < a.rows(); ++r) {
-    for (uint32_t e = a.row_start[r]; e < a.row_start[r + 1]; ++e) {
-      if (a.column[e] >= texel_count)
-        throw bad_input("a rendering matrix names texel {} of {}", a.column[e], texel_count);
-      if (!std::isfinite(a.weight[e])) throw bad_input("a rendering matrix holds a non-finite weight in row {}", r);
-      m.column.push_back(a.column[e]);
-      m.value.push_back(a.weight[e]);
-    }
-    m.end_row();
     const glm::vec3 b = view.pixels[r];
     if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.z))
       throw bad_input("target pixel {} is not finite", r);
-    system.rhs.push_back(b);
   }
+  SparseMatrix& m = system.matrix;
+  const size_t base = m.column.size();
+  if (base + a.nonzeros() > UINT32_MAX) throw internal_error("a sparse matrix of more than 2^32 entries");
+  m.column.insert(m.column.end(), a.column.begin(), a.column.end());
+  m.value.insert(m.value.end(), a.weight.begin(), a.weight.end());
+  for (size_t r = 0; r < a.rows(); ++r) m.row_start.push_back(uint32_t(base + a.row_start[r + 1]));
+  m.rows += uint32_t(a.rows());
+  system.rhs.insert(system.rhs.end(), view.pixels.begin(), view.pixels.end());
 }
 
 // One row per texel of each level but the last: weight·(texel − upsample(next level) at it).
@@ -157,11 +165,27 @@ HeldSystem held_system(const RegularizedSystem& system, std::span<const uint8_t>
       out.texel.push_back(c);
     }
   out.matrix.columns = uint32_t(out.texel.size());
+  // Every data row is held whole (held_texels marks what they read): one renumbering sweep.
+  const uint32_t data_entries = m.row_start[system.data_rows];
   out.matrix.row_start.reserve(m.rows + 1);
+  out.matrix.row_start.assign(m.row_start.begin(), m.row_start.begin() + system.data_rows + 1);
+  out.matrix.rows = system.data_rows;
   out.matrix.column.reserve(m.nonzeros());
   out.matrix.value.reserve(m.nonzeros());
+  out.matrix.column.resize(data_entries);
+  uint32_t unheld = 0;
+  for (uint32_t e = 0; e < data_entries; ++e) {
+    const uint32_t c = renumbered[m.column[e]];
+    unheld |= c == UINT32_MAX;
+    out.matrix.column[e] = c;
+  }
+  if (unheld) throw internal_error("a data row reads a texel that is not held");
+  out.matrix.value.assign(m.value.begin(), m.value.begin() + data_entries);
   out.rhs.reserve(m.rows);
-  auto copy_row = [&](uint32_t row) {
+  out.rhs.assign(system.rhs.begin(), system.rhs.begin() + system.data_rows);
+  for (uint32_t c : out.texel) {
+    if (!has_pyramid_row(system, c)) continue;
+    const uint32_t row = system.data_rows + c;
     for (uint32_t e = m.row_start[row]; e < m.row_start[row + 1]; ++e) {
       if (renumbered[m.column[e]] == UINT32_MAX)
         throw internal_error("row {} reads texel {}, which is not held", row, m.column[e]);
@@ -170,10 +194,7 @@ HeldSystem held_system(const RegularizedSystem& system, std::span<const uint8_t>
     }
     out.matrix.end_row();
     out.rhs.push_back(system.rhs[row]);
-  };
-  for (uint32_t row = 0; row < system.data_rows; ++row) copy_row(row);
-  for (uint32_t c : out.texel)
-    if (has_pyramid_row(system, c)) copy_row(system.data_rows + c);
+  }
   return out;
 }
 

@@ -105,6 +105,14 @@ RenderingMatrix keep_rows(const RenderingMatrix& a, const std::vector<bool>& kee
   out.image_width = a.image_width;
   out.image_height = a.image_height;
   out.texels = a.texels;
+  // Sized first: grown by doubling, these arrays of millions of entries were copied again and again.
+  size_t rows = 0, entries = 0;
+  for (size_t r = 0; r < a.rows(); ++r)
+    if (keep[a.row_pixel[r]]) ++rows, entries += a.row_start[r + 1] - a.row_start[r];
+  out.row_pixel.reserve(rows);
+  out.row_start.reserve(rows + 1);
+  out.column.reserve(entries);
+  out.weight.reserve(entries);
   out.row_start.push_back(0);
   for (size_t r = 0; r < a.rows(); ++r) {
     if (!keep[a.row_pixel[r]]) continue;

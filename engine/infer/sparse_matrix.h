@@ -25,14 +25,15 @@ struct SparseMatrix {
   void end_row();
 };
 
-// Mᵀ, its rows (M's columns) listing M's rows in ascending order.
-SparseMatrix transpose(const SparseMatrix& m);
+// Mᵀ, its rows (M's columns) listing M's rows in ascending order; bands of M's rows in parallel.
+SparseMatrix transpose(const SparseMatrix& m, ThreadPool& pool);
 
 // MᵀM from M and Mᵀ, summed in double in ascending row order so the result does not depend on
 // the thread count; columns ascending in every row.
 SparseMatrix normal_matrix(const SparseMatrix& m, const SparseMatrix& m_transpose, ThreadPool& pool);
 
-// M·x per colour channel, summed in double.
+// M·x per colour channel, summed in double; the same sums with rows in parallel.
 std::vector<glm::dvec3> multiply(const SparseMatrix& m, std::span<const glm::vec3> x);
+std::vector<glm::dvec3> multiply(const SparseMatrix& m, std::span<const glm::vec3> x, ThreadPool& pool);
 
 }  // namespace rayfold
