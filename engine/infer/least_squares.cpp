@@ -61,11 +61,13 @@ void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<c
   std::vector<glm::vec3> weight(texels, glm::vec3(0.0f)), target(texels, glm::vec3(0.0f)), next_weight, next_target;
   std::vector<glm::vec3> scaled_target(texels);
   const std::vector<float> mu(settings.range ? texels : 0, settings.range_weight);
+  // Passes stop at first_pass_tolerance while they still find channels out of range; once one
+  // finds none, the passes after it run to `tolerance`. A loose pass only has to show where the
+  // texture leaves the range, and the tight passes start from where it ended.
+  bool settled = !settings.range || settings.range_passes <= 1;
   bool converged = false;  // the last pass ran to `tolerance`
   for (int pass = 0; pass < settings.range_passes || !converged; ++pass) {
-    const bool first_loose = pass == 0 && settings.range && settings.range_passes > 1;
-    const double tolerance =
-        first_loose ? std::max(settings.tolerance, settings.first_pass_tolerance) : settings.tolerance;
+    const double tolerance = settled ? settings.tolerance : std::max(settings.tolerance, settings.first_pass_tolerance);
     converged = tolerance == settings.tolerance;
     const CglsSolver::Run run = solver.solve(y, settings.max_iterations, tolerance);
     result.iterations += run.iterations;
@@ -78,8 +80,13 @@ void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<c
     next_target = target;
     grow_range_penalty(x, mu, settings.range_max, next_weight, next_target);
     const bool unchanged = next_weight == weight && next_target == target;
-    if (unchanged && !converged) continue;  // the loose first pass found nothing: finish it
+    if (unchanged && !converged) {  // a loose pass found nothing new: finish it
+      settled = true;
+      continue;
+    }
     if (unchanged || pass + 1 >= settings.range_passes) break;
+    // The last pass the budget allows runs to `tolerance`.
+    if (pass + 2 >= settings.range_passes) settled = true;
     weight.swap(next_weight);
     target.swap(next_target);
     for (size_t i = 0; i < texels; ++i) scaled_target[i] = target[i] * scale[i];

@@ -282,6 +282,8 @@ TEST_P(Solve, RangePenaltyKeepsTexelsInUnitInterval) {
   EXPECT_GE(worst_violation(free.texels), 0.25);
   EXPECT_LE(worst_violation(ranged.texels), 0.05);
   EXPECT_GT(ranged.range_passes, 1);
+  // Loose passes while the penalty grows, but the last one meets the tolerance (1e-4 by default).
+  EXPECT_LE(ranged.relative_residual, 1e-4 * 1.01);
   // The clamped truth costs no penalty, so the penalized optimum fits at least as well as it does.
   std::vector<glm::vec3> clamped = truth;
   for (glm::vec3& t : clamped) t = glm::clamp(t, 0.0f, 1.0f);
