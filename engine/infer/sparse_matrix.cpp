@@ -15,42 +15,22 @@ void SparseMatrix::end_row() {
   ++rows;
 }
 
-SparseMatrix transpose(const SparseMatrix& m, ThreadPool& pool) {
+SparseMatrix transpose(const SparseMatrix& m) {
   SparseMatrix t;
   t.rows = m.columns;
   t.columns = m.rows;
-  // M's rows in a few bands, each counted and then scattered by its own task: a column's entries
-  // from band b go after those of the bands above it, so every row of Mᵀ still lists M's rows in
-  // ascending order, whatever the number of bands.
-  constexpr uint32_t kMinBandRows = 16384;
-  const uint32_t bands = std::clamp<uint32_t>(m.rows / kMinBandRows, 1, std::min(8u, std::max(1u, pool.size())));
-  std::vector<uint32_t> band_row(bands + 1);
-  for (uint32_t b = 0; b <= bands; ++b) band_row[b] = uint32_t(uint64_t{m.rows} * b / bands);
-  std::vector<std::vector<uint32_t>> next(bands, std::vector<uint32_t>(m.columns, 0));
-  pool.parallel_for(0, bands, [&](size_t b) {
-    for (uint32_t e = m.row_start[band_row[b]]; e < m.row_start[band_row[b + 1]]; ++e) ++next[b][m.column[e]];
-  });
   t.row_start.assign(size_t{m.columns} + 1, 0);
-  for (uint32_t c = 0; c < m.columns; ++c) {
-    uint32_t at = t.row_start[c];
-    for (uint32_t b = 0; b < bands; ++b) {
-      const uint32_t count = next[b][c];
-      next[b][c] = at;
-      at += count;
-    }
-    t.row_start[c + 1] = at;
-  }
+  for (uint32_t c : m.column) ++t.row_start[c + 1];
+  for (uint32_t c = 0; c < m.columns; ++c) t.row_start[c + 1] += t.row_start[c];
   t.column.resize(m.nonzeros());
   t.value.resize(m.nonzeros());
-  pool.parallel_for(0, bands, [&](size_t b) {
-    std::vector<uint32_t>& slot = next[b];
-    for (uint32_t r = band_row[b]; r < band_row[b + 1]; ++r)
-      for (uint32_t e = m.row_start[r]; e < m.row_start[r + 1]; ++e) {
-        const uint32_t at = slot[m.column[e]]++;
-        t.column[at] = r;
-        t.value[at] = m.value[e];
-      }
-  });
+  std::vector<uint32_t> next(t.row_start.begin(), t.row_start.end() - 1);
+  for (uint32_t r = 0; r < m.rows; ++r)
+    for (uint32_t e = m.row_start[r]; e < m.row_start[r + 1]; ++e) {
+      const uint32_t slot = next[m.column[e]]++;
+      t.column[slot] = r;
+      t.value[slot] = m.value[e];
+    }
   return t;
 }
 

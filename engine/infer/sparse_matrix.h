@@ -25,8 +25,8 @@ struct SparseMatrix {
   void end_row();
 };
 
-// Mᵀ, its rows (M's columns) listing M's rows in ascending order; bands of M's rows in parallel.
-SparseMatrix transpose(const SparseMatrix& m, ThreadPool& pool);
+// Mᵀ, its rows (M's columns) listing M's rows in ascending order.
+SparseMatrix transpose(const SparseMatrix& m);
 
 // MᵀM from M and Mᵀ, summed in double in ascending row order so the result does not depend on
 // the thread count; columns ascending in every row.

@@ -132,8 +132,7 @@ int run(gpu::Context& context, const BenchOptions& options) {
   const nlohmann::json stream = stream_figures(context, kernels, 1u << 20, options.repeats, copy_rate);
   const DeviceSparseMatrix forward(context, system.matrix, context.info().max_storage_range);
   const nlohmann::json multiply = product_figures(context, kernels, forward, options.repeats, copy_rate);
-  ThreadPool pool;
-  const DeviceSparseMatrix adjoint(context, transpose(system.matrix, pool), context.info().max_storage_range);
+  const DeviceSparseMatrix adjoint(context, transpose(system.matrix), context.info().max_storage_range);
   const nlohmann::json multiply_transpose = product_figures(context, kernels, adjoint, options.repeats, copy_rate);
 
   const auto start = std::chrono::steady_clock::now();

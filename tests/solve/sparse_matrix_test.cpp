@@ -1,5 +1,6 @@
 // The solver's sparse-matrix pieces: the transpose and the CPU-built normal matrix against Eigen,
-// and the device's sliced-ELL product, chunked and not, against the CPU product.
+// the parallel CPU product against the serial one, and the device's sliced-ELL product, chunked
+// and not, against the CPU product.
 
 #include <algorithm>
 #include <cstring>
@@ -38,7 +39,7 @@ Eigen::SparseMatrix<double> to_eigen(const SparseMatrix& m) {
 TEST(SparseMatrix, NormalMatrixEqualsEigenProduct) {
   const SparseMatrix m = trilinear_system();
   ThreadPool pool(3);
-  const SparseMatrix n = normal_matrix(m, transpose(m, pool), pool);
+  const SparseMatrix n = normal_matrix(m, transpose(m), pool);
   const Eigen::MatrixXd expected = Eigen::MatrixXd(to_eigen(m).transpose() * to_eigen(m));
   const Eigen::MatrixXd actual = Eigen::MatrixXd(to_eigen(n));
   EXPECT_LE((actual - expected).cwiseAbs().maxCoeff(), 1e-6 * expected.cwiseAbs().maxCoeff());
@@ -47,17 +48,14 @@ TEST(SparseMatrix, NormalMatrixEqualsEigenProduct) {
     for (uint32_t e = n.row_start[r] + 1; e < n.row_start[r + 1]; ++e) EXPECT_LT(n.column[e - 1], n.column[e]);
 }
 
-// Rows of Mᵀ list M's rows in ascending order whatever the number of bands the pool cuts M into.
-TEST(SparseMatrix, TransposeIsTheSameWhateverTheThreads) {
-  // 64k rows: four bands of the transpose's smallest size, so three threads cut it three ways.
+// Mᵀ against Eigen, its rows listing M's rows in ascending order, and the parallel product M·x
+// bit for bit the serial one.
+TEST(SparseMatrix, TransposeAndParallelProduct) {
+  // 64k rows: four of the parallel product's blocks.
   const RenderingMatrix a = test::random_samples(64, 64 * 1024, 0.0f, 3.5f, 11);
   const std::vector<glm::vec3> b(a.rows());
   const SparseMatrix m = build_regularized_system(std::array{Observation{&a, b}}, 0.01f).matrix;
-  ThreadPool one(1), three(3);
-  const SparseMatrix t = transpose(m, three), t1 = transpose(m, one);
-  EXPECT_EQ(t.row_start, t1.row_start);
-  EXPECT_EQ(t.column, t1.column);
-  EXPECT_EQ(t.value, t1.value);
+  const SparseMatrix t = transpose(m);
   ASSERT_EQ(t.rows, m.columns);
   ASSERT_EQ(t.columns, m.rows);
   const Eigen::SparseMatrix<double> expected = to_eigen(m).transpose();
@@ -65,6 +63,7 @@ TEST(SparseMatrix, TransposeIsTheSameWhateverTheThreads) {
   for (uint32_t r = 0; r < t.rows; ++r)
     for (uint32_t e = t.row_start[r] + 1; e < t.row_start[r + 1]; ++e) ASSERT_LT(t.column[e - 1], t.column[e]);
   const std::vector<glm::vec3> x = test::random_texture(m.columns, -1.0f, 1.0f, 3);
+  ThreadPool three(3);
   EXPECT_EQ(multiply(m, x, three), multiply(m, x));
 }
 
@@ -86,8 +85,7 @@ class DeviceProduct : public VulkanTest {
 TEST_F(DeviceProduct, ChunkedSlicedEllEqualsCpuProduct) {
   const SparseMatrix m = trilinear_system();
   // Aᵀ has rows from empty to dozens of entries: the case slices with their own widths serve.
-  ThreadPool pool;
-  for (const SparseMatrix& matrix : {m, transpose(m, pool)}) {
+  for (const SparseMatrix& matrix : {m, transpose(m)}) {
     std::vector<glm::vec3> x3 = test::random_texture(matrix.columns, -1.0f, 1.0f, 9);
     std::vector<glm::vec4> x(x3.size());
     for (size_t i = 0; i < x.size(); ++i) x[i] = glm::vec4(x3[i], 0.0f);
