@@ -337,17 +337,21 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
                        : ProbeGrid{spacing_x(6), spacing_y(6), 0, 0, 3, 0};
       const Image levels = capture.render_textured(scene, camera, request, level_texels(layout));
       ++renderings;
-      // The levels a pixel reads, from m + 1 + f: widened by a margin either way, so a blend
-      // within rounding of a whole level counts both of its neighbours (a phase too many costs
-      // shading, one too few would lose entries).
+      // The levels a pixel reads, from m + 1 + f. A whole m + 1 is level m alone: a magnified
+      // pixel (level 0 only, most of the walls) or a blend whose other weight is below the
+      // float rounding of the render, so no entry beyond it. Any other value is widened by a
+      // margin either way, so a blend near a whole level counts both of its neighbours (a phase
+      // too many costs shading, one too few would lose entries).
       constexpr double kLevelMargin = 1e-3;
       plan.level_phases.assign(levels.pixel_count(), 0);
       for (size_t i = 0; i < levels.pixel_count(); ++i) {
         const double v = levels.pixels()[i].x;
         if (!(v > 0.0)) continue;
         const double top = layout.levels - 1.0;
-        const auto lo = uint32_t(std::clamp(std::floor(v - 1.0 - kLevelMargin), 0.0, top));
-        const auto hi = uint32_t(std::clamp(std::ceil(v - 1.0 + kLevelMargin), 0.0, top));
+        const bool whole = v == std::floor(v);
+        const double margin = whole ? 0.0 : kLevelMargin;
+        const auto lo = uint32_t(std::clamp(std::floor(v - 1.0 - margin), 0.0, top));
+        const auto hi = uint32_t(std::clamp(std::ceil(v - 1.0 + margin), 0.0, top));
         for (uint32_t m = lo; m <= hi; ++m) plan.level_phases[i] |= uint8_t(1u << (m % grid.level_spacing));
       }
       break;

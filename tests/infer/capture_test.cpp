@@ -82,10 +82,12 @@ TEST_P(CaptureConformance, RenderEqualsAx) {
   ASSERT_GT(A.rows(), 1000u);
   // Three probes to a pass: every 8th texel along x, every 6th along y, every 3rd level for
   // trilinear (18 passes a level phase, run only for the phases whose levels some pixel reads,
-  // after one render that tells which: a frontal view reads levels 0 and 1, two phases);
-  // every 5th and 3rd for bilinear.
+  // after one render that tells which: the frontal view magnifies a 64² texture, so every pixel
+  // reads level 0 alone, one phase, and blends levels 0 and 1 of a 512² one, two phases; the
+  // grazing view blends down the chain, all three); every 5th and 3rd for bilinear.
   if (c.filter == gpu::FilterMode::Trilinear) {
-    EXPECT_EQ(stats.renderings, c.grazing ? 1u + 3 * 18 : 1u + 2 * 18);
+    const uint32_t phases = c.grazing ? 3 : c.texture_size <= 64 ? 1 : 2;
+    EXPECT_EQ(stats.renderings, 1 + phases * 18);
   }
   if (c.filter == gpu::FilterMode::Bilinear) {
     EXPECT_EQ(stats.renderings, 6u);
