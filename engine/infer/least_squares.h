@@ -50,7 +50,7 @@ struct SolveSettings {
   // A pass that still finds channels out of range only shows where the texture leaves it, so the
   // passes stop at this looser tolerance (or `tolerance`, if looser) until one finds nothing new;
   // the passes after it, and always the last, converge to `tolerance` (on the demo's floor: 113
-  // iterations where tight passes throughout took 154).
+  // iterations where a loose first pass alone took 154).
   float first_pass_tolerance = 5e-3f;
   SolvePath path = SolvePath::Auto;
   SolveDevice device = SolveDevice::Auto;

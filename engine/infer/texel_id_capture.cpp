@@ -338,10 +338,10 @@ ProbePlan plan_probes(TexelIdCapture& capture, const Scene& scene, const Camera&
       const Image levels = capture.render_textured(scene, camera, request, level_texels(layout));
       ++renderings;
       // The levels a pixel reads, from m + 1 + f. A whole m + 1 is level m alone: a magnified
-      // pixel (level 0 only, most of the walls) or a blend whose other weight is below the
-      // float rounding of the render, so no entry beyond it. Any other value is widened by a
-      // margin either way, so a blend near a whole level counts both of its neighbours (a phase
-      // too many costs shading, one too few would lose entries).
+      // pixel (level 0 only, most of the walls), or a blend whose other weight rounds away in
+      // the render and so lies below the float rounding A·x is held to. Any other value is
+      // widened by a margin either way, so a blend near a whole level counts both of its
+      // neighbours (a phase too many costs shading, one too few would lose entries).
       constexpr double kLevelMargin = 1e-3;
       plan.level_phases.assign(levels.pixel_count(), 0);
       for (size_t i = 0; i < levels.pixel_count(); ++i) {
