@@ -310,8 +310,8 @@ struct ProbePlan {
   std::vector<glm::uvec2> pixel_spacing;  // per target pixel (anisotropic only)
   std::vector<uint8_t> covered;           // per target pixel: the object is visible there (anisotropic only)
   // Trilinear: per target pixel, a bit for each level phase whose probed levels it reads (0 where
-  // the object does not cover it). A pixel blends two adjacent levels, so it needs two of the
-  // three phases' passes, and the third would shade it for nothing.
+  // the object does not cover it). A pixel reads one level or blends two adjacent ones, so it
+  // needs one or two of the three phases' passes, and the others would shade it for nothing.
   std::vector<uint8_t> level_phases;
 };
 
