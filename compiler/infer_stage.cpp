@@ -45,7 +45,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 // Bumped when inference changes, so earlier results are redone rather than skipped.
-constexpr int64_t kInferVersion = 5;
+constexpr int64_t kInferVersion = 6;
 // Largest texture side: a chart's texels with their MIP chain must fit one storage binding.
 constexpr uint32_t kMaxTextureSize = 2048;
 

@@ -130,7 +130,7 @@ glm::dvec3 reference_norms(std::span<const glm::dvec3> mt_rhs, std::span<const g
   return glm::sqrt(sum);
 }
 
-CgChannels::CgChannels(const glm::dvec3& reference, const glm::dvec3& gamma, double tolerance)
+CgChannels::CgChannels(const glm::dvec3& reference, const glm::dvec3& gamma, const glm::dvec3& tolerance)
     : reference_(reference), gamma_(gamma), tolerance_(tolerance) {
   for (int c = 0; c < 3; ++c) active_[c] = above_tolerance(c);
 }
@@ -138,7 +138,7 @@ CgChannels::CgChannels(const glm::dvec3& reference, const glm::dvec3& gamma, dou
 bool CgChannels::above_tolerance(int channel) const {
   glm::dvec3 g(0.0);
   g[channel] = gamma_[channel];
-  return worst_relative_residual(g, reference_) > tolerance_;
+  return worst_relative_residual(g, reference_) > tolerance_[channel];
 }
 
 glm::dvec3 CgChannels::step(const glm::dvec3& delta) {
@@ -161,7 +161,7 @@ glm::dvec3 CgChannels::next(const glm::dvec3& gamma_next) {
   return beta;
 }
 
-CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance) {
+CglsSolver::Run CglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, const glm::dvec3& tolerance) {
   upload_x(x);
   context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { record_start(cmd); });
   CgChannels channels(reference_norms(mt_rhs_, penalty_weight_host_, penalty_target_host_),

@@ -36,8 +36,8 @@ glm::dvec3 reference_norms(std::span<const glm::dvec3> mt_rhs, std::span<const g
 // γ = ‖z‖², the step lengths, and which channels still iterate.
 class CgChannels {
  public:
-  // gamma: ‖z‖² at the start; a channel already within tolerance of reference does not iterate.
-  CgChannels(const glm::dvec3& reference, const glm::dvec3& gamma, double tolerance);
+  // gamma: ‖z‖² at the start; a channel already within its tolerance of reference does not iterate.
+  CgChannels(const glm::dvec3& reference, const glm::dvec3& gamma, const glm::dvec3& tolerance);
   bool any_active() const { return glm::any(active_); }
   // α = γ/δ from the step's curvature δ; a channel without positive finite curvature stops (α = 0).
   glm::dvec3 step(const glm::dvec3& delta);
@@ -50,7 +50,7 @@ class CgChannels {
 
   glm::dvec3 reference_;
   glm::dvec3 gamma_;
-  double tolerance_;
+  glm::dvec3 tolerance_;
   glm::bvec3 active_{false};
 };
 
@@ -67,8 +67,9 @@ class CglsSolver {
     double relative_residual = 0.0;  // the worst channel's, as the iteration tracked it
   };
   // Iterates from x until every channel's normal-equations residual ‖Mᵀ(rhs − Mx) + d·(t − x)‖
-  // is at most tolerance times ‖Mᵀrhs + d·t‖, or for max_iterations; x receives the result.
-  Run solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance);
+  // is at most that channel's tolerance times ‖Mᵀrhs + d·t‖, or for max_iterations; x receives
+  // the result.
+  Run solve(std::vector<glm::vec3>& x, int max_iterations, const glm::dvec3& tolerance);
 
   // That relative residual at x, recomputed from x rather than tracked.
   double relative_residual(std::span<const glm::vec3> x);

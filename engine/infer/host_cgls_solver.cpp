@@ -135,7 +135,7 @@ glm::dvec3 HostCglsSolver::start() {
   return dot(z_, z_);
 }
 
-HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance) {
+HostCglsSolver::Run HostCglsSolver::solve(std::vector<glm::vec3>& x, int max_iterations, const glm::dvec3& tolerance) {
   if (x.size() != texels_) throw internal_error("a start vector of {} values for {} texels", x.size(), texels_);
   x_ = to_rgb4(x);
   CgChannels channels(reference_, start(), tolerance);

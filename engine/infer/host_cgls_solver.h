@@ -29,7 +29,7 @@ class HostCglsSolver {
   void set_penalty(std::span<const glm::vec3> weight, std::span<const glm::vec3> target);
 
   using Run = CglsSolver::Run;
-  Run solve(std::vector<glm::vec3>& x, int max_iterations, double tolerance);
+  Run solve(std::vector<glm::vec3>& x, int max_iterations, const glm::dvec3& tolerance);
   double relative_residual(std::span<const glm::vec3> x);
 
   CgForm form() const { return form_; }

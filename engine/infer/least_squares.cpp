@@ -23,6 +23,9 @@ void check_settings(const SolveSettings& s) {
   if (!(s.range_max > 0.0f) || !std::isfinite(s.range_max)) throw bad_input("range maximum {} is not > 0", s.range_max);
   if (s.range_passes < 1) throw bad_input("range_passes {} is below 1", s.range_passes);
   if (!(s.first_pass_tolerance >= 0.0f)) throw bad_input("first pass tolerance {} is not ≥ 0", s.first_pass_tolerance);
+  for (int c = 0; c < 3; ++c)
+    if (!(s.tolerance_scale[c] >= 1.0f) || !std::isfinite(s.tolerance_scale[c]))
+      throw bad_input("tolerance scale {} is not a finite value ≥ 1", s.tolerance_scale[c]);
 }
 
 // Grows the range penalty's active set by the channels of x outside [0,top]: weight mu[i], target
@@ -69,7 +72,8 @@ void run_range_passes(Solver& solver, const SolveSettings& settings, std::span<c
   for (int pass = 0; pass < settings.range_passes || !converged; ++pass) {
     const double tolerance = settled ? settings.tolerance : std::max(settings.tolerance, settings.first_pass_tolerance);
     converged = tolerance == settings.tolerance;
-    const CglsSolver::Run run = solver.solve(y, settings.max_iterations, tolerance);
+    const CglsSolver::Run run =
+        solver.solve(y, settings.max_iterations, tolerance * glm::dvec3(settings.tolerance_scale));
     result.iterations += run.iterations;
     result.range_passes = pass + 1;
     log::debug("texture solve pass {}: {} iterations, relative residual {:.3g}", pass, run.iterations,
@@ -166,6 +170,13 @@ SolveResult solve_least_squares(gpu::Context& context, SparseMatrix matrix, std:
 }
 
 }  // namespace
+
+glm::vec3 layer_tolerance_scale(const glm::dvec3& image_squared, const glm::dvec3& layer_squared) {
+  glm::vec3 scale(1.0f);
+  for (int c = 0; c < 3; ++c)
+    if (layer_squared[c] > 0.0) scale[c] = float(std::max(1.0, std::pow(image_squared[c] / layer_squared[c], 0.25)));
+  return scale;
+}
 
 SolveResult solve_system(gpu::Context& context, const RegularizedSystem& system, const SolveSettings& settings,
                          std::span<const glm::vec3> initial) {

@@ -52,6 +52,9 @@ struct SolveSettings {
   // the passes after it, and always the last, converge to `tolerance` (on the demo's floor: 113
   // iterations where a loose first pass alone took 154).
   float first_pass_tolerance = 5e-3f;
+  // Both tolerances, per channel, are relative to ‖Aᵀb‖ of the layer's own rows times this
+  // factor (≥ 1): layer_tolerance_scale for a layer of a sum, 1 for a texture on its own.
+  glm::vec3 tolerance_scale{1.0f, 1.0f, 1.0f};
   SolvePath path = SolvePath::Auto;
   SolveDevice device = SolveDevice::Auto;
   // Largest storage binding a matrix chunk may use; 0 is the device's max_storage_range. Tests
@@ -68,6 +71,15 @@ struct SolveResult {
   bool used_normal_matrix = false;
   bool on_host = false;  // the iteration ran on the host (SolveDevice::Host, or Auto on a CPU device)
 };
+
+// The tolerance scale of one layer of an image that is the sum of layers (diffuse + specular, as
+// the player adds them), from Σ b² over the rows being fit of the image and of the layer, per
+// channel: (‖image‖ / ‖layer‖)^½, at least 1. A layer holding a share s = ‖layer‖ / ‖image‖
+// then stops at an error of about tolerance·‖image‖·√s, so the layers' squared errors split the
+// image's budget (tolerance·‖image‖)² by their shares. Relative to itself alone, a dim layer
+// was solved to a precision of its own size that the image cannot show: on the demo the walls'
+// specular layer, under 2 % of the image, took 44 CG steps to reach 87 dB.
+glm::vec3 layer_tolerance_scale(const glm::dvec3& image_squared, const glm::dvec3& layer_squared);
 
 // Solves for the texture seen by all views at once (eq. 3.7: a diffuse layer stacks every
 // viewpoint of a block); initial, when given, warm-starts it (e.g. a neighbouring sample).

@@ -62,6 +62,21 @@ SolveSettings with_range_of(SolveSettings settings, std::span<const std::span<co
   return settings;
 }
 
+// layer_tolerance_scale over the views' rows, the image being the sum of their layers.
+using LayerTargets = std::array<std::vector<glm::vec3>, kInferredLayers>;  // a view's rows, per layer
+glm::vec3 tolerance_scale_of(std::span<const LayerTargets* const> views, size_t layer) {
+  glm::dvec3 image(0.0), own(0.0);
+  for (const LayerTargets* targets : views)
+    for (size_t r = 0; r < (*targets)[layer].size(); ++r) {
+      glm::dvec3 sum(0.0);
+      for (size_t l = 0; l < kInferredLayers; ++l) sum += glm::dvec3((*targets)[l][r]);
+      const glm::dvec3 mine((*targets)[layer][r]);
+      image += sum * sum;
+      own += mine * mine;
+    }
+  return layer_tolerance_scale(image, own);
+}
+
 CaptureRequest request_for(size_t object, const Chart& chart, gpu::FilterMode filter, uint32_t w, uint32_t h) {
   CaptureRequest r;
   r.object = object;
@@ -203,10 +218,10 @@ GroupTextures TextureInference::solve_group() {
     // The specular layer depends on the viewpoint: one solve per sample.
     for (const View& v : views) {
       const auto start = Clock::now();
-      SolveResult specular =
-          solve_textures(context_, v.matrix, v.target[kSpecular],
-                         with_range_of(solve, std::vector<std::span<const glm::vec3>>{v.target[kSpecular]}),
-                         warm_[kSpecular][o]);
+      SolveSettings settings = with_range_of(solve, std::vector<std::span<const glm::vec3>>{v.target[kSpecular]});
+      const LayerTargets* targets = &v.target;
+      settings.tolerance_scale = tolerance_scale_of({&targets, 1}, kSpecular);
+      SolveResult specular = solve_textures(context_, v.matrix, v.target[kSpecular], settings, warm_[kSpecular][o]);
       seconds_.solve += seconds_since(start);
       warm_[kSpecular][o] = specular.texels;
       fit[kSpecular].solves += 1;
@@ -219,12 +234,16 @@ GroupTextures TextureInference::solve_group() {
     // The diffuse layer is view-independent: one solve from every viewpoint of the group.
     std::vector<Observation> observations;
     std::vector<std::span<const glm::vec3>> targets;
+    std::vector<const LayerTargets*> layers;
     for (const View& v : views) {
       observations.push_back({&v.matrix, v.target[kDiffuse]});
       targets.push_back(v.target[kDiffuse]);
+      layers.push_back(&v.target);
     }
     const auto start = Clock::now();
-    SolveResult diffuse = solve_textures(context_, observations, with_range_of(solve, targets), warm_[kDiffuse][o]);
+    SolveSettings settings = with_range_of(solve, targets);
+    settings.tolerance_scale = tolerance_scale_of(layers, kDiffuse);
+    SolveResult diffuse = solve_textures(context_, observations, settings, warm_[kDiffuse][o]);
     seconds_.solve += seconds_since(start);
     warm_[kDiffuse][o] = diffuse.texels;
     fit[kDiffuse].solves += 1;

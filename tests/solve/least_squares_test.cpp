@@ -321,6 +321,36 @@ TEST_P(Solve, ALooseFirstRangePassThatFindsNothingIsFinishedToTheTolerance) {
   EXPECT_LE(result.relative_residual, 2e-6);
 }
 
+// A layer's tolerance scale multiplies the stopping point: ten times looser stops in fewer steps
+// with a residual between the two tolerances; a scale below 1 is refused.
+TEST_P(Solve, AToleranceScaleLoosensTheStopByItsFactor) {
+  const TrilinearCase problem;
+  const SolveSettings tight{.max_iterations = 2000, .tolerance = 1e-4f, .range = false};
+  SolveSettings loose = tight;
+  loose.tolerance_scale = glm::vec3(10.0f);
+  const SolveResult t = solve(problem.a, problem.b, tight);
+  const SolveResult l = solve(problem.a, problem.b, loose);
+  report("tight", t);
+  report("scaled by 10", l);
+  EXPECT_LE(t.relative_residual, 1.01e-4);
+  EXPECT_GT(l.relative_residual, 1e-4);
+  EXPECT_LE(l.relative_residual, 1.01e-3);  // recomputed at the result: float rounding of the tracked one
+  EXPECT_LT(l.iterations, t.iterations);
+  loose.tolerance_scale = glm::vec3(1.0f, 0.5f, 1.0f);
+  EXPECT_THROW(solve(problem.a, problem.b, loose), Error);
+}
+
+TEST(LayerToleranceScale, IsTheFourthRootOfTheImageOverTheLayer) {
+  // Σb² of the image 16, 1, 0.5 and of the layer 1, 1, 1: a quarter of the image's norm in red,
+  // all of it in green, and a layer brighter than the image in blue (a negative other layer)
+  // is not solved tighter than on its own.
+  const glm::vec3 s = layer_tolerance_scale({16.0, 1.0, 0.5}, {1.0, 1.0, 1.0});
+  EXPECT_FLOAT_EQ(s.x, 2.0f);
+  EXPECT_FLOAT_EQ(s.y, 1.0f);
+  EXPECT_FLOAT_EQ(s.z, 1.0f);
+  EXPECT_EQ(layer_tolerance_scale({4.0, 0.0, 0.0}, {0.0, 0.0, 0.0}), glm::vec3(1.0f));  // a black layer
+}
+
 TEST_P(Solve, TwoSolvesAreBitIdentical) {
   const TrilinearCase problem;
   for (SolvePath path : {SolvePath::Cgls, SolvePath::NormalMatrix}) {
