@@ -35,7 +35,7 @@ CglsSolver::CglsSolver(gpu::Context& context, const SparseMatrix& m, std::span<c
                        uint64_t max_binding_bytes, ThreadPool& pool)
     : context_(context), form_(form), kernels_(context), texels_(m.columns) {
   if (rhs.size() != m.rows) throw internal_error("{} right-hand sides for {} rows", rhs.size(), m.rows);
-  const SparseMatrix mt = transpose(m);
+  const SparseMatrix mt = transpose(m, pool);
   mt_rhs_ = multiply(mt, rhs, pool);
   if (form == CgForm::LeastSquares) {
     rows_ = m.rows;

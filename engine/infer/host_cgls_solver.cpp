@@ -27,7 +27,7 @@ HostCglsSolver::Vector HostCglsSolver::to_rgb4(std::span<const glm::vec3> v) {
 HostCglsSolver::HostCglsSolver(SparseMatrix m, std::span<const glm::vec3> rhs, CgForm form, ThreadPool& pool)
     : form_(form), pool_(pool), texels_(m.columns) {
   if (rhs.size() != m.rows) throw internal_error("{} right-hand sides for {} rows", rhs.size(), m.rows);
-  SparseMatrix mt = transpose(m);
+  SparseMatrix mt = transpose(m, pool);
   mt_rhs_ = rayfold::multiply(mt, rhs, pool);
   reference_ = reference_norms(mt_rhs_, {}, {});
   if (form == CgForm::LeastSquares) {

@@ -15,7 +15,10 @@ void SparseMatrix::end_row() {
   ++rows;
 }
 
-SparseMatrix transpose(const SparseMatrix& m) {
+namespace {
+
+// Mᵀ's shape with its entries unfilled: row_start counts M's entries per column.
+SparseMatrix transpose_shape(const SparseMatrix& m) {
   SparseMatrix t;
   t.rows = m.columns;
   t.columns = m.rows;
@@ -24,13 +27,45 @@ SparseMatrix transpose(const SparseMatrix& m) {
   for (uint32_t c = 0; c < m.columns; ++c) t.row_start[c + 1] += t.row_start[c];
   t.column.resize(m.nonzeros());
   t.value.resize(m.nonzeros());
-  std::vector<uint32_t> next(t.row_start.begin(), t.row_start.end() - 1);
+  return t;
+}
+
+// Fills Mᵀ's rows [first, last) (M's columns) by one sweep of M's rows in order.
+void fill_transpose(const SparseMatrix& m, uint32_t first, uint32_t last, SparseMatrix& t) {
+  std::vector<uint32_t> next(t.row_start.begin() + first, t.row_start.begin() + last);
+  const uint32_t width = last - first;
   for (uint32_t r = 0; r < m.rows; ++r)
     for (uint32_t e = m.row_start[r]; e < m.row_start[r + 1]; ++e) {
-      const uint32_t slot = next[m.column[e]]++;
+      const uint32_t c = m.column[e] - first;  // wraps above width for columns below first
+      if (c >= width) continue;
+      const uint32_t slot = next[c]++;
       t.column[slot] = r;
       t.value[slot] = m.value[e];
     }
+}
+
+}  // namespace
+
+SparseMatrix transpose(const SparseMatrix& m) {
+  SparseMatrix t = transpose_shape(m);
+  fill_transpose(m, 0, m.columns, t);
+  return t;
+}
+
+SparseMatrix transpose(const SparseMatrix& m, ThreadPool& pool) {
+  SparseMatrix t = transpose_shape(m);
+  // Ranges of M's columns holding equal shares of the entries. Each thread sweeps all of M but
+  // writes only its own rows of Mᵀ, so no two threads share the cache lines they scatter into
+  // (a split by M's rows wrote both ends of every column's run from two cores, and was slower).
+  const size_t parts = std::max<size_t>(1, pool.size());
+  std::vector<uint32_t> bound(parts + 1, m.columns);
+  bound[0] = 0;
+  for (size_t p = 1; p < parts; ++p) {
+    const uint64_t target = uint64_t{m.nonzeros()} * p / parts;
+    bound[p] = uint32_t(std::lower_bound(t.row_start.begin(), t.row_start.end() - 1, target) - t.row_start.begin());
+    bound[p] = std::max(bound[p], bound[p - 1]);
+  }
+  pool.parallel_for(0, parts, [&](size_t p) { fill_transpose(m, bound[p], bound[p + 1], t); });
   return t;
 }
 

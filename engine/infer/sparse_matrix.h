@@ -27,6 +27,8 @@ struct SparseMatrix {
 
 // Mᵀ, its rows (M's columns) listing M's rows in ascending order.
 SparseMatrix transpose(const SparseMatrix& m);
+// The same Mᵀ with the pool's threads each filling the rows of one range of M's columns.
+SparseMatrix transpose(const SparseMatrix& m, ThreadPool& pool);
 
 // MᵀM from M and Mᵀ, summed in double in ascending row order so the result does not depend on
 // the thread count; columns ascending in every row.

@@ -48,8 +48,8 @@ TEST(SparseMatrix, NormalMatrixEqualsEigenProduct) {
     for (uint32_t e = n.row_start[r] + 1; e < n.row_start[r + 1]; ++e) EXPECT_LT(n.column[e - 1], n.column[e]);
 }
 
-// Mᵀ against Eigen, its rows listing M's rows in ascending order, and the parallel product M·x
-// bit for bit the serial one.
+// Mᵀ against Eigen, its rows listing M's rows in ascending order, and the parallel transpose and
+// product M·x bit for bit the serial ones.
 TEST(SparseMatrix, TransposeAndParallelProduct) {
   // 64k rows: four of the parallel product's blocks.
   const RenderingMatrix a = test::random_samples(64, 64 * 1024, 0.0f, 3.5f, 11);
@@ -64,6 +64,10 @@ TEST(SparseMatrix, TransposeAndParallelProduct) {
     for (uint32_t e = t.row_start[r] + 1; e < t.row_start[r + 1]; ++e) ASSERT_LT(t.column[e - 1], t.column[e]);
   const std::vector<glm::vec3> x = test::random_texture(m.columns, -1.0f, 1.0f, 3);
   ThreadPool three(3);
+  const SparseMatrix parallel = transpose(m, three);
+  EXPECT_EQ(parallel.row_start, t.row_start);
+  EXPECT_EQ(parallel.column, t.column);
+  EXPECT_EQ(parallel.value, t.value);
   EXPECT_EQ(multiply(m, x, three), multiply(m, x));
 }
 
