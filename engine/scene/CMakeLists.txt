@@ -4,6 +4,7 @@ add_library(rayfold_scene STATIC
   glb_packing.cpp
   gltf_loader.cpp
   gltf_uri.cpp
+  impostor.cpp
   parameter_space.cpp
   scene.cpp)
 target_link_libraries(rayfold_scene
