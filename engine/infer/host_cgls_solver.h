@@ -34,17 +34,19 @@ class HostCglsSolver {
 
   CgForm form() const { return form_; }
 
- private:
   // One texel's (or row's) RGB in the lanes of a 16-byte vector, the fourth lane 0: a product's
   // entry is one gather, one multiply and one add instead of three of each, in the same float
   // operations per channel as glm::vec3, so the results do not change.
   typedef float Rgb4 __attribute__((vector_size(16)));
   using Vector = std::vector<Rgb4>;
 
+  // y = matrix·v, rows on the solver's pool: the product every step runs (rayfold-bench-solve
+  // times it against a host copy).
+  void multiply(const SparseMatrix& matrix, const Vector& v, Vector& y) const;
+
+ private:
   // z = the normal-equations residual at x_; returns z·z per channel.
   glm::dvec3 start();
-  // y = matrix·v, rows in parallel.
-  void multiply(const SparseMatrix& matrix, const Vector& v, Vector& y) const;
   // Σ a[i]·b[i] (weighted by w[i] when given) per channel.
   glm::dvec3 dot(const Vector& a, const Vector& b, const Vector* w = nullptr) const;
   // body(begin, end) over fixed blocks of [0, n), in parallel.

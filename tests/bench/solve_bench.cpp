@@ -1,6 +1,7 @@
 // rayfold-bench-solve: the texture solver's figures (docs/design.md, "Figures"). On a synthetic
 // floor-like view it measures the achieved bandwidth of the A·x and Aᵀ·r kernels as a fraction
-// of the device's buffer-copy bandwidth, measured in the same run, and CG iterations to tolerance.
+// of the device's buffer-copy bandwidth, measured in the same run, the same for the host
+// solver's products against a host memcpy, and CG iterations to tolerance.
 //
 // Bytes a product y = M·x moves (sliced ELL, vec4 vectors):
 //   8·slices (offset, width) + 8·stored entries (column, weight; padding included)
@@ -12,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <random>
@@ -26,6 +28,7 @@
 #include "engine/core/thread_pool.h"
 #include "engine/gpu/buffer.h"
 #include "engine/infer/device_sparse_matrix.h"
+#include "engine/infer/host_cgls_solver.h"
 #include "engine/infer/least_squares.h"
 #include "engine/infer/solve_kernels.h"
 #include "tests/support/synthetic_matrix.h"
@@ -83,6 +86,46 @@ nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernel
           {"compulsory_fraction_of_copy", compulsory / seconds / copy_bytes_per_second}};
 }
 
+// The same product as the host solver runs it (HostCglsSolver, the path on a CPU device), against
+// a host memcpy of 2 × 64 MiB in the same run. Compressed rows move 4·(rows + 1) row starts,
+// 8·nonzeros (column, weight), 16·nonzeros gathers and 16·rows writes.
+nlohmann::json host_product_figures(const HostCglsSolver& solver, const SparseMatrix& m, int repeats,
+                                    double copy_bytes_per_second) {
+  HostCglsSolver::Vector x(m.columns), y(m.rows);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  for (auto& v : x) v = HostCglsSolver::Rgb4{uniform(rng), uniform(rng), uniform(rng), 0.0f};
+  double best = INFINITY;
+  for (int trial = 0; trial < 3; ++trial) {
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < repeats; ++i) solver.multiply(m, x, y);
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats);
+  }
+  const double bytes = 4.0 * (m.rows + 1) + 24.0 * m.nonzeros() + 16.0 * m.rows;
+  return {{"rows", m.rows},
+          {"columns", m.columns},
+          {"nonzeros", m.nonzeros()},
+          {"seconds", best},
+          {"bytes", bytes},
+          {"bytes_per_second", bytes / best},
+          {"fraction_of_copy", bytes / best / copy_bytes_per_second}};
+}
+
+nlohmann::json host_copy_figures(int repeats) {
+  const size_t size = size_t{64} << 20;
+  std::vector<char> source(size, 1), destination(size, 0);
+  double best = INFINITY;
+  for (int trial = 0; trial < 3; ++trial) {
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < repeats; ++i) {
+      source[size_t(i) % size] = char(i);  // a new source each time, so no copy is elided
+      std::memcpy(destination.data(), source.data(), size);
+    }
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats);
+  }
+  return {{"buffer_bytes", size}, {"seconds", best}, {"bytes", 2.0 * size}, {"bytes_per_second", 2.0 * size / best}};
+}
+
 // y = a·x + b·y over n vec4 elements moves 48·n bytes with unit-stride access only: what a
 // compute shader reaches on this device when it gathers nothing.
 nlohmann::json stream_figures(gpu::Context& context, const SolveKernels& kernels, uint32_t n, int repeats,
@@ -135,6 +178,16 @@ int run(gpu::Context& context, const BenchOptions& options) {
   const DeviceSparseMatrix adjoint(context, transpose(system.matrix), context.info().max_storage_range);
   const nlohmann::json multiply_transpose = product_figures(context, kernels, adjoint, options.repeats, copy_rate);
 
+  // The host path runs the same system's products on this machine's cores.
+  ThreadPool pool;
+  const HostCglsSolver host(system.matrix, system.rhs, CgForm::LeastSquares, pool);
+  const nlohmann::json host_copy = host_copy_figures(options.repeats);
+  const double host_copy_rate = host_copy["bytes_per_second"];
+  const SparseMatrix adjoint_rows = transpose(system.matrix, pool);
+  const nlohmann::json host_multiply = host_product_figures(host, system.matrix, options.repeats, host_copy_rate);
+  const nlohmann::json host_multiply_transpose =
+      host_product_figures(host, adjoint_rows, options.repeats, host_copy_rate);
+
   const auto start = std::chrono::steady_clock::now();
   const SolveResult solve = solve_system(context, system, settings);
   const double solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -150,6 +203,11 @@ int run(gpu::Context& context, const BenchOptions& options) {
       {"stream", stream},
       {"multiply", multiply},
       {"multiply_transpose", multiply_transpose},
+      {"host",
+       {{"threads", pool.size()},
+        {"copy", host_copy},
+        {"multiply", host_multiply},
+        {"multiply_transpose", host_multiply_transpose}}},
       {"cg",
        {{"iterations", solve.iterations},
         {"range_passes", solve.range_passes},
@@ -164,12 +222,16 @@ int run(gpu::Context& context, const BenchOptions& options) {
   const std::string line = fmt::format(
       "| {} | {}×{} rows, {} texels | A·x {:.2f} GB/s ({:.0f}% of copy, goal 50%) | Aᵀ·r {:.2f} GB/s ({:.0f}%) | copy "
       "{:.2f} GB/s | "
-      "streaming y = a·x + b·y {:.0f}% | {} CG iterations to {:.0e} ({}) |",
+      "streaming y = a·x + b·y {:.0f}% | host ({} threads): A·x {:.2f} GB/s ({:.0f}% of memcpy), Aᵀ·r {:.2f} GB/s "
+      "({:.0f}%), memcpy {:.2f} GB/s | {} CG iterations to {:.0e} ({}) |",
       context.info().name, width, height, texels, multiply["bytes_per_second"].get<double>() / 1e9,
       100.0 * multiply["fraction_of_copy"].get<double>(), multiply_transpose["bytes_per_second"].get<double>() / 1e9,
       100.0 * multiply_transpose["fraction_of_copy"].get<double>(), copy_rate / 1e9,
-      100.0 * stream["fraction_of_copy"].get<double>(), solve.iterations, settings.tolerance,
-      solve.used_normal_matrix ? "AᵀA" : "CGLS");
+      100.0 * stream["fraction_of_copy"].get<double>(), pool.size(),
+      host_multiply["bytes_per_second"].get<double>() / 1e9, 100.0 * host_multiply["fraction_of_copy"].get<double>(),
+      host_multiply_transpose["bytes_per_second"].get<double>() / 1e9,
+      100.0 * host_multiply_transpose["fraction_of_copy"].get<double>(), host_copy_rate / 1e9, solve.iterations,
+      settings.tolerance, solve.used_normal_matrix ? "AᵀA" : "CGLS");
   if (options.out.has_parent_path()) std::filesystem::create_directories(options.out.parent_path());
   write_text_file_atomic(options.out, report.dump(2) + "\n");
   std::filesystem::path markdown = options.out;

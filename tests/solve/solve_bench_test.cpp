@@ -27,6 +27,14 @@ TEST(SolveBench, TinyRunWritesItsFigures) {
          {"seconds", "bytes", "bytes_per_second", "fraction_of_copy", "compulsory_fraction_of_copy"})
       EXPECT_GT(report[product][field].get<double>(), 0.0) << product << "." << field;
   EXPECT_GT(report["copy"]["bytes_per_second"].get<double>(), 0.0);
+  // The host solver's products over the same system: M's entries, and Mᵀ with a row per texel.
+  const nlohmann::json& host = report["host"];
+  EXPECT_EQ(host["multiply"]["nonzeros"], report["multiply"]["nonzeros"]);
+  EXPECT_EQ(host["multiply_transpose"]["nonzeros"], report["multiply"]["nonzeros"]);
+  EXPECT_EQ(host["multiply_transpose"]["rows"].get<int>(), 1365);
+  for (const char* product : {"multiply", "multiply_transpose"})
+    EXPECT_GT(host[product]["fraction_of_copy"].get<double>(), 0.0) << product;
+  EXPECT_GT(host["copy"]["bytes_per_second"].get<double>(), 0.0);
   EXPECT_GT(report["stream"]["fraction_of_copy"].get<double>(), 0.0);
   EXPECT_GT(report["cg"]["iterations"].get<int>(), 0);
   EXPECT_LE(report["cg"]["relative_residual"].get<double>(), report["cg"]["tolerance"].get<double>());
