@@ -88,7 +88,9 @@ nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernel
 
 // The same product as the host solver runs it (HostCglsSolver, the path on a CPU device), against
 // a host memcpy of 2 × 64 MiB in the same run. Compressed rows move 4·(rows + 1) row starts,
-// 8·nonzeros (column, weight), 16·nonzeros gathers and 16·rows writes.
+// 8·nonzeros (column, weight), 16·nonzeros gathers and 16·rows writes; the cores' caches serve
+// most gathers (x of a 512² chain is 5.6 MiB), so that count can pass the copy's rate, and the
+// compulsory count reads x once (16·columns).
 nlohmann::json host_product_figures(const HostCglsSolver& solver, const SparseMatrix& m, int repeats,
                                     double copy_bytes_per_second) {
   HostCglsSolver::Vector x(m.columns), y(m.rows);
@@ -102,13 +104,16 @@ nlohmann::json host_product_figures(const HostCglsSolver& solver, const SparseMa
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats);
   }
   const double bytes = 4.0 * (m.rows + 1) + 24.0 * m.nonzeros() + 16.0 * m.rows;
+  const double compulsory = 4.0 * (m.rows + 1) + 8.0 * m.nonzeros() + 16.0 * m.columns + 16.0 * m.rows;
   return {{"rows", m.rows},
           {"columns", m.columns},
           {"nonzeros", m.nonzeros()},
           {"seconds", best},
           {"bytes", bytes},
           {"bytes_per_second", bytes / best},
-          {"fraction_of_copy", bytes / best / copy_bytes_per_second}};
+          {"fraction_of_copy", bytes / best / copy_bytes_per_second},
+          {"compulsory_bytes", compulsory},
+          {"compulsory_fraction_of_copy", compulsory / best / copy_bytes_per_second}};
 }
 
 nlohmann::json host_copy_figures(int repeats) {
@@ -222,16 +227,18 @@ int run(gpu::Context& context, const BenchOptions& options) {
   const std::string line = fmt::format(
       "| {} | {}×{} rows, {} texels | A·x {:.2f} GB/s ({:.0f}% of copy, goal 50%) | Aᵀ·r {:.2f} GB/s ({:.0f}%) | copy "
       "{:.2f} GB/s | "
-      "streaming y = a·x + b·y {:.0f}% | host ({} threads): A·x {:.2f} GB/s ({:.0f}% of memcpy), Aᵀ·r {:.2f} GB/s "
-      "({:.0f}%), memcpy {:.2f} GB/s | {} CG iterations to {:.0e} ({}) |",
+      "streaming y = a·x + b·y {:.0f}% | host ({} threads): A·x {:.2f} GB/s ({:.0f}% of memcpy, {:.0f}% compulsory), "
+      "Aᵀ·r {:.2f} GB/s ({:.0f}%, {:.0f}%), memcpy {:.2f} GB/s | {} CG iterations to {:.0e} ({}) |",
       context.info().name, width, height, texels, multiply["bytes_per_second"].get<double>() / 1e9,
       100.0 * multiply["fraction_of_copy"].get<double>(), multiply_transpose["bytes_per_second"].get<double>() / 1e9,
       100.0 * multiply_transpose["fraction_of_copy"].get<double>(), copy_rate / 1e9,
       100.0 * stream["fraction_of_copy"].get<double>(), pool.size(),
       host_multiply["bytes_per_second"].get<double>() / 1e9, 100.0 * host_multiply["fraction_of_copy"].get<double>(),
+      100.0 * host_multiply["compulsory_fraction_of_copy"].get<double>(),
       host_multiply_transpose["bytes_per_second"].get<double>() / 1e9,
-      100.0 * host_multiply_transpose["fraction_of_copy"].get<double>(), host_copy_rate / 1e9, solve.iterations,
-      settings.tolerance, solve.used_normal_matrix ? "AᵀA" : "CGLS");
+      100.0 * host_multiply_transpose["fraction_of_copy"].get<double>(),
+      100.0 * host_multiply_transpose["compulsory_fraction_of_copy"].get<double>(), host_copy_rate / 1e9,
+      solve.iterations, settings.tolerance, solve.used_normal_matrix ? "AᵀA" : "CGLS");
   if (options.out.has_parent_path()) std::filesystem::create_directories(options.out.parent_path());
   write_text_file_atomic(options.out, report.dump(2) + "\n");
   std::filesystem::path markdown = options.out;

@@ -33,7 +33,8 @@ TEST(SolveBench, TinyRunWritesItsFigures) {
   EXPECT_EQ(host["multiply_transpose"]["nonzeros"], report["multiply"]["nonzeros"]);
   EXPECT_EQ(host["multiply_transpose"]["rows"].get<int>(), 1365);
   for (const char* product : {"multiply", "multiply_transpose"})
-    EXPECT_GT(host[product]["fraction_of_copy"].get<double>(), 0.0) << product;
+    for (const char* field : {"fraction_of_copy", "compulsory_fraction_of_copy"})
+      EXPECT_GT(host[product][field].get<double>(), 0.0) << product << "." << field;
   EXPECT_GT(host["copy"]["bytes_per_second"].get<double>(), 0.0);
   EXPECT_GT(report["stream"]["fraction_of_copy"].get<double>(), 0.0);
   EXPECT_GT(report["cg"]["iterations"].get<int>(), 0);
