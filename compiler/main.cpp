@@ -70,7 +70,8 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber);
     infer
         ->add_option("--tolerance", infer_options.tolerance,
-                     "Solver tolerance (relative residual of the normal equations)")
+                     "Solver tolerance (relative residual of the normal equations; a layer's is scaled by the square "
+                     "root of its image over itself)")
         ->capture_default_str()
         ->check(CLI::Range(1e-7f, 0.5f));
     infer->add_flag("--no-baselines", no_baselines, "Skip the forward-mapping and ray-traced-texture comparisons");

@@ -55,7 +55,7 @@ struct InferenceSettings {
   gpu::FilterMode filter = gpu::FilterMode::Trilinear;
   int supersampling = 2;            // capture resolution / display resolution, per axis
   float coverage_threshold = 0.5f;  // pixels the gold coverage covers less are no constraint
-  float tolerance = 1e-3f;          // CG's relative normal-equations residual
+  float tolerance = 1e-3f;          // CG's relative normal-equations residual, scaled per layer (layer_tolerance_scale)
   bool forward_mapping = true;      // measure the forward-mapping baseline
 };
 
