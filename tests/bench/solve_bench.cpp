@@ -60,6 +60,16 @@ double seconds_per_repeat(gpu::Context& context, int repeats,
   return best;
 }
 
+// A product's time and traffic as rates and as fractions of the copy's rate.
+nlohmann::json traffic_figures(double seconds, double bytes, double compulsory, double copy_bytes_per_second) {
+  return {{"seconds", seconds},
+          {"bytes", bytes},
+          {"bytes_per_second", bytes / seconds},
+          {"fraction_of_copy", bytes / seconds / copy_bytes_per_second},
+          {"compulsory_bytes", compulsory},
+          {"compulsory_fraction_of_copy", compulsory / seconds / copy_bytes_per_second}};
+}
+
 nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernels, const DeviceSparseMatrix& m,
                                int repeats, double copy_bytes_per_second) {
   gpu::Buffer x = make_device_vector(context, m.columns()), y = make_device_vector(context, m.rows());
@@ -73,17 +83,13 @@ nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernel
   const double matrix_bytes = 8.0 * m.slice_count() + 8.0 * m.stored_entries();
   const double bytes = matrix_bytes + 16.0 * m.nonzeros() + 16.0 * m.rows();
   const double compulsory = matrix_bytes + 16.0 * m.columns() + 16.0 * m.rows();
-  return {{"rows", m.rows()},
-          {"columns", m.columns()},
-          {"nonzeros", m.nonzeros()},
-          {"stored_entries", m.stored_entries()},
-          {"chunks", m.chunks().size()},
-          {"seconds", seconds},
-          {"bytes", bytes},
-          {"bytes_per_second", bytes / seconds},
-          {"fraction_of_copy", bytes / seconds / copy_bytes_per_second},
-          {"compulsory_bytes", compulsory},
-          {"compulsory_fraction_of_copy", compulsory / seconds / copy_bytes_per_second}};
+  nlohmann::json figures = {{"rows", m.rows()},
+                            {"columns", m.columns()},
+                            {"nonzeros", m.nonzeros()},
+                            {"stored_entries", m.stored_entries()},
+                            {"chunks", m.chunks().size()}};
+  figures.update(traffic_figures(seconds, bytes, compulsory, copy_bytes_per_second));
+  return figures;
 }
 
 // The same product as the host solver runs it (HostCglsSolver, the path on a CPU device), against
@@ -91,43 +97,38 @@ nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernel
 // 8·nonzeros (column, weight), 16·nonzeros gathers and 16·rows writes; the cores' caches serve
 // most gathers (x of a 512² chain is 5.6 MiB), so that count can pass the copy's rate, and the
 // compulsory count reads x once (16·columns).
+// The same on the host: best wall-clock seconds per call of once(i) over three runs of `repeats`.
+double host_seconds_per_repeat(int repeats, const std::function<void(int)>& once) {
+  double best = INFINITY;
+  for (int trial = 0; trial < 3; ++trial) {
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < repeats; ++i) once(i);
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats);
+  }
+  return best;
+}
+
 nlohmann::json host_product_figures(const HostCglsSolver& solver, const SparseMatrix& m, int repeats,
                                     double copy_bytes_per_second) {
   HostCglsSolver::Vector x(m.columns), y(m.rows);
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
   for (auto& v : x) v = HostCglsSolver::Rgb4{uniform(rng), uniform(rng), uniform(rng), 0.0f};
-  double best = INFINITY;
-  for (int trial = 0; trial < 3; ++trial) {
-    const auto start = std::chrono::steady_clock::now();
-    for (int i = 0; i < repeats; ++i) solver.multiply(m, x, y);
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats);
-  }
+  const double best = host_seconds_per_repeat(repeats, [&](int) { solver.multiply(m, x, y); });
   const double bytes = 4.0 * (m.rows + 1) + 24.0 * m.nonzeros() + 16.0 * m.rows;
   const double compulsory = 4.0 * (m.rows + 1) + 8.0 * m.nonzeros() + 16.0 * m.columns + 16.0 * m.rows;
-  return {{"rows", m.rows},
-          {"columns", m.columns},
-          {"nonzeros", m.nonzeros()},
-          {"seconds", best},
-          {"bytes", bytes},
-          {"bytes_per_second", bytes / best},
-          {"fraction_of_copy", bytes / best / copy_bytes_per_second},
-          {"compulsory_bytes", compulsory},
-          {"compulsory_fraction_of_copy", compulsory / best / copy_bytes_per_second}};
+  nlohmann::json figures = {{"rows", m.rows}, {"columns", m.columns}, {"nonzeros", m.nonzeros()}};
+  figures.update(traffic_figures(best, bytes, compulsory, copy_bytes_per_second));
+  return figures;
 }
 
 nlohmann::json host_copy_figures(int repeats) {
   const size_t size = size_t{64} << 20;
   std::vector<char> source(size, 1), destination(size, 0);
-  double best = INFINITY;
-  for (int trial = 0; trial < 3; ++trial) {
-    const auto start = std::chrono::steady_clock::now();
-    for (int i = 0; i < repeats; ++i) {
-      source[size_t(i) % size] = char(i);  // a new source each time, so no copy is elided
-      std::memcpy(destination.data(), source.data(), size);
-    }
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats);
-  }
+  const double best = host_seconds_per_repeat(repeats, [&](int i) {
+    source[size_t(i) % size] = char(i);  // a new source each time, so no copy is elided
+    std::memcpy(destination.data(), source.data(), size);
+  });
   return {{"buffer_bytes", size}, {"seconds", best}, {"bytes", 2.0 * size}, {"bytes_per_second", 2.0 * size / best}};
 }
 
