@@ -55,8 +55,8 @@ SparseMatrix transpose(const SparseMatrix& m) {
 SparseMatrix transpose(const SparseMatrix& m, ThreadPool& pool) {
   SparseMatrix t = transpose_shape(m);
   // Ranges of M's columns holding equal shares of the entries. Each thread sweeps all of M but
-  // writes only its own rows of Mᵀ, so no two threads share the cache lines they scatter into
-  // (a split by M's rows wrote both ends of every column's run from two cores, and was slower).
+  // writes only its own rows of Mᵀ, so two threads share a cache line only where their ranges
+  // meet (a split by M's rows wrote both ends of every column's run from two cores, and was slower).
   const size_t parts = std::max<size_t>(1, pool.size());
   std::vector<uint32_t> bound(parts + 1, m.columns);
   bound[0] = 0;
