@@ -82,26 +82,20 @@ Impostor fit_ellipsoid(std::span<const glm::vec3> points, const glm::vec3& cente
   Impostor out{.shape = ImpostorShape::Ellipsoid, .center = center, .half_extent = glm::vec3(0.0f), .origin = center};
   if (m == 0) return out;
 
-  std::vector<double> lambda(s.size(), double(m) / double(s.size()));
+  std::vector<double> lambda(s.size(), double(m) / double(s.size())), gain(s.size());
   glm::dvec3 u(0.0);
-  auto gain = [&](size_t i) {
-    double g = 0.0;
-    for (int k = 0; k < 3; ++k)
-      if (spanned[k]) g += s[i][k] * u[k];
-    return g;
-  };
   for (int iteration = 0;; ++iteration) {
     glm::dvec3 information(0.0);
     for (size_t i = 0; i < s.size(); ++i) information += lambda[i] * s[i];
-    for (int k = 0; k < 3; ++k) u[k] = spanned[k] ? 1.0 / information[k] : 0.0;
+    for (int k = 0; k < 3; ++k) u[k] = spanned[k] ? 1.0 / information[k] : 0.0;  // an unspanned axis adds 0
     double worst = 0.0;
-    for (size_t i = 0; i < s.size(); ++i) worst = std::max(worst, gain(i));
+    for (size_t i = 0; i < s.size(); ++i) worst = std::max(worst, gain[i] = glm::dot(s[i], u));
     if (worst <= 1.0 + kEpsilon || iteration == kMaxIterations) {
       u /= worst;  // every point inside, the farthest on the surface
       break;
     }
     double total = 0.0;
-    for (size_t i = 0; i < s.size(); ++i) total += lambda[i] *= gain(i);
+    for (size_t i = 0; i < s.size(); ++i) total += lambda[i] *= gain[i];
     for (double& l : lambda) l *= m / total;
   }
   for (int k = 0; k < 3; ++k) out.half_extent[k] = spanned[k] ? float(1.0 / std::sqrt(u[k])) : 0.0f;

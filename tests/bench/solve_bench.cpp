@@ -92,11 +92,6 @@ nlohmann::json product_figures(gpu::Context& context, const SolveKernels& kernel
   return figures;
 }
 
-// The same product as the host solver runs it (HostCglsSolver, the path on a CPU device), against
-// a host memcpy of 2 × 64 MiB in the same run. Compressed rows move 4·(rows + 1) row starts,
-// 8·nonzeros (column, weight), 16·nonzeros gathers and 16·rows writes; the cores' caches serve
-// most gathers (x of a 512² chain is 5.6 MiB), so that count can pass the copy's rate, and the
-// compulsory count reads x once (16·columns).
 // The same on the host: best wall-clock seconds per call of once(i) over three runs of `repeats`.
 double host_seconds_per_repeat(int repeats, const std::function<void(int)>& once) {
   double best = INFINITY;
@@ -108,6 +103,11 @@ double host_seconds_per_repeat(int repeats, const std::function<void(int)>& once
   return best;
 }
 
+// The same product as the host solver runs it (HostCglsSolver, the path on a CPU device), against
+// a host memcpy of 2 × 64 MiB in the same run. Compressed rows move 4·(rows + 1) row starts,
+// 8·nonzeros (column, weight), 16·nonzeros gathers and 16·rows writes; the cores' caches serve
+// most gathers (x of a 512² chain is 5.6 MiB), so that count can pass the copy's rate, and the
+// compulsory count reads x once (16·columns).
 nlohmann::json host_product_figures(const HostCglsSolver& solver, const SparseMatrix& m, int repeats,
                                     double copy_bytes_per_second) {
   HostCglsSolver::Vector x(m.columns), y(m.rows);
@@ -181,18 +181,18 @@ int run(gpu::Context& context, const BenchOptions& options) {
   const nlohmann::json stream = stream_figures(context, kernels, 1u << 20, options.repeats, copy_rate);
   const DeviceSparseMatrix forward(context, system.matrix, context.info().max_storage_range);
   const nlohmann::json multiply = product_figures(context, kernels, forward, options.repeats, copy_rate);
-  const DeviceSparseMatrix adjoint(context, transpose(system.matrix), context.info().max_storage_range);
+  ThreadPool pool;
+  const SparseMatrix transposed = transpose(system.matrix, pool);
+  const DeviceSparseMatrix adjoint(context, transposed, context.info().max_storage_range);
   const nlohmann::json multiply_transpose = product_figures(context, kernels, adjoint, options.repeats, copy_rate);
 
   // The host path runs the same system's products on this machine's cores.
-  ThreadPool pool;
   const HostCglsSolver host(system.matrix, system.rhs, CgForm::LeastSquares, pool);
   const nlohmann::json host_copy = host_copy_figures(options.repeats);
   const double host_copy_rate = host_copy["bytes_per_second"];
-  const SparseMatrix adjoint_rows = transpose(system.matrix, pool);
   const nlohmann::json host_multiply = host_product_figures(host, system.matrix, options.repeats, host_copy_rate);
   const nlohmann::json host_multiply_transpose =
-      host_product_figures(host, adjoint_rows, options.repeats, host_copy_rate);
+      host_product_figures(host, transposed, options.repeats, host_copy_rate);
 
   const auto start = std::chrono::steady_clock::now();
   const SolveResult solve = solve_system(context, system, settings);
