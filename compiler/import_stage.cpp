@@ -32,8 +32,9 @@ namespace fs = std::filesystem;
 // source renderer's rounding; beyond this the masks overlap and the file is wrong.
 constexpr float kCoverageSumTolerance = 1e-2f;
 
-// Bumped when the conversion changes, so earlier imports are redone rather than skipped.
-constexpr int64_t kImportVersion = 1;
+// Bumped when the conversion changes, so earlier imports are redone rather than skipped
+// (2: reflectors' layers from Cycles' glossy passes).
+constexpr int64_t kImportVersion = 2;
 
 struct SourceSample {
   size_t index = 0;
@@ -44,6 +45,7 @@ struct SourceSample {
 // the warnings already given, so a problem common to all files is reported once.
 struct ImportContext {
   std::vector<std::string> names;
+  std::vector<bool> reflector;  // per object: the space's environment-map objects
   ImageSettings image;
   std::set<std::string> warned;
 };
@@ -102,6 +104,8 @@ std::vector<float> normalize_coverage(std::vector<Image>& coverage, const std::v
 // Blender Cycles: coverage from the object Cryptomatte; diffuse light = (DiffDir + DiffInd) ×
 // DiffCol and everything else in Combined (glossy, transmission, emission) is specular. Passes
 // are per pixel, not per object, so each object gets its coverage's share of the pixel's light.
+// A reflector's Fresnel factor is GlossCol and its incident light (GlossDir + GlossInd) / GlossCol,
+// all of it distant: Cycles' passes cannot tell what a reflected ray hit first.
 GoldLayers import_cycles(const ExrPart& part, const std::string& view, ImportContext& context) {
   const std::vector<std::string>& names = context.names;
   if (!has_cryptomatte(part))
@@ -119,27 +123,57 @@ GoldLayers import_cycles(const ExrPart& part, const std::string& view, ImportCon
   const Image diffuse_color = require_layer(part, view + ".DiffCol", "RGB", passes_hint);
   std::vector<Image> coverage = decode_cryptomatte_coverage(part, cryptomatte, names);
   normalize_coverage(coverage, names, part.width);
+  const bool reflections =
+      std::find(context.reflector.begin(), context.reflector.end(), true) != context.reflector.end();
+  std::optional<Image> gloss_direct, gloss_indirect, gloss_color;
+  if (reflections) {
+    const std::string gloss_hint =
+        " (the space's environment-map objects need View Layer > Passes > Light > Glossy Direct, Indirect and Color)";
+    gloss_direct = require_layer(part, view + ".GlossDir", "RGB", gloss_hint);
+    gloss_indirect = require_layer(part, view + ".GlossInd", "RGB", gloss_hint);
+    gloss_color = require_layer(part, view + ".GlossCol", "RGB", gloss_hint);
+  }
 
   GoldLayers layers;
   layers.width = part.width;
   layers.height = part.height;
   layers.combined = combined;
   layers.background = Image(part.width, part.height);
-  for (size_t o = 0; o < names.size(); ++o)
-    layers.objects.push_back({.name = names[o],
-                              .coverage = std::move(coverage[o]),
-                              .diffuse = Image(part.width, part.height),
-                              .specular = Image(part.width, part.height)});
+  for (size_t o = 0; o < names.size(); ++o) {
+    layers.objects.push_back(ObjectLayers{.name = names[o],
+                                          .coverage = std::move(coverage[o]),
+                                          .diffuse = Image(part.width, part.height),
+                                          .specular = Image(part.width, part.height)});
+    if (context.reflector[o])
+      layers.reflections.push_back(ReflectionLayers{.object = names[o],
+                                                    .fresnel = Image(part.width, part.height),
+                                                    .local = Image(),
+                                                    .distant = Image(part.width, part.height)});
+  }
   for (size_t i = 0; i < combined.pixel_count(); ++i) {
     const glm::vec4 total = rgb(combined.pixels()[i]);
     const glm::vec4 diffuse =
         rgb((diffuse_direct.pixels()[i] + diffuse_indirect.pixels()[i]) * diffuse_color.pixels()[i]);
     const glm::vec4 specular = rgb(total - diffuse);
+    glm::vec4 fresnel(0.0f, 0.0f, 0.0f, 1.0f), incident(0.0f, 0.0f, 0.0f, 1.0f);
+    if (reflections) {
+      // Cycles divides its light passes by their colour the same way (a black colour: no light).
+      fresnel = rgb(gloss_color->pixels()[i]);
+      const glm::vec4 gathered = gloss_direct->pixels()[i] + gloss_indirect->pixels()[i];
+      for (int c = 0; c < 3; ++c) incident[c] = fresnel[c] > 0.0f ? gathered[c] / fresnel[c] : 0.0f;
+    }
     float covered = 0.0f;
-    for (ObjectLayers& o : layers.objects) {
-      const float c = o.coverage.pixels()[i].r;
-      o.diffuse.pixels()[i] = rgb(c * diffuse);
-      o.specular.pixels()[i] = rgb(c * specular);
+    size_t reflection = 0;
+    for (size_t o = 0; o < layers.objects.size(); ++o) {
+      ObjectLayers& object = layers.objects[o];
+      const float c = object.coverage.pixels()[i].r;
+      object.diffuse.pixels()[i] = rgb(c * diffuse);
+      object.specular.pixels()[i] = rgb(c * specular);
+      if (context.reflector[o]) {
+        layers.reflections[reflection].fresnel.pixels()[i] = rgb(c * fresnel);
+        layers.reflections[reflection].distant.pixels()[i] = rgb(c * incident);
+        ++reflection;
+      }
       covered += c;
     }
     layers.background.pixels()[i] = rgb(glm::max(total * (1.0f - covered), glm::vec4(0.0f)));
@@ -206,11 +240,11 @@ GoldLayers import_plain(const ExrPart& part, const std::vector<std::string>& nam
 }
 
 // The skip key: the source's bytes and everything else the conversion depends on.
-Hash128 import_key(const fs::path& file, const std::vector<std::string>& names, int width, int height) {
+Hash128 import_key(const fs::path& file, const ImportContext& context, int width, int height) {
   Hasher hasher;
   hasher.add("rayfold-import").add(kImportVersion).add(hash_bytes(read_file(file)).hex());
   hasher.add(static_cast<int64_t>(width)).add(static_cast<int64_t>(height));
-  for (const std::string& name : names) hasher.add(name);
+  for (size_t o = 0; o < context.names.size(); ++o) hasher.add(context.names[o]).add(int64_t{context.reflector[o]});
   return hasher.finish();
 }
 
@@ -255,8 +289,10 @@ int run_import(const ImportOptions& options) {
   } else {
     indices = parse_sample_list(options.samples, space.sample_count());
   }
-  ImportContext context{.names = {}, .image = space.image(), .warned = {}};
+  ImportContext context{.names = {}, .reflector = {}, .image = space.image(), .warned = {}};
   for (const Object& object : scene.objects) context.names.push_back(object.name);
+  context.reflector.assign(scene.objects.size(), false);
+  for (const EnvironmentMapObject& e : space.environment_maps()) context.reflector[size_t(e.index)] = true;
   const int width = space.image().width, height = space.image().height;
 
   std::vector<SourceSample> sources;
@@ -274,8 +310,7 @@ int run_import(const ImportOptions& options) {
   std::vector<Hash128> keys;
   std::vector<bool> up_to_date;
   for (const SourceSample& source : sources) {
-    keys.push_back(fs::is_regular_file(source.file) ? import_key(source.file, context.names, width, height)
-                                                    : Hash128{});
+    keys.push_back(fs::is_regular_file(source.file) ? import_key(source.file, context, width, height) : Hash128{});
     const SamplePaths paths = sample_paths(options.work_dir, source.index);
     up_to_date.push_back(fs::is_regular_file(source.file) && is_up_to_date(paths.gold, paths.gold_key, keys.back()));
   }
@@ -311,6 +346,18 @@ int run_import(const ImportOptions& options) {
     section["layout"] = "mixed";
   } else if (const nlohmann::json previous = read_report(options.work_dir); previous.contains("import")) {
     section["layout"] = previous["import"].value("layout", "");  // all skipped: as the run that imported them
+  }
+  // Reflectors get their incident light from Cycles' glossy passes, which cannot say what a
+  // reflected ray hit first: no local layer, all of it distant (docs/layers.md).
+  if (!space.environment_maps().empty()) {
+    nlohmann::json reflectors = nlohmann::json::array();
+    for (const EnvironmentMapObject& e : space.environment_maps()) reflectors.push_back(e.object);
+    section["reflectors"] = reflectors;
+    const bool cycles = section.value("layout", "") == "cycles";
+    section["reflection_split"] = cycles ? "distant" : "none";
+    section["notes"] = nlohmann::json::array(
+        {cycles ? "the local split is unavailable: Cycles' glossy passes give each reflector one incident layer"
+                : "the plain layout carries no reflection layers: the reflectors get no environment maps"});
   }
   update_report(options.work_dir, "import", section);
   return 0;

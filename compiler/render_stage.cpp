@@ -24,17 +24,22 @@ namespace {
 // Everything that decides a sample's gold image: the scene file, the pose the space gives it,
 // and the renderer settings. Thread count is left out: it does not change the bits. The tag
 // changes with what the same file renders to (2: glTF light units divided by 683 lm/W; 3: film
-// strata in a permuted order, rough glass, shadows through smooth glass).
+// strata in a permuted order, rough glass, shadows through smooth glass; 5: reflectors' layers).
 Hash128 gold_key(const Hash128& scene_file, const Scene& posed, int camera, size_t sample,
                  const GoldRenderSettings& s) {
   Hasher h;
-  h.add("rayfold-gold-4").add(scene_file.hex()).add(static_cast<int64_t>(camera)).add(static_cast<int64_t>(sample));
+  h.add("rayfold-gold-5").add(scene_file.hex()).add(static_cast<int64_t>(camera)).add(static_cast<int64_t>(sample));
   for (const Node& node : posed.nodes) h.add(std::as_bytes(std::span(&node.world, 1)));
   h.add(int64_t{s.width}).add(int64_t{s.height}).add(int64_t{s.samples_per_pixel}).add(int64_t{s.max_bounces});
   h.add(int64_t{s.roulette_after}).add(static_cast<int64_t>(s.seed));
   h.add(double{s.filter.sigma()}).add(double{s.filter.radius()});
   h.add(double{s.clamp_direct}).add(double{s.clamp_indirect}).add(double{s.noise_threshold});
   h.add(int64_t{s.noise_threshold > 0.0f ? s.min_samples : 0});
+  h.add(static_cast<int64_t>(s.reflectors.size()));
+  for (const ReflectorSettings& r : s.reflectors) {
+    h.add(int64_t{r.object}).add(static_cast<int64_t>(r.near.size()));
+    for (int near : r.near) h.add(int64_t{near});
+  }
   return h.finish();
 }
 
@@ -69,6 +74,8 @@ int run_render(const RenderOptions& options) {
   settings.clamp_indirect = static_cast<float>(quality.clamp_indirect);
   settings.noise_threshold = static_cast<float>(quality.noise_threshold);
   settings.min_samples = std::min(quality.min_samples, settings.samples_per_pixel);
+  for (const EnvironmentMapObject& e : space.environment_maps())
+    settings.reflectors.push_back(ReflectorSettings{.object = e.index, .near = e.near_indices});
 
   ProgressBar progress("render", samples.size(), "samples");
   GoldRenderStats total;

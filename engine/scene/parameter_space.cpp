@@ -128,10 +128,45 @@ class Fields {
   const std::string& source_;
 };
 
-const std::vector<std::string> kTopLevel = {"version",           "scene",        "camera",         "image",
-                                            "samples_per_pixel", "clamp_direct", "clamp_indirect", "noise_threshold",
-                                            "min_samples",       "block",        "stagger",        "dimensions"};
+const std::vector<std::string> kTopLevel = {
+    "version",         "scene",       "camera", "image",   "samples_per_pixel", "clamp_direct", "clamp_indirect",
+    "noise_threshold", "min_samples", "block",  "stagger", "dimensions",        "envmap"};
 const std::vector<std::string> kKinds = {"animation", "camera_orbit", "light_pendulum", "node_rotation"};
+
+// `"envmap": ["vase", {"object": "mirror", "near": ["frame"]}]`: names, or objects that also
+// name the reflector's near objects.
+std::vector<EnvironmentMapObject> parse_environment_maps(const json& list, const Fields& top) {
+  if (!list.is_array())
+    throw top.fail(fmt::format("field 'envmap' must be an array of object names, not {}", shown(list)));
+  std::vector<EnvironmentMapObject> out;
+  std::set<std::string> seen;
+  const auto name = [&](const json& v, const std::string& where) {
+    if (!v.is_string() || v.get<std::string>().empty())
+      throw top.fail(fmt::format("field '{}' must be an object name, not {}", where, shown(v)));
+    return v.get<std::string>();
+  };
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string where = fmt::format("envmap[{}]", i);
+    EnvironmentMapObject e;
+    if (list[i].is_object()) {
+      for (const auto& [key, value] : list[i].items())
+        if (key != "object" && key != "near")
+          throw top.fail(fmt::format("field '{}' has unknown field '{}' (known: object, near)", where, key));
+      if (!list[i].contains("object")) throw top.fail(fmt::format("field '{}' needs an 'object'", where));
+      e.object = name(list[i]["object"], where + ".object");
+      if (list[i].contains("near")) {
+        const json& near = list[i]["near"];
+        if (!near.is_array()) throw top.fail(fmt::format("field '{}.near' must be an array of object names", where));
+        for (size_t k = 0; k < near.size(); ++k) e.near.push_back(name(near[k], fmt::format("{}.near[{}]", where, k)));
+      }
+    } else {
+      e.object = name(list[i], where);
+    }
+    if (!seen.insert(e.object).second) throw top.fail(fmt::format("field 'envmap' lists '{}' twice", e.object));
+    out.push_back(std::move(e));
+  }
+  return out;
+}
 
 Dimension parse_dimension(const json& v, size_t index, const std::string& source) {
   if (!v.is_object()) throw bad_input("dimensions[{}] must be an object, not {}", index, shown(v)).in_file(source);
@@ -286,6 +321,8 @@ ParameterSpace ParameterSpace::parse(std::string_view text, const std::filesyste
     space.sample_count_ *= static_cast<size_t>(d.samples);
     space.dimensions_.push_back(std::move(d));
   }
+
+  if (top.has("envmap")) space.listed_environment_maps_ = parse_environment_maps(top.get("envmap"), top);
 
   space.block_size_.assign(space.dimensions_.size(), 8);
   if (top.has("block")) {
@@ -464,11 +501,43 @@ void ParameterSpace::bind(const Scene& scene) {
       }
     }
     for (size_t d = 0; d < dimensions_.size(); ++d) classify_motion(scene, d);
+    bind_environment_maps(scene);
     base_nodes_ = scene.nodes;
     bound_ = true;
   } catch (Error& e) {
     throw e.in_file(source_);
   }
+}
+
+bool is_reflective(const Material& material) {
+  if (material.transmission > 0.0f || material.is_emissive() || material.roughness > 0.5f) return false;
+  return material.metallic >= 0.5f || material.roughness <= 0.2f;
+}
+
+void ParameterSpace::bind_environment_maps(const Scene& scene) {
+  const auto object_index = [&](const std::string& name, const std::string& role) {
+    for (size_t i = 0; i < scene.objects.size(); ++i)
+      if (scene.objects[i].name == name) return static_cast<int>(i);
+    throw bad_input("field 'envmap': {} '{}' is not an object of the scene", role, name);
+  };
+  environment_maps_.clear();
+  if (listed_environment_maps_) {
+    for (EnvironmentMapObject e : *listed_environment_maps_) {
+      e.index = object_index(e.object, "reflector");
+      e.near_indices.clear();
+      for (const std::string& near : e.near) {
+        const int n = object_index(near, fmt::format("near object of '{}'", e.object));
+        if (n == e.index) throw bad_input("field 'envmap': '{}' lists itself as a near object", e.object);
+        e.near_indices.push_back(n);
+      }
+      environment_maps_.push_back(std::move(e));
+    }
+    return;
+  }
+  for (size_t i = 0; i < scene.objects.size(); ++i)
+    if (is_reflective(scene.material_of(scene.objects[i])))
+      environment_maps_.push_back(EnvironmentMapObject{
+          .object = scene.objects[i].name, .near = {}, .index = static_cast<int>(i), .near_indices = {}});
 }
 
 void ParameterSpace::classify_motion(const Scene& scene, size_t d) {

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -67,6 +68,21 @@ struct RenderQuality {
   int min_samples = 16;          // with a noise threshold: at most samples_per_pixel
 };
 
+// An object whose reflections get environment maps (the space's `envmap` field,
+// docs/space-format.md), with the objects near it whose reflections in it are its local layer.
+struct EnvironmentMapObject {
+  std::string object;
+  std::vector<std::string> near;
+  // Filled by bind(): indices into Scene::objects.
+  int index = -1;
+  std::vector<int> near_indices;
+};
+
+// The objects that get environment maps when a space does not list them: opaque, non-emissive
+// materials of roughness ≤ 0.5 that are metallic (≥ 0.5) or smooth (roughness ≤ 0.2). Rougher
+// reflections blur into what a texture holds; glass is left to hybrid rendering.
+bool is_reflective(const Material& material);
+
 class ParameterSpace {
  public:
   // Throw bad-input Errors naming the file and the field for anything malformed.
@@ -82,6 +98,9 @@ class ParameterSpace {
   int samples_per_pixel() const { return samples_per_pixel_; }
   const RenderQuality& render_quality() const { return render_quality_; }
   const std::vector<Dimension>& dimensions() const { return dimensions_; }
+  // The reflectors, once bound: the `envmap` field's list, or without one every object whose
+  // material is_reflective, in scene order.
+  const std::vector<EnvironmentMapObject>& environment_maps() const { return environment_maps_; }
 
   size_t sample_count() const { return sample_count_; }
   std::vector<int> multi_index(size_t linear) const;
@@ -133,6 +152,8 @@ class ParameterSpace {
   int samples_per_pixel_ = 64;
   RenderQuality render_quality_;
   std::vector<Dimension> dimensions_;
+  std::optional<std::vector<EnvironmentMapObject>> listed_environment_maps_;  // the field, if given
+  std::vector<EnvironmentMapObject> environment_maps_;
   std::vector<int> block_size_;
   int block_grids_ = kBlockStaggers;
   size_t sample_count_ = 1;
@@ -143,6 +164,7 @@ class ParameterSpace {
   std::vector<int> target_index_;  // per dimension: animation, light, node or camera index
 
   void classify_motion(const Scene& scene, size_t dimension);  // Dimension::viewpoint and moves
+  void bind_environment_maps(const Scene& scene);
   std::vector<Node> base_nodes_;
 };
 

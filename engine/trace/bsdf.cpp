@@ -199,6 +199,20 @@ float Bsdf::pdf(glm::vec3 wi) const {
   return p;
 }
 
+std::optional<glm::vec3> Bsdf::sample_reflection(glm::vec2 u) const {
+  const glm::vec3 wo = wo_local_;
+  if (!(wo.z > 0.0f)) return std::nullopt;
+  glm::vec3 wi(-wo.x, -wo.y, wo.z);
+  if (!mirror_) {
+    const glm::vec3 h = ggx_sample_visible_normal(wo, alpha_, u);
+    wi = 2.0f * glm::dot(wo, h) * h - wo;
+    if (!(wi.z > 0.0f)) return std::nullopt;
+  }
+  const glm::vec3 world = frame_.to_world(wi);
+  if (!(glm::dot(world, ng_) > 0.0f)) return std::nullopt;
+  return world;
+}
+
 std::optional<BsdfSample> Bsdf::sample(float u_lobe, glm::vec2 u) const {
   if (is_black()) return std::nullopt;
   const glm::vec3 wo = wo_local_;

@@ -97,6 +97,12 @@ class Bsdf {
   // u_lobe picks the lobe; u samples within it. nullopt: the sample is absorbed.
   std::optional<BsdfSample> sample(float u_lobe, glm::vec2 u) const;
 
+  // The reflection lobe alone, for a reflector's environment-map layers (docs/layers.md,
+  // version 2): its Fresnel reflectance toward the mirror direction, and a direction drawn from
+  // it (the mirror direction itself below kMirrorRoughness; nullopt below the surface).
+  glm::vec3 reflectance() const { return wo_local_.z > 0.0f ? reflection_fresnel(wo_local_.z) : glm::vec3(0.0f); }
+  std::optional<glm::vec3> sample_reflection(glm::vec2 u) const;
+
  private:
   glm::vec3 reflection_fresnel(float cos_theta) const;
   float dielectric_fresnel_schlick(float cos_theta) const;

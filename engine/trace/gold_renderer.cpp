@@ -50,9 +50,15 @@ glm::vec3 offset_point(glm::vec3 p, glm::vec3 normal, glm::vec3 direction) {
 }
 
 float max_component(glm::vec3 v) { return std::max({v.x, v.y, v.z}); }
+bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 // Shadow rays cross at most this many smooth-dielectric surfaces; a light behind more is shadowed.
 constexpr int kMaxGlassCrossings = 8;
+// A reflected ray's distant light is what it meets past at most this many local surfaces.
+constexpr int kMaxLocalCrossings = 16;
+// The reflector's incident light is estimated with its own random sequence (PathSample::derived),
+// so the path's own samples, and with them every other layer, stay the same bits.
+constexpr uint64_t kReflectionSequence = 0x7265666c6563740aull, kDistantSequence = 0x64697374616e740aull;
 
 // The numbers one path vertex draws (PathSample says which are Sobol points): the first two
 // vertices' BSDF directions and light samples from groups 1 and 2, the rest from the stream, in
@@ -90,6 +96,12 @@ struct SampleRadiance {
   glm::vec3 diffuse{0.0f};
   glm::vec3 specular{0.0f};
   glm::vec3 background{0.0f};
+  // At a reflector (GoldRenderSettings::reflectors): its Fresnel reflectance, and the light its
+  // reflection lobe gathers by layer, with whether that ray's first hit is local (1) or not (0).
+  glm::vec3 fresnel{0.0f}, local{0.0f}, distant{0.0f};
+  float local_hit = 0.0f;
+
+  bool finite() const;
 };
 
 // Adds a contribution, split into its diffuse and specular parts, to a sample's layers. Firefly
@@ -141,6 +153,9 @@ struct PathState {
   // already found through the glass (shadows_through_glass), so it must not count twice.
   bool after_light_sample = false;
   int glass_crossings = 0;
+  // The camera path's vertex at which this path starts: 0 for a camera ray's, 1 for the light a
+  // reflector's lobe gathers; the clamps count vertices from the eye.
+  int first_vertex = 0;
 
   bool through_glass_after_light_sample() const { return after_light_sample && glass_crossings > 0; }
 
@@ -179,6 +194,16 @@ class PathTracer {
                                      : std::numeric_limits<float>::infinity();
       }
     }
+    reflector_of_.assign(scene.objects.size(), -1);
+    for (size_t r = 0; r < settings.reflectors.size(); ++r) {
+      const ReflectorSettings& reflector = settings.reflectors[r];
+      const auto valid = [&](int object) { return object >= 0 && size_t(object) < scene.objects.size(); };
+      if (!valid(reflector.object) || !std::all_of(reflector.near.begin(), reflector.near.end(), valid))
+        throw internal_error("reflector {} names an object the scene does not have", r);
+      if (reflector_of_[size_t(reflector.object)] >= 0)
+        throw internal_error("object {} is listed as a reflector twice", reflector.object);
+      reflector_of_[size_t(reflector.object)] = static_cast<int>(r);
+    }
   }
 
   // A camera ray's contribution: what it hits first, and the path from there.
@@ -186,9 +211,22 @@ class PathTracer {
   // The path from a first hit at `point` seen from direction `wo` (unit, towards the viewer):
   // adds its radiance to out.diffuse and out.specular. The camera ray and the texture tracer
   // (texture_tracer.h) both enter here, so their light transport is the same.
-  void trace_from(SurfacePoint point, glm::vec3 wo, PathSample& u, RayCounts& counts, SampleRadiance& out) const;
+  // first_vertex: see PathState; a path starting at 1 takes in emission at its first hit fully.
+  void trace_from(SurfacePoint point, glm::vec3 wo, PathSample& u, RayCounts& counts, SampleRadiance& out,
+                  int first_vertex = 0) const;
 
  private:
+  // A reflector's layers at a camera sample's first hit on it: out.fresnel, out.local,
+  // out.local_hit and out.distant (docs/layers.md, version 2).
+  void trace_reflection(const SurfacePoint& point, glm::vec3 wo, int reflector, const PathSample& u, RayCounts& counts,
+                        SampleRadiance& out) const;
+  // The radiance a path from `point` brings back along `wo`, starting at the camera path's vertex 1.
+  glm::vec3 incident_radiance(const SurfacePoint& point, glm::vec3 wo, PathSample u, RayCounts& counts) const;
+  bool is_local(int reflector, int object) const {
+    const ReflectorSettings& r = settings_.reflectors[static_cast<size_t>(reflector)];
+    return object == r.object || std::find(r.near.begin(), r.near.end(), object) != r.near.end();
+  }
+
   // The steps of one path vertex, in trace_from's order.
   void add_emission(const SurfacePoint& point, int bounce, const PathState& path, SampleRadiance& out) const;
   void sample_light(const SurfacePoint& point, const Bsdf& bsdf, int bounce, bool continues, const VertexSamples& u,
@@ -200,9 +238,10 @@ class PathTracer {
   // product of the smooth dielectrics' transmission and absorption it crosses (`crossed`: any).
   glm::vec3 shadow_transmittance(Ray ray, bool& crossed, RayCounts& counts) const;
 
-  // The clamp of light that reaches path vertex `vertex` (0: the first hit) from an emitter:
-  // direct at the first hit, indirect beyond it.
+  // The clamp of light that reaches camera-path vertex `vertex` (0: the first hit) from an
+  // emitter: direct at the first hit, indirect beyond it.
   float clamp_at(int vertex) const { return vertex == 0 ? settings_.clamp_direct : settings_.clamp_indirect; }
+  float clamp_at(const PathState& path, int bounce) const { return clamp_at(path.first_vertex + bounce); }
 
   // footprint: the texture filter width in uv units (0: the finest level).
   MaterialPoint material_at(const SurfacePoint& point, float footprint) const {
@@ -223,8 +262,15 @@ class PathTracer {
   const LightSet& lights_;
   const GoldRenderSettings& settings_;
   std::vector<ObjectShading> shading_;
+  std::vector<int> reflector_of_;  // per object: its index in settings_.reflectors, or -1
   bool has_smooth_glass_ = false;
 };
+
+bool SampleRadiance::finite() const {
+  for (const glm::vec3& v : {diffuse, specular, background, fresnel, local, distant})
+    if (!rayfold::finite(v)) return false;
+  return true;
+}
 
 SampleRadiance PathTracer::trace(Ray ray, PathSample& u, RayCounts& counts) const {
   SampleRadiance out;
@@ -237,13 +283,65 @@ SampleRadiance PathTracer::trace(Ray ray, PathSample& u, RayCounts& counts) cons
   }
   if (!hit.found()) return out;
   out.object = hit.object;
-  trace_from(geometry_.surface_point(hit), -glm::normalize(ray.direction), u, counts, out);
+  const SurfacePoint point = geometry_.surface_point(hit);
+  const glm::vec3 wo = -glm::normalize(ray.direction);
+  trace_from(point, wo, u, counts, out);
+  if (const int reflector = reflector_of_[static_cast<size_t>(hit.object)]; reflector >= 0)
+    trace_reflection(point, wo, reflector, u, counts, out);
   return out;
 }
 
-void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, PathSample& u, RayCounts& counts,
-                            SampleRadiance& out) const {
+// The reflection lobe's own estimate, beside the path: a direction drawn from the lobe alone (the
+// mirror direction of a perfect mirror), and the light along it with no Fresnel factor. Its first
+// hit decides the layer; past a local one the ray goes on through local surfaces to the distant
+// light, which is then what a distant environment map must show behind the local one.
+void PathTracer::trace_reflection(const SurfacePoint& point, glm::vec3 wo, int reflector, const PathSample& u,
+                                  RayCounts& counts, SampleRadiance& out) const {
+  const Bsdf bsdf(material_at(point, 0.0f), point, wo);
+  out.fresnel = bsdf.reflectance();
+  const PathSample v = u.derived(kReflectionSequence);
+  const std::optional<glm::vec3> wi = bsdf.sample_reflection(glm::vec2(v.first()));
+  if (!wi) return;
+  Ray ray;
+  ray.origin = offset_point(point.position, bsdf.normal_toward_wo(), *wi);
+  ray.direction = *wi;
+  for (int crossing = 0; crossing <= kMaxLocalCrossings; ++crossing) {
+    const Hit hit = geometry_.intersect(ray);
+    ++counts.secondary;
+    if (const std::optional<SphereLightHit> sphere = lights_.intersect_spheres(ray, hit.found() ? hit.t : ray.tfar)) {
+      out.distant = lights_.sphere_radiance(sphere->light, point.position);
+      return;
+    }
+    if (!hit.found()) return;  // nothing beyond: the distant light is 0
+    const SurfacePoint p = geometry_.surface_point(hit);
+    if (!is_local(reflector, hit.object)) {
+      out.distant = incident_radiance(p, -ray.direction, v.derived(kDistantSequence), counts);
+      return;
+    }
+    if (crossing == 0) {
+      out.local = incident_radiance(p, -ray.direction, v, counts);
+      out.local_hit = 1.0f;
+    }
+    ray.origin = offset_point(p.position, p.geometric_normal, ray.direction);
+    ray.tnear = 0.0f;
+    ray.tfar = std::numeric_limits<float>::infinity();
+  }
+}
+
+glm::vec3 PathTracer::incident_radiance(const SurfacePoint& point, glm::vec3 wo, PathSample u,
+                                        RayCounts& counts) const {
+  SampleRadiance r;
+  r.object = point.object;
+  trace_from(point, wo, u, counts, r, /*first_vertex=*/1);
+  return r.diffuse + r.specular;
+}
+
+void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, PathSample& u, RayCounts& counts, SampleRadiance& out,
+                            int first_vertex) const {
   PathState path;
+  path.first_vertex = first_vertex;
+  // A path that starts beyond the eye's first vertex carries what it finds as it is.
+  if (first_vertex > 0) path.beta_specular = glm::vec3(1.0f);
   for (int bounce = 0;; ++bounce) {
     add_emission(point, bounce, path, out);
     const Bsdf bsdf(material_at(point, texture_footprint(path, point, wo)), point, wo);
@@ -265,14 +363,15 @@ void PathTracer::trace_from(SurfacePoint point, glm::vec3 wo, PathSample& u, Ray
 void PathTracer::add_emission(const SurfacePoint& point, int bounce, const PathState& path, SampleRadiance& out) const {
   const glm::vec3 emitted = lights_.emitted(point);
   if (max_component(emitted) > 0.0f) {
-    if (bounce == 0) {
+    if (bounce == 0 && path.first_vertex == 0) {
       add_clamped(out, glm::vec3(0.0f), emitted, settings_.clamp_direct);
     } else if (!(settings_.shadows_through_glass && lights_.samples_emissive_meshes() &&
                  path.through_glass_after_light_sample())) {
+      // previous_delta holds at a later path's first vertex: no light sample looked for it.
       const float w = path.previous_delta
                           ? 1.0f
                           : power_heuristic(path.previous_pdf, lights_.emitter_pdf(point, path.previous_point));
-      path.add(emitted * w, clamp_at(bounce - 1), out);
+      path.add(emitted * w, clamp_at(path, bounce - 1), out);
     }
   }
 }
@@ -300,9 +399,9 @@ void PathTracer::sample_light(const SurfacePoint& point, const Bsdf& bsdf, int b
         const float w = light->delta || !continues || crossed ? 1.0f : power_heuristic(light->pdf, bsdf_pdf);
         const glm::vec3 scale = light->radiance * transmittance * (bsdf.cos_theta(light->direction) * w / light->pdf);
         if (bounce == 0) {
-          add_clamped(out, f.diffuse * scale, f.specular * scale, settings_.clamp_direct);
+          add_clamped(out, f.diffuse * scale, f.specular * scale, clamp_at(path, bounce));
         } else {
-          path.add((f.diffuse + f.specular) * scale, clamp_at(bounce), out);
+          path.add((f.diffuse + f.specular) * scale, clamp_at(path, bounce), out);
         }
       }
     }
@@ -374,7 +473,7 @@ bool PathTracer::follow(const BsdfSample& scatter, int bounce, SurfacePoint& poi
     const float w = path.previous_delta
                         ? 1.0f
                         : power_heuristic(path.previous_pdf, lights_.sphere_pdf(sphere->light, point.position));
-    path.add(lights_.sphere_radiance(sphere->light, point.position) * w, clamp_at(bounce), out);
+    path.add(lights_.sphere_radiance(sphere->light, point.position) * w, clamp_at(path, bounce), out);
     return false;  // lights are not scattering surfaces
   }
   if (!hit.found()) return false;  // glTF has no environment: escaping rays carry nothing
@@ -426,6 +525,8 @@ struct PixelSums {
     int object;
     uint32_t hits;
     glm::dvec3 diffuse, specular;
+    glm::dvec3 fresnel{0.0}, local{0.0}, distant{0.0};  // a reflector's (SampleRadiance)
+    double local_hits = 0.0;
   };
   std::vector<Entry> objects;
   uint32_t background_hits = 0;
@@ -448,10 +549,12 @@ struct PixelSums {
     ++it->hits;
     it->diffuse += glm::dvec3(s.diffuse);
     it->specular += glm::dvec3(s.specular);
+    it->fresnel += glm::dvec3(s.fresnel);
+    it->local += glm::dvec3(s.local);
+    it->distant += glm::dvec3(s.distant);
+    it->local_hits += double(s.local_hit);
   }
 };
-
-bool finite(glm::vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 // Flush-to-zero and denormals-are-zero for the worker's float math, as Embree recommends for
 // speed; every tile runs under the same mode, so results stay independent of the schedule.
@@ -536,6 +639,18 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
     o.diffuse = Image(width, height, black);
     o.specular = Image(width, height, black);
   }
+  // Reflections in the objects' order, as gold_layers.h has them.
+  std::vector<ReflectorSettings> reflectors = settings.reflectors;
+  std::sort(reflectors.begin(), reflectors.end(), [](const auto& a, const auto& b) { return a.object < b.object; });
+  std::vector<int> reflection_of(scene.objects.size(), -1);
+  for (const ReflectorSettings& r : reflectors) {
+    reflection_of.at(static_cast<size_t>(r.object)) = static_cast<int>(layers.reflections.size());
+    ReflectionLayers& reflection = layers.reflections.emplace_back();
+    reflection.object = scene.objects[static_cast<size_t>(r.object)].name;
+    reflection.fresnel = Image(width, height, black);
+    reflection.local = Image(width, height, glm::vec4(0.0f));
+    reflection.distant = Image(width, height, black);
+  }
 
   const int tiles_x = (width + kTileSize - 1) / kTileSize;
   const int tiles_y = (height + kTileSize - 1) / kTileSize;
@@ -578,8 +693,10 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
           SampleRadiance r = tracer.trace(pinhole.ray(film), u, counts);
           // A NaN or infinity from a degenerate configuration would poison the pixel's mean;
           // the sample keeps its coverage and loses its radiance.
-          if (!finite(r.diffuse) || !finite(r.specular) || !finite(r.background))
-            r.diffuse = r.specular = r.background = glm::vec3(0.0f);
+          if (!r.finite()) {
+            r.diffuse = r.specular = r.background = r.fresnel = r.local = r.distant = glm::vec3(0.0f);
+            r.local_hit = 0.0f;
+          }
           pixel.sums.add(r);
           const glm::dvec3 c(r.diffuse + r.specular + r.background);
           pixel.all += c;
@@ -635,6 +752,12 @@ GoldLayers render_gold(const Scene& scene, const Camera& camera, const GoldRende
         // alpha 1, as docs/layers.md has readers return it.
         o.diffuse.at(x, y) = glm::vec4(glm::vec3(e.diffuse * inv), 1.0f);
         o.specular.at(x, y) = glm::vec4(glm::vec3(e.specular * inv), 1.0f);
+        if (const int r = reflection_of[static_cast<size_t>(e.object)]; r >= 0) {
+          ReflectionLayers& reflection = layers.reflections[static_cast<size_t>(r)];
+          reflection.fresnel.at(x, y) = glm::vec4(glm::vec3(e.fresnel * inv), 1.0f);
+          reflection.local.at(x, y) = glm::vec4(glm::vec3(e.local * inv), float(e.local_hits * inv));
+          reflection.distant.at(x, y) = glm::vec4(glm::vec3(e.distant * inv), 1.0f);
+        }
       }
       layers.background.at(x, y) = glm::vec4(glm::vec3(pixel.sums.background * inv), 1.0f);
     }

@@ -9,12 +9,20 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <vector>
 
 #include "engine/image/pixel_filter.h"
 #include "engine/scene/scene.h"
 #include "engine/trace/gold_layers.h"
 
 namespace rayfold {
+
+// An object whose environment-map layers are rendered (docs/layers.md, version 2), with the
+// objects near it whose reflections in it belong to its local layer (itself is always local).
+struct ReflectorSettings {
+  int object = -1;        // into Scene::objects
+  std::vector<int> near;  // likewise
+};
 
 struct GoldRenderSettings {
   int width = 640;
@@ -47,6 +55,10 @@ struct GoldRenderSettings {
   // Shadow rays pass through smooth dielectrics, attenuated by their transmission (docs/layers.md,
   // "Shadows through glass"); off, glass is opaque to them.
   bool shadows_through_glass = true;
+  // Reflectors get their Fresnel factor and incident light, local and distant, as layers of their
+  // own: one more path per camera sample that hits one first, two where that path meets a local
+  // object. The other layers are the same bits with or without them.
+  std::vector<ReflectorSettings> reflectors;
 };
 
 struct GoldRenderStats {

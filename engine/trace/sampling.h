@@ -172,6 +172,9 @@ class PathSample {
     return {sobol::to_unit(bits[0]), sobol::to_unit(bits[1]), sobol::to_unit(bits[2]), sobol::to_unit(bits[3])};
   }
   Rng& rng() { return rng_; }
+  // Another sequence for the same sample index, independent of this one: for a second estimate
+  // taken beside the path (a reflector's incident light), which must not reuse its dimensions.
+  PathSample derived(uint64_t tag) const { return PathSample(mix64(key_ ^ mix64(tag)), index_); }
 
  private:
   uint64_t key_;

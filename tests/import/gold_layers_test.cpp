@@ -49,6 +49,19 @@ GoldLayers make_layers(int width = 13, int height = 7) {
   return layers;
 }
 
+// make_layers with reflection layers for "ball.1" (version 2); `local`: with the local split.
+GoldLayers make_reflecting_layers(bool local = true) {
+  GoldLayers layers = make_layers();
+  std::mt19937 rng(7);
+  ReflectionLayers r;
+  r.object = "ball.1";
+  r.fresnel = random_image(layers.width, layers.height, rng, false);
+  if (local) r.local = random_image(layers.width, layers.height, rng, true);
+  r.distant = random_image(layers.width, layers.height, rng, false);
+  layers.reflections.push_back(std::move(r));
+  return layers;
+}
+
 void expect_bits_equal(const Image& a, const Image& b, const std::string& what) {
   ASSERT_EQ(a.width(), b.width()) << what;
   ASSERT_EQ(a.height(), b.height()) << what;
@@ -72,8 +85,9 @@ void expect_bad_input(const std::function<void()>& read, const fs::path& file, c
 }
 
 // Writes layers, lets `edit` change the raw EXR, and writes it back as `name`.
-fs::path edited_copy(const test::ScratchDir& dir, const std::string& name, const std::function<void(ExrPart&)>& edit) {
-  write_gold_layers(dir / "original.exr", make_layers());
+fs::path edited_copy(const test::ScratchDir& dir, const std::string& name, const std::function<void(ExrPart&)>& edit,
+                     const GoldLayers& layers = make_layers()) {
+  write_gold_layers(dir / "original.exr", layers);
   ExrFile file = read_exr(dir / "original.exr");
   edit(file.parts.at(0));
   write_exr(dir / name, file);
@@ -136,8 +150,12 @@ TEST(GoldLayers, ReaderRefusesMalformedFiles) {
   fs::path p = edited_copy(dir, "missing.exr", [](ExrPart& part) { remove_channel(part, "ball.1.specular.G"); });
   expect_bad_input(read(p), p, "gold layers have no channel 'ball.1.specular.G'");
 
-  p = edited_copy(dir, "version.exr", [](ExrPart& part) { part.string_attributes["rayfold/layers_version"] = "2"; });
-  expect_bad_input(read(p), p, "unsupported gold-layers version '2' (this reader knows version 1)");
+  p = edited_copy(dir, "version.exr", [](ExrPart& part) { part.string_attributes["rayfold/layers_version"] = "3"; });
+  expect_bad_input(read(p), p, "unsupported gold-layers version '3' (this reader knows versions 1 and 2)");
+
+  p = edited_copy(dir, "unlisted-reflectors.exr",
+                  [](ExrPart& part) { part.string_attributes["rayfold/layers_version"] = "2"; });
+  expect_bad_input(read(p), p, "gold layers version 2 have no 'rayfold/reflectors' attribute");
 
   p = edited_copy(dir, "unversioned.exr",
                   [](ExrPart& part) { part.string_attributes.erase("rayfold/layers_version"); });
@@ -168,6 +186,58 @@ TEST(GoldLayers, ReaderRefusesMalformedFiles) {
   expect_bad_input(read(p), p, "absent.exr");
 }
 
+TEST(GoldLayers, ReflectionLayersRoundTripAsVersion2) {
+  test::ScratchDir dir;
+  for (const bool local : {true, false}) {
+    const GoldLayers written = make_reflecting_layers(local);
+    write_gold_layers(dir / "gold.exr", written);
+    const ExrFile file = read_exr(dir / "gold.exr");
+    const ExrPart& part = file.parts.at(0);
+    EXPECT_EQ(part.string_attributes.at("rayfold/layers_version"), "2");
+    EXPECT_EQ(part.string_attributes.at("rayfold/reflectors"), R"(["ball.1"])");
+    EXPECT_EQ(part.string_attributes.at("rayfold/reflection_split"), local ? "local+distant" : "distant");
+    EXPECT_EQ(part.channels.size(), 4u + 3u + 3u * 7u + 3u + 3u + (local ? 4u : 0u));
+
+    const GoldLayers read = read_gold_layers(dir / "gold.exr");
+    ASSERT_EQ(read.reflections.size(), 1u);
+    const ReflectionLayers* r = read.find_reflection("ball.1");
+    ASSERT_NE(r, nullptr);
+    EXPECT_EQ(read.find_reflection("floor"), nullptr);
+    expect_bits_equal(r->fresnel, written.reflections[0].fresnel, "fresnel");
+    expect_bits_equal(r->distant, written.reflections[0].distant, "distant");
+    EXPECT_EQ(r->local.empty(), !local);
+    if (local) expect_bits_equal(r->local, written.reflections[0].local, "local");
+    expect_bits_equal(read.objects[1].specular, written.objects[1].specular, "specular");
+  }
+}
+
+TEST(GoldLayers, ReaderRefusesMalformedVersion2Files) {
+  test::ScratchDir dir;
+  const auto read = [](const fs::path& p) { return [p] { read_gold_layers(p); }; };
+  const GoldLayers layers = make_reflecting_layers();
+
+  fs::path p = edited_copy(
+      dir, "missing.exr", [](ExrPart& part) { remove_channel(part, "ball.1.local.A"); }, layers);
+  expect_bad_input(read(p), p, "gold layers have no channel 'ball.1.local.A'");
+
+  p = edited_copy(
+      dir, "missing-fresnel.exr", [](ExrPart& part) { remove_channel(part, "ball.1.fresnel.B"); }, layers);
+  expect_bad_input(read(p), p, "gold layers have no channel 'ball.1.fresnel.B'");
+
+  p = edited_copy(
+      dir, "split.exr", [](ExrPart& part) { part.string_attributes["rayfold/reflection_split"] = "distant"; }, layers);
+  expect_bad_input(read(p), p, "channel 'ball.1.local.A', which belongs to no listed layer");
+
+  p = edited_copy(
+      dir, "stranger.exr",
+      [](ExrPart& part) { part.string_attributes["rayfold/reflectors"] = R"(["ball.1","teapot"])"; }, layers);
+  expect_bad_input(read(p), p, "reflector 'teapot', which is no listed object");
+
+  p = edited_copy(
+      dir, "version1.exr", [](ExrPart& part) { part.string_attributes["rayfold/layers_version"] = "1"; }, layers);
+  expect_bad_input(read(p), p, "gold layers version 1 cannot have reflection layers");
+}
+
 TEST(GoldLayers, WriterRefusesInconsistentLayers) {
   test::ScratchDir dir;
   GoldLayers layers = make_layers();
@@ -179,6 +249,14 @@ TEST(GoldLayers, WriterRefusesInconsistentLayers) {
   layers = make_layers();
   layers.objects[2].name = "floor";
   EXPECT_THROW(write_gold_layers(dir / "gold.exr", layers), Error);
+  layers = make_reflecting_layers();
+  layers.reflections[0].object = "ball";
+  EXPECT_THROW(write_gold_layers(dir / "gold.exr", layers), Error);
+  layers = make_reflecting_layers();
+  layers.reflections.push_back(layers.reflections[0]);
+  layers.reflections[1].object = "floor";
+  layers.reflections[1].local = Image();
+  EXPECT_THROW(write_gold_layers(dir / "gold.exr", layers), Error) << "every reflector has a local layer or none";
   EXPECT_FALSE(fs::exists(dir / "gold.exr")) << "a refused write leaves no file";
 }
 

@@ -118,6 +118,31 @@ TEST_F(CyclesImport, WritesGoldLayersThatKeepTheirIdentities) {
       }
     }
     EXPECT_EQ(covered, layers.combined.pixel_count()) << "the camera sees only the closed room";
+
+    // The chrome cube is the scene's one reflector: its Fresnel factor is Cycles' glossy colour
+    // and its incident light the glossy light over it, all distant (no local split).
+    ASSERT_EQ(layers.reflections.size(), 1u);
+    const ReflectionLayers& cube = layers.reflections[0];
+    EXPECT_EQ(cube.object, "cube");
+    EXPECT_TRUE(cube.local.empty());
+    const ObjectLayers& cube_layers = *layers.find("cube");
+    const ExrPart& part = source.parts.at(0);
+    const Image color = part.layer_rgba("ViewLayer.GlossCol", "RGB");
+    const Image direct = part.layer_rgba("ViewLayer.GlossDir", "RGB");
+    const Image indirect = part.layer_rgba("ViewLayer.GlossInd", "RGB");
+    double glossy = 0.0;
+    for (size_t p = 0; p < color.pixel_count(); ++p) {
+      const float c = cube_layers.coverage.pixels()[p].r;
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(cube.fresnel.pixels()[p][k], c * color.pixels()[p][k]);
+        const double gathered = double(c) * (double(direct.pixels()[p][k]) + double(indirect.pixels()[p][k]));
+        ASSERT_NEAR(double(cube.distant.pixels()[p][k]) * double(color.pixels()[p][k]), gathered,
+                    1e-5 * std::abs(gathered) + 1e-7)
+            << "incident × colour gives back the glossy light";
+        glossy += gathered;
+      }
+    }
+    EXPECT_GT(glossy, 0.0) << "the cube reflects something";
   }
   std::printf(
       "8 Cycles samples: worst |sum of coverage - 1| on covered pixels %.3g; worst |diffuse + specular + "
@@ -130,6 +155,9 @@ TEST_F(CyclesImport, WritesGoldLayersThatKeepTheirIdentities) {
   EXPECT_EQ(report["import"]["samples"], kSamples);
   EXPECT_EQ(report["import"]["imported"], kSamples);
   EXPECT_EQ(report["import"]["layout"], "cycles");
+  EXPECT_EQ(report["import"]["reflectors"], nlohmann::json::array({"cube"}));
+  EXPECT_EQ(report["import"]["reflection_split"], "distant");
+  EXPECT_NE(report["import"]["notes"][0].get<std::string>().find("the local split is unavailable"), std::string::npos);
 
   // Unchanged sources are not imported again.
   const auto written = fs::last_write_time(work / "samples/3/gold.exr");
@@ -153,6 +181,20 @@ TEST_F(CyclesImport, MissingChannelsWriteNothing) {
   const fs::path work = dir_ / "work";
   expect_one_line_error(run_import(space_, work, from), 65,
                         {"EXR has no channel 'ViewLayer.DiffInd.G'", sample_file(from, 5).string(), "sample 5"});
+  EXPECT_FALSE(fs::exists(work));
+}
+
+TEST_F(CyclesImport, MissingGlossyPassesOfAReflectorWriteNothing) {
+  const fs::path from = dir_ / "from";
+  link_samples(from);
+  ExrFile broken = read_exr(sample_file(cornell_dir(), 2));
+  std::erase_if(broken.parts[0].channels, [](const ExrChannel& c) { return c.name == "ViewLayer.GlossCol.B"; });
+  fs::remove(sample_file(from, 2));
+  write_exr(sample_file(from, 2), broken);
+
+  const fs::path work = dir_ / "work";
+  expect_one_line_error(run_import(space_, work, from), 65,
+                        {"EXR has no channel 'ViewLayer.GlossCol.B'", "Glossy Direct, Indirect and Color", "sample 2"});
   EXPECT_FALSE(fs::exists(work));
 }
 

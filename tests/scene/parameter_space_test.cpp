@@ -349,7 +349,7 @@ TEST(ParameterSpace, BadInput) {
   d["blocks"] = {8, 8};
   expect_bad_space(d,
                    "unknown field 'blocks' (expected version, scene, camera, image, samples_per_pixel, clamp_direct, "
-                   "clamp_indirect, noise_threshold, min_samples, block, stagger, dimensions)");
+                   "clamp_indirect, noise_threshold, min_samples, block, stagger, dimensions, envmap)");
   d = demo_space();
   d["clamp_indirect"] = -1;
   expect_bad_space(d, "field 'clamp_indirect' must not be negative (0 turns it off), not -1");
@@ -416,6 +416,78 @@ TEST(ParameterSpace, BadInput) {
   d = demo_space();
   d["camera"] = "eye";
   expect_bad_space(d, "field 'camera': the scene has no camera node 'eye' (cameras: camera)", true);
+}
+
+// demo_scene() with objects: a chrome vase, a glossy tile floor, rough walls, glass and a lamp.
+Scene scene_with_materials() {
+  Scene s = demo_scene();
+  const auto material = [&](const char* name, float metallic, float roughness) {
+    Material m;
+    m.name = name;
+    m.metallic = metallic;
+    m.roughness = roughness;
+    s.materials.push_back(m);
+    return static_cast<int>(s.materials.size() - 1);
+  };
+  const int chrome = material("chrome", 1.0f, 0.05f), tiles = material("tiles", 0.0f, 0.15f);
+  const int paint = material("paint", 0.0f, 0.9f), rough_metal = material("brushed", 1.0f, 0.8f);
+  const int glass = material("glass", 0.0f, 0.0f), lamp = material("lamp", 1.0f, 0.1f);
+  s.materials[size_t(glass)].transmission = 1.0f;
+  s.materials[size_t(lamp)].emissive = glm::vec3(4.0f);
+  const std::pair<const char*, int> objects[] = {{"vase", chrome},     {"floor", tiles}, {"walls", paint},
+                                                 {"pan", rough_metal}, {"cup", glass},   {"lamp", lamp}};
+  for (const auto& [name, m] : objects) s.objects.push_back(Object{.name = name, .node = 1, .material = m, .mesh = {}});
+  return s;
+}
+
+TEST(ParameterSpace, ReflectorsAreTheSmoothOpaqueObjectsUnlessListed) {
+  const Scene scene = scene_with_materials();
+  ParameterSpace space = parse(demo_space());
+  space.bind(scene);
+  std::vector<std::string> chosen;
+  for (const EnvironmentMapObject& e : space.environment_maps()) chosen.push_back(e.object);
+  EXPECT_EQ(chosen, (std::vector<std::string>{"vase", "floor"}))
+      << "metallic or smooth, opaque, not emissive, roughness at most 0.5";
+
+  json d = demo_space();
+  d["envmap"] = json::array({"walls", {{"object", "vase"}, {"near", {"floor", "cup"}}}});
+  space = parse(d);
+  space.bind(scene);
+  ASSERT_EQ(space.environment_maps().size(), 2u);
+  EXPECT_EQ(space.environment_maps()[0].object, "walls");
+  EXPECT_EQ(space.environment_maps()[0].index, 2);
+  EXPECT_TRUE(space.environment_maps()[0].near_indices.empty());
+  EXPECT_EQ(space.environment_maps()[1].index, 0);
+  EXPECT_EQ(space.environment_maps()[1].near_indices, (std::vector<int>{1, 4}));
+
+  d["envmap"] = json::array();
+  space = parse(d);
+  space.bind(scene);
+  EXPECT_TRUE(space.environment_maps().empty()) << "an empty list turns environment maps off";
+}
+
+TEST(ParameterSpace, EnvironmentMapObjectsMustBeInTheScene) {
+  const auto expect_bad = [](const json& envmap, const std::string& needle) {
+    json d = demo_space();
+    d["envmap"] = envmap;
+    try {
+      ParameterSpace space = parse(d);
+      space.bind(scene_with_materials());
+      ADD_FAILURE() << "expected a bad-input error containing '" << needle << "'";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("/spaces/space.json"), std::string::npos) << e.what();
+    }
+  };
+  expect_bad(json::array({"teapot"}), "field 'envmap': reflector 'teapot' is not an object of the scene");
+  expect_bad(json::array({{{"object", "vase"}, {"near", {"stool"}}}}),
+             "field 'envmap': near object of 'vase' 'stool' is not an object of the scene");
+  expect_bad(json::array({{{"object", "vase"}, {"near", {"vase"}}}}), "'vase' lists itself as a near object");
+  expect_bad(json::array({"vase", "vase"}), "field 'envmap' lists 'vase' twice");
+  expect_bad("vase", "field 'envmap' must be an array of object names");
+  expect_bad(json::array({7}), "field 'envmap[0]' must be an object name, not 7");
+  expect_bad(json::array({{{"object", "vase"}, {"far", {}}}}), "field 'envmap[0]' has unknown field 'far'");
 }
 
 TEST(ParameterSpace, MalformedJsonIsBadInput) {

@@ -568,5 +568,112 @@ TEST(GoldRenderer, MalformedMeshIsBadInputNamingTheObject) {
   }
 }
 
+// Reflection layers (docs/layers.md, version 2). A perfect mirror quad at z = 0 facing +z, seen
+// obliquely from the camera; behind the camera a large sky of radiance 1 facing the mirror, and a
+// red Lambertian box, lit by a point light, that the mirror shows in a strip. Objects: 0 mirror,
+// 1 sky, 2 box.
+Scene reflection_scene() {
+  Scene scene;
+  add_object(scene, "mirror", test::make_quad(0.5f, 0.5f), test::mirror(glm::vec3(0.9f)));
+  add_object(scene, "sky", test::make_quad(20.0f, 20.0f), test::emitter(glm::vec3(1.0f)),
+             glm::translate(glm::mat4(1.0f), {0.0f, 0.0f, 6.0f}) *
+                 glm::rotate(glm::mat4(1.0f), std::numbers::pi_v<float>, {0, 1, 0}));
+  add_object(scene, "box", test::make_box({0.95f, -0.25f, 1.55f}, {1.45f, 0.25f, 2.05f}),
+             test::lambert(glm::vec3(0.8f, 0.1f, 0.1f)));
+  test::add_point_light(scene, {0.6f, 0.0f, 1.0f}, glm::vec3(1.0f));
+  add_camera(scene, {-2.0f, 0.0f, 3.0f}, {0.0f, 0.0f, 0.0f}, 0.5f);
+  return scene;
+}
+
+GoldRenderSettings reflection_settings(std::vector<int> near) {
+  GoldRenderSettings s = small_settings(48, 36, 16);
+  s.reflectors = {ReflectorSettings{.object = 0, .near = std::move(near)}};
+  return s;
+}
+
+TEST(GoldReflections, MirrorSpecularIsFresnelTimesTheSkyItReflects) {
+  const Scene scene = reflection_scene();
+  const GoldLayers layers = render_gold(scene, scene.cameras[0], reflection_settings({}));
+  ASSERT_EQ(layers.reflections.size(), 1u);
+  const ReflectionLayers& r = layers.reflections[0];
+  EXPECT_EQ(r.object, "mirror");
+  const ObjectLayers& mirror = layers.objects[0];
+  size_t sky_pixels = 0;
+  for (int y = 0; y < layers.height; ++y)
+    for (int x = 0; x < layers.width; ++x) {
+      const float coverage = mirror.coverage.at(x, y).r;
+      ASSERT_EQ(r.local.at(x, y), glm::vec4(0.0f)) << "a flat mirror does not see itself, and nothing is near";
+      if (coverage == 0.0f) {
+        ASSERT_EQ(glm::vec3(r.fresnel.at(x, y)) + glm::vec3(r.distant.at(x, y)), glm::vec3(0.0f));
+        continue;
+      }
+      // Where every sample's reflection is the sky, the incident light is exactly its radiance
+      // and the specular layer is Fresnel times it, bit for bit (a delta lobe, weight F).
+      if (coverage == 1.0f && glm::vec3(r.distant.at(x, y)) == glm::vec3(1.0f)) {
+        ++sky_pixels;
+        ASSERT_EQ(glm::vec3(mirror.specular.at(x, y)), glm::vec3(r.fresnel.at(x, y))) << x << "," << y;
+        const float cos_view = glm::dot(glm::normalize(glm::vec3(-2.0f, 0.0f, 3.0f)), glm::vec3(0, 0, 1));
+        ASSERT_NEAR(r.fresnel.at(x, y).r, fresnel_schlick(glm::vec3(0.9f), glm::vec3(1.0f), cos_view).r, 2e-3)
+            << "Schlick's reflectance of the metal at about the view's angle";
+      }
+    }
+  EXPECT_GT(sky_pixels, 120u);
+}
+
+TEST(GoldReflections, NearObjectsAreLocalAndTheDistantLayerSeesThroughThem) {
+  const Scene scene = reflection_scene();
+  const GoldLayers far = render_gold(scene, scene.cameras[0], reflection_settings({}));
+  const GoldLayers near = render_gold(scene, scene.cameras[0], reflection_settings({2}));
+  const ReflectionLayers &as_distant = far.reflections[0], &as_local = near.reflections[0];
+  const ObjectLayers& mirror = near.objects[0];
+  size_t box_pixels = 0;
+  std::vector<double> residual;
+  glm::dvec3 local_light(0.0), distant_light(0.0);  // over those pixels, near and far
+  for (int y = 0; y < near.height; ++y)
+    for (int x = 0; x < near.width; ++x) {
+      const glm::vec4 local = as_local.local.at(x, y);
+      ASSERT_LE(local.a, mirror.coverage.at(x, y).r);
+      if (mirror.coverage.at(x, y).r != 1.0f || local.a != 1.0f) continue;
+      ++box_pixels;
+      // Every reflected ray met the box first: its light is local, and the distant layer is
+      // the sky behind it; listed as distant, the box's red is the distant layer's.
+      ASSERT_EQ(glm::vec3(as_local.distant.at(x, y)), glm::vec3(1.0f)) << x << "," << y;
+      local_light += glm::dvec3(local);
+      distant_light += glm::dvec3(as_distant.distant.at(x, y));
+      ASSERT_EQ(as_distant.local.at(x, y), glm::vec4(0.0f));
+      // The path's own estimate and the layers' agree in expectation: specular = F·local here.
+      residual.push_back(double(mirror.specular.at(x, y).r) - double(as_local.fresnel.at(x, y).r) * local.r);
+    }
+  ASSERT_GE(box_pixels, 20u);
+  EXPECT_GT(local_light.r, 2.0 * local_light.g) << "the red box, as the local layer";
+  EXPECT_GT(distant_light.r, 2.0 * distant_light.g) << "the red box, as the distant layer when not near";
+  double mean = 0.0, square = 0.0;
+  for (double d : residual) mean += d / double(residual.size());
+  for (double d : residual) square += (d - mean) * (d - mean) / double(residual.size() - 1);
+  const double standard_error = std::sqrt(square / double(residual.size()));
+  EXPECT_NEAR(mean, 0.0, 4.0 * standard_error + 1e-6) << "over " << residual.size() << " pixels";
+}
+
+TEST(GoldReflections, OtherLayersAreTheSameBitsWithOrWithoutReflectors) {
+  const Scene scene = layer_scene();
+  GoldRenderSettings settings = small_settings(40, 30, 4);
+  const GoldLayers plain = render_gold(scene, scene.cameras[0], settings);
+  // The mirror box and the glossy plastic box, listed out of order: the layers come in object order.
+  settings.reflectors = {ReflectorSettings{.object = 3, .near = {0}}, ReflectorSettings{.object = 1, .near = {}}};
+  const GoldLayers reflecting = render_gold(scene, scene.cameras[0], settings);
+  expect_identical(plain, reflecting);
+  ASSERT_EQ(reflecting.reflections.size(), 2u);
+  EXPECT_EQ(reflecting.reflections[0].object, "mirror");
+  EXPECT_EQ(reflecting.reflections[1].object, "plastic");
+  double plastic_local = 0.0;
+  for (const glm::vec4& p : reflecting.reflections[1].local.pixels()) plastic_local += p.a;
+  EXPECT_GT(plastic_local, 0.0) << "the plastic box reflects the floor it stands on, listed as near";
+
+  settings.reflectors = {ReflectorSettings{.object = 1, .near = {}}, ReflectorSettings{.object = 1, .near = {}}};
+  EXPECT_THROW((void)render_gold(scene, scene.cameras[0], settings), Error);
+  settings.reflectors = {ReflectorSettings{.object = 9, .near = {}}};
+  EXPECT_THROW((void)render_gold(scene, scene.cameras[0], settings), Error);
+}
+
 }  // namespace
 }  // namespace rayfold
