@@ -4,6 +4,8 @@ rayfold_shader_constants(TARGET rayfold_shader_constants)
 rayfold_add_shaders(TARGET rayfold_shaders SOURCES
   object_textured.frag
   object_chart.vert
+  object_envmap.frag
+  object_envmap.vert
   capture_compact.comp
   dct_inverse.comp
   display_filter.comp

@@ -95,7 +95,7 @@ void GpuImage::transition(const vk::raii::CommandBuffer& cmd, vk::ImageLayout la
 size_t GpuImage::level_chain_bytes() const {
   size_t bytes = 0;
   for (uint32_t m = 0; m < desc_.mip_levels; ++m)
-    bytes += size_t{mip_size(desc_.width, m)} * mip_size(desc_.height, m) * bytes_per_texel(desc_.format);
+    bytes += size_t{mip_size(desc_.width, m)} * mip_size(desc_.height, m) * bytes_per_texel(desc_.format) * layers();
   return bytes;
 }
 
@@ -103,9 +103,11 @@ void GpuImage::record_upload_levels(const vk::raii::CommandBuffer& cmd, vk::Buff
   std::vector<vk::BufferImageCopy> copies;
   for (uint32_t m = 0; m < desc_.mip_levels; ++m) {
     const uint32_t w = mip_size(desc_.width, m), h = mip_size(desc_.height, m);
-    copies.push_back(
-        vk::BufferImageCopy{.bufferOffset = offset, .imageSubresource = {aspect(), m, 0, 1}, .imageExtent = {w, h, 1}});
-    offset += vk::DeviceSize{w} * h * bytes_per_texel(desc_.format);
+    // A level's layers one after another: a cube map's faces in Vulkan's order.
+    copies.push_back(vk::BufferImageCopy{.bufferOffset = offset,
+                                         .imageSubresource = {aspect(), m, 0, layers()},
+                                         .imageExtent = {w, h, 1}});
+    offset += vk::DeviceSize{w} * h * bytes_per_texel(desc_.format) * layers();
   }
   transition(cmd, vk::ImageLayout::eTransferDstOptimal);
   cmd.copyBufferToImage(staging, *image_, vk::ImageLayout::eTransferDstOptimal, copies);

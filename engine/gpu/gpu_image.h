@@ -46,8 +46,9 @@ class GpuImage {
   // Records a barrier moving every subresource to `layout`, ordered after all earlier work.
   void transition(const vk::raii::CommandBuffer& cmd, vk::ImageLayout layout);
 
-  // Records the copy of every level of layer 0 from `staging` at `offset` (the levels tightly
-  // packed one after another, level 0 first) and leaves the image ready to sample.
+  // Records the copy of every level of every layer from `staging` at `offset` (the levels tightly
+  // packed one after another, level 0 first, each level's layers in order) and leaves the image
+  // ready to sample.
   void record_upload_levels(const vk::raii::CommandBuffer& cmd, vk::Buffer staging, vk::DeviceSize offset = 0);
   // Bytes `staging` must hold for record_upload_levels.
   size_t level_chain_bytes() const;

@@ -16,6 +16,7 @@
 #include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
 
+#include "engine/gpu/buffer.h"
 #include "engine/gpu/chart_mapping.h"
 #include "engine/gpu/context.h"
 #include "engine/gpu/gpu_image.h"
@@ -23,6 +24,7 @@
 #include "engine/gpu/render_target.h"
 #include "engine/gpu/scene_geometry.h"
 #include "engine/image/image.h"
+#include "engine/scene/impostor.h"
 #include "engine/scene/scene.h"
 
 namespace rayfold::gpu {
@@ -45,6 +47,26 @@ static_assert(offsetof(ObjectPushConstants, uv_row1) == 80);
 ObjectPushConstants object_push_constants(const glm::mat4& clip_from_object,
                                           const glm::mat3x2& uv_to_texture = glm::mat3x2(1, 0, 0, 1, 0, 0));
 
+// Environment-mapped passes' uniforms (object_envmap.vert/.frag), the std140 layout of
+// shaders/include/object_envmap.glsl: the object's placement, the eye, the impostor and the map's
+// origin, and a MIP bias for glossy reflectors.
+struct EnvironmentTexgen {
+  glm::mat4 world_from_object;
+  glm::vec4 normal_row0, normal_row1, normal_row2;  // rows of the normal matrix (inverse transpose)
+  glm::vec4 eye;
+  glm::vec4 impostor;     // xyz centre, w the shape (kImpostorBox, kImpostorEllipsoid)
+  glm::vec4 half_extent;  // xyz, w the MIP bias
+  glm::vec4 origin;
+};
+static_assert(sizeof(EnvironmentTexgen) == 176);
+static_assert(offsetof(EnvironmentTexgen, normal_row0) == 64);
+static_assert(offsetof(EnvironmentTexgen, eye) == 112);
+static_assert(offsetof(EnvironmentTexgen, impostor) == 128);
+static_assert(offsetof(EnvironmentTexgen, half_extent) == 144);
+static_assert(offsetof(EnvironmentTexgen, origin) == 160);
+EnvironmentTexgen environment_texgen(const glm::mat4& world_from_object, const glm::vec3& eye, const Impostor& impostor,
+                                     float lod_bias = 0.0f);
+
 // `fragment` is depth_only.frag for the pre-pass (depth_write) or a shader sampling the texture at
 // binding 0, e.g. object_textured.frag.
 GraphicsPipelineDesc object_raster_pipeline(const std::string& fragment, bool depth_write,
@@ -58,6 +80,9 @@ Mesh with_branch_cut(const Mesh& mesh, const ChartMapping& mapping);
 // its mip_size.
 GpuImage upload_texture(Context& context, uint32_t width, uint32_t height, uint32_t levels,
                         std::span<const glm::vec4> texels);
+// An RGBA32F cube map of faces size × size and `levels` levels: each level's six faces in
+// Vulkan's order (+X, −X, +Y, −Y, +Z, −Z), each row-major, level 0 first (TexelLayout::cube_chain).
+GpuImage upload_cube_map(Context& context, uint32_t size, uint32_t levels, std::span<const glm::vec4> texels);
 
 // A scene's objects on the device with the depth pre-pass and the textured pipeline.
 class ObjectRaster {
@@ -77,12 +102,21 @@ class ObjectRaster {
   Image render_textured(const Scene& scene, const glm::mat4& clip_from_world, size_t object,
                         const glm::mat3x2& uv_to_texture, const GpuImage& texture, const vk::raii::Sampler& sampler,
                         uint32_t width, uint32_t height);
+  // Records one rendering of `object` through cube map `environment` as `texgen` (a uniform
+  // buffer holding an EnvironmentTexgen) looks it up, over the depth pre-pass, colour cleared first.
+  void record_environment_mapped(const vk::raii::CommandBuffer& cmd, const Scene& scene,
+                                 const glm::mat4& clip_from_world, size_t object, const Buffer& texgen,
+                                 const GpuImage& environment, const vk::raii::Sampler& sampler, RenderTarget& target,
+                                 std::optional<vk::Rect2D> area = std::nullopt);
 
  private:
   Context& context_;
   SceneGeometry geometry_;
   GraphicsPipeline depth_pipeline_;
   GraphicsPipeline textured_pipeline_;
+  // Built on first use: a pipeline costs lavapipe's JIT tens of milliseconds, and most rasters
+  // draw no reflector.
+  std::optional<GraphicsPipeline> environment_pipeline_;
 };
 
 }  // namespace rayfold::gpu

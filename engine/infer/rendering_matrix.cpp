@@ -21,12 +21,19 @@ TexelLayout TexelLayout::full_chain(uint32_t width, uint32_t height) {
   return layout;
 }
 
+TexelLayout TexelLayout::cube_chain(uint32_t size) {
+  TexelLayout layout = full_chain(size, size);
+  layout.faces = 6;
+  for (uint32_t m = 0; m < layout.levels; ++m) layout.level_offset[m] *= 6;
+  return layout;
+}
+
 uint32_t TexelLayout::level_width(uint32_t level) const { return std::max(1u, width >> level); }
 uint32_t TexelLayout::level_height(uint32_t level) const { return std::max(1u, height >> level); }
 
 uint32_t TexelLayout::texel_count() const {
   if (levels == 0) return 0;
-  return level_offset.back() + level_width(levels - 1) * level_height(levels - 1);
+  return level_offset.back() + faces * level_width(levels - 1) * level_height(levels - 1);
 }
 
 std::vector<uint8_t> level0_finest_levels(const RenderingMatrix& a, uint32_t margin) {

@@ -15,18 +15,22 @@
 
 namespace rayfold {
 
-// The texel columns of a square-or-rectangular texture with a full MIP chain, level 0 first.
+// The texel columns of a square-or-rectangular texture with a full MIP chain, level 0 first; or
+// of a cube map's six faces (Vulkan's order +X, −X, +Y, −Y, +Z, −Z), the faces of each level
+// after one another, as the device stores and uploads them.
 struct TexelLayout {
   uint32_t width = 0;
   uint32_t height = 0;
   uint32_t levels = 0;
+  uint32_t faces = 1;                  // 6 for a cube map
   std::vector<uint32_t> level_offset;  // first column of each level; back() + last level = count
 
   static TexelLayout full_chain(uint32_t width, uint32_t height);
+  static TexelLayout cube_chain(uint32_t size);
   uint32_t level_width(uint32_t level) const;
   uint32_t level_height(uint32_t level) const;
-  uint32_t column(uint32_t level, uint32_t x, uint32_t y) const {
-    return level_offset[level] + y * level_width(level) + x;
+  uint32_t column(uint32_t level, uint32_t x, uint32_t y, uint32_t face = 0) const {
+    return level_offset[level] + (face * level_height(level) + y) * level_width(level) + x;
   }
   uint32_t texel_count() const;
 };

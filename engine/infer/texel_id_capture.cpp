@@ -12,73 +12,12 @@
 #include "engine/core/log.h"
 #include "engine/core/thread_pool.h"
 #include "engine/core/timing.h"
-#include "shaders/constants.h"  // generated from shaders/include/*.glsl
+#include "engine/infer/probe_passes.h"
 
 namespace rayfold {
 namespace {
 
 using gpu::FilterMode;
-
-// Mirrors shaders/include/capture_compact.glsl; the asserts state the offsets GLSL gives it.
-struct CompactParams {
-  uint32_t width;         // of the whole target: pixel indices are y·width + x
-  uint32_t x0, y0, w, h;  // the rectangle to scan
-  uint32_t capacity;      // entries the entry buffer holds
-  uint32_t encoding;      // ProbeEncoding
-  uint32_t pass;          // the pass's index in its submission, written into each entry
-};
-static_assert(sizeof(CompactParams) == 32);
-static_assert(offsetof(CompactParams, width) == 0);
-static_assert(offsetof(CompactParams, x0) == 4);
-static_assert(offsetof(CompactParams, y0) == 8);
-static_assert(offsetof(CompactParams, w) == 12);
-static_assert(offsetof(CompactParams, h) == 16);
-static_assert(offsetof(CompactParams, capacity) == 20);
-static_assert(offsetof(CompactParams, encoding) == 24);
-static_assert(offsetof(CompactParams, pass) == 28);
-
-// The pixels the object can cover: its vertices' projections, widened by two pixels for the
-// rasterizer's and the filter's reach, clamped to the target. The whole target when a vertex
-// lies at or behind the eye plane, where projection no longer bounds it.
-vk::Rect2D screen_rectangle(const Mesh& mesh, const glm::mat4& clip_from_object, uint32_t width, uint32_t height) {
-  const vk::Rect2D whole{{0, 0}, {width, height}};
-  if (mesh.positions.empty()) return whole;
-  glm::vec2 lo(INFINITY), hi(-INFINITY);
-  for (const glm::vec3& p : mesh.positions) {
-    const glm::vec4 c = clip_from_object * glm::vec4(p, 1.0f);
-    if (!(c.w > 1e-6f)) return whole;
-    const glm::vec2 pixel = (glm::vec2(c) / c.w * 0.5f + 0.5f) * glm::vec2(width, height);
-    lo = glm::min(lo, pixel);
-    hi = glm::max(hi, pixel);
-  }
-  const auto x0 = static_cast<int64_t>(std::floor(std::clamp(lo.x - 2.0f, 0.0f, float(width))));
-  const auto y0 = static_cast<int64_t>(std::floor(std::clamp(lo.y - 2.0f, 0.0f, float(height))));
-  const auto x1 = static_cast<int64_t>(std::ceil(std::clamp(hi.x + 2.0f, 0.0f, float(width))));
-  const auto y1 = static_cast<int64_t>(std::ceil(std::clamp(hi.y + 2.0f, 0.0f, float(height))));
-  // Off screen: one pixel, which the object cannot cover, keeps the pass well formed.
-  if (x1 <= x0 || y1 <= y0) return {{0, 0}, {1, 1}};
-  return {{int32_t(x0), int32_t(y0)}, {uint32_t(x1 - x0), uint32_t(y1 - y0)}};
-}
-
-uint32_t check_code(uint32_t id) { return ((id * 2654435761u) >> 16) & 0xFFFFu; }
-
-// How a probe texture's channels report a pixel's probe weights, mirrored by
-// shaders/capture_compact.comp (CompactParams::encoding).
-enum class ProbeEncoding : uint32_t {
-  // R weighs the one probe; G, B name its column in 16-bit halves and A checks them.
-  Split = 0,
-  // R, G, B weigh three probes side by side and A names the first one's column: for the filters
-  // that return a constant region's value exactly, which then needs no check.
-  Clustered = 1,
-  // R and B weigh two probes side by side, G names their cell among the pass's cells and A checks
-  // it: the anisotropic filter's normalization keeps a constant only to 1 ± ε, so the name must
-  // stay small (below 2^16) and checked, and the host maps it back to a column.
-  Paired = 2,
-};
-
-static_assert(uint32_t(ProbeEncoding::Split) == glsl::capture_compact::kEncodingSplit &&
-              uint32_t(ProbeEncoding::Clustered) == glsl::capture_compact::kEncodingClustered &&
-              uint32_t(ProbeEncoding::Paired) == glsl::capture_compact::kEncodingPaired);
 
 // Which texels one pass probes: a grid of spacing (sx, sy) at offset (ox, oy) on the levels
 // ≡ phase (mod level_spacing). Along an axis that wraps the grid is cyclic. With a cluster of 3
@@ -286,12 +225,6 @@ std::vector<glm::vec4> level_texels(const TexelLayout& layout) {
   return texels;
 }
 
-// One (pixel, column, weight) entry of A as a probe pass found it.
-struct CaptureEntry {
-  uint32_t pixel, column;
-  float weight;
-};
-
 // A spacing that is enough along a clamped axis, made cyclic along a repeating one.
 uint32_t axis_spacing(uint32_t minimum, const TexelLayout& layout, bool wraps, bool x_axis) {
   return wraps ? wrapping_spacing(minimum, layout, x_axis) : minimum;
@@ -407,284 +340,6 @@ std::vector<ProbeGrid> passes_of(const ProbeGrid& grid, int32_t only_phase = -1)
               {grid.sx, grid.sy, ox, oy, grid.level_spacing, phase, grid.wrap_x, grid.wrap_y, grid.cluster});
   return passes;
 }
-
-// Probe passes over the depth pre-pass in `target`, many to a submission: each draws the object
-// with its probe texture, then capture_compact.comp turns the selected pixels into entries on the
-// device and flags those where two neighbourhoods met. Passes draw and scan only the rectangle
-// around the selected pixels: a small object's thousands of anisotropic passes would otherwise
-// clear and compact the whole target each time, and the pixels captured again are a few. Where
-// the selected pixels are sparse in that rectangle (silhouette pixels along an edge), the depth
-// buffer holds the pre-pass depth only in their 2×2 quads and 0 elsewhere, so the draw shades
-// those quads alone: a wide footprint's fragment is the costly part of a pass, and a selected
-// pixel's quad, hence its derivatives and footprint, is shaded as before.
-class ProbePasses {
- public:
-  ProbePasses(gpu::Context& context, gpu::ObjectRaster& raster, const gpu::ComputePipeline& compact_pipeline,
-              const Scene& scene, const glm::mat4& clip_from_world, const CaptureRequest& request,
-              const TexelLayout& layout, gpu::RenderTarget& target, uint32_t probes_per_cell)
-      : context_(context),
-        raster_(raster),
-        compact_pipeline_(compact_pipeline),
-        scene_(scene),
-        clip_from_world_(clip_from_world),
-        request_(request),
-        layout_(layout),
-        target_(target),
-        pixel_count_(uint32_t(target.width()) * target.height()),
-        entries_per_pixel_(probes_per_cell),
-        capacity_(pixel_count_ * entries_per_pixel_),
-        entries_(context, size_t{capacity_} * sizeof(glm::uvec4), vk::BufferUsageFlagBits::eStorageBuffer,
-                 gpu::MemoryUse::Readback),
-        counters_(context, 2 * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer, gpu::MemoryUse::Readback),
-        selected_(context, size_t{pixel_count_} * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer,
-                  gpu::MemoryUse::Upload),
-        conflicted_(context, size_t{pixel_count_} * sizeof(uint32_t), vk::BufferUsageFlagBits::eStorageBuffer,
-                    gpu::MemoryUse::Readback),
-        sampler_(gpu::make_sampler(context, request.filter, request.address_u, request.address_v)),
-        texture_(context,
-                 gpu::ImageDesc{.format = gpu::kObjectRasterFormat,
-                                .width = layout.width,
-                                .height = layout.height,
-                                .mip_levels = layout.levels,
-                                .usage = vk::ImageUsageFlagBits::eSampled | vk::ImageUsageFlagBits::eTransferDst}),
-        chain_bytes_(texture_.level_chain_bytes()),
-        slots_(uint32_t(std::clamp<size_t>(kStagingBudget / chain_bytes_, 1, kMaxBatch))),
-        staging_(context, chain_bytes_ * slots_, vk::BufferUsageFlagBits::eTransferSrc, gpu::MemoryUse::Upload),
-        prepass_depth_(context, gpu::ImageDesc{.format = target.depth().desc().format,
-                                               .width = target.width(),
-                                               .height = target.height(),
-                                               .usage = vk::ImageUsageFlagBits::eSampled}) {
-    if (!staging_.host_visible() || chain_bytes_ != size_t{layout.texel_count()} * sizeof(glm::vec4))
-      throw internal_error("capture: probe staging is not mapped, or a chain is not {} RGBA32F texels",
-                           layout.texel_count());
-    const Object& object = scene.objects[request.object];
-    object_area_ =
-        screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), target.width(), target.height());
-    context.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-      const vk::Rect2D whole{{0, 0}, {target.width(), target.height()}};
-      copy_depth(cmd, target_.depth(), prepass_depth_, std::span(&whole, 1));
-    });
-  }
-
-  // Every pixel of the object's rectangle on screen: what the first pass set captures.
-  std::vector<uint32_t> object_pixels() const {
-    std::vector<uint32_t> pixels;
-    pixels.reserve(size_t{object_area_.extent.width} * object_area_.extent.height);
-    for (uint32_t y = 0; y < object_area_.extent.height; ++y)
-      for (uint32_t x = 0; x < object_area_.extent.width; ++x)
-        pixels.push_back((object_area_.offset.y + y) * target_.width() + object_area_.offset.x + x);
-    return pixels;
-  }
-
-  // The pixels (ascending target indices) whose entries the next passes find; their conflict
-  // flags start clear.
-  // `covered`, where known (else 0), is how many pixels a pass shades unmasked.
-  void select(std::span<const uint32_t> pixels, uint32_t covered = 0) {
-    std::vector<uint32_t> mask(pixel_count_, 0u);
-    uint32_t x0 = target_.width(), y0 = target_.height(), x1 = 0, y1 = 0;
-    for (uint32_t p : pixels) {
-      mask[p] = 1u;
-      const uint32_t x = p % target_.width(), y = p / target_.width();
-      x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x + 1), y1 = std::max(y1, y + 1);
-    }
-    selected_.upload(context_, std::span<const uint32_t>(mask));
-    std::fill(mask.begin(), mask.end(), 0u);
-    conflicted_.upload(context_, std::span<const uint32_t>(mask));
-    selected_count_ = uint32_t(pixels.size());
-    conflicts_ = 0;
-    if (pixels.empty()) return;
-    // Drawn two pixels wider than the selection, clamped to the object's rectangle, so every
-    // selected pixel's 2×2 quad (its derivatives, hence its footprint) is shaded as before.
-    const int32_t ax0 = object_area_.offset.x, ay0 = object_area_.offset.y;
-    const int32_t ax1 = ax0 + int32_t(object_area_.extent.width), ay1 = ay0 + int32_t(object_area_.extent.height);
-    const int32_t rx0 = std::max(ax0, int32_t(x0) - 2), ry0 = std::max(ay0, int32_t(y0) - 2);
-    const int32_t rx1 = std::min(ax1, int32_t(x1) + 2), ry1 = std::min(ay1, int32_t(y1) + 2);
-    area_ = vk::Rect2D{{rx0, ry0}, {uint32_t(rx1 - rx0), uint32_t(ry1 - ry0)}};
-    mask_depth(pixels, covered);
-    compact_ = {
-        target_.width(), uint32_t(rx0), uint32_t(ry0), area_.extent.width, area_.extent.height, capacity_, 0, 0};
-  }
-
-  // Runs the passes (of one grid, so one encoding), as many to a submission as the entry buffer
-  // (one entry per selected pixel and probe channel at most) and the staging memory allow,
-  // appending their entries to `found`.
-  void run(std::span<const ProbeGrid> passes, std::vector<CaptureEntry>& found) {
-    if (selected_count_ == 0 || passes.empty()) return;
-    const ProbeEncoding encoding = passes[0].encoding();
-    if (passes[0].cluster_probes() > entries_per_pixel_)
-      throw internal_error("capture: {} probes a cell, the entry buffer holds {} a pixel", passes[0].cluster,
-                           entries_per_pixel_);
-    compact_.encoding = uint32_t(encoding);
-    const size_t batch = std::clamp<size_t>(capacity_ / (size_t{selected_count_} * entries_per_pixel_), 1, slots_);
-    for (size_t first = 0; first < passes.size(); first += batch) {
-      const size_t count = std::min(batch, passes.size() - first);
-      auto start = Clock::now();
-      // Written straight into the mapped staging memory: one pass over each chain, not a write
-      // and then a copy of it.
-      for (size_t k = 0; k < count; ++k)
-        write_probe_texels(layout_, passes[first + k],
-                           std::span(reinterpret_cast<glm::vec4*>(staging_.mapped() + k * chain_bytes_),
-                                     layout_.texel_count()),
-                           pool_);
-      staging_.flush();
-      seconds_.probes += seconds_since(start);
-      start = Clock::now();
-      const uint32_t zero[2] = {0, 0};
-      counters_.upload(context_, std::as_bytes(std::span(zero)));
-      context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-        for (size_t k = 0; k < count; ++k) {
-          // The transition into the copy waits for the previous pass's drawing to stop sampling.
-          texture_.record_upload_levels(cmd, staging_.handle(), k * chain_bytes_);
-          raster_.record_textured(cmd, scene_, clip_from_world_, request_.object, request_.uv_transform, texture_,
-                                  sampler_, target_, area_);
-          target_.color(0).transition(cmd, vk::ImageLayout::eGeneral);
-          compact_pipeline_.bind(cmd, gpu::DescriptorWrites()
-                                          .storage_image(0, target_.color(0))
-                                          .storage_buffer(1, entries_)
-                                          .storage_buffer(2, counters_)
-                                          .storage_buffer(3, selected_)
-                                          .storage_buffer(4, conflicted_));
-          compact_.pass = uint32_t(k);
-          compact_pipeline_.push_constants(cmd, compact_);
-          constexpr uint32_t group = glsl::capture_compact::kGroupSize;
-          cmd.dispatch((compact_.w + group - 1) / group, (compact_.h + group - 1) / group, 1);
-          gpu::barrier_all(cmd);
-        }
-        gpu::barrier_to_host(cmd);
-      });
-      seconds_.device += seconds_since(start);
-      start = Clock::now();
-      const auto counts = counters_.download<uint32_t>(context_, 2);
-      if (counts[0] > capacity_)
-        throw internal_error("capture: {} entries from {} passes overflow the {} the buffer holds", counts[0], count,
-                             capacity_);
-      conflicts_ += counts[1];
-      const auto raw = entries_.download<glm::uvec4>(context_, counts[0]);
-      // Paired entries name a cell of their pass and the probe in it (2·cell + probe).
-      std::vector<PassCells> cells;
-      if (encoding == ProbeEncoding::Paired)
-        for (size_t k = 0; k < count; ++k) cells.emplace_back(passes[first + k], layout_);
-      for (const glm::uvec4& e : raw) {
-        float w;
-        std::memcpy(&w, &e.z, sizeof w);
-        const uint32_t column = cells.empty() ? e.y : cells.at(e.w).column(e.y / 2, e.y % 2);
-        found.push_back({e.x, column, w});
-      }
-      seconds_.readback += seconds_since(start);
-    }
-  }
-
-  // Whether the passes since select() shade only the selected pixels' quads.
-  bool masked() const { return masked_; }
-
-  // Where the passes' time went: probe textures written on the host, the device's submissions,
-  // the entries read back.
-  struct Seconds {
-    double probes = 0.0, device = 0.0, readback = 0.0;
-  };
-  const Seconds& seconds() const { return seconds_; }
-
-  // The selected pixels (ascending) where a pass since select() met two neighbourhoods.
-  std::vector<uint32_t> conflicted() const {
-    std::vector<uint32_t> pixels;
-    if (conflicts_ == 0) return pixels;
-    const auto flags = conflicted_.download<uint32_t>(context_, pixel_count_);
-    for (uint32_t p = 0; p < pixel_count_; ++p)
-      if (flags[p] != 0) pixels.push_back(p);
-    return pixels;
-  }
-
- private:
-  static void copy_depth(const vk::raii::CommandBuffer& cmd, gpu::GpuImage& from, gpu::GpuImage& to,
-                         std::span<const vk::Rect2D> rects) {
-    from.transition(cmd, vk::ImageLayout::eTransferSrcOptimal);
-    to.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
-    std::vector<vk::ImageCopy> regions;
-    regions.reserve(rects.size());
-    const vk::ImageSubresourceLayers depth{vk::ImageAspectFlagBits::eDepth, 0, 0, 1};
-    for (const vk::Rect2D& r : rects)
-      regions.push_back({.srcSubresource = depth,
-                         .srcOffset = {r.offset.x, r.offset.y, 0},
-                         .dstSubresource = depth,
-                         .dstOffset = {r.offset.x, r.offset.y, 0},
-                         .extent = {r.extent.width, r.extent.height, 1}});
-    cmd.copyImage(from.handle(), vk::ImageLayout::eTransferSrcOptimal, to.handle(),
-                  vk::ImageLayout::eTransferDstOptimal, regions);
-  }
-
-  // The depth the passes test against: the pre-pass's where the selected pixels' quads (2×2,
-  // at even coordinates) cover at most half the drawn rectangle, or at most three quarters of
-  // the `covered` pixels a pass would shade unmasked, 0 (nothing passes) in the rest of it;
-  // otherwise the pre-pass's everywhere.
-  void mask_depth(std::span<const uint32_t> pixels, uint32_t covered) {
-    const uint32_t width = target_.width(), height = target_.height(), quads_x = (width + 1) / 2;
-    std::vector<uint32_t> quads;
-    quads.reserve(pixels.size());
-    for (uint32_t p : pixels) quads.push_back((p / width / 2) * quads_x + (p % width) / 2);
-    std::sort(quads.begin(), quads.end());
-    quads.erase(std::unique(quads.begin(), quads.end()), quads.end());
-    const bool sparse = 4 * uint64_t(quads.size()) * 2 <= uint64_t{area_.extent.width} * area_.extent.height ||
-                        4 * uint64_t(quads.size()) * 4 <= 3 * uint64_t{covered};
-    if (!sparse && !masked_) return;
-    std::vector<vk::Rect2D> runs;
-    if (!sparse) {
-      runs.push_back({{0, 0}, {width, height}});
-    } else {
-      // Quads side by side in a row of quads, one copy region each run.
-      for (size_t i = 0; i < quads.size();) {
-        size_t j = i + 1;
-        while (j < quads.size() && quads[j] == quads[j - 1] + 1 && quads[j] % quads_x != 0) ++j;
-        const uint32_t x = (quads[i] % quads_x) * 2, y = (quads[i] / quads_x) * 2;
-        runs.push_back(
-            {{int32_t(x), int32_t(y)}, {std::min(uint32_t(j - i) * 2, width - x), std::min(2u, height - y)}});
-        i = j;
-      }
-    }
-    context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-      gpu::GpuImage& depth = target_.depth();
-      if (sparse) {
-        depth.transition(cmd, vk::ImageLayout::eTransferDstOptimal);
-        cmd.clearDepthStencilImage(depth.handle(), vk::ImageLayout::eTransferDstOptimal,
-                                   vk::ClearDepthStencilValue{0.0f, 0},
-                                   vk::ImageSubresourceRange{vk::ImageAspectFlagBits::eDepth, 0, 1, 0, 1});
-      }
-      copy_depth(cmd, prepass_depth_, depth, runs);
-    });
-    masked_ = sparse;
-  }
-
-  static constexpr size_t kStagingBudget = size_t{64} << 20;  // bytes of probe textures in flight
-  static constexpr size_t kMaxBatch = 64;                     // passes to a submission
-
-  gpu::Context& context_;
-  gpu::ObjectRaster& raster_;
-  const gpu::ComputePipeline& compact_pipeline_;
-  const Scene& scene_;
-  const glm::mat4 clip_from_world_;
-  const CaptureRequest& request_;
-  const TexelLayout& layout_;
-  gpu::RenderTarget& target_;
-  uint32_t pixel_count_;        // of the whole target
-  uint32_t entries_per_pixel_;  // per pass: the probe channels a pixel reports
-  uint32_t capacity_;           // entries: that many per target pixel
-  gpu::Buffer entries_;
-  gpu::Buffer counters_;
-  gpu::Buffer selected_;    // per target pixel: 1 where the passes find entries
-  gpu::Buffer conflicted_;  // per target pixel: 1 where two neighbourhoods met
-  vk::raii::Sampler sampler_;
-  gpu::GpuImage texture_;  // the probe texture, rewritten by every pass
-  size_t chain_bytes_;     // one probe texture, every level, in TexelLayout order
-  uint32_t slots_;         // probe textures the staging buffer holds
-  gpu::Buffer staging_;
-  gpu::GpuImage prepass_depth_;  // the pre-pass's depth, which the target's is restored from
-  bool masked_ = false;          // the target's depth blocks all but the selected pixels' quads
-  vk::Rect2D object_area_{}, area_{};
-  CompactParams compact_{};
-  uint32_t selected_count_ = 0;
-  uint64_t conflicts_ = 0;
-  Seconds seconds_;
-  ThreadPool pool_;
-};
 
 // Pixels captured together: every pass of one probe grid over them.
 struct PassSet {
@@ -808,6 +463,21 @@ std::vector<PassSet> pass_sets_by_spacing(std::span<const uint32_t> pixels, std:
   return result;
 }
 
+// The passes of `grids` (of one encoding) over the pixels selected in `passes`, their probe
+// textures written on `pool`.
+void run_grids(ProbePasses& passes, std::span<const ProbeGrid> grids, const TexelLayout& layout, ThreadPool& pool,
+               std::vector<CaptureEntry>& found) {
+  if (grids.empty()) return;
+  // Paired entries name a cell of their pass and the probe in it (2·cell + probe).
+  std::vector<PassCells> cells;
+  if (grids[0].encoding() == ProbeEncoding::Paired)
+    for (const ProbeGrid& grid : grids) cells.emplace_back(grid, layout);
+  passes.run(
+      grids.size(), grids[0].encoding(), grids[0].cluster_probes(),
+      [&](size_t pass, std::span<glm::vec4> texels) { write_probe_texels(layout, grids[pass], texels, pool); },
+      [&](size_t pass, uint32_t id) { return cells.empty() ? id : cells[pass].column(id / 2, id % 2); }, found);
+}
+
 // Every pass of each pass set over its pixels. Trilinear and bilinear filtering need one set, the
 // plan's grid over the object's rectangle; anisotropic filtering groups the pixels the object covers
 // by the spacing their footprints need. That measure may underestimate a footprint's support: a
@@ -816,6 +486,7 @@ std::vector<PassSet> pass_sets_by_spacing(std::span<const uint32_t> pixels, std:
 std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan& plan, const CaptureRequest& request,
                                            const TexelLayout& layout, CaptureStats& stats) {
   const uint32_t width = request.image_width;
+  ThreadPool pool;
   std::vector<CaptureEntry> found;
   std::vector<uint32_t> pixels = passes.object_pixels();
   std::vector<glm::uvec2> need = plan.pixel_spacing;
@@ -854,7 +525,7 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
       passes.select(set.pixels, covered);
       const size_t first_new = found.size();
       const std::vector<ProbeGrid> grids = passes_of(set.grid, set.level_phase);
-      passes.run(grids, found);
+      run_grids(passes, grids, layout, pool, found);
       stats.renderings += uint32_t(grids.size());
       ++stats.pass_sets;
       stats.masked_sets += passes.masked() ? 1 : 0;
@@ -887,43 +558,6 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
   stats.spacing_y = plan.grid.sy;
   stats.level_spacing = plan.grid.level_spacing;
   return found;
-}
-
-// The entries as A's rows, in a deterministic order whatever the device's atomics did: by pixel,
-// then column.
-RenderingMatrix compact_rows(std::vector<CaptureEntry> entries, const TexelLayout& layout, uint32_t width,
-                             uint32_t height) {
-  // Bucketed by pixel (a counting sort: millions of entries over a target's pixels), then each
-  // pixel's few entries by column.
-  std::vector<uint32_t> first(size_t{width} * height + 1, 0);
-  for (const CaptureEntry& e : entries) ++first[e.pixel + 1];
-  for (size_t p = 1; p < first.size(); ++p) first[p] += first[p - 1];
-  std::vector<CaptureEntry> found(entries.size());
-  {
-    std::vector<uint32_t> next(first.begin(), first.end() - 1);
-    for (const CaptureEntry& e : entries) found[next[e.pixel]++] = e;
-    std::vector<CaptureEntry>().swap(entries);
-  }
-  for (size_t p = 0; p + 1 < first.size(); ++p)
-    if (first[p + 1] - first[p] > 1)
-      std::sort(found.begin() + first[p], found.begin() + first[p + 1],
-                [](const CaptureEntry& a, const CaptureEntry& b) { return a.column < b.column; });
-  RenderingMatrix A;
-  A.image_width = width;
-  A.image_height = height;
-  A.texels = layout;
-  A.column.reserve(found.size());
-  A.weight.reserve(found.size());
-  for (size_t i = 0; i < found.size(); ++i) {
-    if (i == 0 || found[i].pixel != found[i - 1].pixel) {
-      A.row_pixel.push_back(found[i].pixel);
-      A.row_start.push_back(static_cast<uint32_t>(i));
-    }
-    A.column.push_back(found[i].column);
-    A.weight.push_back(found[i].weight);
-  }
-  A.row_start.push_back(static_cast<uint32_t>(found.size()));
-  return A;
 }
 
 }  // namespace
@@ -987,8 +621,16 @@ RenderingMatrix TexelIdCapture::capture(const Scene& scene, const Camera& camera
   CaptureStats run;
   ProbePlan plan = plan_probes(*this, scene, camera, request, layout, clustered, run.renderings);
   plan.paired = plan.paired && entries_fit(2);
-  ProbePasses passes(context_, raster_, compact_pipeline_, scene, clip_from_world, request, layout, target,
-                     plan.paired ? 2 : plan.grid.cluster);
+  const vk::raii::Sampler sampler = gpu::make_sampler(context_, request.filter, request.address_u, request.address_v);
+  const Object& object = scene.objects[request.object];
+  ProbePasses passes(context_, compact_pipeline_, layout, target,
+                     screen_rectangle(object.mesh, clip_from_world * scene.object_to_world(object), W, H),
+                     plan.paired ? 2 : plan.grid.cluster,
+                     [&](const vk::raii::CommandBuffer& cmd, const gpu::GpuImage& texture,
+                         std::optional<vk::Rect2D> area) {
+                       raster_.record_textured(cmd, scene, clip_from_world, request.object, request.uv_transform,
+                                               texture, sampler, target, area);
+                     });
   const auto passes_start = Clock::now();
   std::vector<CaptureEntry> found = run_probe_passes(passes, plan, request, layout, run);
   const double passes_seconds = seconds_since(passes_start);
