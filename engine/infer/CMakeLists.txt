@@ -9,6 +9,7 @@ add_library(rayfold_infer STATIC
   rendering_matrix.cpp
   solve_kernels.cpp
   sparse_matrix.cpp
+  environment_capture.cpp
   probe_passes.cpp
   texel_id_capture.cpp
   texture_inference.cpp

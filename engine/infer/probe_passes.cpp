@@ -37,6 +37,14 @@ vk::Rect2D screen_rectangle(const Mesh& mesh, const glm::mat4& clip_from_object,
   return {{int32_t(x0), int32_t(y0)}, {uint32_t(x1 - x0), uint32_t(y1 - y0)}};
 }
 
+gpu::ComputePipeline make_compact_pipeline(gpu::Context& context) {
+  return gpu::ComputePipeline(context, "capture_compact.comp",
+                              {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer,
+                               vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer,
+                               vk::DescriptorType::eStorageBuffer},
+                              sizeof(CompactParams));
+}
+
 ProbePasses::ProbePasses(gpu::Context& context, const gpu::ComputePipeline& compact_pipeline, const TexelLayout& layout,
                          gpu::RenderTarget& target, vk::Rect2D object_area, uint32_t probes_per_cell, ProbeDraw draw)
     : context_(context),

@@ -73,6 +73,9 @@ static_assert(offsetof(CompactParams, capacity) == 20);
 static_assert(offsetof(CompactParams, encoding) == 24);
 static_assert(offsetof(CompactParams, pass) == 28);
 
+// capture_compact.comp, which ProbePasses dispatches after every pass.
+gpu::ComputePipeline make_compact_pipeline(gpu::Context& context);
+
 // Probe passes over the depth pre-pass in `target`, many to a submission: each draws the object
 // with its probe texture, then capture_compact.comp turns the selected pixels into entries on the
 // device and flags those where two neighbourhoods met. Passes draw and scan only the rectangle

@@ -563,13 +563,7 @@ std::vector<CaptureEntry> run_probe_passes(ProbePasses& passes, const ProbePlan&
 }  // namespace
 
 TexelIdCapture::TexelIdCapture(gpu::Context& context, const Scene& scene)
-    : context_(context),
-      raster_(context, scene),
-      compact_pipeline_(context, "capture_compact.comp",
-                        {vk::DescriptorType::eStorageImage, vk::DescriptorType::eStorageBuffer,
-                         vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer,
-                         vk::DescriptorType::eStorageBuffer},
-                        sizeof(CompactParams)) {}
+    : context_(context), raster_(context, scene), compact_pipeline_(make_compact_pipeline(context)) {}
 
 TexelLayout TexelIdCapture::layout_for(const CaptureRequest& request) const {
   if (request.texture_width == 0 || request.texture_height == 0) throw internal_error("empty texture");

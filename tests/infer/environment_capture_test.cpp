@@ -1,0 +1,157 @@
+// Environment-map capture (engine/infer/environment_capture.h): a mirror sphere's rendering
+// matrix over a cube map, captured through lavapipe's own seamless cube filtering, predicts the
+// sphere rendered through that map with random texels (A·x = render), seams and every level
+// included, for box and ellipsoid impostors and a MIP bias.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "engine/infer/environment_capture.h"
+#include "tests/support/test_scenes.h"
+#include "tests/support/vulkan_fixture.h"
+
+namespace rayfold {
+namespace {
+
+// A UV sphere of radius `radius` with smooth (vertex) normals: its reflections sweep every
+// direction, so every face of the map and every edge between faces is seen.
+Mesh smooth_sphere(float radius, int segments, int rings) {
+  Mesh mesh;
+  for (int j = 0; j <= rings; ++j) {
+    const float theta = std::numbers::pi_v<float> * float(j) / float(rings);
+    for (int i = 0; i <= segments; ++i) {
+      const float phi = 2.0f * std::numbers::pi_v<float> * float(i) / float(segments);
+      const glm::vec3 n(std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi));
+      mesh.positions.push_back(radius * n);
+      mesh.normals.push_back(n);
+      mesh.uvs.emplace_back(float(i) / float(segments), float(j) / float(rings));
+    }
+  }
+  const auto at = [&](int i, int j) { return uint32_t(j * (segments + 1) + i); };
+  for (int j = 0; j < rings; ++j)
+    for (int i = 0; i < segments; ++i)
+      for (uint32_t v : {at(i, j), at(i, j + 1), at(i + 1, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)})
+        mesh.indices.push_back(v);
+  return mesh;
+}
+
+struct Case {
+  const char* name;
+  ImpostorShape shape;
+  float lod_bias;
+  uint32_t face_size;
+};
+
+Scene mirror_scene() {
+  Scene scene;
+  test::add_object(scene, "ball", smooth_sphere(0.5f, 48, 24), test::mirror(),
+                   glm::translate(glm::mat4(1.0f), {0.1f, 0.0f, 0.0f}));
+  test::add_camera(scene, {0.3f, 0.4f, 2.2f}, {0.1f, 0.0f, 0.0f}, 0.55f);
+  return scene;
+}
+
+EnvironmentCaptureRequest request_for(const Case& c) {
+  EnvironmentCaptureRequest request;
+  request.object = 0;
+  request.face_size = c.face_size;
+  request.lod_bias = c.lod_bias;
+  request.image_width = 96;
+  request.image_height = 72;
+  if (c.shape == ImpostorShape::Box) {
+    request.impostor = Impostor{ImpostorShape::Box, {0.0f, 0.5f, 0.0f}, {3.0f, 2.0f, 2.5f}, {0.2f, 0.3f, -0.1f}};
+  } else {
+    request.impostor = Impostor{ImpostorShape::Ellipsoid, {0.1f, 0.0f, 0.0f}, {0.8f, 0.6f, 0.7f}, {0.1f, 0.0f, 0.0f}};
+  }
+  return request;
+}
+
+class EnvironmentConformance : public test::VulkanTest, public testing::WithParamInterface<Case> {};
+
+TEST_P(EnvironmentConformance, RenderEqualsAx) {
+  const Scene scene = mirror_scene();
+  const EnvironmentCaptureRequest request = request_for(GetParam());
+  EnvironmentCapture capture(context(), scene);
+  EnvironmentCaptureStats stats;
+  const RenderingMatrix A = capture.capture(scene, scene.cameras[0], request, &stats);
+  ASSERT_EQ(A.texels.faces, 6u);
+  ASSERT_GT(A.rows(), 1500u);
+  EXPECT_GE(stats.renderings, 6u * 36u * 3u);
+  std::printf("%zu rows, %zu entries, %u passes in %u round(s), %u pixels captured again, %.2f s\n", A.rows(),
+              A.nonzeros(), stats.renderings, stats.rounds, stats.recaptured_pixels, stats.seconds);
+
+  // Rows are convex combinations, reading every face, and many read two or three faces at once:
+  // the seams are in the test.
+  double worst_sum = 0.0;
+  std::set<uint32_t> faces_seen;
+  size_t seam_rows = 0;
+  const TexelLayout& layout = A.texels;
+  const auto face_of = [&](uint32_t column) {
+    uint32_t m = 0;
+    while (m + 1 < layout.levels && column >= layout.level_offset[m + 1]) ++m;
+    const uint32_t size = layout.level_width(m);
+    return (column - layout.level_offset[m]) / (size * size);
+  };
+  for (size_t r = 0; r < A.rows(); ++r) {
+    double sum = 0.0;
+    std::set<uint32_t> faces;
+    for (uint32_t e = A.row_start[r]; e < A.row_start[r + 1]; ++e) {
+      ASSERT_GT(A.weight[e], 0.0f);
+      sum += A.weight[e];
+      faces.insert(face_of(A.column[e]));
+    }
+    worst_sum = std::max(worst_sum, std::abs(sum - 1.0));
+    faces_seen.insert(faces.begin(), faces.end());
+    seam_rows += faces.size() > 1;
+  }
+  EXPECT_LT(worst_sum, 1e-5);
+  EXPECT_EQ(faces_seen.size(), 6u);
+  EXPECT_GT(seam_rows, 20u) << "rows whose footprint crosses a cube edge";
+
+  std::mt19937 rng(20261224);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  std::vector<glm::vec4> x(layout.texel_count());
+  for (glm::vec4& t : x) t = {uniform(rng), uniform(rng), uniform(rng), uniform(rng)};
+  const Image rendered = capture.render(scene, scene.cameras[0], request, x);
+  std::vector<bool> is_row(size_t{request.image_width} * request.image_height, false);
+  double worst = 0.0;
+  for (int channel = 0; channel < 4; ++channel) {
+    std::vector<float> xc(x.size());
+    for (size_t i = 0; i < x.size(); ++i) xc[i] = x[i][channel];
+    const std::vector<float> b = A.multiply(xc);
+    for (size_t r = 0; r < A.rows(); ++r) {
+      is_row[A.row_pixel[r]] = true;
+      worst = std::max(worst, std::abs(double(rendered.pixels()[A.row_pixel[r]][channel]) - b[r]));
+    }
+  }
+  int stray = 0;
+  for (size_t p = 0; p < is_row.size(); ++p)
+    if (!is_row[p] && rendered.pixels()[p] != glm::vec4(0.0f)) ++stray;
+  RecordProperty("max_abs_error", std::to_string(worst));
+  EXPECT_LE(worst, 1e-4) << "the render is A·x up to float rounding";
+  EXPECT_EQ(stray, 0) << "every lit pixel is a row";
+}
+
+INSTANTIATE_TEST_SUITE_P(Impostors, EnvironmentConformance,
+                         testing::Values(Case{"box16", ImpostorShape::Box, 0.0f, 16},
+                                         Case{"ellipsoid32", ImpostorShape::Ellipsoid, 0.0f, 32},
+                                         Case{"glossyBox16", ImpostorShape::Box, 1.5f, 16}),
+                         [](const testing::TestParamInfo<Case>& info) { return std::string(info.param.name); });
+
+TEST(CubeTexelLayout, FacesFollowEachOtherWithinALevel) {
+  const TexelLayout layout = TexelLayout::cube_chain(8);
+  EXPECT_EQ(layout.levels, 4u);
+  EXPECT_EQ(layout.texel_count(), 6u * (64u + 16u + 4u + 1u));
+  EXPECT_EQ(layout.column(0, 3, 2, 1), 64u + 2u * 8u + 3u);
+  EXPECT_EQ(layout.column(1, 0, 0, 2), 6u * 64u + 2u * 16u);
+  EXPECT_EQ(layout.column(3, 0, 0, 5), layout.texel_count() - 1u);
+}
+
+}  // namespace
+}  // namespace rayfold
