@@ -1,6 +1,7 @@
 add_library(rayfold_image STATIC
   color.cpp
   cryptomatte.cpp
+  cube_map.cpp
   exr.cpp
   exr_mipmap.cpp
   metrics.cpp

@@ -13,6 +13,7 @@
 #include "engine/core/timing.h"
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/sampler.h"
+#include "engine/image/cube_map.h"
 #include "engine/infer/probe_passes.h"
 
 namespace rayfold {
@@ -28,37 +29,6 @@ constexpr double kSeamReach = 3.0;
 // footprint mixing them with a neighbourhood fails its check.
 constexpr uint32_t kNoProbe = 0xFFFFFFFFu;
 
-// A cube face's outward normal, and the point on the cube [-1, 1]³ at face coordinates (a, b)
-// ∈ [-1, 1]² (Vulkan's face selection: s = (a + 1)/2 along sc, t = (b + 1)/2 along tc).
-glm::dvec3 face_normal(uint32_t face) {
-  glm::dvec3 n(0.0);
-  n[face / 2] = face % 2 == 0 ? 1.0 : -1.0;
-  return n;
-}
-
-glm::dvec3 face_point(uint32_t face, double a, double b) {
-  switch (face) {
-    case 0: return {1.0, -b, -a};
-    case 1: return {-1.0, -b, a};
-    case 2: return {a, 1.0, b};
-    case 3: return {a, -1.0, -b};
-    case 4: return {a, -b, 1.0};
-    default: return {-a, -b, -1.0};
-  }
-}
-
-// The face coordinates (sc/|ma|, tc/|ma|) of a point in face's plane, inverse of face_point.
-glm::dvec2 face_coordinates(uint32_t face, const glm::dvec3& p) {
-  switch (face) {
-    case 0: return {-p.z, -p.y};
-    case 1: return {p.z, -p.y};
-    case 2: return {p.x, p.z};
-    case 3: return {p.x, -p.z};
-    case 4: return {p.x, -p.y};
-    default: return {-p.x, -p.y};
-  }
-}
-
 // One pass: a grid of spacing `spacing` at offset (ox, oy) on face `face`, on the levels
 // ≡ phase (mod kLevelSpacing).
 struct CubeProbeGrid {
@@ -68,7 +38,7 @@ struct CubeProbeGrid {
 std::vector<CubeProbeGrid> cube_passes(uint32_t spacing) {
   std::vector<CubeProbeGrid> passes;
   for (uint32_t phase = 0; phase < kLevelSpacing; ++phase)
-    for (uint32_t face = 0; face < 6; ++face)
+    for (uint32_t face = 0; face < kCubeFaces; ++face)
       for (uint32_t oy = 0; oy < spacing; ++oy)
         for (uint32_t ox = 0; ox < spacing; ++ox) passes.push_back({spacing, ox, oy, phase, face});
   return passes;
@@ -94,7 +64,7 @@ glm::vec4 split_texel(uint32_t id, bool probe) {
 void write_cube_probes(const TexelLayout& layout, const CubeProbeGrid& grid, std::span<glm::vec4> texels,
                        ThreadPool& pool) {
   const glm::vec4 none = split_texel(kNoProbe, false);
-  const glm::dvec3 probed_normal = face_normal(grid.face);
+  const glm::dvec3 probed_normal = cube_face_normal(grid.face);
   for (uint32_t m = 0; m < layout.levels; ++m) {
     // The probed level whose neighbourhoods this level's texels belong to (trilinear mixes a
     // probed level with one neighbour), as for textures.
@@ -109,7 +79,7 @@ void write_cube_probes(const TexelLayout& layout, const CubeProbeGrid& grid, std
     pool.parallel_for(0, 6, [&](size_t f) {
       const auto face = uint32_t(f);
       const bool opposite = face != grid.face && face / 2 == grid.face / 2;
-      const glm::dvec3 normal = face_normal(face);
+      const glm::dvec3 normal = cube_face_normal(face);
       for (uint32_t y = 0; y < size; ++y)
         for (uint32_t x = 0; x < size; ++x) {
           glm::vec4& out = texels[layout.column(m, x, y, face)];
@@ -118,10 +88,10 @@ void write_cube_probes(const TexelLayout& layout, const CubeProbeGrid& grid, std
           const double a = (x + 0.5) / size * 2.0 - 1.0, b = (y + 0.5) / size * 2.0 - 1.0;
           glm::dvec2 c(a, b);
           if (face != grid.face) {
-            const glm::dvec3 p = face_point(face, a, b);
+            const glm::dvec3 p = cube_face_point(face, a, b);
             const double beyond = 1.0 - glm::dot(p, probed_normal);  // in face units, 2 to a face
             if (beyond * 0.5 * probed_size > kSeamReach) continue;
-            c = face_coordinates(grid.face, p + beyond * (probed_normal + normal));
+            c = cube_face_coordinates(grid.face, p + beyond * (probed_normal + normal));
           }
           const double tx = (c.x + 1.0) * 0.5 * probed_size - 0.5, ty = (c.y + 1.0) * 0.5 * probed_size - 0.5;
           const int gx = nearest_grid(tx, grid.spacing, grid.ox, probed_size);

@@ -4,12 +4,14 @@
 #include <cmath>
 
 #include "engine/core/error.h"
+#include "engine/image/cube_map.h"
 
 namespace rayfold {
 namespace {
 
 bool same_layout(const TexelLayout& a, const TexelLayout& b) {
-  return a.width == b.width && a.height == b.height && a.levels == b.levels && a.level_offset == b.level_offset;
+  return a.width == b.width && a.height == b.height && a.levels == b.levels && a.faces == b.faces &&
+         a.level_offset == b.level_offset;
 }
 
 void append_data_rows(const Observation& view, uint32_t texel_count, RegularizedSystem& system) {
@@ -43,7 +45,8 @@ void append_data_rows(const Observation& view, uint32_t texel_count, Regularized
   system.rhs.insert(system.rhs.end(), view.pixels.begin(), view.pixels.end());
 }
 
-// One row per texel of each level but the last: weight·(texel − upsample(next level) at it).
+// One row per texel of each level but the last: weight·(texel − upsample(next level) at it). On
+// a cube map a tap past a face's edge reads the adjacent face, as seamless filtering does.
 void append_pyramid_rows(float row_weight, RegularizedSystem& system) {
   const TexelLayout& layout = system.texels;
   SparseMatrix& m = system.matrix;
@@ -51,34 +54,49 @@ void append_pyramid_rows(float row_weight, RegularizedSystem& system) {
   for (uint32_t level = 0; level + 1 < layout.levels; ++level) {
     const uint32_t w = layout.level_width(level), h = layout.level_height(level);
     const uint32_t cw = layout.level_width(level + 1), ch = layout.level_height(level + 1);
-    for (uint32_t y = 0; y < h; ++y) {
-      const ProlongationTap ty = prolongation_tap(y, h, ch);
-      for (uint32_t x = 0; x < w; ++x) {
-        const ProlongationTap tx = prolongation_tap(x, w, cw);
-        entries.clear();
-        entries.emplace_back(layout.column(level, x, y), row_weight);
-        for (int j = 0; j < 2; ++j)
-          for (int i = 0; i < 2; ++i)
-            entries.emplace_back(layout.column(level + 1, tx.index[i], ty.index[j]),
-                                 -row_weight * tx.weight[i] * ty.weight[j]);
-        std::sort(entries.begin(), entries.end());
-        // Clamped taps land on one texel; merge them so every row lists a column once.
-        for (size_t e = 0; e < entries.size(); ++e) {
-          if (!m.column.empty() && m.row_start.back() < m.column.size() && m.column.back() == entries[e].first)
-            m.value.back() += entries[e].second;
-          else {
-            m.column.push_back(entries[e].first);
-            m.value.push_back(entries[e].second);
+    for (uint32_t face = 0; face < layout.faces; ++face)
+      for (uint32_t y = 0; y < h; ++y) {
+        const ProlongationTap ty = layout.faces == 1 ? prolongation_tap(y, h, ch) : cube_prolongation_tap(y, h, ch);
+        for (uint32_t x = 0; x < w; ++x) {
+          const ProlongationTap tx = layout.faces == 1 ? prolongation_tap(x, w, cw) : cube_prolongation_tap(x, w, cw);
+          entries.clear();
+          entries.emplace_back(layout.column(level, x, y, face), row_weight);
+          for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i) {
+              const float weight = -row_weight * tx.weight[i] * ty.weight[j];
+              if (layout.faces == 1) {
+                entries.emplace_back(layout.column(level + 1, tx.index[i], ty.index[j]), weight);
+              } else {
+                const CubeTexel t = cube_texel(face, cw, tx.signed_index(i), ty.signed_index(j));
+                entries.emplace_back(layout.column(level + 1, t.x, t.y, t.face), weight);
+              }
+            }
+          std::sort(entries.begin(), entries.end());
+          // Clamped taps land on one texel; merge them so every row lists a column once.
+          for (size_t e = 0; e < entries.size(); ++e) {
+            if (!m.column.empty() && m.row_start.back() < m.column.size() && m.column.back() == entries[e].first)
+              m.value.back() += entries[e].second;
+            else {
+              m.column.push_back(entries[e].first);
+              m.value.push_back(entries[e].second);
+            }
           }
+          m.end_row();
+          system.rhs.emplace_back(0.0f);
         }
-        m.end_row();
-        system.rhs.emplace_back(0.0f);
       }
-    }
   }
 }
 
 }  // namespace
+
+ProlongationTap cube_prolongation_tap(uint32_t fine_index, uint32_t fine_size, uint32_t coarse_size) {
+  const double u = (fine_index + 0.5) * coarse_size / fine_size - 0.5;
+  const double base = std::floor(u);
+  const float f = static_cast<float>(u - base);
+  // Unclamped: one tap may lie a texel past the edge, which cube_texel carries across it.
+  return {{uint32_t(int64_t(base)), uint32_t(int64_t(base) + 1)}, {1.0f - f, f}};
+}
 
 ProlongationTap prolongation_tap(uint32_t fine_index, uint32_t fine_size, uint32_t coarse_size) {
   const double u = (fine_index + 0.5) * coarse_size / fine_size - 0.5;

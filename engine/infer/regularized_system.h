@@ -61,7 +61,12 @@ void fill_from_pyramid(const RegularizedSystem& system, std::span<const uint8_t>
 struct ProlongationTap {
   uint32_t index[2];
   float weight[2];
+  // An index as signed: the cube's taps may lie one texel before the face (index −1).
+  int64_t signed_index(int i) const { return int64_t(int32_t(index[i])); }
 };
 ProlongationTap prolongation_tap(uint32_t fine_index, uint32_t fine_size, uint32_t coarse_size);
+// The same without the clamp, for cube maps: a tap one texel past the face's edge stays there,
+// for cube_texel (engine/image/cube_map.h) to carry onto the adjacent face.
+ProlongationTap cube_prolongation_tap(uint32_t fine_index, uint32_t fine_size, uint32_t coarse_size);
 
 }  // namespace rayfold

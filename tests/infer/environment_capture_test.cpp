@@ -4,6 +4,7 @@
 // included, for box and ellipsoid impostors and a MIP bias.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -13,7 +14,10 @@
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "engine/image/cube_map.h"
 #include "engine/infer/environment_capture.h"
+#include "engine/infer/least_squares.h"
+#include "engine/infer/regularized_system.h"
 #include "tests/support/test_scenes.h"
 #include "tests/support/vulkan_fixture.h"
 
@@ -144,6 +148,75 @@ INSTANTIATE_TEST_SUITE_P(Impostors, EnvironmentConformance,
                                          Case{"glossyBox16", ImpostorShape::Box, 1.5f, 16}),
                          [](const testing::TestParamInfo<Case>& info) { return std::string(info.param.name); });
 
+// A cube map whose every level is the seam-aware bilinear prolongation of the next coarser one,
+// from random 1×1 faces: the pyramidal term's own idea of a consistent chain, so that with
+// b = A·x* the least-squares minimiser is x* itself (both terms vanish there).
+std::vector<glm::vec3> consistent_cube_map(const TexelLayout& layout, uint32_t seed) {
+  std::vector<glm::vec3> x(layout.texel_count());
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> uniform(0.1f, 0.9f);
+  const uint32_t top = layout.levels - 1;
+  for (uint32_t face = 0; face < kCubeFaces; ++face)
+    x[layout.column(top, 0, 0, face)] = {uniform(rng), uniform(rng), uniform(rng)};
+  for (uint32_t level = top; level-- > 0;) {
+    const uint32_t n = layout.level_width(level), cn = layout.level_width(level + 1);
+    for (uint32_t face = 0; face < kCubeFaces; ++face)
+      for (uint32_t y = 0; y < n; ++y)
+        for (uint32_t xi = 0; xi < n; ++xi) {
+          const ProlongationTap tx = cube_prolongation_tap(xi, n, cn), ty = cube_prolongation_tap(y, n, cn);
+          glm::vec3 v(0.0f);
+          for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i) {
+              const CubeTexel t = cube_texel(face, cn, tx.signed_index(i), ty.signed_index(j));
+              v += tx.weight[i] * ty.weight[j] * x[layout.column(level + 1, t.x, t.y, t.face)];
+            }
+          x[layout.column(level, xi, y, face)] = v;
+        }
+  }
+  return x;
+}
+
+class EnvironmentSolve : public test::VulkanTest {};
+
+TEST_F(EnvironmentSolve, RecoversAConsistentCubeMapFromItsRender) {
+  const Scene scene = mirror_scene();
+  const EnvironmentCaptureRequest request = request_for(Case{"box16", ImpostorShape::Box, 0.0f, 16});
+  EnvironmentCapture capture(context(), scene);
+  const RenderingMatrix A = capture.capture(scene, scene.cameras[0], request);
+  const std::vector<glm::vec3> truth = consistent_cube_map(A.texels, 7);
+  const std::vector<glm::vec3> b = A.multiply(truth);
+  SolveSettings settings;
+  settings.tolerance = 1e-6f;
+  // The range penalty's passes pin a channel that a loose pass once found out of range to that
+  // bound; a weakly held coarse texel can be pinned so while its value lies inside. The truth here
+  // lies in the range, and the system, not that penalty, is what this test is about.
+  settings.range = false;
+  settings.max_iterations = 2000;
+  const SolveResult solved = solve_textures(context(), A, b, settings);
+  ASSERT_EQ(solved.texels.size(), truth.size());
+  // The texels the render reads: those the data determine (the others only the pyramidal term
+  // holds, weakly, and CG's tolerance does not bound them).
+  std::vector<bool> seen(truth.size(), false);
+  for (uint32_t c : A.column) seen[c] = true;
+  double worst = 0.0;
+  size_t compared = 0;
+  for (size_t c = 0; c < truth.size(); ++c) {
+    if (!seen[c]) continue;
+    ++compared;
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, double(std::abs(solved.texels[c][k] - truth[c][k])));
+  }
+  const std::vector<glm::vec3> rendered = A.multiply(solved.texels);
+  double render_error = 0.0;
+  for (size_t r = 0; r < b.size(); ++r) render_error = std::max(render_error, double(glm::length(rendered[r] - b[r])));
+  std::printf(
+      "cube map of %zu texels (%zu seen) recovered in %d CG iterations: worst seen texel error %.2e, worst "
+      "pixel error %.2e\n",
+      truth.size(), compared, solved.iterations, worst, render_error);
+  EXPECT_GT(compared, truth.size() / 3);
+  EXPECT_LE(worst, 1e-3) << "every texel the views read, on every face and level";
+  EXPECT_LE(render_error, 1e-3);
+}
+
 TEST(CubeTexelLayout, FacesFollowEachOtherWithinALevel) {
   const TexelLayout layout = TexelLayout::cube_chain(8);
   EXPECT_EQ(layout.levels, 4u);
@@ -151,6 +224,34 @@ TEST(CubeTexelLayout, FacesFollowEachOtherWithinALevel) {
   EXPECT_EQ(layout.column(0, 3, 2, 1), 64u + 2u * 8u + 3u);
   EXPECT_EQ(layout.column(1, 0, 0, 2), 6u * 64u + 2u * 16u);
   EXPECT_EQ(layout.column(3, 0, 0, 5), layout.texel_count() - 1u);
+}
+
+TEST(CubeTexel, EdgesCarryOntoTheAdjacentFaceAsSeamlessFilteringReadsIt) {
+  // Past +X's left edge (sc = −z grows to the left... s = 0 is +z) lies +Z's right edge.
+  const CubeTexel left = cube_texel(0, 8, -1, 3);
+  EXPECT_EQ(left.face, 4u);
+  EXPECT_EQ(left.x, 7u);
+  EXPECT_EQ(left.y, 3u);
+  // Every face's every edge texel, carried out and back, is where it began.
+  for (uint32_t face = 0; face < kCubeFaces; ++face)
+    for (int64_t i = 0; i < 8; ++i)
+      for (const auto& [x, y, dx, dy] :
+           {std::array<int64_t, 4>{-1, i, 1, 0}, {8, i, -1, 0}, {i, -1, 0, 1}, {i, 8, 0, -1}}) {
+        const CubeTexel out = cube_texel(face, 8, x, y);
+        ASSERT_NE(out.face, face);
+        ASSERT_NE(out.face / 2, face / 2) << "an adjacent face, never the opposite one";
+        // The texel just inside this face, seen from the neighbour, is one step past its edge.
+        const glm::dvec3 inside =
+            cube_face_point(face, (double(x + dx) + 0.5) / 4.0 - 1.0, (double(y + dy) + 0.5) / 4.0 - 1.0);
+        const glm::dvec3 there = cube_face_point(out.face, (out.x + 0.5) / 4.0 - 1.0, (out.y + 0.5) / 4.0 - 1.0);
+        EXPECT_NEAR(glm::length(glm::normalize(inside) - glm::normalize(there)), 0.0, 0.45)
+            << "neighbouring texel centres across the edge";
+        EXPECT_EQ(cube_face_of(there), out.face);
+      }
+  const CubeTexel corner = cube_texel(2, 4, -1, 4);
+  EXPECT_EQ(corner.face, 2u);
+  EXPECT_EQ(corner.x, 0u);
+  EXPECT_EQ(corner.y, 3u);
 }
 
 }  // namespace
