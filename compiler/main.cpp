@@ -81,6 +81,21 @@ int main(int argc, char** argv) {
     infer->add_option("--threads", infer_options.threads,
                       "Worker threads of the ray-traced baseline (default: all cores)");
 
+    compiler::EnvmapOptions envmap_options;
+    auto* envmap = app.add_subcommand(
+        "envmap", "Infer the environment maps of the reflectors' reflections from the gold layers (resumable)");
+    envmap->add_option("SPACE", envmap_options.space_file, "space.json")->required();
+    envmap->add_option("--work", envmap_options.work_dir, "Work directory (with gold layers from render or import)")
+        ->required();
+    envmap->add_option("--samples", envmap_options.samples, "Samples to infer (default: all)");
+    envmap
+        ->add_option("--face-size", envmap_options.face_size,
+                     "Face size of the distant maps, a power of two (the local maps' is half; default: from the image)")
+        ->check(CLI::Range(1u, 1024u));
+    envmap->add_option("--tolerance", envmap_options.tolerance, "Solver tolerance")
+        ->capture_default_str()
+        ->check(CLI::Range(1e-7f, 0.5f));
+
     compiler::EncodeOptions encode_options;
     std::string encode_codec = "dct";
     bool uniform = false, no_evaluate = false;
@@ -112,7 +127,7 @@ int main(int argc, char** argv) {
     encode->add_option("--work", encode_options.work_dir, "Work directory (with textures from infer)")->required();
     add_encode_options(encode);
 
-    auto* all = app.add_subcommand("all", "render, infer and encode in one go (each stage resumes)");
+    auto* all = app.add_subcommand("all", "render, infer, envmap and encode in one go (each stage resumes)");
     all->add_option("SPACE", encode_options.space_file, "space.json")->required();
     all->add_option("--work", encode_options.work_dir, "Work directory")->required();
     all->add_option("--spp", render_options.spp, "Samples per pixel of the gold render (default: the space's)")
@@ -153,6 +168,7 @@ int main(int argc, char** argv) {
       infer_options.baselines = !no_baselines;
       code = compiler::run_infer(global, infer_options);
     }
+    if (*envmap) code = compiler::run_envmap(global, envmap_options);
     if (*encode || *all) {
       encode_options.codec = codec::parse_level_codec(encode_codec.c_str());
       encode_options.adaptive = !uniform;
@@ -161,10 +177,12 @@ int main(int argc, char** argv) {
     if (*encode) code = compiler::run_encode(global, encode_options);
     if (*all) {
       render_options.space_file = infer_options.space_file = encode_options.space_file;
-      render_options.work_dir = infer_options.work_dir = encode_options.work_dir;
+      envmap_options.space_file = encode_options.space_file;
+      render_options.work_dir = infer_options.work_dir = envmap_options.work_dir = encode_options.work_dir;
       render_options.threads = infer_options.threads = encode_options.threads;
       code = compiler::run_render(render_options);
       if (code == 0) code = compiler::run_infer(global, infer_options);
+      if (code == 0) code = compiler::run_envmap(global, envmap_options);
       if (code == 0) code = compiler::run_encode(global, encode_options);
     }
     if (*inspect) code = compiler::run_inspect(inspect_file);

@@ -68,6 +68,18 @@ struct InferOptions {
 // diffuse group); adds the `infer` section to DIR/report.json.
 int run_infer(const GlobalOptions& global, const InferOptions& options);
 
+struct EnvmapOptions {
+  std::filesystem::path space_file;
+  std::filesystem::path work_dir;
+  std::string samples;      // empty: every sample of the space
+  uint32_t face_size = 0;   // the distant maps' faces (the local ones half); 0: from the image size
+  float tolerance = 1e-3f;  // CG's relative normal-equations residual
+};
+// `envmap`: the local and distant cube maps of every reflector (the space's `envmap` objects) at
+// every sample into DIR/samples/<i>/envmap/<object>.{local,distant}.exr, from the gold layers'
+// reflection layers (resumable per sample); adds the `envmap` section to DIR/report.json.
+int run_envmap(const GlobalOptions& global, const EnvmapOptions& options);
+
 struct EncodeOptions {
   std::filesystem::path space_file;
   std::filesystem::path work_dir;

@@ -1,9 +1,13 @@
 #include "engine/image/cube_map.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include <glm/geometric.hpp>
+
+#include "engine/core/error.h"
+#include "engine/image/exr_mipmap.h"
 
 namespace rayfold {
 
@@ -66,6 +70,47 @@ CubeTexel cube_texel(uint32_t face, uint32_t size, int64_t x, int64_t y) {
     return uint32_t(std::clamp<int64_t>(int64_t(std::floor((v + 1.0) * 0.5 * double(n))), 0, n - 1));
   };
   return {neighbour, index(c.x), index(c.y)};
+}
+
+void write_cube_map_exr(const std::filesystem::path& path, const CubeMapExr& map, bool write_alpha) {
+  const uint32_t size = map.size();
+  if (size == 0 || !std::has_single_bit(size) || map.levels.size() != uint32_t(std::countr_zero(size)) + 1)
+    throw internal_error("a cube map of {} levels at face size {}", map.levels.size(), size);
+  MipmapExr file;
+  file.attributes = map.attributes;
+  file.attributes["cube_faces"] = std::to_string(kCubeFaces);
+  file.levels = map.levels;
+  for (size_t l = 0; l < map.levels.size(); ++l)
+    if (map.levels[l].width() != int(size >> l) || map.levels[l].height() != int(kCubeFaces * (size >> l)))
+      throw internal_error("cube map level {} is {}x{}", l, map.levels[l].width(), map.levels[l].height());
+  // OpenEXR's chain goes on to 1×1: 1×3 and 1×1, each the mean of the rows above it.
+  for (int height = int(kCubeFaces) / 2; height >= 1; height /= 2) {
+    const Image& above = file.levels.back();
+    Image level(1, height);
+    const int rows = above.height() / height;
+    for (int y = 0; y < height; ++y) {
+      glm::vec4 sum(0.0f);
+      for (int k = 0; k < rows; ++k) sum += above.at(0, y * rows + k);
+      level.at(0, y) = sum / float(rows);
+    }
+    file.levels.push_back(std::move(level));
+  }
+  write_mipmap_exr(path, file, write_alpha);
+}
+
+CubeMapExr read_cube_map_exr(const std::filesystem::path& path) {
+  MipmapExr file = read_mipmap_exr(path);
+  const int size = file.levels.empty() ? 0 : file.levels[0].width();
+  if (size <= 0 || !std::has_single_bit(uint32_t(size)) || file.levels[0].height() != int(kCubeFaces) * size)
+    throw bad_input("not a cube map: level 0 is {}x{}, not s x 6s with s a power of two",
+                    file.levels.empty() ? 0 : file.levels[0].width(), file.levels.empty() ? 0 : file.levels[0].height())
+        .in_file(path.string());
+  CubeMapExr map;
+  map.attributes = std::move(file.attributes);
+  map.attributes.erase("cube_faces");
+  file.levels.resize(size_t(std::countr_zero(uint32_t(size))) + 1);
+  map.levels = std::move(file.levels);
+  return map;
 }
 
 }  // namespace rayfold

@@ -7,9 +7,15 @@
 // term's prolongation and the codec's decimation.
 
 #include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
 
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+
+#include "engine/image/image.h"
 
 namespace rayfold {
 
@@ -31,5 +37,20 @@ struct CubeTexel {
   uint32_t face, x, y;
 };
 CubeTexel cube_texel(uint32_t face, uint32_t size, int64_t x, int64_t y);
+
+// A cube map with its whole MIP chain in one file, as OpenEXR keeps cube maps: each level one
+// image with the six faces stacked top to bottom in the order above (s × 6s; row f·s + y is row
+// y of face f), so a level's pixels in row order are its texels in TexelLayout::cube_chain order.
+// The file is a tiled MIP-mapped EXR (exr_mipmap.h) whose chain continues past the 1 × 6 level
+// to 1 × 3 and 1 × 1, averages that readers drop.
+struct CubeMapExr {
+  std::vector<Image> levels;                      // level l: s_l × 6·s_l, s_l = size >> l, down to 1 × 6
+  std::map<std::string, std::string> attributes;  // as MipmapExr's
+  uint32_t size() const { return levels.empty() ? 0 : uint32_t(levels[0].width()); }
+};
+void write_cube_map_exr(const std::filesystem::path& path, const CubeMapExr& map, bool write_alpha = false);
+// Bad input naming the file for anything read_mipmap_exr refuses, and for a chain that is not a
+// cube's (a level-0 height other than six widths, a width that is not a power of two).
+CubeMapExr read_cube_map_exr(const std::filesystem::path& path);
 
 }  // namespace rayfold

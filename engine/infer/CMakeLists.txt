@@ -10,6 +10,7 @@ add_library(rayfold_infer STATIC
   solve_kernels.cpp
   sparse_matrix.cpp
   environment_capture.cpp
+  environment_inference.cpp
   probe_passes.cpp
   texel_id_capture.cpp
   texture_inference.cpp

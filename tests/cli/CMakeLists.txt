@@ -16,3 +16,6 @@ add_dependencies(test_report rayfold-compile)
 rayfold_add_test(test_camera_animation SOURCES camera_animation_test.cpp LABELS e2e
   LIBS rayfold_player_test_content nlohmann_json::nlohmann_json)
 add_dependencies(test_camera_animation rayfold-compile)
+rayfold_add_test(test_envmap SOURCES envmap_test.cpp ../support/gltf_writer.cpp LABELS e2e
+  LIBS draco::draco nlohmann_json::nlohmann_json)
+add_dependencies(test_envmap rayfold-compile)
