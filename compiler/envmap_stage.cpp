@@ -96,17 +96,7 @@ class EnvmapStage {
     width_ = uint32_t(space_.image().width);
     height_ = uint32_t(space_.image().height);
     camera_ = size_t(space_.camera_index());
-    // Checked before anything is written, so a bad list or a missing gold image leaves the
-    // work directory untouched.
-    samples_ = options.samples.empty()
-                   ? parse_sample_list(fmt::format("0-{}", space_.sample_count() - 1), space_.sample_count())
-                   : parse_sample_list(options.samples, space_.sample_count());
-    for (size_t s : samples_) {
-      const SamplePaths paths = sample_paths(options.work_dir, s);
-      if (!fs::exists(paths.gold) || !fs::exists(paths.gold_key))
-        throw bad_input("sample {} has no gold layers in {}: run `rayfold-compile render` or `import` first", s,
-                        paths.dir.string());
-    }
+    samples_ = samples_with_gold(space_, options.samples, options.work_dir);
     // Faces about a quarter of the image's height: a reflector's reflections fit in the pixels it
     // covers, so finer faces are texels no pixel sees.
     const uint32_t distant =

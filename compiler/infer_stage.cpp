@@ -177,18 +177,8 @@ class InferStage {
     height_ = static_cast<uint32_t>(image.height);
     supersampling_ = std::max(1, image.supersampling);
     camera_ = static_cast<size_t>(space_.camera_index());
-    // Checked before anything is written, so a bad list or a missing gold image leaves the
-    // work directory untouched.
-    samples_ = options.samples.empty()
-                   ? parse_sample_list(fmt::format("0-{}", space_.sample_count() - 1), space_.sample_count())
-                   : parse_sample_list(options.samples, space_.sample_count());
-    for (size_t s : samples_) {
-      const SamplePaths paths = sample_paths(options.work_dir, s);
-      if (!fs::exists(paths.gold) || !fs::exists(paths.gold_key))
-        throw bad_input("sample {} has no gold layers in {}: run `rayfold-compile render` or `import` first", s,
-                        paths.dir.string());
-      gold_keys_[s] = read_key_file(paths.gold_key);
-    }
+    samples_ = samples_with_gold(space_, options.samples, options.work_dir);
+    for (size_t s : samples_) gold_keys_[s] = read_key_file(sample_paths(options.work_dir, s).gold_key);
     scene_hash_ = hash_bytes(read_file(space_.scene_path())).hex();
   }
 

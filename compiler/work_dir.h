@@ -4,8 +4,10 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "engine/core/hash.h"
+#include "engine/scene/parameter_space.h"
 
 namespace rayfold::compiler {
 
@@ -22,6 +24,12 @@ std::filesystem::path block_dir(const std::filesystem::path& work_dir, int stagg
 
 // The key a key file holds (its text without the trailing newline).
 std::string read_key_file(const std::filesystem::path& key_file);
+
+// The samples `list` names (every sample of the space when it is empty), each checked to have its
+// gold layers: a stage that reads them calls this before writing anything, so a bad list or a
+// missing gold image leaves the work directory untouched.
+std::vector<size_t> samples_with_gold(const ParameterSpace& space, const std::string& list,
+                                      const std::filesystem::path& work_dir);
 
 // True when `product` exists and `key_file` holds `key`: the work can be skipped.
 bool is_up_to_date(const std::filesystem::path& product, const std::filesystem::path& key_file, const Hash128& key);

@@ -25,15 +25,6 @@ using nlohmann::json;
 
 std::string compile() { return test::program("rayfold-compile").string(); }
 
-test::TestMesh quad(float half, float y) {
-  test::TestMesh m;
-  m.positions = {{-half, y, -half}, {half, y, -half}, {half, y, half}, {-half, y, half}};
-  m.normals.assign(4, {0, 1, 0});
-  m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-  m.indices = {0, 2, 1, 0, 3, 2};
-  return m;
-}
-
 test::TestMesh sphere(float radius, int segments, int rings) {
   test::TestMesh m;
   for (int j = 0; j <= rings; ++j)
@@ -64,9 +55,9 @@ fs::path write_scene(const fs::path& dir, const std::string& envmap) {
       {{"name", "chrome"},
        {"pbrMetallicRoughness",
         {{"baseColorFactor", {0.95, 0.93, 0.9, 1}}, {"metallicFactor", 1.0}, {"roughnessFactor", 0.0}}}}};
-  const int floor = w.add_mesh(quad(1.5f, 0.0f), "floor");
+  const int floor = w.add_mesh(test::make_level_quad(1.5f, 0.0f), "floor");
   const int ball = w.add_mesh(sphere(0.4f, 32, 16), "ball");
-  const int card = w.add_mesh(quad(0.3f, 0.0f), "card");
+  const int card = w.add_mesh(test::make_level_quad(0.3f, 0.0f), "card");
   // A backdrop for the distant layer: a wall behind the ball and a wall behind the camera, both
   // vertical, facing the ball.
   test::TestMesh back;

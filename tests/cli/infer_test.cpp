@@ -22,15 +22,6 @@ using nlohmann::json;
 
 std::string compile() { return test::program("rayfold-compile").string(); }
 
-test::TestMesh quad(float half, float y) {
-  test::TestMesh m;
-  m.positions = {{-half, y, -half}, {half, y, -half}, {half, y, half}, {-half, y, half}};
-  m.normals.assign(4, {0, 1, 0});
-  m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
-  m.indices = {0, 2, 1, 0, 3, 2};
-  return m;
-}
-
 fs::path write_scene(const test::ScratchDir& dir) {
   test::GltfWriter w;
   json& doc = w.doc();
@@ -41,9 +32,9 @@ fs::path write_scene(const test::ScratchDir& dir) {
       {{"name", "glossy"},
        {"pbrMetallicRoughness",
         {{"baseColorFactor", {0.3, 0.5, 0.8, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.35}}}}};
-  const int floor = w.add_mesh(quad(1.5f, 0.0f), "floor");
+  const int floor = w.add_mesh(test::make_level_quad(1.5f, 0.0f), "floor");
   const int torus = w.add_mesh(test::make_torus(24, 12, 0.45f, 0.18f), "torus");
-  const int card = w.add_mesh(quad(0.3f, 0.0f), "card");
+  const int card = w.add_mesh(test::make_level_quad(0.3f, 0.0f), "card");
   doc["meshes"][floor]["primitives"][0]["material"] = 0;
   doc["meshes"][torus]["primitives"][0]["material"] = 1;
   doc["meshes"][card]["primitives"][0]["material"] = 0;

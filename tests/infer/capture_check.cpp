@@ -34,24 +34,28 @@ CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const Ca
   std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
   std::vector<glm::vec4> x(A.texels.texel_count());
   for (auto& t : x) t = {uniform(rng), uniform(rng), uniform(rng), uniform(rng)};
-  const Image rendered = capture.render_textured(scene, scene.cameras[0], request, x);
+  const RenderAgreement agreement = compare_render(A, x, capture.render_textured(scene, scene.cameras[0], request, x));
+  check.worst_abs_error = agreement.worst_abs_error;
+  check.stray_pixels = agreement.stray_pixels;
+  return check;
+}
 
-  std::vector<bool> is_row(size_t{request.image_width} * request.image_height, false);
+RenderAgreement compare_render(const RenderingMatrix& A, std::span<const glm::vec4> x, const Image& rendered) {
+  RenderAgreement agreement;
+  std::vector<bool> is_row(rendered.pixel_count(), false);
   for (int channel = 0; channel < 4; ++channel) {
     std::vector<float> xc(x.size());
     for (size_t i = 0; i < x.size(); ++i) xc[i] = x[i][channel];
     const std::vector<float> b = A.multiply(xc);
     for (size_t r = 0; r < A.rows(); ++r) {
       is_row[A.row_pixel[r]] = true;
-      check.worst_abs_error =
-          std::max(check.worst_abs_error, std::abs(double(rendered.pixels()[A.row_pixel[r]][channel]) - b[r]));
+      agreement.worst_abs_error =
+          std::max(agreement.worst_abs_error, std::abs(double(rendered.pixels()[A.row_pixel[r]][channel]) - b[r]));
     }
   }
-  for (size_t p = 0; p < is_row.size(); ++p) {
-    const glm::vec4 v = rendered.pixels()[p];
-    if (!is_row[p] && (v.x != 0 || v.y != 0 || v.z != 0 || v.w != 0)) ++check.stray_pixels;
-  }
-  return check;
+  for (size_t p = 0; p < is_row.size(); ++p)
+    if (!is_row[p] && rendered.pixels()[p] != glm::vec4(0.0f)) ++agreement.stray_pixels;
+  return agreement;
 }
 
 void expect_conformant_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,

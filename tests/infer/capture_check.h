@@ -4,6 +4,7 @@
 // with no lit pixel that is not a row.
 
 #include <cstdint>
+#include <span>
 
 #include "engine/infer/texel_id_capture.h"
 
@@ -22,6 +23,14 @@ struct CaptureCheck {
 // (to look for a failing texture), a number to reproduce one. The seed is printed either way.
 inline constexpr uint32_t kDefaultCaptureSeed = 20260101;
 uint32_t capture_texture_seed();
+
+// How far a picture rendered with texels x is from A·x on A's rows (the largest difference over
+// rows and RGBA channels), and how many of its lit pixels are no row of A.
+struct RenderAgreement {
+  double worst_abs_error = 0;
+  int stray_pixels = 0;
+};
+RenderAgreement compare_render(const RenderingMatrix& A, std::span<const glm::vec4> x, const Image& rendered);
 
 CaptureCheck check_capture(TexelIdCapture& capture, const Scene& scene, const CaptureRequest& request,
                            const RenderingMatrix& A);

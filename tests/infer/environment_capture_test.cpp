@@ -18,6 +18,7 @@
 #include "engine/infer/environment_capture.h"
 #include "engine/infer/least_squares.h"
 #include "engine/infer/regularized_system.h"
+#include "tests/infer/capture_check.h"
 #include "tests/support/test_scenes.h"
 #include "tests/support/vulkan_fixture.h"
 
@@ -122,24 +123,11 @@ TEST_P(EnvironmentConformance, RenderEqualsAx) {
   std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
   std::vector<glm::vec4> x(layout.texel_count());
   for (glm::vec4& t : x) t = {uniform(rng), uniform(rng), uniform(rng), uniform(rng)};
-  const Image rendered = capture.render(scene, scene.cameras[0], request, x);
-  std::vector<bool> is_row(size_t{request.image_width} * request.image_height, false);
-  double worst = 0.0;
-  for (int channel = 0; channel < 4; ++channel) {
-    std::vector<float> xc(x.size());
-    for (size_t i = 0; i < x.size(); ++i) xc[i] = x[i][channel];
-    const std::vector<float> b = A.multiply(xc);
-    for (size_t r = 0; r < A.rows(); ++r) {
-      is_row[A.row_pixel[r]] = true;
-      worst = std::max(worst, std::abs(double(rendered.pixels()[A.row_pixel[r]][channel]) - b[r]));
-    }
-  }
-  int stray = 0;
-  for (size_t p = 0; p < is_row.size(); ++p)
-    if (!is_row[p] && rendered.pixels()[p] != glm::vec4(0.0f)) ++stray;
-  RecordProperty("max_abs_error", std::to_string(worst));
-  EXPECT_LE(worst, 1e-4) << "the render is A·x up to float rounding";
-  EXPECT_EQ(stray, 0) << "every lit pixel is a row";
+  const test::RenderAgreement agreement =
+      test::compare_render(A, x, capture.render(scene, scene.cameras[0], request, x));
+  RecordProperty("max_abs_error", std::to_string(agreement.worst_abs_error));
+  EXPECT_LE(agreement.worst_abs_error, 1e-4) << "the render is A·x up to float rounding";
+  EXPECT_EQ(agreement.stray_pixels, 0) << "every lit pixel is a row";
 }
 
 INSTANTIATE_TEST_SUITE_P(Impostors, EnvironmentConformance,

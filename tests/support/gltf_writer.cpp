@@ -40,6 +40,15 @@ std::vector<float> flatten(const std::vector<V>& v) {
 
 }  // namespace
 
+TestMesh make_level_quad(float half, float height) {
+  TestMesh m;
+  m.positions = {{-half, height, -half}, {half, height, -half}, {half, height, half}, {-half, height, half}};
+  m.normals.assign(4, {0, 1, 0});
+  m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  m.indices = {0, 2, 1, 0, 3, 2};
+  return m;
+}
+
 TestMesh make_torus(int rings, int sides, float major_radius, float minor_radius) {
   TestMesh mesh;
   const float two_pi = 6.28318530718f;

@@ -24,6 +24,8 @@ struct TestMesh {
 // A torus around +Y with a seam of duplicated vertices, (rings+1)·(sides+1) vertices and
 // 2·rings·sides triangles, with unit normals and uvs covering [0,1]².
 TestMesh make_torus(int rings, int sides, float major_radius, float minor_radius);
+// A square of side 2·half in the plane y = height, facing +Y, uvs over the unit square.
+TestMesh make_level_quad(float half, float height);
 
 struct DracoBits {
   int position = 14;
