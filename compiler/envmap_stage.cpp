@@ -35,7 +35,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 // Bumped when environment-map inference changes, so earlier maps are redone rather than skipped.
-constexpr int64_t kEnvmapVersion = 1;
+constexpr int64_t kEnvmapVersion = 2;
 
 const char* shape_name(ImpostorShape shape) {
   switch (shape) {
@@ -58,7 +58,7 @@ MapFit fit_from_json(const json& j) { return {j.at("squared_error").get<double>(
 
 // One reflector's figures over the samples, as the report gives them.
 struct ReflectorStats {
-  int64_t samples = 0, seen = 0, rows = 0, renderings = 0, cg_iterations = 0;
+  int64_t samples = 0, seen = 0, rows = 0, local_rows = 0, renderings = 0, cg_iterations = 0;
   MapFit local, distant, specular;
   double capture_seconds = 0.0, solve_seconds = 0.0;
   std::optional<json> impostors;  // at the first sample that saw it
@@ -68,6 +68,7 @@ struct ReflectorStats {
     if (!j.value("seen", false)) return;
     ++seen;
     rows += j.at("rows").get<int64_t>();
+    local_rows += j.at("local_rows").get<int64_t>();
     renderings += j.at("renderings").get<int64_t>();
     cg_iterations += j.at("cg_iterations").get<int64_t>();
     local.add(fit_from_json(j.at("local_fit")));
@@ -200,7 +201,7 @@ class EnvmapStage {
           inference.infer(size_t(e.index), posed, camera,
                           {object->coverage, object->specular, reflection->fresnel, reflection->local,
                            reflection->distant},
-                          impostors, warm[r] ? &*warm[r] : nullptr);
+                          impostors, /*split_hull=*/e.near.empty(), warm[r] ? &*warm[r] : nullptr);
       if (!maps) {
         warm[r].reset();
         continue;
@@ -212,6 +213,7 @@ class EnvmapStage {
         write_local(dir / fmt::format("{}.local.exr", e.object), *maps, e.object, s, impostors.local);
       out = {{"seen", true},
              {"rows", maps->rows},
+             {"local_rows", maps->local_rows},
              {"renderings", maps->renderings},
              {"cg_iterations", maps->cg_iterations},
              {"local_fit", fit_json(maps->local_fit)},
@@ -275,6 +277,8 @@ class EnvmapStage {
                     {"seen_samples", s.seen},
                     {"near", near},
                     {"rows", s.rows},
+                    {"local_rows", s.local_rows},
+                    {"hull_split", list[r].near.empty()},
                     {"face_size", {{"local", settings_.local_face_size}, {"distant", settings_.distant_face_size}}},
                     {"psnr_db",
                      {{"local", psnr_json(s.local)},

@@ -11,6 +11,7 @@
 #include "engine/infer/display_filter.h"
 #include "engine/infer/environment_capture.h"
 #include "engine/infer/least_squares.h"
+#include "engine/infer/visibility.h"
 
 namespace rayfold {
 namespace {
@@ -67,6 +68,7 @@ EnvironmentInference::EnvironmentInference(gpu::Context& context, const Scene& s
                                            const EnvironmentInferenceSettings& settings)
     : context_(context),
       capture_(std::make_unique<EnvironmentCapture>(context, scene)),
+      triangle_ids_(std::make_unique<TriangleIdRaster>(context, scene)),
       width_(width),
       height_(height),
       settings_(settings) {}
@@ -75,7 +77,7 @@ EnvironmentInference::~EnvironmentInference() = default;
 
 std::optional<ReflectorMaps> EnvironmentInference::infer(size_t object, const Scene& posed, const Camera& camera,
                                                          const ReflectorGold& gold, const ReflectorImpostors& impostors,
-                                                         const ReflectorMaps* warm) {
+                                                         bool split_hull, const ReflectorMaps* warm) {
   for (const Image* image : {&gold.coverage, &gold.specular, &gold.fresnel, &gold.distant})
     if (image->width() != int(width_) || image->height() != int(height_))
       throw internal_error("reflector gold of {}x{} for a {}x{} display grid", image->width(), image->height(), width_,
@@ -122,14 +124,30 @@ std::optional<ReflectorMaps> EnvironmentInference::infer(size_t object, const Sc
   maps.distant = solve(distant, distant_target, warm_distant ? std::span(warm->distant) : std::span<const glm::vec3>());
   const std::vector<glm::vec3> distant_seen = distant.multiply(maps.distant);
   maps.distant_fit = fit_of(distant_seen, distant_target);
-  // The local layer over the same rows: premultiplied RGB, and its coverage as a channel of its own.
+  // The local layer over the same rows, but for those on the hull when it is split off:
+  // premultiplied RGB, and its coverage as a channel of its own.
   std::vector<glm::vec3> local_seen(distant.rows(), glm::vec3(0.0f));
   std::vector<float> local_alpha(distant.rows(), 0.0f);
-  if (has_local) {
-    const RenderingMatrix local = observe(impostors.local, settings_.local_face_size);
-    if (local.row_pixel != distant.row_pixel)
-      throw internal_error("the local and distant maps' captures cover different pixels");
+  std::vector<bool> local_row(distant.rows(), true);  // per distant row: the local map draws there
+  if (has_local && split_hull) {
+    const Object& reflector = posed.objects[object];
+    const std::vector<uint8_t> hull = convex_hull_triangles(reflector.mesh.positions, reflector.mesh.indices);
+    const TriangleIdImage ids = triangle_ids_->render(posed, camera, width_ * s, height_ * s);
+    std::vector<bool> on_hull(size_t{width_} * height_, false);
+    const TriangleNumbering& numbering = triangle_ids_->numbering();
+    for (size_t i = 0; i < ids.ids.size(); ++i) {
+      const uint32_t id = ids.ids[i];
+      if (id == 0 || numbering.object_of(id) != object || !hull[numbering.primitive_of(id, object)]) continue;
+      on_hull[(i / ids.width / s) * width_ + (i % ids.width) / s] = true;
+    }
+    for (size_t r = 0; r < distant.rows(); ++r) local_row[r] = !on_hull[distant.row_pixel[r]];
+  }
+  if (has_local && std::find(local_row.begin(), local_row.end(), true) != local_row.end()) {
+    std::vector<bool> keep(size_t{width_} * height_, false);
+    for (size_t r = 0; r < distant.rows(); ++r) keep[distant.row_pixel[r]] = local_row[r];
+    const RenderingMatrix local = keep_rows(observe(impostors.local, settings_.local_face_size), keep);
     maps.local_layout = local.texels;
+    maps.local_rows = uint32_t(local.rows());
     const std::vector<glm::vec3> local_target = row_values(local, segment_layer(gold.local, gold.coverage, threshold));
     std::vector<glm::vec3> alpha_target(local.rows());
     for (size_t r = 0; r < local.rows(); ++r)
@@ -144,10 +162,18 @@ std::optional<ReflectorMaps> EnvironmentInference::infer(size_t object, const Sc
     const std::vector<glm::vec3> alpha = solve(local, alpha_target, warm_alpha);
     maps.local.resize(rgb.size());
     for (size_t c = 0; c < rgb.size(); ++c) maps.local[c] = glm::vec4(rgb[c], std::min(alpha[c].x, 1.0f));
-    local_seen = local.multiply(rgb);
-    maps.local_fit = fit_of(local_seen, local_target);
+    const std::vector<glm::vec3> rgb_seen = local.multiply(rgb);
+    maps.local_fit = fit_of(rgb_seen, local_target);
     const std::vector<glm::vec3> alpha_seen = local.multiply(alpha);
-    for (size_t r = 0; r < local.rows(); ++r) local_alpha[r] = std::clamp(alpha_seen[r].x, 0.0f, 1.0f);
+    // Onto the distant rows: the local rows are those of them the local map draws, in order.
+    for (size_t r = 0, l = 0; r < distant.rows(); ++r) {
+      if (!local_row[r]) continue;
+      if (l >= local.rows() || local.row_pixel[l] != distant.row_pixel[r])
+        throw internal_error("the local map's capture covers other pixels than the distant map's");
+      local_seen[r] = rgb_seen[l];
+      local_alpha[r] = std::clamp(alpha_seen[l].x, 0.0f, 1.0f);
+      ++l;
+    }
   }
 
   // The reflector's specular layer as the player draws it from the maps, against the gold one.

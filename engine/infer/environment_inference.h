@@ -27,6 +27,7 @@
 namespace rayfold {
 
 class EnvironmentCapture;
+class TriangleIdRaster;
 
 // A reflector's impostors (thesis 5.4 and 5.7), both with its area-weighted centroid as the
 // maps' origin: the local layer's least axis-aligned ellipsoid about that centroid holding the
@@ -67,6 +68,7 @@ struct ReflectorMaps {
   std::vector<glm::vec4> local;              // premultiplied RGB and coverage A, every level
   std::vector<glm::vec3> distant;
   uint32_t rows = 0;              // display pixels that constrained the maps
+  uint32_t local_rows = 0;        // of them, those off the hull, which constrained the local map
   MapFit local_fit, distant_fit;  // each map against its own segmented layer
   MapFit specular_fit;            // F·(local + (1 − A)·distant) against the gold specular layer
   uint32_t renderings = 0;        // capture passes
@@ -86,12 +88,18 @@ class EnvironmentInference {
 
   // The maps of `object` at the sample `posed` is posed as; nothing where the gold coverage
   // lets no pixel constrain them. `warm`, if given, starts the solves (the previous sample's).
+  // With `split_hull` (a local layer of the reflector alone: no near objects), pixels showing a
+  // triangle of its convex hull (convex_hull_triangles) see no local light, so they constrain the
+  // distant map only and are drawn from it alone; a display pixel counts as such when any of its
+  // supersampled pixels shows one.
   std::optional<ReflectorMaps> infer(size_t object, const Scene& posed, const Camera& camera, const ReflectorGold& gold,
-                                     const ReflectorImpostors& impostors, const ReflectorMaps* warm = nullptr);
+                                     const ReflectorImpostors& impostors, bool split_hull,
+                                     const ReflectorMaps* warm = nullptr);
 
  private:
   gpu::Context& context_;
   std::unique_ptr<EnvironmentCapture> capture_;
+  std::unique_ptr<TriangleIdRaster> triangle_ids_;
   uint32_t width_, height_;
   EnvironmentInferenceSettings settings_;
 };

@@ -116,4 +116,30 @@ Impostor fit_sphere(std::span<const glm::vec3> points, const glm::vec3& center) 
   return {.shape = ImpostorShape::Sphere, .center = center, .half_extent = glm::vec3(radius), .origin = center};
 }
 
+std::vector<uint8_t> convex_hull_triangles(std::span<const glm::vec3> positions, std::span<const uint32_t> indices) {
+  std::vector<uint8_t> on_hull(indices.size() / 3, 0);
+  if (positions.empty()) return on_hull;
+  glm::dvec3 lo(positions.front()), hi(positions.front());
+  for (const glm::vec3& p : positions) lo = glm::min(lo, glm::dvec3(p)), hi = glm::max(hi, glm::dvec3(p));
+  const double tolerance = 1e-5 * glm::length(hi - lo);
+  for (size_t t = 0; t < on_hull.size(); ++t) {
+    const uint32_t i0 = indices[3 * t], i1 = indices[3 * t + 1], i2 = indices[3 * t + 2];
+    if (std::max({i0, i1, i2}) >= positions.size())
+      throw bad_input("triangle {} names a vertex beyond the mesh's {}", t, positions.size());
+    const glm::dvec3 a(positions[i0]), b(positions[i1]), c(positions[i2]);
+    const glm::dvec3 n = glm::cross(b - a, c - a);
+    const double length = glm::length(n);
+    if (!(length > 0.0)) continue;
+    const glm::dvec3 unit = n / length;
+    // Which side is outside is the side no vertex is on: either orientation of the winding works.
+    double above = 0.0, below = 0.0;
+    for (const glm::vec3& p : positions) {
+      const double d = glm::dot(glm::dvec3(p) - a, unit);
+      above = std::max(above, d), below = std::min(below, d);
+    }
+    on_hull[t] = above <= tolerance || below >= -tolerance;
+  }
+  return on_hull;
+}
+
 }  // namespace rayfold

@@ -6,8 +6,10 @@
 // axis-aligned ellipsoid about its centroid that holds it; the distant layer a box or a sphere
 // around the scene.
 
+#include <cstdint>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
@@ -44,5 +46,12 @@ Impostor fit_ellipsoid(std::span<const glm::vec3> points, const glm::vec3& cente
 // through the farthest point; both with `origin` as the map origin.
 Impostor fit_box(std::span<const glm::vec3> points, const glm::vec3& origin);
 Impostor fit_sphere(std::span<const glm::vec3> points, const glm::vec3& center);
+
+// Per triangle, whether it lies on the mesh's convex hull: no vertex of the mesh is in front of
+// its plane by more than 10⁻⁵ of the mesh's extent. A ray reflected off such a triangle leaves
+// the mesh's hull at once and cannot meet the mesh again, so with a local layer of the reflector
+// alone those triangles draw the distant map only (thesis 5.7). Degenerate triangles count as
+// off the hull.
+std::vector<uint8_t> convex_hull_triangles(std::span<const glm::vec3> positions, std::span<const uint32_t> indices);
 
 }  // namespace rayfold

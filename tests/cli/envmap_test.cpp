@@ -57,6 +57,7 @@ fs::path write_scene(const fs::path& dir, const std::string& envmap) {
         {{"baseColorFactor", {0.95, 0.93, 0.9, 1}}, {"metallicFactor", 1.0}, {"roughnessFactor", 0.0}}}}};
   const int floor = w.add_mesh(test::make_level_quad(1.5f, 0.0f), "floor");
   const int ball = w.add_mesh(sphere(0.4f, 32, 16), "ball");
+  const int ring = w.add_mesh(test::make_torus(32, 16, 0.3f, 0.12f), "ring");
   const int card = w.add_mesh(test::make_level_quad(0.3f, 0.0f), "card");
   // A backdrop for the distant layer: a wall behind the ball and a wall behind the camera, both
   // vertical, facing the ball.
@@ -68,10 +69,14 @@ fs::path write_scene(const fs::path& dir, const std::string& envmap) {
   const int wall = w.add_mesh(back, "wall");
   doc["meshes"][floor]["primitives"][0]["material"] = 0;
   doc["meshes"][ball]["primitives"][0]["material"] = 1;
+  doc["meshes"][ring]["primitives"][0]["material"] = 1;
   doc["meshes"][card]["primitives"][0]["material"] = 0;
   doc["meshes"][wall]["primitives"][0]["material"] = 0;
   w.add_node({{"name", "floor"}, {"mesh", floor}});
   w.add_node({{"name", "ball"}, {"mesh", ball}, {"translation", {0, 0.4, 0}}});
+  // A chrome ring beside it, stood up to face the camera: its inner side sees itself.
+  w.add_node(
+      {{"name", "ring"}, {"mesh", ring}, {"translation", {0.75, 0.45, 0.2}}, {"rotation", {0.7071, 0, 0, 0.7071}}});
   w.add_node({{"name", "card"}, {"mesh", card}, {"translation", {0, 1.0, 6.0}}});
   w.add_node({{"name", "back_wall"}, {"mesh", wall}, {"translation", {0, 0, -1.5}}});
   w.add_node({{"name", "front_wall"}, {"mesh", wall}, {"translation", {0, 0, 3.5}}, {"rotation", {0, 1, 0, 0}}});
@@ -99,7 +104,7 @@ class Envmap : public testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new test::ScratchDir;
-    space_ = write_scene(dir_->path(), R"([{"object": "ball", "near": ["floor"]}, "card"])").string();
+    space_ = write_scene(dir_->path(), R"([{"object": "ball", "near": ["floor"]}, "ring", "card"])").string();
     work_ = (*dir_ / "work").string();
     for (const std::string stage : {"render", "envmap"})
       if (run(stage + " " + space_ + " --work " + work_, &setup_output_) != 0) {
@@ -152,6 +157,16 @@ TEST_F(Envmap, WritesEachSamplesCubeMapsAndReportsTheirFit) {
   // is held to the noise of two 16-sample estimates of the same light.
   EXPECT_GT(distant, 35.0);
   EXPECT_GT(specular, 20.0);
+  EXPECT_FALSE(ball.at("hull_split").get<bool>()) << "near objects are local: the hull sees them too";
+  EXPECT_EQ(ball.at("local_rows"), ball.at("rows"));
+  // The ring alone is its local layer: pixels of its hull's triangles see none of it and are
+  // left to the distant map; its inner side is off the hull and keeps the local map.
+  const json& ring = section.at("reflectors").at("ring");
+  EXPECT_TRUE(ring.at("hull_split").get<bool>());
+  EXPECT_GT(ring.at("local_rows").get<int>(), 10);
+  EXPECT_LT(ring.at("local_rows").get<int>(), ring.at("rows").get<int>() * 3 / 4);
+  std::printf("ring: %d of %d rows off its hull constrain the local map\n", ring.at("local_rows").get<int>(),
+              ring.at("rows").get<int>());
   EXPECT_EQ(section.at("reflectors").at("card").at("seen_samples").get<int>(), 0);
   const std::string notes = section.at("notes").dump();
   EXPECT_NE(notes.find("reflector 'card' covers no pixel enough at any sample: it has no maps"), std::string::npos)

@@ -129,5 +129,26 @@ TEST(Impostor, CentroidWeighsTrianglesByArea) {
   EXPECT_THROW(area_weighted_centroid(positions, std::vector<uint32_t>{0, 1, 9}), Error);
 }
 
+TEST(ConvexHull, EveryFaceOfABoxIsOnItsHullAndADentsAreNot) {
+  // A unit box of 8 corners and 12 triangles, then the same with its top face's centre pushed
+  // down into the box: the four triangles around the dent leave the hull, the rest stay on it.
+  std::vector<glm::vec3> p;
+  for (int i = 0; i < 8; ++i) p.push_back({float(i & 1), float((i >> 1) & 1), float((i >> 2) & 1)});
+  const std::vector<uint32_t> box = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
+                                     2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+  for (uint8_t on : convex_hull_triangles(p, box)) EXPECT_EQ(on, 1);
+
+  // Top face (y = 1: corners 2, 3, 6, 7) split around a centre vertex 8 sunk to y = 0.7.
+  p.push_back({0.5f, 0.7f, 0.5f});
+  std::vector<uint32_t> dented;
+  for (size_t t = 0; t < box.size(); t += 3)
+    if (!(t / 3 == 6 || t / 3 == 7)) dented.insert(dented.end(), {box[t], box[t + 1], box[t + 2]});
+  const size_t sides = dented.size() / 3;
+  dented.insert(dented.end(), {2, 8, 3, 3, 8, 7, 7, 8, 6, 6, 8, 2});
+  const std::vector<uint8_t> on = convex_hull_triangles(p, dented);
+  for (size_t t = 0; t < sides; ++t) EXPECT_EQ(on[t], 1) << "side triangle " << t;
+  for (size_t t = sides; t < on.size(); ++t) EXPECT_EQ(on[t], 0) << "dent triangle " << t;
+}
+
 }  // namespace
 }  // namespace rayfold
