@@ -628,6 +628,88 @@ void write_glass_room(const std::filesystem::path& out_dir) {
   fmt::print("{}: {} objects, {} bytes\n", out.string(), std::size(objects), bytes.size());
 }
 
+// ---------------------------------------------------------------------------------------------
+// The mirror room: the demo's room with its tiled floor and wallpaper, the table, and a tall
+// convex mirror, a 100° arc of a cylinder, standing before the back wall to the left: a curved
+// mirror near textured walls, whose reflection shows the room, the table and the wallpaper close
+// behind it (environment maps' second scene, issue 15).
+
+// A cylinder's outer face: radius r about +Y, `arc_deg` wide centred on +Z, from y = 0 to
+// height, smooth normals pointing out; u along the arc, v down from the top.
+MeshData make_curved_mirror(float radius, float arc_deg, float height, int segments, int rings) {
+  MeshData mesh;
+  const float arc = glm::radians(arc_deg);
+  for (int j = 0; j <= rings; ++j)
+    for (int i = 0; i <= segments; ++i) {
+      const float a = -0.5f * arc + arc * float(i) / float(segments);
+      const glm::vec3 n(std::sin(a), 0.0f, std::cos(a));
+      mesh.positions.push_back(radius * n + glm::vec3(0.0f, height * float(j) / float(rings), 0.0f));
+      mesh.normals.push_back(n);
+      mesh.uvs.emplace_back(float(i) / float(segments), 1.0f - float(j) / float(rings));
+    }
+  const auto at = [&](int i, int j) { return uint32_t(j * (segments + 1) + i); };
+  for (int j = 0; j < rings; ++j)
+    for (int i = 0; i < segments; ++i)
+      for (uint32_t v : {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i, j + 1)})
+        mesh.indices.push_back(v);
+  return mesh;
+}
+
+void write_mirror_room(const std::filesystem::path& out_dir) {
+  GlbBuilder glb;
+  const int clamp = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE);
+  const int wrap_around = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_REPEAT);
+  const int floor_tex = glb.add_texture("floor_tiles", make_floor_texture(512, {kRoomWidth, kRoomDepth}, 0.5f), clamp);
+  const int wall_tex = glb.add_texture("wallpaper", make_wallpaper_texture(3072, 512, kWallLength, kWallHeight), clamp);
+  const int wood_tex = glb.add_texture("wood", make_wood_texture(512), wrap_around);
+  const int floor_mat = glb.add_material(textured_material("floor_tiles", floor_tex, 0.5));
+  const int wall_mat = glb.add_material(textured_material("wallpaper", wall_tex, 0.9));
+  const int wood_mat = glb.add_material(textured_material("wood", wood_tex, 0.6));
+  tinygltf::Material mirror = plain_material("mirror", {0.96f, 0.96f, 0.95f}, 0.02);
+  mirror.pbrMetallicRoughness.metallicFactor = 1.0;
+  const int mirror_mat = glb.add_material(mirror);
+  const int paint_mat = glb.add_material(plain_material("ceiling_paint", {0.8f, 0.79f, 0.76f}, 0.9));
+
+  const ObjectSpec objects[] = {
+      {"floor", make_floor(), floor_mat, glm::vec3(0.0f)},
+      {"walls", make_walls(), wall_mat, glm::vec3(0.0f)},
+      {"ceiling", make_ceiling(), paint_mat, glm::vec3(0.0f)},
+      {"table_top", make_table_top(), wood_mat, {0.0f, kTableTop - 0.5f * kTopThickness, 0.0f}},
+      {"table_stand", make_table_stand(), wood_mat, glm::vec3(0.0f)},
+      // 1.4 m tall on a 0.7 m radius, its axis 0.9 m before the back wall: the arc's apex faces
+      // the room, its edges come within 0.25 m of the wallpaper.
+      {"mirror", make_curved_mirror(0.7f, 100.0f, 1.4f, 48, 12), mirror_mat, {-1.1f, 0.0f, -1.6f}},
+  };
+  tinygltf::Scene scene;
+  scene.name = "mirror_room";
+  add_objects(glb, objects, scene);
+  // Left of the table, so the mirror shows whole with the table, the floor and the walls in it.
+  const glm::vec3 eye{-1.25f, 1.3f, 1.5f};
+  scene.nodes.push_back(add_camera(glb, 0.8, {eye, look_at(eye, {-0.9f, 0.75f, -1.2f})}));
+
+  // 3 W/sr once divided by 683 lm/W, a small sphere to the right of the table.
+  tinygltf::Light light;
+  light.name = "lamp";
+  light.type = "point";
+  light.color = {1.0, 0.95, 0.88};
+  light.intensity = 3.0 * 683.0;
+  glb.model().lights.push_back(light);
+  tinygltf::Node light_node;
+  light_node.name = "lamp";
+  light_node.translation = to_doubles(glm::vec3(1.2f, 2.2f, 0.4f));
+  light_node.extensions["KHR_lights_punctual"] = object_value({{"light", tinygltf::Value(0)}});
+  light_node.extras = object_value({{"rayfold", object_value({{"sphere_light_radius", tinygltf::Value(0.06)}})}});
+  scene.nodes.push_back(glb.add_node(light_node));
+
+  glb.model().scenes.push_back(scene);
+  glb.model().defaultScene = 0;
+  const std::vector<std::byte> bytes = glb.serialize();
+  std::filesystem::create_directories(out_dir);
+  const std::filesystem::path out = out_dir / "mirror-room.glb";
+  write_file_atomic(out, bytes);
+  fmt::print("{}: {} objects, {} bytes\n", out.string(), std::size(objects), bytes.size());
+}
+
 }  // namespace
 }  // namespace rayfold::demo
 
@@ -636,6 +718,7 @@ int main(int argc, char** argv) {
     if (argc != 2) throw rayfold::usage_error("usage: rayfold-make-demo OUT_DIR");
     const int status = rayfold::demo::run(argv[1]);
     rayfold::demo::write_glass_room(argv[1]);
+    rayfold::demo::write_mirror_room(argv[1]);
     return status;
   } catch (const rayfold::Error& e) {
     rayfold::log::error("{}", e.what());
