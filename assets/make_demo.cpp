@@ -423,21 +423,28 @@ int add_camera(GlbBuilder& glb, double yfov, const Placement& placement) {
   return glb.add_node(node);
 }
 
-int run(const std::filesystem::path& out_dir) {
-  GlbBuilder glb;
-
-  // Textures, each sized to keep features legible at the demo's viewing distance.
+// The room's textured materials, with their textures (each sized to keep features legible at the
+// demo's viewing distance) and samplers, added in this order: floor tiles, wallpaper, wood.
+struct RoomMaterials {
+  int floor, walls, wood;
+};
+RoomMaterials add_textured_room_materials(GlbBuilder& glb) {
   const int clamp = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE);
   const int wrap_around = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_REPEAT);  // u closes on lathe shapes
   const int floor_tex = glb.add_texture("floor_tiles", make_floor_texture(512, {kRoomWidth, kRoomDepth}, 0.5f), clamp);
   const int wall_tex = glb.add_texture("wallpaper", make_wallpaper_texture(3072, 512, kWallLength, kWallHeight), clamp);
   const int wood_tex = glb.add_texture("wood", make_wood_texture(512), wrap_around);
+  return {glb.add_material(textured_material("floor_tiles", floor_tex, 0.5)),
+          glb.add_material(textured_material("wallpaper", wall_tex, 0.9)),
+          glb.add_material(textured_material("wood", wood_tex, 0.6))};
+}
+
+int run(const std::filesystem::path& out_dir) {
+  GlbBuilder glb;
 
   // Materials: diffuse-ish textured surfaces, a near-perfect mirror, clear glass and plain paint
   // on the ceiling, which only reflections and indirect light ever see.
-  const int floor_mat = glb.add_material(textured_material("floor_tiles", floor_tex, 0.5));
-  const int wall_mat = glb.add_material(textured_material("wallpaper", wall_tex, 0.9));
-  const int wood_mat = glb.add_material(textured_material("wood", wood_tex, 0.6));
+  const auto [floor_mat, wall_mat, wood_mat] = add_textured_room_materials(glb);
   tinygltf::Material mirror;
   mirror.name = "mirror";
   mirror.pbrMetallicRoughness.baseColorFactor = {0.97, 0.96, 0.94, 1.0};
@@ -657,14 +664,7 @@ MeshData make_curved_mirror(float radius, float arc_deg, float height, int segme
 
 void write_mirror_room(const std::filesystem::path& out_dir) {
   GlbBuilder glb;
-  const int clamp = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE);
-  const int wrap_around = glb.add_sampler(TINYGLTF_TEXTURE_WRAP_REPEAT);
-  const int floor_tex = glb.add_texture("floor_tiles", make_floor_texture(512, {kRoomWidth, kRoomDepth}, 0.5f), clamp);
-  const int wall_tex = glb.add_texture("wallpaper", make_wallpaper_texture(3072, 512, kWallLength, kWallHeight), clamp);
-  const int wood_tex = glb.add_texture("wood", make_wood_texture(512), wrap_around);
-  const int floor_mat = glb.add_material(textured_material("floor_tiles", floor_tex, 0.5));
-  const int wall_mat = glb.add_material(textured_material("wallpaper", wall_tex, 0.9));
-  const int wood_mat = glb.add_material(textured_material("wood", wood_tex, 0.6));
+  const auto [floor_mat, wall_mat, wood_mat] = add_textured_room_materials(glb);
   tinygltf::Material mirror = plain_material("mirror", {0.96f, 0.96f, 0.95f}, 0.02);
   mirror.pbrMetallicRoughness.metallicFactor = 1.0;
   const int mirror_mat = glb.add_material(mirror);
