@@ -570,6 +570,16 @@ MeshData make_ball(float radius) {
   return make_surface_of_revolution(profile, 48, 40.0f);
 }
 
+// Writes `glb` with `scene` as its default scene to `out` and says so, with its object count.
+void write_scene(GlbBuilder& glb, tinygltf::Scene scene, const std::filesystem::path& out, size_t objects) {
+  glb.model().scenes.push_back(std::move(scene));
+  glb.model().defaultScene = 0;
+  const std::vector<std::byte> bytes = glb.serialize();
+  std::filesystem::create_directories(out.parent_path());
+  write_file_atomic(out, bytes);
+  fmt::print("{}: {} objects, {} bytes\n", out.string(), objects, bytes.size());
+}
+
 void write_glass_room(const std::filesystem::path& out_dir) {
   GlbBuilder glb;
   const int floor_mat = glb.add_material(plain_material("floor", {0.50f, 0.46f, 0.42f}, 0.6));
@@ -626,13 +636,7 @@ void write_glass_room(const std::filesystem::path& out_dir) {
   light_node.extensions["KHR_lights_punctual"] = object_value({{"light", tinygltf::Value(0)}});
   scene.nodes.push_back(glb.add_node(light_node));
 
-  glb.model().scenes.push_back(scene);
-  glb.model().defaultScene = 0;
-  const std::vector<std::byte> bytes = glb.serialize();
-  std::filesystem::create_directories(out_dir);
-  const std::filesystem::path out = out_dir / "glass-room.glb";
-  write_file_atomic(out, bytes);
-  fmt::print("{}: {} objects, {} bytes\n", out.string(), std::size(objects), bytes.size());
+  write_scene(glb, std::move(scene), out_dir / "glass-room.glb", std::size(objects));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -701,13 +705,7 @@ void write_mirror_room(const std::filesystem::path& out_dir) {
   light_node.extras = object_value({{"rayfold", object_value({{"sphere_light_radius", tinygltf::Value(0.06)}})}});
   scene.nodes.push_back(glb.add_node(light_node));
 
-  glb.model().scenes.push_back(scene);
-  glb.model().defaultScene = 0;
-  const std::vector<std::byte> bytes = glb.serialize();
-  std::filesystem::create_directories(out_dir);
-  const std::filesystem::path out = out_dir / "mirror-room.glb";
-  write_file_atomic(out, bytes);
-  fmt::print("{}: {} objects, {} bytes\n", out.string(), std::size(objects), bytes.size());
+  write_scene(glb, std::move(scene), out_dir / "mirror-room.glb", std::size(objects));
 }
 
 }  // namespace
