@@ -1,5 +1,6 @@
 add_executable(rayfold-compile
   encode_stage.cpp
+  envmap_files.cpp
   envmap_stage.cpp
   gold_frame.cpp
   import_stage.cpp

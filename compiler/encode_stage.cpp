@@ -18,11 +18,13 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "compiler/envmap_files.h"
 #include "compiler/gold_frame.h"
 #include "compiler/report.h"
 #include "compiler/stages.h"
 #include "compiler/work_dir.h"
 #include "engine/codec/content_raster.h"
+#include "engine/codec/cube_atlas.h"
 #include "engine/codec/rfpack.h"
 #include "engine/codec/texture_decoder.h"
 #include "engine/codec/texture_encoder.h"
@@ -32,6 +34,7 @@
 #include "engine/core/progress.h"
 #include "engine/core/timing.h"
 #include "engine/gpu/chart_mip_chain.h"
+#include "engine/image/cube_map.h"
 #include "engine/image/exr_mipmap.h"
 #include "engine/image/metrics.h"
 #include "engine/scene/glb_packing.h"
@@ -109,6 +112,7 @@ class EncodeStage {
     settings.alpha = options_.alpha;
     settings.adaptive = options_.adaptive;
     settings.threads = options_.threads;
+    settings.gamma = gamma_;
     log::info("encode: {} blocks of {} objects, {} level-0 textures per layer; measuring rate-distortion curves",
               sources_.size(), scene_.objects.size(), space_.sample_count());
     codec::TextureEncoder encoder(
@@ -185,15 +189,88 @@ class EncodeStage {
                       {"allocate", coded.allocate_seconds},
                       {"code", coded.code_seconds},
                       {"total", encode_seconds}}},
-                    {"bytes_per", bytes_per(written, sizes)}};
+                    {"bytes_per", bytes_per(written, sizes)},
+                    {"environment_maps", mapped_names()},
+                    {"notes", notes_}};
     if (options_.evaluate) evaluate(written, section);
     update_report(options_.work_dir, "encode", section);
     return 0;
   }
 
  private:
+  // The reflectors whose reflections are coded as their environment maps: those the envmap
+  // stage ran for (at every sample, then), unless --no-envmaps.
+  void gather_reflectors() {
+    mapped_.assign(scene_.objects.size(), false);
+    if (!options_.envmaps) return;
+    size_t with_stats = 0;
+    for (size_t s = 0; s < space_.sample_count(); ++s)
+      with_stats += fs::exists(environment_stats_path(options_.work_dir, s));
+    const std::vector<EnvironmentMapObject>& reflectors = space_.environment_maps();
+    if (reflectors.empty()) return;
+    if (with_stats == 0) {
+      for (const EnvironmentMapObject& e : reflectors)
+        notes_.push_back(fmt::format(
+            "'{}': no environment maps in the work directory (run `rayfold-compile envmap`): its reflections are "
+            "coded as its specular texture",
+            e.object));
+      return;
+    }
+    for (size_t s = 0; s < space_.sample_count(); ++s)
+      if (!fs::exists(environment_stats_path(options_.work_dir, s)))
+        throw bad_input("sample {} has no environment maps ({}): run `rayfold-compile envmap` over every sample first",
+                        s, environment_stats_path(options_.work_dir, s).string());
+    for (const EnvironmentMapObject& e : reflectors) mapped_[size_t(e.index)] = true;
+  }
+
+  // A reflector's environment map (`layer`) over one of its texture's blocks: none when no sample
+  // of the block has that map.
+  std::optional<codec::BlockSource> environment_source(const codec::BlockSource& texture,
+                                                       const std::vector<size_t>& samples, Layer layer) const {
+    const std::string& name = scene_.objects[texture.object].name;
+    const char* file_layer = codec::to_string(layer);
+    codec::BlockSource source;
+    source.object = texture.object;
+    source.first = texture.first;
+    source.count = texture.count;
+    source.layers = {layer};
+    std::vector<std::optional<Impostor>> impostors(samples.size());
+    for (uint32_t leaf = 0; leaf < samples.size(); ++leaf) {
+      const fs::path file = environment_map_path(options_.work_dir, samples[leaf], name, file_layer);
+      if (!fs::exists(file)) {
+        source.unseen.push_back(leaf);
+        continue;
+      }
+      const CubeMapExr map = read_cube_map_exr(file);
+      if (source.environment.face_size == 0) source.environment.face_size = map.size();
+      if (map.size() != source.environment.face_size)
+        throw bad_input("a {} map of faces {} wide among maps {} wide: run `rayfold-compile envmap` again", file_layer,
+                        map.size(), source.environment.face_size)
+            .in_file(file.string());
+      const auto attribute = map.attributes.find("impostor");
+      if (attribute == map.attributes.end()) throw bad_input("map has no impostor attribute").in_file(file.string());
+      impostors[leaf] = impostor_from_json(attribute->second, file);
+    }
+    if (source.unseen.size() == samples.size()) return std::nullopt;
+    // One impostor where they agree (a reflector that does not move), else one per leaf; an
+    // unseen leaf takes the first seen one's.
+    const Impostor first = *impostors[first_seen(source)];
+    std::vector<codec::MapImpostor> stored;
+    for (const auto& i : impostors) stored.push_back(codec::to_map_impostor(i ? *i : first));
+    const bool one = std::all_of(stored.begin(), stored.end(), [&](const auto& i) { return i == stored.front(); });
+    source.environment.impostors = one ? std::vector<codec::MapImpostor>{stored.front()} : stored;
+    // With no near objects the stage split the hull: pixels of hull triangles fit the distant map.
+    for (const EnvironmentMapObject& e : space_.environment_maps())
+      if (size_t(e.index) == texture.object) source.environment.split_hull = e.near.empty();
+    const uint32_t s = source.environment.face_size;
+    const uint32_t w = codec::cube_atlas_width(s, layer == Layer::EnvironmentLocal), h = codec::cube_atlas_height(s);
+    source.chart = {w, h, w, h, {}};
+    return source;
+  }
+
   // Every block of every object's staggered grid, as infer left it in the work directory.
   void gather_blocks() {
+    gather_reflectors();
     std::map<std::string, uint32_t> index;
     for (size_t o = 0; o < scene_.objects.size(); ++o) index[scene_.objects[o].name] = uint32_t(o);
     std::vector<double> covered(scene_.objects.size(), 0.0);
@@ -230,12 +307,29 @@ class EncodeStage {
           if (source.unseen.size() == samples.size()) continue;  // drawn nowhere in the block
           inferred_charts_.push_back(chart_from_json(c, file));
           source.chart = decimated(inferred_charts_.back(), options_.decimate);
+          std::vector<codec::BlockSource> maps;
+          if (mapped_[source.object])
+            for (Layer l : {Layer::EnvironmentDistant, Layer::EnvironmentLocal})
+              if (std::optional<codec::BlockSource> map = environment_source(source, samples, l)) maps.push_back(*map);
+          // A block of the reflector's whose samples have no distant map keeps its reflections
+          // in the specular texture.
+          if (!maps.empty() && maps.front().layers.front() == Layer::EnvironmentDistant) {
+            source.layers = {Layer::Diffuse};
+          } else {
+            maps.clear();
+          }
           block_samples_.push_back(samples);
           sources_.push_back(std::move(source));
+          for (codec::BlockSource& map : maps) {
+            inferred_charts_.push_back(map.chart);
+            block_samples_.push_back(samples);
+            sources_.push_back(std::move(map));
+          }
         }
       }
     // The sampler the textures were inferred for, which the player must use: one for all.
     for (size_t i = 0; i < sources_.size(); ++i) {
+      if (is_map(sources_[i])) continue;
       const fs::path t = texture_path(options_.work_dir, block_samples_[i][first_seen(sources_[i])],
                                       scene_.objects[sources_[i].object].name, Layer::Diffuse);
       const std::string mode = read_mipmap_exr(t).attributes["filter"];
@@ -270,12 +364,16 @@ class EncodeStage {
     return leaf;
   }
 
+  static bool is_map(const codec::BlockSource& source) { return source.environment.face_size != 0; }
+
   static bool leaf_unseen(const codec::BlockSource& source, size_t leaf) {
     return std::binary_search(source.unseen.begin(), source.unseen.end(), uint32_t(leaf));
   }
 
   std::vector<codec::LevelImage> load_leaves(size_t block, Layer layer) const {
-    if (!options_.combine_layers) return read_leaves(block, layer);
+    if (codec::is_environment(layer)) return read_map_leaves(block, layer);
+    // A reflector coded with its maps has no specular layer to combine.
+    if (!options_.combine_layers || sources_[block].layers.size() == 1) return read_leaves(block, layer);
     // One layer holding the sum (the comparison of thesis figure 4.13): the specular pyramid
     // is all zeros and costs nothing.
     std::vector<codec::LevelImage> sum = read_leaves(block, Layer::Diffuse);
@@ -326,6 +424,50 @@ class EncodeStage {
     return leaves;
   }
 
+  // A map's leaves as cube atlases, coded already (cube_atlas.h).
+  std::vector<codec::LevelImage> read_map_leaves(size_t block, Layer layer) const {
+    std::vector<codec::LevelImage> leaves;
+    const codec::BlockSource& source = sources_[block];
+    for (size_t leaf = 0; leaf < block_samples_[block].size(); ++leaf) {
+      if (leaf_unseen(source, leaf)) {
+        leaves.emplace_back(0, 0);
+        continue;
+      }
+      const fs::path file = environment_map_path(options_.work_dir, block_samples_[block][leaf],
+                                                 scene_.objects[source.object].name, codec::to_string(layer));
+      const CubeMapExr map = read_cube_map_exr(file);
+      if (map.size() != source.environment.face_size)
+        throw bad_input("map changed since encode began: run `rayfold-compile envmap` and encode again")
+            .in_file(file.string());
+      for (const Image& level : map.levels)
+        for (const glm::vec4& p : level.pixels())
+          if (!std::isfinite(p.r) || !std::isfinite(p.g) || !std::isfinite(p.b) || !std::isfinite(p.a))
+            throw bad_input("map has non-finite texels").in_file(file.string());
+      leaves.push_back(codec::cube_atlas(map.levels, layer == Layer::EnvironmentLocal, gamma_));
+    }
+    return leaves;
+  }
+
+  // A reflector's maps at a sample as the work directory holds them (uncompressed).
+  std::optional<codec::ObjectReflection> inferred_reflection(size_t sample, uint32_t object) const {
+    const std::string& name = scene_.objects[object].name;
+    const fs::path distant = environment_map_path(options_.work_dir, sample, name, "distant");
+    if (!fs::exists(distant)) return std::nullopt;
+    codec::ObjectReflection r;
+    CubeMapExr map = read_cube_map_exr(distant);
+    r.distant = std::move(map.levels);
+    r.distant_impostor = impostor_from_json(map.attributes["impostor"], distant);
+    const fs::path local = environment_map_path(options_.work_dir, sample, name, "local");
+    if (fs::exists(local)) {
+      map = read_cube_map_exr(local);
+      r.local = std::move(map.levels);
+      r.local_impostor = impostor_from_json(map.attributes["impostor"], local);
+    }
+    for (const EnvironmentMapObject& e : space_.environment_maps())
+      if (size_t(e.index) == object) r.split_hull = e.near.empty();
+    return r;
+  }
+
   codec::ContentPack make_pack(const codec::EncodedTextures& coded) const {
     codec::ContentPack pack;
     codec::ContentInfo& info = pack.info;
@@ -333,6 +475,7 @@ class EncodeStage {
     info.frame_height = uint32_t(space_.image().height);
     for (const Dimension& d : space_.dimensions()) info.samples.push_back(uint32_t(d.samples));
     info.filter = filter_;
+    info.gamma = gamma_;
     for (const auto& o : scene_.objects) info.objects.push_back(o.name);
     info.blocks = coded.blocks;
     info.images = coded.images;
@@ -354,6 +497,14 @@ class EncodeStage {
     return n;
   }
 
+  std::vector<std::string> mapped_names() const {
+    std::vector<std::string> names;
+    for (const codec::BlockSource& source : sources_)
+      if (is_map(source) && std::find(names.begin(), names.end(), scene_.objects[source.object].name) == names.end())
+        names.push_back(scene_.objects[source.object].name);
+    return names;
+  }
+
   std::vector<std::string> capped_names(const codec::EncodedTextures& coded) const {
     std::vector<std::string> names;
     for (uint32_t g : coded.allocation.capped_groups) names.push_back(scene_.objects[g].name);
@@ -372,7 +523,11 @@ class EncodeStage {
       layer["bytes"] = layer.value("bytes", uint64_t{0}) + pack.image_bytes(i);
     }
     return {{"objects", objects},
-            {"layers", {{"diffuse", sizes.per_layer[0]}, {"specular", sizes.per_layer[1]}}},
+            {"layers",
+             {{"diffuse", sizes.per_layer[0]},
+              {"specular", sizes.per_layer[1]},
+              {"local", sizes.per_layer[2]},
+              {"distant", sizes.per_layer[3]}}},
             {"levels", sizes.per_level},
             {"metadata", sizes.info + sizes.overhead}};
   }
@@ -395,31 +550,29 @@ class EncodeStage {
     for (size_t s : samples) {
       const std::vector<int> index = space_.multi_index(s);
       const std::vector<uint32_t> sample(index.begin(), index.end());
-      std::vector<std::optional<codec::ObjectTexture>> decoded(scene_.objects.size()), inferred(scene_.objects.size()),
-          rebuilt(scene_.objects.size());
+      const std::vector<std::optional<codec::ObjectTexture>> decoded = codec::decode_textures(decoder, info, sample);
+      std::vector<std::optional<codec::ObjectTexture>> inferred(scene_.objects.size()), rebuilt(scene_.objects.size());
       for (uint32_t o = 0; o < scene_.objects.size(); ++o) {
         const std::optional<size_t> block = decoder.block_of(o, sample);
         if (!block) continue;
-        codec::ObjectTexture t{&info.blocks[*block].chart, *block, {}, {}};
-        t.level0 = decoder.decode_linear(*block, Layer::Diffuse, sample);
-        const codec::LevelImage specular = decoder.decode_linear(*block, Layer::Specular, sample);
-        for (size_t v = 0; v < t.level0.rgb.size(); ++v) t.level0.rgb[v] += specular.rgb[v];
-        decoded[o] = std::move(t);
         if (codec::is_unseen(info.blocks[*block], sample)) continue;  // nothing inferred there
         // The references are the textures as inferred, in their own (undecimated) chart.
-        codec::ObjectTexture full{&inferred_charts_[*block], *block, {}, {}};
+        // A reflector played through its maps shows its diffuse texture and the maps as inferred.
+        codec::ObjectTexture full{&inferred_charts_[*block], *block, {}, {}, {}};
+        if (decoded[o]->reflection) full.reflection = inferred_reflection(s, o);
         const MipmapExr d = read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Diffuse));
         const MipmapExr sp =
             read_mipmap_exr(texture_path(options_.work_dir, s, scene_.objects[o].name, Layer::Specular));
         for (size_t l = 0; l < d.levels.size(); ++l) {
           codec::LevelImage level = level_of(d.levels[l]);
           const codec::LevelImage add = level_of(sp.levels.at(l));
-          for (size_t v = 0; v < level.rgb.size(); ++v) level.rgb[v] += add.rgb[v];
+          if (!decoded[o]->reflection)
+            for (size_t v = 0; v < level.rgb.size(); ++v) level.rgb[v] += add.rgb[v];
           full.levels.push_back(std::move(level));
         }
         // Level 0 as inferred with the MIP levels rebuilt as the decoder does: what coding only
         // level 0 costs, apart from compression.
-        rebuilt[o] = codec::ObjectTexture{&inferred_charts_[*block], *block, full.levels.front(), {}};
+        rebuilt[o] = codec::ObjectTexture{&inferred_charts_[*block], *block, full.levels.front(), {}, full.reflection};
         inferred[o] = std::move(full);
       }
       decoder.clear();
@@ -463,6 +616,9 @@ class EncodeStage {
   std::vector<codec::BlockChart> inferred_charts_;  // per source, the chart as inferred
   std::vector<std::vector<size_t>> block_samples_;  // per source, its samples in block order
   std::vector<double> areas_;
+  const float gamma_ = 2.2f;        // the coded domain, x^(1/γ) (thesis 4.6)
+  std::vector<bool> mapped_;        // per object: reflections coded as environment maps
+  std::vector<std::string> notes_;  // for the report
 };
 
 }  // namespace

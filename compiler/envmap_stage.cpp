@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "compiler/envmap_files.h"
 #include "compiler/report.h"
 #include "compiler/stages.h"
 #include "compiler/work_dir.h"
@@ -36,22 +37,6 @@ using json = nlohmann::json;
 
 // Bumped when environment-map inference changes, so earlier maps are redone rather than skipped.
 constexpr int64_t kEnvmapVersion = 2;
-
-const char* shape_name(ImpostorShape shape) {
-  switch (shape) {
-    case ImpostorShape::Box: return "box";
-    case ImpostorShape::Sphere: return "sphere";
-    case ImpostorShape::Ellipsoid: return "ellipsoid";
-  }
-  return "box";
-}
-
-json impostor_json(const Impostor& i) {
-  return {{"shape", shape_name(i.shape)},
-          {"center", {i.center.x, i.center.y, i.center.z}},
-          {"half_extent", {i.half_extent.x, i.half_extent.y, i.half_extent.z}},
-          {"origin", {i.origin.x, i.origin.y, i.origin.z}}};
-}
 
 json fit_json(const MapFit& f) { return {{"squared_error", f.squared_error}, {"values", f.values}}; }
 MapFit fit_from_json(const json& j) { return {j.at("squared_error").get<double>(), j.at("values").get<double>()}; }

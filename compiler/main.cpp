@@ -111,6 +111,8 @@ int main(int argc, char** argv) {
           ->capture_default_str()
           ->check(CLI::Range(0.0, 100.0));
       sub->add_flag("--uniform", uniform, "Halve every dimension at every pyramid level (no adaptive schedules)");
+      sub->add_flag("!--no-envmaps", encode_options.envmaps,
+                    "Code reflectors' reflections in their specular textures, not as their environment maps");
       sub->add_flag("--combine-layers", encode_options.combine_layers,
                     "Code diffuse + specular as one layer (to measure what separate layers gain)");
       sub->add_option(

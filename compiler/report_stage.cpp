@@ -390,14 +390,15 @@ class ReportStage {
     for (const PlayedRun& run : runs_) levels = std::max(levels, run.sizes.per_level.size());
     std::string h =
         "<table>\n<tr><th class=\"l\">pack</th><th>objects</th><th>blocks</th><th>images</th><th>diffuse</th>"
-        "<th>specular</th>";
+        "<th>specular</th><th>maps</th>";
     for (size_t l = 0; l < levels; ++l) h += fmt::format("<th>level {}{}</th>", l, l == 0 ? " (top)" : "");
     h += "<th>metadata</th><th>counted</th><th>scene</th><th>space</th><th>file</th></tr>\n";
     for (const PlayedRun& run : runs_) {
-      h +=
-          fmt::format("<tr><td class=\"l\"><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>",
-                      escape(run.pack.string()), run.objects, run.blocks, run.images, run.sizes.per_layer[0],
-                      run.sizes.per_layer[1]);
+      h += fmt::format(
+          "<tr><td class=\"l\"><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+          "<td>{}</td>",
+          escape(run.pack.string()), run.objects, run.blocks, run.images, run.sizes.per_layer[0],
+          run.sizes.per_layer[1], run.sizes.per_layer[2] + run.sizes.per_layer[3]);
       for (size_t l = 0; l < levels; ++l)
         h += l < run.sizes.per_level.size() ? fmt::format("<td>{}</td>", run.sizes.per_level[l]) : "<td>–</td>";
       h += fmt::format("<td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
@@ -527,7 +528,11 @@ class ReportStage {
                       {"metadata_bytes", run.sizes.info + run.sizes.overhead},
                       {"ratio", run.ratio},
                       {"file_ratio", run.file_ratio},
-                      {"layers", {{"diffuse", run.sizes.per_layer[0]}, {"specular", run.sizes.per_layer[1]}}},
+                      {"layers",
+                       {{"diffuse", run.sizes.per_layer[0]},
+                        {"specular", run.sizes.per_layer[1]},
+                        {"local", run.sizes.per_layer[2]},
+                        {"distant", run.sizes.per_layer[3]}}},
                       {"levels", run.sizes.per_level},
                       {"frames", run.frames.size()},
                       {"mean_psnr_db", db_json(run.mean_psnr_db)},

@@ -90,6 +90,7 @@ struct EncodeOptions {
   double alpha = 1.25;                               // no object's MSE above alpha × the mean
   bool adaptive = true;                              // adaptive pyramid schedules
   bool combine_layers = false;                       // code diffuse + specular as one layer (for comparison)
+  bool envmaps = true;                               // reflectors' reflections as their environment maps
   uint32_t decimate = 0;                             // code textures at 1/2^decimate resolution per axis
   bool evaluate = true;                              // rasterize the decoded content against gold
   std::string eval_samples;                          // empty: every sample

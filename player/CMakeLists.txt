@@ -11,6 +11,7 @@ add_library(rayfold_player STATIC
   playback_content.cpp
   player.cpp
   swapchain.cpp
+  environment_builder.cpp
   texture_builder.cpp
   trajectory.cpp
   window.cpp)
@@ -18,7 +19,7 @@ target_include_directories(rayfold_player PUBLIC ${PROJECT_SOURCE_DIR})
 # The player draws and decodes: gpu and codec, not inference or ray tracing (docs/design.md,
 # "Layering"); the glass stage will bring Embree to it through trace, on purpose, when it comes.
 target_link_libraries(rayfold_player
-  PUBLIC rayfold_codec rayfold_gpu rayfold_scene rayfold_image rayfold_core nlohmann_json::nlohmann_json
+  PUBLIC rayfold_codec rayfold_codec_raster rayfold_gpu rayfold_scene rayfold_image rayfold_core nlohmann_json::nlohmann_json
   PRIVATE glfw rayfold_shader_constants)
 add_dependencies(rayfold_player rayfold_shaders)
 

@@ -1,10 +1,12 @@
 #include "player/frame_renderer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 
 #include "engine/core/error.h"
 #include "engine/gpu/object_raster.h"
+#include "engine/gpu/reflector_shading.h"
 #include "engine/gpu/sampler.h"
 #include "engine/image/pixel_filter.h"
 #include "shaders/constants.h"  // generated from shaders/include/*.glsl
@@ -99,11 +101,36 @@ void FrameRenderer::record(const vk::raii::CommandBuffer& cmd, const glm::mat4& 
   }
   target.end(cmd);
 
+  const bool any_reflector =
+      std::any_of(items.begin(), items.end(), [](const DrawItem& i) { return i.reflector.has_value(); });
+  if (any_reflector && !reflectors_)
+    reflectors_.emplace(Reflectors{gpu::GraphicsPipeline(context_, gpu::reflector_pipeline()),
+                                   gpu::schlick_table(context_),
+                                   gpu::make_sampler(context_, gpu::FilterMode::Trilinear),
+                                   gpu::make_sampler(context_, gpu::FilterMode::Bilinear)});
   target.begin_over_depth(cmd);
   for (const DrawItem& item : items) {
     if (!item.texture) continue;
     const gpu::ChartMapping& mapping = item.chart->mapping;
     const vk::raii::Sampler& sampler = samplers_[size_t(mapping.wraps_u) + 2 * size_t(mapping.wraps_v)];
+    if (item.reflector) {
+      const ReflectorDraw& r = *item.reflector;
+      reflectors_->pipeline.bind(cmd,
+                                 gpu::reflector_writes({.diffuse = item.texture,
+                                                        .diffuse_sampler = *sampler,
+                                                        .uniforms = r.uniforms,
+                                                        .local = r.local ? r.local : r.distant,
+                                                        .distant = r.distant,
+                                                        .cube_sampler = *reflectors_->cube_sampler,
+                                                        .schlick = &reflectors_->schlick,
+                                                        .schlick_sampler = *reflectors_->table_sampler,
+                                                        .hull = r.hull}),
+                                 target.width(), target.height());
+      reflectors_->pipeline.push_constants(cmd, gpu::object_push_constants(clip_from_world * item.object_to_world,
+                                                                           mapping.uv_to_texture));
+      item.geometry->draw(cmd, 0);
+      continue;
+    }
     color_pipeline_.bind(cmd, gpu::DescriptorWrites().sampled_image(0, *item.texture, *sampler), target.width(),
                          target.height());
     color_pipeline_.push_constants(cmd, gpu::object_push_constants(clip_from_world * item.object_to_world,

@@ -20,13 +20,23 @@
 
 namespace rayfold::player {
 
+// A reflector's maps this frame (reflector_shading.h): its uniforms, the maps and its hull flags.
+struct ReflectorDraw {
+  const gpu::Buffer* uniforms = nullptr;
+  const gpu::GpuImage* local = nullptr;  // none: the uniforms say so
+  const gpu::GpuImage* distant = nullptr;
+  const gpu::Buffer* hull = nullptr;
+};
+
 // One object of the frame: its geometry (with the branch cut of its block's chart; object 0 of
-// that SceneGeometry), and its texture, or none (then it only occludes).
+// that SceneGeometry), and its texture, or none (then it only occludes); a reflector played
+// through its maps has its diffuse texture and the maps.
 struct DrawItem {
   const gpu::SceneGeometry* geometry = nullptr;
   glm::mat4 object_to_world{1.0f};
   const codec::BlockChart* chart = nullptr;
   const gpu::GpuImage* texture = nullptr;
+  std::optional<ReflectorDraw> reflector;
 };
 
 class FrameRenderer {
@@ -50,6 +60,13 @@ class FrameRenderer {
   float gamma_;
   gpu::GraphicsPipeline depth_pipeline_;
   gpu::GraphicsPipeline color_pipeline_;
+  // Made when the first reflector is drawn: its pipeline, Schlick's table and their samplers.
+  struct Reflectors {
+    gpu::GraphicsPipeline pipeline;
+    gpu::GpuImage schlick;
+    vk::raii::Sampler cube_sampler, table_sampler;
+  };
+  std::optional<Reflectors> reflectors_;
   gpu::ComputePipeline display_filter_;
   std::vector<vk::raii::Sampler> samplers_;  // by (wraps_u, wraps_v)
   gpu::Buffer weights_;

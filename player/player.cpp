@@ -5,11 +5,14 @@
 #include <map>
 #include <set>
 
+#include "engine/codec/content_raster.h"  // to_impostor
 #include "engine/codec/laplacian_pyramid.h"
 #include "engine/core/error.h"
 #include "engine/core/timing.h"
 #include "engine/gpu/object_raster.h"
+#include "engine/gpu/reflector_shading.h"
 #include "engine/gpu/scene_geometry.h"
+#include "player/environment_builder.h"
 #include "player/frame_renderer.h"
 #include "player/level_decoder.h"
 #include "player/texture_builder.h"
@@ -27,15 +30,27 @@ struct LevelUse {
   uint32_t level_from_leaf;
 };
 
-// What one object shows this frame: its block and, per contributing sample, the level images
-// of each layer (top first) and the sample's weight.
+// A reflector's two maps, by their index here.
+constexpr codec::Layer kMapLayers[] = {codec::Layer::EnvironmentLocal, codec::Layer::EnvironmentDistant};
+
+// What one object shows this frame: its texture's block, its maps' blocks where its reflections
+// are maps, and, per contributing sample, the level images of each layer (top first) and the
+// sample's weight.
 struct ObjectPlan {
   std::optional<size_t> block;
+  std::array<std::optional<size_t>, 2> maps;  // local, distant
   struct Sample {
     std::array<std::vector<LevelUse>, codec::kLayerCount> layers;
     float weight = 1.0f;
   };
   std::vector<Sample> samples;
+};
+
+// What a frame draws from: every object's texture and, for reflectors, their maps.
+struct FrameTextures {
+  std::vector<ObjectTexture> textures;
+  std::vector<std::array<CubeTexture, 2>> maps;  // local, distant
+  explicit FrameTextures(size_t objects) : textures(objects), maps(objects) {}
 };
 
 // Timestamps written around the stages of a frame.
@@ -52,6 +67,7 @@ struct Player::Impl {
         cache(s.cache),
         decoder(c, content.pack, s.decode_threads),
         builder(c, info.filter, info.gamma),
+        environment_builder(c, info.gamma),
         renderer(c, info.filter, s.supersampling > 0 ? s.supersampling : content.space.image().supersampling,
                  info.gamma),
         command_pool(c.device(), vk::CommandPoolCreateInfo{.flags = vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
@@ -68,11 +84,21 @@ struct Player::Impl {
     for (Object& o : pose_scene.objects) o.mesh = Mesh{};  // posing needs the nodes only
     for (const Object& o : content.scene.objects) uncut.push_back(single_object_geometry(o, o.mesh));
     blocks_of_object.resize(content.scene.objects.size());
-    for (size_t b = 0; b < info.blocks.size(); ++b) blocks_of_object.at(info.blocks[b].object).push_back(b);
+    maps_of_object.resize(content.scene.objects.size());
+    for (size_t b = 0; b < info.blocks.size(); ++b) {
+      const codec::ObjectBlock& block = info.blocks[b];
+      if (!block.is_environment_map()) {
+        blocks_of_object.at(block.object).push_back(b);
+        continue;
+      }
+      const bool local = codec::environment_layer(block) == codec::Layer::EnvironmentLocal;
+      maps_of_object.at(block.object)[local ? 0 : 1].push_back(b);
+    }
     check_device_limits();
-    // Every block's cut geometry up front: a block crossing then costs decoding only.
-    for (size_t b = 0; b < info.blocks.size(); ++b) cut_geometry(b);
-    textures.resize(content.scene.objects.size());
+    // Every texture block's cut geometry up front: a block crossing then costs decoding only.
+    for (size_t b = 0; b < info.blocks.size(); ++b)
+      if (!info.blocks[b].is_environment_map()) cut_geometry(b);
+    textures = FrameTextures(content.scene.objects.size());
     renderer.resize(s.width ? s.width : info.frame_width, s.height ? s.height : info.frame_height);
   }
 
@@ -109,7 +135,11 @@ struct Player::Impl {
   }
 
   std::optional<size_t> block_of(size_t object, std::span<const uint32_t> sample) const {
-    for (size_t b : blocks_of_object[object]) {
+    return block_among(blocks_of_object[object], sample);
+  }
+
+  std::optional<size_t> block_among(const std::vector<size_t>& blocks, std::span<const uint32_t> sample) const {
+    for (size_t b : blocks) {
       const codec::ObjectBlock& block = info.blocks[b];
       bool inside = true;
       for (size_t d = 0; d < sample.size() && inside; ++d)
@@ -144,12 +174,16 @@ struct Player::Impl {
       ObjectPlan& p = plans[o];
       p.block = block_of(o, nearest);
       if (!p.block) continue;
+      for (size_t m = 0; m < 2; ++m) p.maps[m] = block_among(maps_of_object[o][m], nearest);
       double total = 0;
       for (const WeightedSample& s : around) {
         if (block_of(o, s.index) != p.block) continue;
         ObjectPlan::Sample sample;
-        for (int layer = 0; layer < codec::kLayerCount; ++layer)
+        for (int layer = 0; layer < codec::kTextureLayerCount; ++layer)
           sample.layers[size_t(layer)] = levels_of(*p.block, codec::Layer(layer), s.index);
+        // A map's blocks are its texture's, so the samples around are in them too.
+        for (size_t m = 0; m < 2; ++m)
+          if (p.maps[m]) sample.layers[size_t(kMapLayers[m])] = levels_of(*p.maps[m], kMapLayers[m], s.index);
         sample.weight = float(s.weight);
         total += s.weight;
         p.samples.push_back(std::move(sample));
@@ -191,9 +225,14 @@ struct Player::Impl {
     return missing;
   }
 
-  // Records every object's texture from the cached level images into `out`.
-  void build_textures(const vk::raii::CommandBuffer& cmd, const std::vector<ObjectPlan>& plans,
-                      std::vector<ObjectTexture>& out) {
+  const gpu::Buffer* held(const LevelUse& u) const {
+    const gpu::Buffer* b = cache.held(u.image);
+    if (!b) throw internal_error("level image {} left the cache within its frame", u.image);
+    return b;
+  }
+
+  // Records every object's texture, and every reflector's maps, from the cached level images into `out`.
+  void build_textures(const vk::raii::CommandBuffer& cmd, const std::vector<ObjectPlan>& plans, FrameTextures& out) {
     for (size_t o = 0; o < plans.size(); ++o) {
       const ObjectPlan& p = plans[o];
       if (!p.block) continue;
@@ -201,20 +240,57 @@ struct Player::Impl {
       for (const auto& s : p.samples) {
         TextureSource source;
         source.weight = s.weight;
-        for (int layer = 0; layer < codec::kLayerCount; ++layer)
-          for (const LevelUse& u : s.layers[size_t(layer)]) {
-            const gpu::Buffer* b = cache.held(u.image);
-            if (!b) throw internal_error("level image {} left the cache within its frame", u.image);
-            source.layers[size_t(layer)].push_back(b);
-          }
+        for (int layer = 0; layer < codec::kTextureLayerCount; ++layer)
+          for (const LevelUse& u : s.layers[size_t(layer)]) source.layers[size_t(layer)].push_back(held(u));
         sources.push_back(std::move(source));
       }
-      builder.record(cmd, info.blocks[*p.block].chart, sources, out[o]);
+      builder.record(cmd, info.blocks[*p.block].chart, sources, out.textures[o]);
+      for (size_t m = 0; m < 2; ++m) {
+        if (!p.maps[m]) continue;
+        std::vector<MapSource> maps;
+        for (const auto& s : p.samples) {
+          MapSource source;
+          source.weight = s.weight;
+          for (const LevelUse& u : s.layers[size_t(kMapLayers[m])]) source.levels.push_back(held(u));
+          maps.push_back(std::move(source));
+        }
+        environment_builder.record(cmd, info.blocks[*p.maps[m]], maps, out.maps[o][m]);
+      }
     }
   }
 
-  std::vector<DrawItem> draw_items(const std::vector<ObjectPlan>& plans,
-                                   const std::vector<ObjectTexture>& object_textures) {
+  // A reflector's uniforms for this frame, written into its buffer (the frame before is done).
+  ReflectorDraw reflector_draw(size_t o, const ObjectPlan& p, const std::array<CubeTexture, 2>& maps,
+                               std::span<const uint32_t> nearest) {
+    const codec::ObjectBlock& distant = info.blocks[*p.maps[1]];
+    gpu::ReflectorPlacement placement;
+    placement.world_from_object = pose_scene.object_to_world(pose_scene.objects[o]);
+    const Camera& camera = pose_scene.cameras.at(size_t(content.space.camera_index()));
+    placement.eye = glm::vec3(glm::inverse(pose_scene.view_matrix(camera))[3]);
+    placement.distant = codec::to_impostor(distant.environment.impostor(codec::leaf_in_block(distant, nearest)));
+    if (p.maps[0]) {
+      const codec::ObjectBlock& local = info.blocks[*p.maps[0]];
+      placement.local = codec::to_impostor(local.environment.impostor(codec::leaf_in_block(local, nearest)));
+    }
+    placement.split_hull = distant.environment.split_hull;
+    const Object& object = content.scene.objects[o];
+    const Material& material = content.scene.material_of(object);
+    placement.schlick = reflection_schlick(material, glm::vec3(material.base_color));
+    const gpu::ReflectorUniforms uniforms = gpu::reflector_uniforms(placement);
+    auto [buffer, made] = reflector_uniforms.try_emplace(o);
+    if (made)
+      buffer->second =
+          gpu::Buffer(context, sizeof(uniforms), vk::BufferUsageFlagBits::eUniformBuffer, gpu::MemoryUse::Upload);
+    buffer->second.upload(context, std::span<const gpu::ReflectorUniforms>(&uniforms, 1));
+    auto [hull, new_hull] = hull_flags.try_emplace(o);
+    if (new_hull)
+      hull->second = gpu::hull_flags(context, convex_hull_triangles(object.mesh.positions, object.mesh.indices));
+    return {&buffer->second, p.maps[0] ? &maps[0].image : nullptr, &maps[1].image, &hull->second};
+  }
+
+  std::vector<DrawItem> draw_items(const ParameterPoint& point, const std::vector<ObjectPlan>& plans,
+                                   const FrameTextures& made) {
+    const std::vector<uint32_t> nearest = nearest_sample(point, info.samples);
     std::vector<DrawItem> items;
     for (size_t o = 0; o < plans.size(); ++o) {
       DrawItem item;
@@ -222,7 +298,8 @@ struct Player::Impl {
       if (plans[o].block) {
         item.geometry = &cut_geometry(*plans[o].block);
         item.chart = &info.blocks[*plans[o].block].chart;
-        item.texture = &object_textures[o].image;
+        item.texture = &made.textures[o].image;
+        if (plans[o].maps[1]) item.reflector = reflector_draw(o, plans[o], made.maps[o], nearest);
       } else {
         item.geometry = uncut[o].get();
       }
@@ -274,7 +351,8 @@ struct Player::Impl {
     if (!use_predecoded) build_textures(cmd, plans, textures);
     gpu::barrier_all(cmd);
     cmd.writeTimestamp(vk::PipelineStageFlagBits::eBottomOfPipe, *timestamps, kTextured);
-    renderer.record(cmd, clip_from_world(), draw_items(plans, use_predecoded ? predecoded_it->second : textures));
+    renderer.record(cmd, clip_from_world(),
+                    draw_items(point, plans, use_predecoded ? predecoded_it->second : textures));
     cmd.writeTimestamp(vk::PipelineStageFlagBits::eBottomOfPipe, *timestamps, kDrawn);
     cmd.end();
     const vk::CommandBuffer handle = *cmd;
@@ -303,7 +381,7 @@ struct Player::Impl {
     for (const ParameterPoint& point : points) {
       const size_t key = sample_key(point);
       if (predecoded.count(key)) continue;
-      std::vector<ObjectTexture> made(content.scene.objects.size());
+      FrameTextures made(content.scene.objects.size());
       const std::vector<ObjectPlan> plans = plan(nearest_point(point));
       cache.begin_frame(++frame);
       FrameStats ignored;
@@ -329,6 +407,7 @@ struct Player::Impl {
   LevelCache cache;
   LevelDecoder decoder;
   TextureBuilder builder;
+  EnvironmentBuilder environment_builder;
   FrameRenderer renderer;
   vk::raii::CommandPool command_pool;
   vk::raii::CommandBuffer command_buffer = nullptr;
@@ -337,9 +416,11 @@ struct Player::Impl {
   Scene pose_scene;
   std::vector<std::unique_ptr<gpu::SceneGeometry>> uncut;
   std::map<size_t, std::unique_ptr<gpu::SceneGeometry>> cut;
-  std::vector<std::vector<size_t>> blocks_of_object;
-  std::vector<ObjectTexture> textures;
-  std::map<size_t, std::vector<ObjectTexture>> predecoded;
+  std::vector<std::vector<size_t>> blocks_of_object;               // texture blocks
+  std::vector<std::array<std::vector<size_t>, 2>> maps_of_object;  // local, distant map blocks
+  FrameTextures textures{0};
+  std::map<size_t, FrameTextures> predecoded;
+  std::map<size_t, gpu::Buffer> reflector_uniforms, hull_flags;  // per reflector
   uint64_t frame = 0;
 };
 

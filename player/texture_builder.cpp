@@ -97,8 +97,8 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
   for (size_t k = 0; k < sources.size(); ++k) {
     // Each layer's levels go to the compose pass directly, up to kComposeLevels of them; a deeper
     // pyramid's finest levels are first summed into the layer's scratch buffer.
-    std::array<std::vector<const gpu::Buffer*>, codec::kLayerCount> inputs;
-    for (int layer = 0; layer < codec::kLayerCount; ++layer) {
+    std::array<std::vector<const gpu::Buffer*>, codec::kTextureLayerCount> inputs;
+    for (int layer = 0; layer < codec::kTextureLayerCount; ++layer) {
       const auto& levels_of_layer = sources[k].layers[size_t(layer)];
       for (const gpu::Buffer* level : levels_of_layer)
         if (level->size() != count * sizeof(float)) throw internal_error("level image of the wrong size");
@@ -119,7 +119,7 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
       in.push_back(&t.sums[size_t(layer)]);
     }
     gpu::DescriptorWrites writes;
-    for (int layer = 0; layer < codec::kLayerCount; ++layer)
+    for (int layer = 0; layer < codec::kTextureLayerCount; ++layer)
       for (uint32_t slot = 0; slot < kComposeLevels; ++slot) {
         const auto& in = inputs[size_t(layer)];
         writes.storage_buffer(uint32_t(layer) * kComposeLevels + slot, slot < in.size() ? *in[slot] : zero_);

@@ -20,14 +20,15 @@ namespace rayfold::player {
 // The decoded level images of one sample, per layer, top level first; a layer without levels
 // contributes nothing. `weight` scales the sample's linear texture (1 without --blend).
 struct TextureSource {
-  std::array<std::vector<const gpu::Buffer*>, codec::kLayerCount> layers;
+  std::array<std::vector<const gpu::Buffer*>, codec::kTextureLayerCount> layers;
   float weight = 1.0f;
 };
 
 // The device resources of one object's texture, reused from frame to frame while its size stays.
 struct ObjectTexture {
   uint32_t width = 0, height = 0, levels = 0;
-  std::array<gpu::Buffer, codec::kLayerCount> sums;  // per layer, RGB floats: a deep pyramid's finest levels summed
+  std::array<gpu::Buffer, codec::kTextureLayerCount>
+      sums;                                          // per layer, RGB floats: a deep pyramid's finest levels summed
   gpu::Buffer chain;                                 // every level, RGBA floats, level 0 first
   gpu::GpuImage image;
 };

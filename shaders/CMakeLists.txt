@@ -6,7 +6,10 @@ rayfold_add_shaders(TARGET rayfold_shaders SOURCES
   object_chart.vert
   object_envmap.frag
   object_envmap.vert
+  object_reflector.frag
+  object_reflector.vert
   capture_compact.comp
+  cube_compose.comp
   dct_inverse.comp
   display_filter.comp
   level_add.comp

@@ -7,6 +7,7 @@
 // interpolated vector folds over where the reflection turns fast across a triangle, at
 // silhouettes and a vase's neck, and pixels far apart read one texel.) Seamless cube filtering
 // draws on the faces across an edge.
+#include "impostor.glsl"
 #include "object_envmap.glsl"
 
 layout(binding = 0) uniform samplerCube environment;
@@ -16,6 +17,7 @@ layout(location = 0) out vec4 color;
 
 void main() {
   vec3 r = reflect(world_position - texgen.eye.xyz, normalize(world_normal));
-  vec3 lookup = impostor_exit(world_position, r) - texgen.origin.xyz;
+  vec3 exit = impostor_exit(world_position, r, texgen.impostor.xyz, uint(texgen.impostor.w), texgen.half_extent.xyz);
+  vec3 lookup = exit - texgen.origin.xyz;
   color = texture(environment, lookup, texgen.half_extent.w);
 }

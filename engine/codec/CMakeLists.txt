@@ -5,6 +5,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 add_library(rayfold_codec STATIC
   content.cpp
+  cube_atlas.cpp
   dct_codec.cpp
   laplacian_pyramid.cpp
   level_codec.cpp

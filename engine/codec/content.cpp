@@ -8,11 +8,25 @@
 #include <span>
 #include <unordered_set>
 
+#include "engine/codec/cube_atlas.h"
 #include "engine/core/error.h"
 
 namespace rayfold::codec {
 
-const char* to_string(Layer layer) { return layer == Layer::Diffuse ? "diffuse" : "specular"; }
+const char* to_string(Layer layer) {
+  switch (layer) {
+    case Layer::Diffuse: return "diffuse";
+    case Layer::Specular: return "specular";
+    case Layer::EnvironmentLocal: return "local";
+    case Layer::EnvironmentDistant: return "distant";
+  }
+  return "?";
+}
+
+Layer environment_layer(const ObjectBlock& block) {
+  return block.layers[size_t(Layer::EnvironmentLocal)].levels.empty() ? Layer::EnvironmentDistant
+                                                                      : Layer::EnvironmentLocal;
+}
 
 namespace {
 
@@ -33,14 +47,39 @@ void check_chart(const BlockChart& c, const std::string& where) {
   if (!all_finite(numbers)) throw bad_input("{}: chart has non-finite numbers", where);
 }
 
-// Blocks of one object must not overlap, or a parameter sample would have two textures.
-// A sweep over dimension 0 keeps this near-linear for blocks that tile the grid.
+// What a block holds: a texture (0) or one environment layer.
+int block_kind(const ObjectBlock& b) { return b.is_environment_map() ? int(environment_layer(b)) : 0; }
+
+// An environment map's atlas and impostors (the chart is the atlas's size, used whole).
+void check_environment(const ObjectBlock& b, uint64_t leaves, const std::string& where) {
+  const EnvironmentChart& e = b.environment;
+  if (!is_power_of_two(e.face_size) || e.face_size > 4096)
+    throw bad_input("{}: cube faces {} texels wide (not a power of two up to 4096)", where, e.face_size);
+  const bool coverage = environment_layer(b) == Layer::EnvironmentLocal;
+  const BlockChart& c = b.chart;
+  if (c.width != cube_atlas_width(e.face_size, coverage) || c.height != cube_atlas_height(e.face_size) ||
+      c.used_width != c.width || c.used_height != c.height)
+    throw bad_input("{}: a {}x{} atlas for cube faces {} wide", where, c.width, c.height, e.face_size);
+  if (e.impostors.size() != 1 && e.impostors.size() != leaves)
+    throw bad_input("{}: {} impostors for {} samples", where, e.impostors.size(), leaves);
+  for (const MapImpostor& i : e.impostors) {
+    const float numbers[] = {i.center.x,      i.center.y, i.center.z, i.half_extent.x, i.half_extent.y,
+                             i.half_extent.z, i.origin.x, i.origin.y, i.origin.z};
+    if (i.shape > 2 || !all_finite(numbers) ||
+        !(i.half_extent.x > 0.0f && i.half_extent.y > 0.0f && i.half_extent.z > 0.0f))
+      throw bad_input("{}: an impostor of unknown shape, non-finite numbers or no volume", where);
+  }
+}
+
+// Blocks of one object and kind must not overlap, or a parameter sample would have two
+// textures (or maps). A sweep over dimension 0 keeps this near-linear for blocks that tile the grid.
 void check_no_overlap(const ContentInfo& info) {
   std::vector<uint32_t> order(info.blocks.size());
   std::iota(order.begin(), order.end(), 0u);
   std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
     const ObjectBlock &x = info.blocks[a], &y = info.blocks[b];
     if (x.object != y.object) return x.object < y.object;
+    if (block_kind(x) != block_kind(y)) return block_kind(x) < block_kind(y);
     return x.first[0] < y.first[0];
   });
   for (size_t i = 0; i < order.size(); ++i) {
@@ -48,7 +87,7 @@ void check_no_overlap(const ContentInfo& info) {
     const uint64_t end0 = uint64_t{a.first[0]} + a.count[0];
     for (size_t j = i + 1; j < order.size(); ++j) {
       const ObjectBlock& b = info.blocks[order[j]];
-      if (b.object != a.object || b.first[0] >= end0) break;
+      if (b.object != a.object || block_kind(b) != block_kind(a) || b.first[0] >= end0) break;
       bool overlap = true;
       for (size_t d = 0; d < a.first.size() && overlap; ++d)
         overlap = uint64_t{b.first[d]} < uint64_t{a.first[d]} + a.count[d] &&
@@ -116,9 +155,22 @@ void check_consistency(const ContentInfo& info) {
         throw bad_input("{}: samples [{}, {}) along dimension {} exceed the {} samples", where, block.first[d],
                         uint64_t{block.first[d]} + block.count[d], d, info.samples[d]);
     }
-    check_chart(block.chart, where);
     uint64_t leaves = 1;
     for (uint32_t c : block.count) leaves *= c;
+    // Which pyramids a block has: a texture's a diffuse one (and a specular one unless its
+    // reflections are maps), an environment map's exactly one environment pyramid.
+    const auto has = [&](Layer l) { return !block.layers[size_t(l)].levels.empty(); };
+    if (block.is_environment_map()) {
+      if (has(Layer::Diffuse) || has(Layer::Specular) || has(Layer::EnvironmentLocal) == has(Layer::EnvironmentDistant))
+        throw bad_input("{}: an environment map's block needs exactly one environment pyramid", where);
+      check_environment(block, leaves, where);
+    } else {
+      if (!has(Layer::Diffuse) || has(Layer::EnvironmentLocal) || has(Layer::EnvironmentDistant))
+        throw bad_input("{}: a texture's block needs a diffuse pyramid and no environment pyramid", where);
+      if (!block.environment.impostors.empty() || block.environment.split_hull)
+        throw bad_input("{}: a texture's block has environment-map fields", where);
+      check_chart(block.chart, where);
+    }
     for (size_t i = 0; i < block.unseen.size(); ++i) {
       if (block.unseen[i] >= leaves)
         throw bad_input("{}: unseen leaf {} of a block of {} samples", where, block.unseen[i], leaves);
@@ -131,7 +183,7 @@ void check_consistency(const ContentInfo& info) {
     for (int l = 0; l < kLayerCount; ++l) {
       const std::vector<PyramidLevel>& levels = block.layers[l].levels;
       const std::string layer_where = fmt::format("{}, {} pyramid", where, to_string(Layer(l)));
-      if (levels.empty()) throw bad_input("{}: has no levels", layer_where);
+      if (levels.empty()) continue;  // a layer the block does not have (checked above)
       for (size_t k = 0; k < levels.size(); ++k) {
         const PyramidLevel& level = levels[k];
         if (level.shift.size() != dims)

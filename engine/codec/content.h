@@ -10,15 +10,22 @@
 #include <string>
 #include <vector>
 
+#include <glm/vec3.hpp>
+
 #include "engine/codec/level_image.h"
 #include "engine/gpu/chart_mapping.h"
 #include "engine/gpu/filter_mode.h"
 
 namespace rayfold::codec {
 
-enum class Layer : uint8_t { Diffuse = 0, Specular = 1 };
-constexpr int kLayerCount = 2;
+// What a level image is a layer of: an object's texture (its diffuse and specular lighting
+// layers) or one of a reflector's two environment maps (docs/design.md, "Environment maps"): the
+// local map, premultiplied RGB with its coverage, composited over the distant map.
+enum class Layer : uint8_t { Diffuse = 0, Specular = 1, EnvironmentLocal = 2, EnvironmentDistant = 3 };
+constexpr int kLayerCount = 4;
+constexpr int kTextureLayerCount = 2;  // diffuse and specular, the first two
 const char* to_string(Layer layer);
+constexpr bool is_environment(Layer layer) { return layer >= Layer::EnvironmentLocal; }
 
 // An object's texture domain within one block: the chart the textures were inferred in.
 struct BlockChart {
@@ -42,7 +49,27 @@ struct LayerPyramid {
   std::vector<PyramidLevel> levels;
 };
 
-// One object over one of its parameter blocks.
+// An environment map's impostor as the content stores it: rayfold::Impostor's numbers
+// (engine/scene/impostor.h), kept here so the codec does not depend on scenes.
+struct MapImpostor {
+  uint8_t shape = 0;  // ImpostorShape: 0 box, 1 sphere, 2 ellipsoid
+  glm::vec3 center{0.0f}, half_extent{1.0f}, origin{0.0f};
+  bool operator==(const MapImpostor&) const = default;
+};
+
+// A reflector's environment map over a block: one cube map per sample, coded as a cube atlas
+// (cube_atlas.h; the block's chart is the atlas's size), looked up through an impostor.
+struct EnvironmentChart {
+  uint32_t face_size = 0;  // 0: the block is a texture's
+  // Triangles of the reflector's convex hull see no local light and read the distant map alone
+  // (the local map then holds the reflector's reflections of itself).
+  bool split_hull = false;
+  // One impostor for every leaf, or one per leaf (block order) where the reflector moves.
+  std::vector<MapImpostor> impostors;
+  const MapImpostor& impostor(uint32_t leaf) const { return impostors[impostors.size() == 1 ? 0 : leaf]; }
+};
+
+// One object over one of its parameter blocks: its texture, or one of its environment maps.
 struct ObjectBlock {
   uint32_t object = 0;                 // index into ContentInfo::objects
   std::vector<uint32_t> first, count;  // the block's samples: [first, first + count) per dimension
@@ -52,7 +79,11 @@ struct ObjectBlock {
   // adds up what the levels above give there (a blend of the seen neighbours), drawn where the
   // object shows at most faintly.
   std::vector<uint32_t> unseen;
-  std::array<LayerPyramid, kLayerCount> layers;  // diffuse, specular
+  // By Layer: a texture's block has a diffuse pyramid and a specular one (empty for a reflector
+  // whose maps carry its reflections); an environment map's block one environment pyramid.
+  std::array<LayerPyramid, kLayerCount> layers;
+  EnvironmentChart environment;
+  bool is_environment_map() const { return environment.face_size != 0; }
 };
 
 // What one coded image is, for inspection and for decoders that check what they read.
@@ -73,6 +104,9 @@ struct ContentInfo {
   std::vector<ObjectBlock> blocks;
   std::vector<ImageEntry> images;
 };
+
+// The one environment layer an environment map's block codes.
+Layer environment_layer(const ObjectBlock& block);
 
 // The block-local leaf index (row-major over count, dimension 0 fastest) of a sample inside
 // the block, and whether the object is unseen there.

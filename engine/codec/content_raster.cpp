@@ -21,7 +21,56 @@ Image to_image(const LevelImage& level) {
   return image;
 }
 
+std::vector<glm::vec4> cube_texels(const std::vector<Image>& levels) {
+  std::vector<glm::vec4> texels;
+  for (const Image& level : levels) texels.insert(texels.end(), level.pixels().begin(), level.pixels().end());
+  return texels;
+}
+
 }  // namespace
+
+Impostor to_impostor(const MapImpostor& stored) {
+  Impostor i;
+  i.shape = ImpostorShape(stored.shape);
+  i.center = stored.center;
+  i.half_extent = stored.half_extent;
+  i.origin = stored.origin;
+  return i;
+}
+
+std::vector<std::optional<ObjectTexture>> decode_textures(TextureDecoder& decoder, const ContentInfo& info,
+                                                          std::span<const uint32_t> sample) {
+  std::vector<std::optional<ObjectTexture>> textures(info.objects.size());
+  for (uint32_t o = 0; o < info.objects.size(); ++o) {
+    const std::optional<size_t> block = decoder.block_of(o, sample);
+    if (!block) continue;
+    ObjectTexture t{&info.blocks[*block].chart, *block, {}, {}, decode_reflection(decoder, info, o, sample)};
+    t.level0 = decoder.decode_linear(*block, Layer::Diffuse, sample);
+    const LevelImage specular = decoder.decode_linear(*block, Layer::Specular, sample);
+    for (size_t v = 0; v < t.level0.rgb.size(); ++v) t.level0.rgb[v] += specular.rgb[v];
+    textures[o] = std::move(t);
+  }
+  return textures;
+}
+
+std::optional<ObjectReflection> decode_reflection(TextureDecoder& decoder, const ContentInfo& info, uint32_t object,
+                                                  std::span<const uint32_t> sample) {
+  const std::optional<size_t> distant = decoder.environment_block_of(object, Layer::EnvironmentDistant, sample);
+  if (!distant) return std::nullopt;
+  ObjectReflection r;
+  const ObjectBlock& d = info.blocks[*distant];
+  r.distant = decoder.decode_environment(*distant, sample);
+  r.distant_impostor = to_impostor(d.environment.impostor(leaf_in_block(d, sample)));
+  r.split_hull = d.environment.split_hull;
+  if (const std::optional<size_t> local = decoder.environment_block_of(object, Layer::EnvironmentLocal, sample)) {
+    const ObjectBlock& l = info.blocks[*local];
+    r.local = decoder.decode_environment(*local, sample);
+    r.local_impostor = to_impostor(l.environment.impostor(leaf_in_block(l, sample)));
+  }
+  return r;
+}
+
+MapImpostor to_map_impostor(const Impostor& i) { return {uint8_t(i.shape), i.center, i.half_extent, i.origin}; }
 
 ContentRaster::ContentRaster(gpu::Context& context, const Scene& scene, const ParameterSpace& space,
                              gpu::FilterMode filter)
@@ -83,8 +132,10 @@ Image ContentRaster::render(size_t sample, const std::vector<std::optional<Objec
     const vk::raii::Sampler sampler =
         gpu::make_sampler(context_, filter_, chart.mapping.wraps_u ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp,
                           chart.mapping.wraps_v ? gpu::AddressMode::Repeat : gpu::AddressMode::Clamp);
-    const Image drawn = raster.render_textured(posed, clip_from_world, o, chart.mapping.uv_to_texture, texture, sampler,
-                                               target_width, target_height);
+    const Image drawn = t.reflection ? render_reflector(raster, posed, clip_from_world, o, t, texture, sampler,
+                                                        target_width, target_height)
+                                     : raster.render_textured(posed, clip_from_world, o, chart.mapping.uv_to_texture,
+                                                              texture, sampler, target_width, target_height);
     // Depth-tested against the whole scene, objects never overlap: the frame is their sum.
     for (size_t p = 0; p < frame.pixel_count(); ++p) {
       const glm::vec4 v = drawn.pixels()[p];
@@ -94,6 +145,49 @@ Image ContentRaster::render(size_t sample, const std::vector<std::optional<Objec
   for (glm::vec4& p : frame.pixels()) p.a = 1.0f;
   const std::vector<bool> everywhere(frame.pixel_count(), true);
   return filter_image_to_display(frame, everywhere, PixelFilter(), s);
+}
+
+Image ContentRaster::render_reflector(gpu::ObjectRaster& raster, const Scene& posed, const glm::mat4& clip_from_world,
+                                      size_t o, const ObjectTexture& t, const gpu::GpuImage& texture,
+                                      const vk::raii::Sampler& sampler, uint32_t width, uint32_t height) {
+  const ObjectReflection& r = *t.reflection;
+  if (!schlick_) schlick_ = std::make_unique<gpu::GpuImage>(gpu::schlick_table(context_));
+  auto hull = hull_flags_.find(o);
+  if (hull == hull_flags_.end()) {
+    const Mesh& mesh = scene_.objects[o].mesh;
+    hull = hull_flags_.emplace(o, gpu::hull_flags(context_, convex_hull_triangles(mesh.positions, mesh.indices))).first;
+  }
+  const auto upload = [&](const std::vector<Image>& levels) {
+    return gpu::upload_cube_map(context_, uint32_t(levels.at(0).width()), uint32_t(levels.size()), cube_texels(levels));
+  };
+  const gpu::GpuImage distant = upload(r.distant);
+  const std::optional<gpu::GpuImage> local = r.local.empty() ? std::nullopt : std::optional(upload(r.local));
+  const Object& object = posed.objects[o];
+  const Camera& camera = posed.cameras[size_t(space_.camera_index())];
+  gpu::ReflectorPlacement placement;
+  placement.world_from_object = posed.object_to_world(object);
+  placement.eye = glm::vec3(glm::inverse(posed.view_matrix(camera))[3]);
+  if (local) placement.local = r.local_impostor;
+  placement.distant = r.distant_impostor;
+  placement.split_hull = r.split_hull;
+  const Material& material = posed.material_of(object);
+  placement.schlick = reflection_schlick(material, glm::vec3(material.base_color));
+  const gpu::ReflectorUniforms uniforms = gpu::reflector_uniforms(placement);
+  gpu::Buffer buffer(context_, sizeof(uniforms), vk::BufferUsageFlagBits::eUniformBuffer, gpu::MemoryUse::Upload);
+  buffer.upload(context_, std::span<const gpu::ReflectorUniforms>(&uniforms, 1));
+  const vk::raii::Sampler cube_sampler = gpu::make_sampler(context_, gpu::FilterMode::Trilinear);
+  const vk::raii::Sampler table_sampler = gpu::make_sampler(context_, gpu::FilterMode::Bilinear);
+  return raster.render_reflector(posed, clip_from_world, o, t.chart->mapping.uv_to_texture,
+                                 {.diffuse = &texture,
+                                  .diffuse_sampler = *sampler,
+                                  .uniforms = &buffer,
+                                  .local = local ? &*local : &distant,
+                                  .distant = &distant,
+                                  .cube_sampler = *cube_sampler,
+                                  .schlick = schlick_.get(),
+                                  .schlick_sampler = *table_sampler,
+                                  .hull = &hull->second},
+                                 width, height);
 }
 
 std::vector<uint8_t> display_bytes(const Image& linear, float gamma) {

@@ -99,7 +99,16 @@ class InfoWriter {
   std::vector<uint8_t> bytes_;
 };
 
-std::vector<uint8_t> encode_info(const ContentInfo& info, std::span<const std::vector<uint8_t>> images) {
+// The oldest version that holds the content, so content without environment maps is still
+// what version-2 readers read, byte for byte.
+uint32_t version_for(const ContentInfo& info) {
+  const bool maps =
+      std::any_of(info.blocks.begin(), info.blocks.end(), [](const ObjectBlock& b) { return b.is_environment_map(); });
+  return maps ? 3 : 2;
+}
+
+std::vector<uint8_t> encode_info(const ContentInfo& info, std::span<const std::vector<uint8_t>> images,
+                                 uint32_t version) {
   InfoWriter w;
   w.u32(info.frame_width);
   w.u32(info.frame_height);
@@ -129,13 +138,25 @@ std::vector<uint8_t> encode_info(const ContentInfo& info, std::span<const std::v
     w.f32(map.cut.y);
     w.count(b.unseen.size());
     for (uint32_t v : b.unseen) w.u32(v);
-    for (const LayerPyramid& layer : b.layers) {
+    for (size_t l = 0; l < (version >= 3 ? size_t(kLayerCount) : 2); ++l) {
+      const LayerPyramid& layer = b.layers[l];
       w.count(layer.levels.size());
       for (const PyramidLevel& level : layer.levels) {
         w.count(level.shift.size());
         for (uint8_t s : level.shift) w.u8(s);
         w.u32(level.first_image);
       }
+    }
+    if (version < 3) continue;
+    const EnvironmentChart& e = b.environment;
+    w.u8(uint8_t(b.is_environment_map()) | uint8_t(e.split_hull) << 1);
+    if (!b.is_environment_map()) continue;
+    w.u32(e.face_size);
+    w.count(e.impostors.size());
+    for (const MapImpostor& i : e.impostors) {
+      w.u8(i.shape);
+      for (const glm::vec3& v : {i.center, i.half_extent, i.origin})
+        for (int k = 0; k < 3; ++k) w.f32(v[k]);
     }
   }
   // Per image only its codec and size: size, block, layer and level follow from the pyramids.
@@ -211,11 +232,13 @@ uint64_t level_cells(const std::vector<uint32_t>& count, const std::vector<uint8
 }
 
 // Smallest encodings of a list entry, for InfoReader::count.
-constexpr size_t kMinBlockBytes = 4 + 4 + 4 + 16 + 24 + 1 + 8 + 4 * kLayerCount;
+constexpr size_t kMinBlockBytes = 4 + 4 + 4 + 16 + 24 + 1 + 8 + 4 * 2;  // version 2's, the smaller
+constexpr size_t kMinImpostorBytes = 1 + 36;
 constexpr size_t kMinLevelBytes = 8;
 constexpr size_t kMinImageBytes = 2;
 
-ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& image_sizes) {
+// Version 2 had the two texture pyramids per block and no environment maps.
+ContentInfo decode_info(std::span<const uint8_t> bytes, uint32_t version, std::vector<uint64_t>& image_sizes) {
   // The chunk is one zstd frame whose header states the decoded size; a size past what so
   // small an input can expand to (or past 1 GiB) is refused before anything is allocated.
   const unsigned long long decoded = ZSTD_getFrameContentSize(bytes.data(), bytes.size());
@@ -266,13 +289,28 @@ ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& i
     map.cut.y = r.f32();
     b.unseen.resize(r.count(4, "unseen leaves"));
     for (uint32_t& v : b.unseen) v = r.u32();
-    for (LayerPyramid& layer : b.layers) {
+    for (size_t l = 0; l < (version >= 3 ? size_t(kLayerCount) : 2); ++l) {
+      LayerPyramid& layer = b.layers[l];
       layer.levels.resize(r.count(kMinLevelBytes, "pyramid levels"));
       for (PyramidLevel& level : layer.levels) {
         level.shift.resize(r.count(1, "shifts"));
         for (uint8_t& s : level.shift) s = r.u8();
         level.first_image = r.u32();
       }
+    }
+    if (version < 3) continue;
+    const uint8_t environment = r.u8();
+    if (environment > 3) throw bad_input("content info: unknown environment flags {:#x}", environment);
+    EnvironmentChart& e = b.environment;
+    e.split_hull = environment & 2;
+    if (!(environment & 1)) continue;
+    e.face_size = r.u32();
+    if (e.face_size == 0) throw bad_input("content info: an environment map of faces 0 texels wide");
+    e.impostors.resize(r.count(kMinImpostorBytes, "impostors"));
+    for (MapImpostor& i : e.impostors) {
+      i.shape = r.u8();
+      for (glm::vec3* v : {&i.center, &i.half_extent, &i.origin})
+        for (int k = 0; k < 3; ++k) (*v)[k] = r.f32();
     }
   }
   info.images.resize(r.count(kMinImageBytes, "images"));
@@ -300,7 +338,7 @@ ContentInfo decode_info(std::span<const uint8_t> bytes, std::vector<uint64_t>& i
           if (named[i]) throw bad_input("content info: image {} belongs to two pyramid cells", i);
           named[i] = true;
           ImageEntry& e = info.images[i];
-          e.width = info.blocks[b].chart.width;
+          e.width = info.blocks[b].chart.width;  // environment maps: the atlas's
           e.height = info.blocks[b].chart.height;
           e.block = uint32_t(b);
           e.layer = Layer(l);
@@ -342,6 +380,7 @@ struct PackLayout {
   std::vector<uint8_t> head;
   std::vector<uint64_t> offsets;
   uint64_t end = 0;
+  uint32_t version = kRfpackVersion;
 
   explicit PackLayout(const ContentPack& pack);
   PackLayout(const PackLayout&) = delete;  // pieces point into the members
@@ -353,7 +392,8 @@ PackLayout::PackLayout(const ContentPack& pack) {
     throw internal_error(".rfpack: {} coded images for the {} the content info lists", pack.images.size(),
                          pack.info.images.size());
   if (!is_glb(pack.scene_glb)) throw internal_error(".rfpack: the scene is not a glTF binary (.glb)");
-  info = encode_info(pack.info, pack.images);
+  version = version_for(pack.info);
+  info = encode_info(pack.info, pack.images, version);
   // The images in index order, each where the sizes before it in INFO put it.
   for (const std::vector<uint8_t>& image : pack.images) images.insert(images.end(), image.begin(), image.end());
   pieces.push_back({kInfo, 0, info});
@@ -376,7 +416,7 @@ PackLayout::PackLayout(const ContentPack& pack) {
     store_u64(e + 24, xxh64(pieces[i].bytes.data(), pieces[i].bytes.size()));
   }
   std::memcpy(head.data(), kMagic.data(), kMagic.size());
-  store_u32(head.data() + 8, kRfpackVersion);
+  store_u32(head.data() + 8, version);
   store_u32(head.data() + 12, kHeaderSize);
   store_u64(head.data() + 16, end);
   store_u64(head.data() + 24, kHeaderSize);
@@ -460,7 +500,7 @@ ChunkTablePlace check_header(std::span<const uint8_t> file) {
     throw bad_input(".rfpack version {} is newer than this build reads ({})", version, kRfpackVersion);
   if (version < kOldestRfpackVersion)
     throw bad_input(".rfpack version {} is older than this build reads ({}): run `rayfold-compile encode` again",
-                    version, kRfpackVersion);
+                    version, kOldestRfpackVersion);
   if (xxh64(h, kHeaderChecksumOffset) != load_u64(h + kHeaderChecksumOffset))
     throw bad_input("the .rfpack header fails its checksum");
   if (load_u32(h + 12) != kHeaderSize || load_u32(h + 36) != 0 || load_u64(h + 48) != 0)
@@ -607,7 +647,8 @@ void Rfpack::load() {
   scene_ = required.scene;
 
   std::vector<uint64_t> sizes;
-  info_ = decode_info(bytes(chunks_[required.info]), sizes);
+  version_ = load_u32(map_ + 8);
+  info_ = decode_info(bytes(chunks_[required.info]), version_, sizes);
   check_consistency(info_);
   images_ = split_images(bytes(chunks_[required.images]), sizes);
   if (!is_glb(scene_glb())) throw bad_input("the scene chunk (SCNE) is not a glTF binary (.glb)");
@@ -617,6 +658,7 @@ Rfpack::Rfpack(Rfpack&& other) noexcept
     : path_(std::move(other.path_)),
       map_(std::exchange(other.map_, nullptr)),
       size_(std::exchange(other.size_, 0)),
+      version_(other.version_),
       info_(std::move(other.info_)),
       chunks_(std::move(other.chunks_)),
       space_(other.space_),
@@ -629,6 +671,7 @@ Rfpack& Rfpack::operator=(Rfpack&& other) noexcept {
     path_ = std::move(other.path_);
     map_ = std::exchange(other.map_, nullptr);
     size_ = std::exchange(other.size_, 0);
+    version_ = other.version_;
     info_ = std::move(other.info_);
     chunks_ = std::move(other.chunks_);
     space_ = other.space_;
@@ -689,12 +732,13 @@ std::string describe(const Rfpack& pack) {
   const ContentInfo& info = pack.info();
   std::string out = fmt::format(
       ".rfpack version {}: {} bytes, {} chunks; images {} ({} images), scene {}, space {}, info {}, overhead {}\n",
-      kRfpackVersion, s.file, pack.chunks().size(), s.images, info.images.size(), s.scene, s.space, s.info, s.overhead);
+      pack.version(), s.file, pack.chunks().size(), s.images, info.images.size(), s.scene, s.space, s.info, s.overhead);
   out += fmt::format("content: {}x{} frames, samples", info.frame_width, info.frame_height);
   for (uint32_t n : info.samples) out += fmt::format(" {}", n);
   out += fmt::format(", gamma {}, filter {}, {} objects, {} blocks\n", info.gamma, gpu::to_string(info.filter),
                      info.objects.size(), info.blocks.size());
-  out += fmt::format("layers: diffuse {}, specular {}\n", s.per_layer[0], s.per_layer[1]);
+  out += fmt::format("layers: diffuse {}, specular {}, local maps {}, distant maps {}\n", s.per_layer[0],
+                     s.per_layer[1], s.per_layer[2], s.per_layer[3]);
   out += fmt::format("codecs: dct {}, wavelet {}\n", s.per_codec[size_t(LevelCodec::Dct)],
                      s.per_codec[size_t(LevelCodec::Wavelet)]);
   out += "levels (from the top):";

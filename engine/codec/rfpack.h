@@ -16,9 +16,10 @@
 
 namespace rayfold::codec {
 
-// Version 2 added the unseen leaves of each block. Readers refuse version 1 with a message to
-// compile the content again (the work directory's textures encode in seconds).
-constexpr uint32_t kRfpackVersion = 2;
+// Version 2 added the unseen leaves of each block, version 3 environment maps. Readers take
+// version 2 and refuse version 1 with a message to compile the content again (the work
+// directory's textures encode in seconds).
+constexpr uint32_t kRfpackVersion = 3;
 constexpr uint32_t kOldestRfpackVersion = 2;
 
 // What the encoder writes.
@@ -29,7 +30,8 @@ struct ContentPack {
   std::vector<std::vector<uint8_t>> images;  // images[i] is the coded stream of info.images[i]
 };
 
-// Writes atomically (a temporary renamed into place), so a failure never leaves a partial file.
+// Writes the oldest version that holds the content (2 without environment maps), atomically
+// (a temporary renamed into place), so a failure never leaves a partial file.
 // Refuses an inconsistent pack: check_consistency's bad-input error, or an internal error when
 // the image count or the scene does not fit the info.
 void write_rfpack(const std::filesystem::path& path, const ContentPack& pack);
@@ -60,6 +62,7 @@ class Rfpack {
 
   const std::filesystem::path& path() const { return path_; }
   const ContentInfo& info() const { return info_; }
+  uint32_t version() const { return version_; }
   std::string_view space_json() const;
   std::span<const uint8_t> scene_glb() const;
   size_t image_count() const { return images_.size(); }
@@ -77,6 +80,7 @@ class Rfpack {
   std::filesystem::path path_;
   const uint8_t* map_ = nullptr;
   size_t size_ = 0;
+  uint32_t version_ = 0;
   ContentInfo info_;
   std::vector<RfpackChunk> chunks_;
   size_t space_ = 0, scene_ = 0;                  // indices into chunks_

@@ -13,6 +13,7 @@
 
 #include "engine/codec/content.h"
 #include "engine/codec/level_image.h"
+#include "engine/image/image.h"
 
 namespace rayfold::codec {
 
@@ -23,14 +24,19 @@ class TextureDecoder {
   // the decoder's calls.
   TextureDecoder(const ContentInfo& info, std::function<std::span<const uint8_t>(size_t)> stream);
 
-  // The block of `object` that holds the sample with per-dimension index `sample`; none when
-  // the object has no texture there (no sample of that block saw it).
+  // The block of `object`'s texture that holds the sample with per-dimension index `sample`;
+  // none when the object has no texture there (no sample of that block saw it).
   std::optional<size_t> block_of(uint32_t object, std::span<const uint32_t> sample) const;
+  // The same for one of its environment maps (Layer::EnvironmentLocal or EnvironmentDistant).
+  std::optional<size_t> environment_block_of(uint32_t object, Layer layer, std::span<const uint32_t> sample) const;
 
   // The layer at `sample` in the coded domain: Σ over levels, before inverse gamma.
   LevelImage decode_coded(size_t block, Layer layer, std::span<const uint32_t> sample);
   // The layer's linear level-0 texture at `sample` (inverse gamma of decode_coded).
   LevelImage decode_linear(size_t block, Layer layer, std::span<const uint32_t> sample);
+
+  // An environment map's block at `sample`: its linear cube chain (cube_atlas.h's cube_levels).
+  std::vector<Image> decode_environment(size_t block, std::span<const uint32_t> sample);
 
   // Decoded level images are kept until clear(): decoding a whole block costs each image once.
   void clear() { decoded_.clear(); }
@@ -38,6 +44,8 @@ class TextureDecoder {
 
  private:
   const LevelImage& level_image(size_t index);
+  std::optional<size_t> find_block(uint32_t object, std::optional<Layer> environment,
+                                   std::span<const uint32_t> sample) const;
 
   const ContentInfo& info_;
   std::function<std::span<const uint8_t>(size_t)> stream_;

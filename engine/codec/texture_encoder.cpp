@@ -55,8 +55,9 @@ size_t nearest_seen(size_t leaf, std::span<const uint32_t> count, const std::vec
 }
 
 // The leaves of one unit (block, layer) in the coded domain: x^(1/γ), negatives (solver
-// undershoot) clamped to black first. An unseen leaf takes its nearest seen leaf's texture, so
-// the pyramid's coarser levels stay those of the seen samples and its detail there is small.
+// undershoot) clamped to black first; cube atlases as they come (signed, and coded already). An unseen leaf takes its
+// nearest seen leaf's texture, so the pyramid's coarser levels stay those of the seen samples and its detail there is
+// small.
 std::vector<LevelImage> coded_leaves(const LeafLoader& load, const BlockSource& source, size_t block, Layer layer,
                                      float gamma) {
   std::vector<LevelImage> leaves = load(block, layer);
@@ -70,7 +71,8 @@ std::vector<LevelImage> coded_leaves(const LeafLoader& load, const BlockSource& 
     if (leaf.width != source.chart.width || leaf.height != source.chart.height)
       throw internal_error("block {}: a {}x{} texture for a {}x{} chart", block, leaf.width, leaf.height,
                            source.chart.width, source.chart.height);
-    for (float& v : leaf.rgb) v = gamma_encode(std::max(v, 0.0f), gamma);
+    if (!is_environment(layer))
+      for (float& v : leaf.rgb) v = gamma_encode(std::max(v, 0.0f), gamma);
   }
   for (size_t i = 0; i < leaves.size(); ++i)
     if (!seen[i]) leaves[i] = leaves[nearest_seen(i, source.count, seen)];
@@ -137,7 +139,7 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
     if (sources_[b].unseen.size() >= leaf_count(sources_[b]))
       throw internal_error("block {}: the object is unseen at every sample", b);
     object_leaves[sources_[b].object] += leaf_count(sources_[b]) - sources_[b].unseen.size();
-    for (int l = 0; l < kLayerCount; ++l) units_.push_back({b, Layer(l)});
+    for (Layer l : sources_[b].layers) units_.push_back({b, l});
   }
   const std::vector<double> ladder = quality_ladder(settings_.codec);
   ThreadPool pool(settings_.threads);
@@ -191,6 +193,7 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
     out_.blocks[b].count = sources_[b].count;
     out_.blocks[b].chart = sources_[b].chart;
     out_.blocks[b].unseen = sources_[b].unseen;
+    out_.blocks[b].environment = sources_[b].environment;
   }
   for (size_t u = 0; u < units_.size(); ++u) {
     const auto [block, layer] = units_[u];

@@ -20,11 +20,14 @@
 
 namespace rayfold::codec {
 
-// One object over one block, as the encoder is given it.
+// One object over one block, as the encoder is given it: its texture's layers, or one of its
+// environment maps (then `chart` is the cube atlas's size and `environment` says the rest).
 struct BlockSource {
   uint32_t object = 0;
   std::vector<uint32_t> first, count;  // the block's samples per dimension
   BlockChart chart;
+  std::vector<Layer> layers{Layer::Diffuse, Layer::Specular};
+  EnvironmentChart environment;
   // Leaves (block order, ascending) where the object was not inferred because it covers no
   // pixel enough: their error counts for nothing, and an image that adds to them alone is
   // never coded. The loader gives an empty image there.
@@ -42,6 +45,7 @@ struct EncodeSettings {
 
 // The linear level-0 textures of one block and layer, one per sample in block order (row-major
 // over count, dimension 0 fastest), each chart.width × chart.height (0 × 0 at unseen leaves).
+// Environment layers come already coded, as cube atlases (cube_atlas.h).
 using LeafLoader = std::function<std::vector<LevelImage>(size_t block, Layer layer)>;
 
 struct EncodedTextures {

@@ -5,6 +5,7 @@ add_library(rayfold_gpu STATIC
   gpu_image.cpp
   memory.cpp
   object_raster.cpp
+  reflector_shading.cpp
   pipeline.cpp
   render_target.cpp
   sampler.cpp

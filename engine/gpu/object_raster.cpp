@@ -15,8 +15,8 @@ ObjectPushConstants object_push_constants(const glm::mat4& clip_from_object, con
 EnvironmentTexgen environment_texgen(const glm::mat4& world_from_object, const glm::vec3& eye, const Impostor& impostor,
                                      float lod_bias) {
   const glm::mat3 normal = glm::transpose(glm::inverse(glm::mat3(world_from_object)));
-  const uint32_t shape = impostor.shape == ImpostorShape::Box ? glsl::object_envmap::kImpostorBox
-                                                              : glsl::object_envmap::kImpostorEllipsoid;
+  const uint32_t shape =
+      impostor.shape == ImpostorShape::Box ? glsl::impostor::kImpostorBox : glsl::impostor::kImpostorEllipsoid;
   // glm is column-major: the normal matrix's rows are its transpose's columns.
   const glm::mat3 rows = glm::transpose(normal);
   return {world_from_object,
@@ -149,6 +149,23 @@ Image ObjectRaster::render_textured(const Scene& scene, const glm::mat4& clip_fr
   render_depth(scene, clip_from_world, target);
   context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
     record_textured(cmd, scene, clip_from_world, object, uv_to_texture, texture, sampler, target);
+  });
+  return target.read_rgba(context_, 0);
+}
+
+Image ObjectRaster::render_reflector(const Scene& scene, const glm::mat4& clip_from_world, size_t object,
+                                     const glm::mat3x2& uv_to_texture, const ReflectorBindings& bindings,
+                                     uint32_t width, uint32_t height) {
+  if (!reflector_pipeline_) reflector_pipeline_.emplace(context_, reflector_pipeline());
+  RenderTarget target(context_, width, height, {kObjectRasterFormat}, true);
+  render_depth(scene, clip_from_world, target);
+  context_.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+    target.begin_over_depth(cmd, {0, 0, 0, 0});
+    reflector_pipeline_->bind(cmd, reflector_writes(bindings), target.width(), target.height());
+    reflector_pipeline_->push_constants(
+        cmd, object_push_constants(clip_from_world * scene.object_to_world(scene.objects[object]), uv_to_texture));
+    geometry_.draw(cmd, object);
+    target.end(cmd);
   });
   return target.read_rgba(context_, 0);
 }

@@ -21,6 +21,7 @@
 #include "engine/gpu/context.h"
 #include "engine/gpu/gpu_image.h"
 #include "engine/gpu/pipeline.h"
+#include "engine/gpu/reflector_shading.h"
 #include "engine/gpu/render_target.h"
 #include "engine/gpu/scene_geometry.h"
 #include "engine/image/image.h"
@@ -108,6 +109,11 @@ class ObjectRaster {
                                  const glm::mat4& clip_from_world, size_t object, const Buffer& texgen,
                                  const GpuImage& environment, const vk::raii::Sampler& sampler, RenderTarget& target,
                                  std::optional<vk::Rect2D> area = std::nullopt);
+  // The depth pre-pass, then `object` as a reflector played back (reflector_shading.h) through
+  // `uv_to_texture` for its diffuse texture, read back as render_textured's.
+  Image render_reflector(const Scene& scene, const glm::mat4& clip_from_world, size_t object,
+                         const glm::mat3x2& uv_to_texture, const ReflectorBindings& bindings, uint32_t width,
+                         uint32_t height);
 
  private:
   Context& context_;
@@ -117,6 +123,7 @@ class ObjectRaster {
   // Built on first use: a pipeline costs lavapipe's JIT tens of milliseconds, and most rasters
   // draw no reflector.
   std::optional<GraphicsPipeline> environment_pipeline_;
+  std::optional<GraphicsPipeline> reflector_pipeline_;
 };
 
 }  // namespace rayfold::gpu

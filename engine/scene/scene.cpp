@@ -1,5 +1,6 @@
 #include "engine/scene/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -7,6 +8,16 @@
 #include "engine/core/error.h"
 
 namespace rayfold {
+
+SchlickTerms reflection_schlick(const Material& m, glm::vec3 base) {
+  base = glm::clamp(base, 0.0f, 1.0f);
+  const float metallic = std::clamp(m.metallic, 0.0f, 1.0f);
+  const float dielectric = (1.0f - metallic) * (1.0f - std::clamp(m.transmission, 0.0f, 1.0f));
+  const float ior = std::max(m.ior, 1.0f);
+  const float r0 = (ior - 1.0f) / (ior + 1.0f);
+  const float f0 = r0 * r0, f90 = std::min(1.0f, 50.0f * f0);
+  return {glm::vec3(dielectric * f0) + metallic * base, glm::vec3(dielectric * f90 + metallic)};
+}
 
 glm::mat4 Node::local() const {
   if (matrix) return *matrix;

@@ -54,6 +54,16 @@ struct Material {
   bool is_emissive() const { return emissive.x > 0.0f || emissive.y > 0.0f || emissive.z > 0.0f; }
 };
 
+// Schlick's terms of a material's reflection lobe toward the mirror direction,
+// F(θ) = f0 + (f90 − f0)·(1 − cos θ)⁵, as the renderer's BSDF weighs the lobe (engine/trace/bsdf.cpp:
+// a dielectric coat of f0 = ((ior − 1)/(ior + 1))², f90 = min(1, 50·f0), plus the metal's base
+// colour toward white). The player modulates a reflector's environment maps by it. `base` is the
+// base colour at the surface (the factor, or the factor times its texture).
+struct SchlickTerms {
+  glm::vec3 f0{0.0f}, f90{0.0f};
+};
+SchlickTerms reflection_schlick(const Material& material, glm::vec3 base);
+
 struct Node {
   std::string name;
   int parent = -1;

@@ -421,7 +421,6 @@ TEST_F(Encode, CorruptTextureIsBadInputAndWritesNothing) {
 TEST_F(Encode, AllResumesRenderAndInferAndEncodesTheSamePack) {
   const fs::path work = copy_work(), pack = dir_ / "all.rfpack", reference = dir_ / "encode.rfpack";
   std::string output;
-  ASSERT_EQ(encode(work, "-o " + reference.string() + " --ratio 10 --no-evaluate", &output), 0) << output;
   const auto gold_time = fs::last_write_time(work / "samples/0/gold.exr");
   const auto texture_time = fs::last_write_time(work / "samples/0/textures/floor.diffuse.exr");
   ASSERT_EQ(test::run_command(compile() + " all " + space() + " --work " + work.string() + " -o " + pack.string() +
@@ -430,6 +429,8 @@ TEST_F(Encode, AllResumesRenderAndInferAndEncodesTheSamePack) {
             0)
       << output;
   const json report = json::parse(read_text_file(work / "report.json"));
+  // Encode alone, after `all` has run every stage before it (envmap included).
+  ASSERT_EQ(encode(work, "-o " + reference.string() + " --ratio 10 --no-evaluate", &output), 0) << output;
   EXPECT_EQ(report.at("render").at("skipped").get<int>(), kSamples);
   EXPECT_EQ(report.at("render").at("rendered").get<int>(), 0);
   EXPECT_EQ(report.at("infer").at("skipped").get<int>(), kSamples);

@@ -204,14 +204,17 @@ TEST_F(Report, GoldFramesPlayedBackAreInfinitePsnrAndTheSizesAreThePacks) {
   EXPECT_NEAR(run.at("ratio").get<double>(), double(kRawBytes) / run.at("bytes").get<double>(), 1e-9);
   EXPECT_EQ(run.at("scene_bytes").get<uint64_t>(), fs::file_size(demo_scene()));
   EXPECT_EQ(run.at("space_bytes").get<uint64_t>(), space_text().size());
-  const uint64_t layers =
-      run.at("layers").at("diffuse").get<uint64_t>() + run.at("layers").at("specular").get<uint64_t>();
+  uint64_t layers = 0;
+  for (const char* layer : {"diffuse", "specular", "local", "distant"})
+    layers += run.at("layers").at(layer).get<uint64_t>();
   uint64_t levels = 0;
   for (const json& l : run.at("levels")) levels += l.get<uint64_t>();
   EXPECT_EQ(levels, layers);
   EXPECT_EQ(layers + run.at("metadata_bytes").get<uint64_t>(), run.at("bytes").get<uint64_t>());
-  EXPECT_EQ(layers, encode.at("bytes_per").at("layers").at("diffuse").get<uint64_t>() +
-                        encode.at("bytes_per").at("layers").at("specular").get<uint64_t>());
+  uint64_t encoded = 0;
+  for (const char* layer : {"diffuse", "specular", "local", "distant"})
+    encoded += encode.at("bytes_per").at("layers").at(layer).get<uint64_t>();
+  EXPECT_EQ(layers, encoded);
   EXPECT_DOUBLE_EQ(run.at("avg_ms").get<double>(), 3.5);
 
   // Self-contained: eight embedded PNGs (gold and played of four frames), one inline SVG plot

@@ -471,7 +471,7 @@ TEST(CheckConsistency, RejectsBrokenInfos) {
       {"objects", [](ContentInfo& i) { i.blocks[1].object = 2; }},
       {"top level", [](ContentInfo& i) { i.blocks[0].layers[1].levels.erase(i.blocks[0].layers[1].levels.begin()); }},
       {"no pyramid", [](ContentInfo& i) { i.images.push_back(i.images.back()); }},
-      {"no levels", [](ContentInfo& i) { i.blocks[1].layers[1].levels.clear(); }},
+      {"needs a diffuse pyramid", [](ContentInfo& i) { i.blocks[1].layers[0].levels.clear(); }},
       {"0 samples", [](ContentInfo& i) { i.samples[1] = 0; }},
       {"frame size", [](ContentInfo& i) { i.frame_width = 0; }},
       {"power of two", [](ContentInfo& i) { i.blocks[0].chart.width = 48; }},

@@ -188,16 +188,7 @@ TEST_F(PlayerTest, PlayedFramesEqualTheReferenceRasterOfCpuDecodedTextures) {
   codec::TextureDecoder cpu(info(), [&](size_t i) { return content().pack.image(i); });
   for (size_t s = 0; s < content().space.sample_count(); ++s) {
     const std::vector<uint32_t> sample = sample_index(s);
-    std::vector<std::optional<codec::ObjectTexture>> textures(info().objects.size());
-    for (uint32_t o = 0; o < info().objects.size(); ++o) {
-      const std::optional<size_t> block = cpu.block_of(o, sample);
-      if (!block) continue;
-      codec::ObjectTexture t{&info().blocks[*block].chart, *block, {}, {}};
-      t.level0 = cpu.decode_linear(*block, codec::Layer::Diffuse, sample);
-      const codec::LevelImage specular = cpu.decode_linear(*block, codec::Layer::Specular, sample);
-      for (size_t v = 0; v < t.level0.rgb.size(); ++v) t.level0.rgb[v] += specular.rgb[v];
-      textures[o] = std::move(t);
-    }
+    const std::vector<std::optional<codec::ObjectTexture>> textures = codec::decode_textures(cpu, info(), sample);
     const std::vector<uint8_t> expected = codec::display_bytes(raster.render(s, textures), info().gamma);
     const FrameStats stats = player.render(point_of(s));
     EXPECT_EQ(stats.sample, s);
@@ -239,14 +230,19 @@ size_t distinct_images(const PlaybackContent& content, const std::vector<Paramet
   for (const ParameterPoint& p : points) {
     const std::vector<uint32_t> sample = nearest_sample(p, info.samples);
     for (uint32_t o = 0; o < info.objects.size(); ++o) {
-      const std::optional<size_t> block = cpu.block_of(o, sample);
-      if (!block) continue;
-      const codec::ObjectBlock& b = info.blocks[*block];
-      std::vector<uint32_t> leaf(sample.size());
-      for (size_t d = 0; d < sample.size(); ++d) leaf[d] = sample[d] - b.first[d];
-      for (const auto& pyramid : b.layers)
-        for (const codec::PyramidLevel& level : pyramid.levels)
-          images.insert(level.first_image + codec::level_cell(b.count, level.shift, leaf));
+      // The texture's block, and a reflector's maps' blocks.
+      std::vector<size_t> blocks;
+      if (const std::optional<size_t> block = cpu.block_of(o, sample)) blocks.push_back(*block);
+      for (codec::Layer map : {codec::Layer::EnvironmentLocal, codec::Layer::EnvironmentDistant})
+        if (const std::optional<size_t> block = cpu.environment_block_of(o, map, sample)) blocks.push_back(*block);
+      for (size_t block : blocks) {
+        const codec::ObjectBlock& b = info.blocks[block];
+        std::vector<uint32_t> leaf(sample.size());
+        for (size_t d = 0; d < sample.size(); ++d) leaf[d] = sample[d] - b.first[d];
+        for (const auto& pyramid : b.layers)
+          for (const codec::PyramidLevel& level : pyramid.levels)
+            images.insert(level.first_image + codec::level_cell(b.count, level.shift, leaf));
+      }
     }
   }
   return images.size();

@@ -208,16 +208,7 @@ TEST_F(RealScene, PlayedFramesEqualTheReferenceRasterAtSeenAndUnseenSamples) {
   for (size_t s = 0; s < content.space.sample_count(); ++s) {
     const std::vector<int> index = content.space.multi_index(s);
     const std::vector<uint32_t> sample(index.begin(), index.end());
-    std::vector<std::optional<codec::ObjectTexture>> textures(info.objects.size());
-    for (uint32_t o = 0; o < info.objects.size(); ++o) {
-      const std::optional<size_t> block = cpu.block_of(o, sample);
-      if (!block) continue;
-      codec::ObjectTexture t{&info.blocks[*block].chart, *block, {}, {}};
-      t.level0 = cpu.decode_linear(*block, codec::Layer::Diffuse, sample);
-      const codec::LevelImage specular = cpu.decode_linear(*block, codec::Layer::Specular, sample);
-      for (size_t v = 0; v < t.level0.rgb.size(); ++v) t.level0.rgb[v] += specular.rgb[v];
-      textures[o] = std::move(t);
-    }
+    const std::vector<std::optional<codec::ObjectTexture>> textures = codec::decode_textures(cpu, info, sample);
     const std::vector<uint8_t> expected = codec::display_bytes(raster.render(s, textures), info.gamma);
     player.render(ParameterPoint(index.begin(), index.end()));
     const std::vector<uint8_t> played = player.read_rgb8();
