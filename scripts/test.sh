@@ -23,7 +23,7 @@ if [ "${RAYFOLD_SKIP_ASAN:-0}" != 1 ]; then
     cmake -S . -B build-asan "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DRAYFOLD_SANITIZE=address -DRAYFOLD_WERROR=ON >/dev/null
   fi
-  targets=(test_rfpack test_level_codec test_pyramid test_allocation test_texture_encoder test_scene)
+  targets=(test_rfpack test_cube_atlas test_level_codec test_pyramid test_allocation test_texture_encoder test_scene)
   cmake --build build-asan --parallel "$(nproc)" --target "${targets[@]}"
   for target in "${targets[@]}"; do
     echo "AddressSanitizer: $target"

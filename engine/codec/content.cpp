@@ -65,9 +65,10 @@ void check_environment(const ObjectBlock& b, uint64_t leaves, const std::string&
   for (const MapImpostor& i : e.impostors) {
     const float numbers[] = {i.center.x,      i.center.y, i.center.z, i.half_extent.x, i.half_extent.y,
                              i.half_extent.z, i.origin.x, i.origin.y, i.origin.z};
-    if (i.shape > 2 || !all_finite(numbers) ||
-        !(i.half_extent.x > 0.0f && i.half_extent.y > 0.0f && i.half_extent.z > 0.0f))
-      throw bad_input("{}: an impostor of unknown shape, non-finite numbers or no volume", where);
+    if (i.shape > 2) throw bad_input("{}: an impostor of unknown shape {}", where, i.shape);
+    if (!all_finite(numbers)) throw bad_input("{}: an impostor has non-finite numbers", where);
+    if (!(i.half_extent.x > 0.0f && i.half_extent.y > 0.0f && i.half_extent.z > 0.0f))
+      throw bad_input("{}: an impostor has no volume", where);
   }
 }
 

@@ -15,6 +15,7 @@
 
 #include <fmt/format.h>
 
+#include "engine/codec/cube_atlas.h"
 #include "engine/codec/rfpack.h"
 #include "engine/core/error.h"
 #include "engine/core/file_io.h"
@@ -97,6 +98,37 @@ ContentPack synthetic_pack() {
   return pack;
 }
 
+// The synthetic pack with environment maps for its second object: a distant map (faces 4 wide,
+// one impostor, its hull split) and a local one (faces 2 wide, an impostor per sample).
+ContentPack pack_with_maps() {
+  ContentPack pack = synthetic_pack();
+  ContentInfo& info = pack.info;
+  const auto map_block = [&](Layer layer, uint32_t face, size_t impostors) {
+    ObjectBlock b;
+    b.object = 1;
+    b.first = {0, 0};
+    b.count = {2, 2};
+    b.environment.face_size = face;
+    b.environment.split_hull = layer == Layer::EnvironmentDistant;
+    for (size_t i = 0; i < impostors; ++i)
+      b.environment.impostors.push_back({uint8_t(i % 3), glm::vec3(0.5f * float(i), 1e-30f, -2.0f),
+                                         glm::vec3(1.0f, 0.25f, 3.0e5f), glm::vec3(0.1f, -0.2f, float(i))});
+    const uint32_t w = cube_atlas_width(face, layer == Layer::EnvironmentLocal), h = cube_atlas_height(face);
+    b.chart = {w, h, w, h, {}};
+    info.blocks.push_back(b);
+  };
+  map_block(Layer::EnvironmentDistant, 4, 1);
+  add_level(info, 2, Layer::EnvironmentDistant, {1, 1}, LevelCodec::Dct);
+  add_level(info, 2, Layer::EnvironmentDistant, {0, 0}, LevelCodec::Dct);
+  map_block(Layer::EnvironmentLocal, 2, 4);
+  add_level(info, 3, Layer::EnvironmentLocal, {1, 1}, LevelCodec::Wavelet);
+  add_level(info, 3, Layer::EnvironmentLocal, {0, 1}, LevelCodec::Dct);
+  add_level(info, 3, Layer::EnvironmentLocal, {0, 0}, LevelCodec::Dct);
+  std::mt19937 rng(9);
+  while (pack.images.size() < info.images.size()) pack.images.push_back(random_bytes(rng, 1 + rng() % 100));
+  return pack;
+}
+
 // A small pack with every chunk and two-level pyramids: one object over 2×1 samples, six images
 // of 3 to 8 bytes, so that every byte and every length of it can be tried.
 ContentPack small_pack() {
@@ -164,6 +196,18 @@ void expect_same_info(const ContentInfo& x, const ContentInfo& y) {
     for (int k = 0; k < 2; ++k) EXPECT_EQ(bits(ma.cut[k]), bits(mb.cut[k]));
     EXPECT_EQ(ma.wraps_u, mb.wraps_u);
     EXPECT_EQ(ma.wraps_v, mb.wraps_v);
+    EXPECT_EQ(a.environment.face_size, b.environment.face_size);
+    EXPECT_EQ(a.environment.split_hull, b.environment.split_hull);
+    ASSERT_EQ(a.environment.impostors.size(), b.environment.impostors.size());
+    for (size_t k = 0; k < a.environment.impostors.size(); ++k) {
+      const MapImpostor &ia = a.environment.impostors[k], &ib = b.environment.impostors[k];
+      EXPECT_EQ(ia.shape, ib.shape);
+      for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(bits(ia.center[c]), bits(ib.center[c]));
+        EXPECT_EQ(bits(ia.half_extent[c]), bits(ib.half_extent[c]));
+        EXPECT_EQ(bits(ia.origin[c]), bits(ib.origin[c]));
+      }
+    }
     for (int l = 0; l < kLayerCount; ++l) {
       ASSERT_EQ(a.layers[l].levels.size(), b.layers[l].levels.size());
       for (size_t k = 0; k < a.layers[l].levels.size(); ++k) {
@@ -246,6 +290,35 @@ TEST(Rfpack, RoundTripIsExact) {
   const std::string text = describe(r);
   EXPECT_NE(text.find("teapot.1"), std::string::npos) << text;
   EXPECT_NE(text.find("specular"), std::string::npos) << text;
+}
+
+TEST(Rfpack, EnvironmentMapsRoundTripAsVersion3AndTexturesAloneStayVersion2) {
+  ScratchDir dir;
+  const ContentPack pack = pack_with_maps();
+  write_rfpack(dir / "maps.rfpack", pack);
+  const Rfpack r = Rfpack::open(dir / "maps.rfpack");
+  EXPECT_EQ(r.version(), 3u);
+  expect_same_info(pack.info, r.info());
+  for (size_t i = 0; i < pack.images.size(); ++i) EXPECT_TRUE(std::ranges::equal(r.image(i), pack.images[i])) << i;
+  EXPECT_EQ(r.info().blocks[3].environment.impostor(2).shape, 2);
+  EXPECT_EQ(r.info().blocks[2].environment.impostor(3).shape, 0) << "one impostor serves every sample";
+  const PackSizes s = pack_sizes(r);
+  uint64_t local = 0, distant = 0;
+  for (size_t i = 0; i < pack.images.size(); ++i) {
+    if (pack.info.images[i].layer == Layer::EnvironmentLocal) local += pack.images[i].size();
+    if (pack.info.images[i].layer == Layer::EnvironmentDistant) distant += pack.images[i].size();
+  }
+  EXPECT_GT(local, 0u);
+  EXPECT_EQ(s.per_layer[2], local);
+  EXPECT_EQ(s.per_layer[3], distant);
+  EXPECT_NE(describe(r).find("distant maps " + std::to_string(distant)), std::string::npos) << describe(r);
+  // Without maps the writer keeps to version 2, which older readers take.
+  write_rfpack(dir / "textures.rfpack", synthetic_pack());
+  const std::vector<uint8_t> bytes = read_bytes(dir / "textures.rfpack");
+  uint32_t version = 0;
+  std::memcpy(&version, bytes.data() + kVersionOffset, 4);
+  EXPECT_EQ(version, 2u);
+  EXPECT_EQ(Rfpack::open(dir / "textures.rfpack").version(), 2u);
 }
 
 TEST(Rfpack, MovedPackKeepsItsMap) {
@@ -361,29 +434,31 @@ TEST(Rfpack, RefusesSpreadTruncationsOfALargerPackAndTrailingData) {
 TEST(Rfpack, CorruptInfoWithValidChecksumsNeverCrashes) {
   // Checksums fixed up after each flip, so the content-info decoder itself sees the damage.
   ScratchDir dir;
-  write_rfpack(dir / "good.rfpack", synthetic_pack());
-  const std::vector<uint8_t> good = read_bytes(dir / "good.rfpack");
-  uint64_t info_offset = 0, info_size = 0;
-  std::memcpy(&info_offset, good.data() + 64 + 8, 8);
-  std::memcpy(&info_size, good.data() + 64 + 16, 8);
-  ASSERT_EQ(std::memcmp(good.data() + 64, "INFO", 4), 0);
-  std::mt19937 rng(5);
-  int refused = 0;
-  for (int trial = 0; trial < 300; ++trial) {
-    std::vector<uint8_t> bad = good;
-    const size_t at = info_offset + rng() % info_size;
-    bad[at] = trial % 3 == 0 ? 0xff : uint8_t(bad[at] ^ (1 + rng() % 255));
-    fix_checksums(bad);
-    write_bytes(dir / "bad.rfpack", bad);
-    try {
-      Rfpack::open(dir / "bad.rfpack");  // a flipped float may still be valid content
-    } catch (const Error& e) {
-      EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
-      ++refused;
+  for (const ContentPack& pack : {synthetic_pack(), pack_with_maps()}) {
+    write_rfpack(dir / "good.rfpack", pack);
+    const std::vector<uint8_t> good = read_bytes(dir / "good.rfpack");
+    uint64_t info_offset = 0, info_size = 0;
+    std::memcpy(&info_offset, good.data() + 64 + 8, 8);
+    std::memcpy(&info_size, good.data() + 64 + 16, 8);
+    ASSERT_EQ(std::memcmp(good.data() + 64, "INFO", 4), 0);
+    std::mt19937 rng(5);
+    int refused = 0;
+    for (int trial = 0; trial < 300; ++trial) {
+      std::vector<uint8_t> bad = good;
+      const size_t at = info_offset + rng() % info_size;
+      bad[at] = trial % 3 == 0 ? 0xff : uint8_t(bad[at] ^ (1 + rng() % 255));
+      fix_checksums(bad);
+      write_bytes(dir / "bad.rfpack", bad);
+      try {
+        Rfpack::open(dir / "bad.rfpack");  // a flipped float may still be valid content
+      } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::BadInput) << e.what();
+        ++refused;
+      }
     }
+    EXPECT_GT(refused, 100);
+    std::printf("%d of 300 content-info flips refused\n", refused);
   }
-  EXPECT_GT(refused, 100);
-  std::printf("%d of 300 content-info flips refused\n", refused);
 }
 
 TEST(Rfpack, RefusesAFutureVersionByNumber) {
@@ -453,6 +528,44 @@ TEST(Rfpack, WriterRefusesAMismatchedPack) {
 }
 
 // Each case breaks one thing and names a word the message must contain.
+TEST(CheckConsistency, RejectsBrokenEnvironmentMaps) {
+  const ContentInfo good = pack_with_maps().info;
+  struct Case {
+    const char* what;
+    void (*breaks)(ContentInfo&);
+  };
+  const Case cases[] = {
+      {"atlas for cube faces", [](ContentInfo& i) { i.blocks[2].chart.width = 16; }},
+      {"impostors for 4 samples", [](ContentInfo& i) { i.blocks[3].environment.impostors.pop_back(); }},
+      {"exactly one environment pyramid",
+       [](ContentInfo& i) { i.blocks[2].layers[size_t(Layer::EnvironmentLocal)] = i.blocks[3].layers[2]; }},
+      {"non-finite", [](ContentInfo& i) { i.blocks[2].environment.impostors[0].origin.y = std::nanf(""); }},
+      {"no volume", [](ContentInfo& i) { i.blocks[2].environment.impostors[0].half_extent.x = 0.0f; }},
+      {"unknown shape", [](ContentInfo& i) { i.blocks[3].environment.impostors[1].shape = 3; }},
+      {"not a power of two up to 4096", [](ContentInfo& i) { i.blocks[2].environment.face_size = 3; }},
+      {"environment-map fields", [](ContentInfo& i) { i.blocks[0].environment.split_hull = true; }},
+      // A second distant map of the object over one of the first one's samples.
+      {"overlap",
+       [](ContentInfo& i) {
+         ObjectBlock b = i.blocks[2];
+         b.first = {1, 1};
+         b.count = {1, 1};
+         b.layers = {};
+         b.layers[size_t(Layer::EnvironmentDistant)].levels = {{{0, 0}, uint32_t(i.images.size())}};
+         i.images.push_back({LevelCodec::Dct, b.chart.width, b.chart.height, 4, Layer::EnvironmentDistant, 0});
+         i.blocks.push_back(b);
+       }},
+  };
+  EXPECT_NO_THROW(check_consistency(good));
+  for (const Case& c : cases) {
+    ContentInfo info = good;
+    c.breaks(info);
+    const Error e = expect_error([&] { check_consistency(info); });
+    EXPECT_EQ(e.kind(), ErrorKind::BadInput) << c.what;
+    EXPECT_NE(std::string(e.what()).find(c.what), std::string::npos) << c.what << ": " << e.what();
+  }
+}
+
 TEST(CheckConsistency, RejectsBrokenInfos) {
   const ContentInfo good = synthetic_pack().info;
   struct Case {

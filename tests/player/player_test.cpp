@@ -183,6 +183,10 @@ TEST_F(PlayerTest, DeepPyramidsAddEveryLevel) {
 }
 
 TEST_F(PlayerTest, PlayedFramesEqualTheReferenceRasterOfCpuDecodedTextures) {
+  // The demo's vase is a reflector: its reflections are played through its maps.
+  const auto maps = std::count_if(info().blocks.begin(), info().blocks.end(),
+                                  [](const codec::ObjectBlock& b) { return b.is_environment_map(); });
+  EXPECT_GE(maps, 2) << "the vase's local and distant maps";
   Player player(context(), content());
   codec::ContentRaster raster(context(), content().scene, content().space, info().filter);
   codec::TextureDecoder cpu(info(), [&](size_t i) { return content().pack.image(i); });

@@ -257,4 +257,27 @@ TEST(Sampling, DiscreteDistributionFollowsItsWeights) {
 }
 
 }  // namespace
+
+// The player modulates a reflector's maps by Schlick's terms of its material (scene.h); they
+// must be the reflection lobe's Fresnel weight the renderer gives the gold reflection layers.
+TEST(Bsdf, ReflectanceIsTheMaterialsSchlickTerms) {
+  for (const MaterialPoint& m : {MaterialPoint{{0.95f, 0.64f, 0.54f}, 1.0f, 0.05f, 0.0f, 1.5f},
+                                 MaterialPoint{{0.2f, 0.5f, 0.8f}, 0.0f, 0.1f, 0.0f, 1.5f},
+                                 MaterialPoint{{0.7f, 0.7f, 0.7f}, 0.4f, 0.2f, 0.3f, 1.33f}}) {
+    Material material;
+    material.base_color = glm::vec4(m.base_color, 1.0f);
+    material.metallic = m.metallic;
+    material.roughness = m.roughness;
+    material.transmission = m.transmission;
+    material.ior = m.ior;
+    const SchlickTerms schlick = reflection_schlick(material, m.base_color);
+    for (float theta : {0.0f, 0.5f, 1.0f, 1.4f}) {
+      const Bsdf bsdf(m, flat_point(), direction_at(theta));
+      const float s = std::pow(1.0f - std::cos(theta), 5.0f);
+      const glm::vec3 expected = schlick.f0 + (schlick.f90 - schlick.f0) * s;
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(bsdf.reflectance()[c], expected[c], 1e-5f) << theta;
+    }
+  }
+}
+
 }  // namespace rayfold
