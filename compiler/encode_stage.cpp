@@ -265,6 +265,13 @@ class EncodeStage {
     const uint32_t s = source.environment.face_size;
     const uint32_t w = codec::cube_atlas_width(s, layer == Layer::EnvironmentLocal), h = codec::cube_atlas_height(s);
     source.chart = {w, h, w, h, {}};
+    // A map's error reaches the pixel through the Fresnel factor F, in the display's gamma
+    // domain as F^(1/γ) times its error in the map's: weighted by F̄^(2/γ), F̄ the mean over a
+    // surface seen in projection, f0 + (f90 − f0)·E[(1 − cos θ)⁵] with E = 1/21.
+    const Material& material = scene_.material_of(scene_.objects[texture.object]);
+    const SchlickTerms f = reflection_schlick(material, glm::vec3(material.base_color));
+    const glm::vec3 mean = f.f0 + (f.f90 - f.f0) / 21.0f;
+    source.weight = std::pow(0.2126 * mean.r + 0.7152 * mean.g + 0.0722 * mean.b, 2.0 / gamma_);  // Rec. 709
     return source;
   }
 

@@ -33,8 +33,11 @@ void store(uint l, uint x, uint y, vec4 g) {
   if (params.coverage != 0u) atlas.v[(y * atlas_width() + 2u * params.face_size + x0 + x) * 3u] = g.a;
 }
 
-// gamma_decode of engine/image/color.h: sign(v)·|v|^γ.
-vec4 decode(vec4 g) { return sign(g) * pow(abs(g), vec4(params.gamma)); }
+// map_decode of engine/codec/cube_atlas.h: |g|^γ up to 1, exp(γ(|g| − 1)) beyond, with g's sign.
+vec4 decode(vec4 g) {
+  vec4 a = abs(g);
+  return sign(g) * mix(pow(a, vec4(params.gamma)), exp(params.gamma * (a - 1.0)), greaterThan(a, vec4(1.0)));
+}
 
 void main() {
   uint n = params.face_size >> params.level;

@@ -1,9 +1,9 @@
 #include "engine/codec/cube_atlas.h"
 
 #include <bit>
+#include <cmath>
 
 #include "engine/core/error.h"
-#include "engine/image/color.h"
 
 namespace rayfold::codec {
 namespace {
@@ -26,6 +26,18 @@ void check_face_size(uint32_t face_size) {
 
 }  // namespace
 
+float map_encode(float linear, float gamma) {
+  const double x = std::abs(double(linear));
+  const double g = x <= 1.0 ? std::pow(x, 1.0 / gamma) : 1.0 + std::log(x) / gamma;
+  return float(std::copysign(g, double(linear)));
+}
+
+float map_decode(float coded, float gamma) {
+  const double g = std::abs(double(coded));
+  const double x = g <= 1.0 ? std::pow(g, double(gamma)) : std::exp(double(gamma) * (g - 1.0));
+  return float(std::copysign(x, double(coded)));
+}
+
 uint32_t cube_level_count(uint32_t face_size) { return uint32_t(std::bit_width(face_size)); }
 
 uint32_t cube_atlas_width(uint32_t face_size, bool coverage) { return (coverage ? 4 : 2) * face_size; }
@@ -45,7 +57,7 @@ LevelImage cube_atlas(std::span<const Image> levels, bool coverage, float gamma)
   // The coded values of every level, then the residuals against the decimated level above.
   const int channels = coverage ? 4 : 3;
   const auto coded = [&](uint32_t l, uint32_t x, uint32_t y, int c) {
-    return gamma_encode(levels[l].at(int(x), int(y))[c], gamma);
+    return map_encode(levels[l].at(int(x), int(y))[c], gamma);
   };
   LevelImage atlas(cube_atlas_width(s, coverage), cube_atlas_height(s));
   for (uint32_t l = 0; l < levels.size(); ++l) {
@@ -85,8 +97,8 @@ std::vector<Image> cube_levels(const LevelImage& atlas, uint32_t face_size, bool
   }
   for (Image& level : coded)
     for (glm::vec4& v : level.pixels())
-      v = glm::vec4(gamma_decode(v.r, gamma), gamma_decode(v.g, gamma), gamma_decode(v.b, gamma),
-                    coverage ? gamma_decode(v.a, gamma) : 1.0f);
+      v = glm::vec4(map_decode(v.r, gamma), map_decode(v.g, gamma), map_decode(v.b, gamma),
+                    coverage ? map_decode(v.a, gamma) : 1.0f);
   return coded;
 }
 

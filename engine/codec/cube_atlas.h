@@ -6,8 +6,8 @@
 // the next; so the RGB chain is 2s × 6s. A local map's coverage chain follows at x = 2s in
 // channel 0 (the other two stay zero, which codes to almost nothing).
 //
-// Values are gamma-coded odd-symmetrically (maps are signed: least squares rings around a lamp)
-// and every level but 0 is stored as its residual from the 2 × 2 average of the level above it
+// Values are coded in map_encode's domain, odd-symmetric (maps are signed: least squares rings
+// around a lamp), and every level but 0 is stored as its residual from the 2 × 2 average of the level above it
 // (decoders add it to their decoded level): inferred MIP levels are unknowns of their own, yet
 // mostly what decimation predicts.
 
@@ -19,6 +19,14 @@
 #include "engine/image/image.h"
 
 namespace rayfold::codec {
+
+// The maps' coded domain: x^(1/γ) up to 1 as textures have it, then 1 + ln(x)/γ, continuous
+// with its slope; odd-symmetric. A lamp of radiance 250 codes to 3.5 instead of 12.3, so the
+// storage allocation, which measures squared error in the coded domain, weighs a highlight's
+// error by its relative size, as a display that saturates there shows it, rather than letting the
+// few brightest texels take a reflector's bytes.
+float map_encode(float linear, float gamma);
+float map_decode(float coded, float gamma);
 
 uint32_t cube_level_count(uint32_t face_size);  // face_size down to 1: log2(face_size) + 1
 uint32_t cube_atlas_width(uint32_t face_size, bool coverage);

@@ -119,7 +119,8 @@ size_t fill_budget(std::vector<Item>& items, size_t budget) {
 
 std::vector<double> group_mse(const std::vector<Item>& items, size_t groups) {
   std::vector<double> mse(groups, 0.0);
-  for (const Item& it : items) mse[it.source->group] += it.source->share * it.source->curve[it.hull[it.at]].mse;
+  for (const Item& it : items)
+    if (it.source->capped) mse[it.source->group] += it.source->share * it.source->curve[it.hull[it.at]].mse;
   return mse;
 }
 
@@ -146,7 +147,7 @@ Allocation allocate_storage(std::span<const AllocationItem> items_in, const Allo
   result.upgrades_after_search = fill_budget(items, settings.budget_bytes);
 
   std::vector<bool> has_items(groups, false);
-  for (const Item& it : items) has_items[it.source->group] = true;
+  for (const Item& it : items) has_items[it.source->group] = has_items[it.source->group] || it.source->capped;
   const size_t used_groups = size_t(std::count(has_items.begin(), has_items.end(), true));
   std::vector<double> mse = group_mse(items, groups);
   for (size_t g = 0; g < groups; ++g)
@@ -175,7 +176,8 @@ Allocation allocate_storage(std::span<const AllocationItem> items_in, const Allo
         const auto group_mse_at = [&](double lambda) {
           double m = 0;
           for (const Item& it : items)
-            if (it.source->group == g) m += it.source->share * it.source->curve[it.hull[best_for(it, lambda)]].mse;
+            if (it.source->group == g && it.source->capped)
+              m += it.source->share * it.source->curve[it.hull[best_for(it, lambda)]].mse;
           return m;
         };
         double lo = 1e-30, hi = 1e30;
@@ -184,7 +186,7 @@ Allocation allocate_storage(std::span<const AllocationItem> items_in, const Allo
           (group_mse_at(mid) <= cap ? lo : hi) = mid;
         }
         for (Item& it : items)
-          if (it.source->group == g) {
+          if (it.source->group == g && it.source->capped) {
             it.at = best_for(it, lo);
             it.fixed = true;
             capped_bytes += bytes_of(it, it.at);

@@ -20,6 +20,10 @@ struct AllocationItem {
   std::vector<RatePoint> curve;  // any order; typically includes a 0-byte point (image dropped)
   uint32_t group = 0;            // the object, for the α cap
   double share = 1.0;            // the group's MSE gets share · mse (leaves of the image / the object's leaves)
+  // Whether the item's error counts toward its group's MSE, which the α cap bounds. An
+  // environment map's does not: its error reaches the screen scaled by the Fresnel factor and
+  // clipped where the reflection saturates, so it is not comparable with a texture's.
+  bool capped = true;
 };
 
 struct AllocationSettings {

@@ -138,7 +138,8 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
       throw internal_error("block {} of object {} with {} objects", b, sources_[b].object, object_area_.size());
     if (sources_[b].unseen.size() >= leaf_count(sources_[b]))
       throw internal_error("block {}: the object is unseen at every sample", b);
-    object_leaves[sources_[b].object] += leaf_count(sources_[b]) - sources_[b].unseen.size();
+    if (!sources_[b].environment.face_size)
+      object_leaves[sources_[b].object] += leaf_count(sources_[b]) - sources_[b].unseen.size();
     for (Layer l : sources_[b].layers) units_.push_back({b, l});
   }
   const std::vector<double> ladder = quality_ladder(settings_.codec);
@@ -165,7 +166,8 @@ TextureEncoder::TextureEncoder(std::span<const BlockSource> sources, std::span<c
         const LevelImage& image = pyramid.level(k)[c];
         AllocationItem item;
         item.group = source.object;
-        item.share = double(seen[c]) / double(object_leaves[source.object]);
+        item.share = source.weight * double(seen[c]) / double(object_leaves[source.object]);
+        item.capped = !source.environment.face_size;
         item.curve.push_back({-std::numeric_limits<double>::infinity(), 0, energy(image)});
         if (seen[c] == 0) {  // adds only to unseen samples: never coded
           m.items[k].push_back(std::move(item));

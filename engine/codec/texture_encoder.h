@@ -28,6 +28,9 @@ struct BlockSource {
   BlockChart chart;
   std::vector<Layer> layers{Layer::Diffuse, Layer::Specular};
   EnvironmentChart environment;
+  // The weight of its error on the screen relative to a texture's (a map's: its reflector's mean
+  // Fresnel factor, as the error is seen through it); maps stay out of the α cap.
+  double weight = 1.0;
   // Leaves (block order, ascending) where the object was not inferred because it covers no
   // pixel enough: their error counts for nothing, and an image that adds to them alone is
   // never coded. The loader gives an empty image there.

@@ -9,7 +9,6 @@
 
 #include "engine/codec/cube_atlas.h"
 #include "engine/core/error.h"
-#include "engine/image/color.h"
 
 namespace rayfold::codec {
 namespace {
@@ -24,6 +23,18 @@ std::vector<Image> random_chain(uint32_t size, uint32_t seed) {
     levels.push_back(std::move(level));
   }
   return levels;
+}
+
+TEST(CubeAtlas, TheCodedDomainIsTexturesGammaUpToOneThenLogarithmic) {
+  EXPECT_NEAR(map_encode(0.25f, 2.2f), std::pow(0.25, 1 / 2.2), 1e-6);
+  EXPECT_NEAR(map_encode(-0.25f, 2.2f), -std::pow(0.25, 1 / 2.2), 1e-6);
+  EXPECT_NEAR(map_encode(250.0f, 2.2f), 1.0 + std::log(250.0) / 2.2, 1e-5);
+  // Continuous with its slope at 1.
+  const float h = 1e-3f;
+  EXPECT_NEAR((map_encode(1.0f + h, 2.2f) - map_encode(1.0f, 2.2f)) / h,
+              (map_encode(1.0f, 2.2f) - map_encode(1.0f - h, 2.2f)) / h, 1e-3);
+  for (float x : {-300.0f, -1.5f, -0.01f, 0.0f, 0.3f, 1.0f, 7.0f, 1e4f})
+    EXPECT_NEAR(map_decode(map_encode(x, 2.2f), 2.2f), x, 1e-5 * (1 + std::abs(x))) << x;
 }
 
 TEST(CubeAtlas, LaysTheLevelsSideBySide) {
@@ -65,10 +76,9 @@ TEST(CubeAtlas, ALevelThatIsTheDecimationOfTheOneAboveCostsOnlyZeros) {
         for (int c = 0; c < 3; ++c) {
           const Image& f = chain[l - 1];
           const float g =
-              0.25f *
-              (gamma_encode(f.at(2 * x, 2 * y)[c], gamma) + gamma_encode(f.at(2 * x + 1, 2 * y)[c], gamma) +
-               gamma_encode(f.at(2 * x, 2 * y + 1)[c], gamma) + gamma_encode(f.at(2 * x + 1, 2 * y + 1)[c], gamma));
-          chain[l].at(x, y)[c] = gamma_decode(g, gamma);
+              0.25f * (map_encode(f.at(2 * x, 2 * y)[c], gamma) + map_encode(f.at(2 * x + 1, 2 * y)[c], gamma) +
+                       map_encode(f.at(2 * x, 2 * y + 1)[c], gamma) + map_encode(f.at(2 * x + 1, 2 * y + 1)[c], gamma));
+          chain[l].at(x, y)[c] = map_decode(g, gamma);
         }
   const LevelImage atlas = cube_atlas(chain, false, gamma);
   double level0 = 0, rest = 0;
