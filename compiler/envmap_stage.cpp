@@ -93,6 +93,9 @@ class EnvmapStage {
     settings_.local_face_size = std::max(8u, distant / 2);
     settings_.supersampling = std::max(1, space_.image().supersampling);
     settings_.tolerance = options.tolerance;
+    if (!(options.pyramid_weight >= 0.0f) || !std::isfinite(options.pyramid_weight))
+      throw usage_error("--pyramid-weight must be a finite number ≥ 0, not {}", options.pyramid_weight);
+    settings_.pyramid_weight = options.pyramid_weight;
     scene_hash_ = hash_bytes(read_file(space_.scene_path())).hex();
   }
 
@@ -145,6 +148,7 @@ class EnvmapStage {
     Hasher h;
     h.add("rayfold-envmap").add(kEnvmapVersion).add(scene_hash_).add(gold_key).add(int64_t(sample));
     h.add(int64_t{settings_.distant_face_size}).add(int64_t{settings_.local_face_size});
+    h.add(double(settings_.pyramid_weight));
     h.add(int64_t{settings_.supersampling}).add(double{settings_.coverage_threshold}).add(double{settings_.tolerance});
     for (const EnvironmentMapObject& e : space_.environment_maps()) {
       h.add(e.object);

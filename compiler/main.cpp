@@ -95,6 +95,14 @@ int main(int argc, char** argv) {
     envmap->add_option("--tolerance", envmap_options.tolerance, "Solver tolerance")
         ->capture_default_str()
         ->check(CLI::Range(1e-7f, 0.5f));
+    const auto add_pyramid_weight = [&](CLI::App* sub) {
+      sub->add_option("--pyramid-weight", envmap_options.pyramid_weight,
+                      "Weight of the maps' pyramidal term: how smooth their levels are held (and how much gold noise "
+                      "they fit)")
+          ->capture_default_str()
+          ->check(CLI::Range(0.0f, 1e6f));
+    };
+    add_pyramid_weight(envmap);
 
     compiler::EncodeOptions encode_options;
     std::string encode_codec = "dct";
@@ -134,6 +142,7 @@ int main(int argc, char** argv) {
     all->add_option("--work", encode_options.work_dir, "Work directory")->required();
     all->add_option("--spp", render_options.spp, "Samples per pixel of the gold render (default: the space's)")
         ->check(CLI::PositiveNumber);
+    add_pyramid_weight(all);
     add_encode_options(all);
 
     std::filesystem::path inspect_file;

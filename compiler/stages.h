@@ -74,6 +74,7 @@ struct EnvmapOptions {
   std::string samples;      // empty: every sample of the space
   uint32_t face_size = 0;   // the distant maps' faces (the local ones half); 0: from the image size
   float tolerance = 1e-3f;  // CG's relative normal-equations residual
+  float pyramid_weight = 10.0f;  // the maps' pyramidal term (EnvironmentInferenceSettings)
 };
 // `envmap`: the local and distant cube maps of every reflector (the space's `envmap` objects) at
 // every sample into DIR/samples/<i>/envmap/<object>.{local,distant}.exr, from the gold layers'

@@ -93,12 +93,17 @@ ContentRaster::CutGeometry& ContentRaster::geometry_for(const std::vector<std::o
 }
 
 Image ContentRaster::render(size_t sample, const std::vector<std::optional<ObjectTexture>>& textures) {
+  return render_posed([&](Scene& scene) { space_.apply(scene, sample); }, textures);
+}
+
+Image ContentRaster::render_posed(const std::function<void(Scene&)>& pose,
+                                  const std::vector<std::optional<ObjectTexture>>& textures) {
   if (textures.size() != scene_.objects.size())
     throw internal_error("{} object textures for a scene of {} objects", textures.size(), scene_.objects.size());
   auto& [cut_scene, raster_ptr] = geometry_for(textures);
   gpu::ObjectRaster& raster = *raster_ptr;
   Scene posed = cut_scene;
-  space_.apply(posed, sample);
+  pose(posed);
   const Camera& camera = posed.cameras[size_t(space_.camera_index())];
   const int s = std::max(1, space_.image().supersampling);
   const uint32_t width = uint32_t(space_.image().width), height = uint32_t(space_.image().height);

@@ -5,6 +5,7 @@
 // resolution and filtered to display pixels with the shared pixel filter, as the gold frames
 // were. What the encode stage measures its PSNR with, and what the player is tested against.
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -67,6 +68,10 @@ class ContentRaster {
 
   // The linear display-resolution frame of `sample` (objects without a texture stay black).
   Image render(size_t sample, const std::vector<std::optional<ObjectTexture>>& textures);
+  // The same with the scene posed by `pose` instead of a sample's parameters: a viewpoint
+  // between or off the samples (benchmarks against fresh gold renders there).
+  Image render_posed(const std::function<void(Scene&)>& pose,
+                     const std::vector<std::optional<ObjectTexture>>& textures);
 
  private:
   // The scene with each object's branch cut for its block, and the object raster built on it.

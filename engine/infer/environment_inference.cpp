@@ -29,9 +29,10 @@ std::vector<glm::vec3> world_positions(const Scene& scene, const Object& object)
 // it dark; on the demo's vase, clamping the texels at 0 as textures are, or the range penalty's
 // passes, left the distant map's own rows at 17-24 dB where the signed fit reaches 37-68 dB. The
 // player clamps the colour it draws instead.
-SolveSettings settings_for(float tolerance) {
+SolveSettings settings_for(float tolerance, float pyramid_weight) {
   SolveSettings s;
   s.tolerance = tolerance;
+  s.pyramid_weight = pyramid_weight;
   s.range = false;
   return s;
 }
@@ -108,7 +109,8 @@ std::optional<ReflectorMaps> EnvironmentInference::infer(size_t object, const Sc
   };
   auto solve = [&](const RenderingMatrix& a, std::span<const glm::vec3> b, std::span<const glm::vec3> initial) {
     const auto start = Clock::now();
-    SolveResult result = solve_textures(context_, a, b, settings_for(settings_.tolerance), initial);
+    SolveResult result =
+        solve_textures(context_, a, b, settings_for(settings_.tolerance, settings_.pyramid_weight), initial);
     maps.cg_iterations += result.iterations;
     maps.solve_seconds += seconds_since(start);
     return std::move(result.texels);

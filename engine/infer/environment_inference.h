@@ -43,6 +43,12 @@ struct EnvironmentInferenceSettings {
   float coverage_threshold = 0.5f;  // pixels the gold coverage covers less are no constraint
   float tolerance = 1e-3f;          // CG's relative normal-equations residual
   float lod_bias = 0.0f;            // added to the sampler's level of detail in capture and playback
+  // λ_p of the pyramidal term (least_squares.h): how strongly each MIP level is held to the
+  // average of the level below. Maps have more texels than rows, so this decides how much of the
+  // gold layers' noise they fit, and so how they read from viewpoints between the samples: at
+  // the textures' 0.01 the vase's maps fit their own view and fall 10 dB off the path; 10 is the
+  // best of 0.01, 1, 10 and 100 there (docs/benchmarks.md).
+  float pyramid_weight = 10.0f;
   uint32_t local_face_size = 32;    // powers of two
   uint32_t distant_face_size = 64;
 };

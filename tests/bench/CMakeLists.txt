@@ -44,3 +44,12 @@ add_executable(rayfold-bench-play play_bench.cpp)
 target_link_libraries(rayfold-bench-play PRIVATE rayfold_player)
 rayfold_add_test(test_bench_play SOURCES play_bench_smoke_test.cpp LABELS e2e LIBS rayfold_player_test_content nlohmann_json::nlohmann_json)
 add_dependencies(test_bench_play rayfold-bench-play rayfold-compile)
+
+# rayfold-bench-envmap: a reflector's pixels against fresh gold renders on, between and above the
+# sampled views, layered maps vs. a single map vs. textures vs. a static parallax-corrected probe.
+add_executable(rayfold-bench-envmap envmap_bench.cpp)
+target_include_directories(rayfold-bench-envmap PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(rayfold-bench-envmap PRIVATE rayfold_engine rayfold_codec_raster nlohmann_json::nlohmann_json)
+add_dependencies(rayfold-bench-envmap rayfold-compile)
+rayfold_add_test(test_bench_envmap SOURCES envmap_bench_smoke_test.cpp LABELS e2e LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_bench_envmap rayfold-bench-envmap)
