@@ -33,7 +33,7 @@ TEST(EnvmapBench, TinyRunWritesItsFigures) {
   // Two test views of each kind: sampled, halfway, raised.
   ASSERT_EQ(report["views"].size(), 6u) << report.dump(1);
   for (const auto& view : report["views"]) {
-    EXPECT_GT(view["pixels"].get<int>(), 10);
+    EXPECT_GE(view["pixels"].get<int>(), 4) << "pixels the vase covers wholly at 64 × 48";
     for (const char* method : {"layered", "single", "texture", "probe"}) {
       ASSERT_TRUE(view[method].is_number()) << method << " at " << view.dump();
       // Noisy at 4 samples per pixel, but a drawing of the vase, not of nothing.

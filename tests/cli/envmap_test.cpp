@@ -153,9 +153,10 @@ TEST_F(Envmap, WritesEachSamplesCubeMapsAndReportsTheirFit) {
   const double specular = ball.at("psnr_db").at("specular_from_maps").get<double>();
   std::printf("ball: distant map %.2f dB on its rows, local %.2f dB, specular from the maps %.2f dB\n", distant,
               ball.at("psnr_db").at("local").get<double>(), specular);
-  // The maps fit their own rows closely (more texels than rows); the specular layer they make
-  // is held to the noise of two 16-sample estimates of the same light.
-  EXPECT_GT(distant, 35.0);
+  // The maps have more texels than rows; the pyramidal term holds them smooth rather than
+  // fitting their own rows' noise (docs/benchmarks.md), so they fit those rows to about 30 dB.
+  // The specular layer they make is held to the noise of two 16-sample estimates of one light.
+  EXPECT_GT(distant, 26.0);
   EXPECT_GT(specular, 20.0);
   EXPECT_FALSE(ball.at("hull_split").get<bool>()) << "near objects are local: the hull sees them too";
   EXPECT_EQ(ball.at("local_rows"), ball.at("rows"));
