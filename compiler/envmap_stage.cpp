@@ -36,7 +36,7 @@ namespace fs = std::filesystem;
 using json = nlohmann::json;
 
 // Bumped when environment-map inference changes, so earlier maps are redone rather than skipped.
-constexpr int64_t kEnvmapVersion = 2;
+constexpr int64_t kEnvmapVersion = 3;
 
 json fit_json(const MapFit& f) { return {{"squared_error", f.squared_error}, {"values", f.values}}; }
 MapFit fit_from_json(const json& j) { return {j.at("squared_error").get<double>(), j.at("values").get<double>()}; }
@@ -185,7 +185,7 @@ class EnvmapStage {
         warm[r].reset();
         continue;
       }
-      const ReflectorImpostors impostors = fit_reflector_impostors(posed, size_t(e.index));
+      const ReflectorImpostors impostors = fit_reflector_impostors(posed, size_t(e.index), e.near_indices);
       const std::optional<ReflectorMaps> maps =
           inference.infer(size_t(e.index), posed, camera,
                           {object->coverage, object->specular, reflection->fresnel, reflection->local,

@@ -49,12 +49,18 @@ MapFit fit_of(std::span<const glm::vec3> predicted, std::span<const glm::vec3> t
 
 }  // namespace
 
-ReflectorImpostors fit_reflector_impostors(const Scene& posed, size_t object) {
+ReflectorImpostors fit_reflector_impostors(const Scene& posed, size_t object, std::span<const int> near) {
   if (object >= posed.objects.size())
     throw internal_error("impostors of object {} of {}", object, posed.objects.size());
   const Object& reflector = posed.objects[object];
-  const std::vector<glm::vec3> own = world_positions(posed, reflector);
+  std::vector<glm::vec3> own = world_positions(posed, reflector);
   const glm::vec3 origin = area_weighted_centroid(own, reflector.mesh.indices);
+  for (int n : near) {
+    if (n < 0 || size_t(n) >= posed.objects.size())
+      throw internal_error("near object {} of {}", n, posed.objects.size());
+    const std::vector<glm::vec3> p = world_positions(posed, posed.objects[size_t(n)]);
+    own.insert(own.end(), p.begin(), p.end());
+  }
   std::vector<glm::vec3> all;
   for (const Object& o : posed.objects) {
     const std::vector<glm::vec3> p = world_positions(posed, o);

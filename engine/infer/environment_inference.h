@@ -31,12 +31,13 @@ class TriangleIdRaster;
 
 // A reflector's impostors (thesis 5.4 and 5.7), both with its area-weighted centroid as the
 // maps' origin: the local layer's least axis-aligned ellipsoid about that centroid holding the
-// reflector, and the distant layer's axis-aligned box of the whole scene.
+// reflector and its `near` objects (whose reflections the local layer holds too, so they move
+// with the right parallax), and the distant layer's axis-aligned box of the whole scene.
 struct ReflectorImpostors {
   Impostor local;
   Impostor distant;
 };
-ReflectorImpostors fit_reflector_impostors(const Scene& posed, size_t object);
+ReflectorImpostors fit_reflector_impostors(const Scene& posed, size_t object, std::span<const int> near = {});
 
 struct EnvironmentInferenceSettings {
   int supersampling = 2;            // capture resolution / display resolution, per axis

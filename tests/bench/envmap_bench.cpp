@@ -210,7 +210,7 @@ std::optional<std::vector<Image>> single_layer_map(gpu::Context& context, const 
   const std::optional<ReflectorMaps> maps =
       inference.infer(size_t(e.index), posed, posed.cameras[size_t(space.camera_index())],
                       {object->coverage, object->specular, reflection->fresnel, none, total},
-                      fit_reflector_impostors(posed, size_t(e.index)), false);
+                      fit_reflector_impostors(posed, size_t(e.index), e.near_indices), false);
   if (!maps) return std::nullopt;
   std::vector<Image> levels;
   for (uint32_t m = 0; m < maps->distant_layout.levels; ++m) {
