@@ -4,16 +4,11 @@
 
 #include "engine/codec/cube_atlas.h"
 #include "engine/core/error.h"
+#include "player/level_add.h"
 #include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold::player {
 namespace {
-
-// Mirrors shaders/include/level_add.glsl.
-struct AddParams {
-  uint32_t count, first;
-};
-static_assert(sizeof(AddParams) == 8);
 
 // Mirrors shaders/include/cube_compose.glsl; the asserts state the offsets GLSL gives it.
 struct ComposeParams {
@@ -37,7 +32,7 @@ EnvironmentBuilder::EnvironmentBuilder(gpu::Context& context, float gamma)
     : context_(context),
       gamma_(gamma),
       add_(context, "level_add.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
-           sizeof(AddParams)),
+           sizeof(LevelAddParams)),
       compose_(context, "cube_compose.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
                sizeof(ComposeParams)) {}
 
@@ -67,7 +62,7 @@ void EnvironmentBuilder::record(const vk::raii::CommandBuffer& cmd, const codec:
       const gpu::Buffer& level = *sources[k].levels[l];
       if (level.size() != count * sizeof(float)) throw internal_error("map level image of the wrong size");
       add_.bind(cmd, gpu::DescriptorWrites().storage_buffer(0, level).storage_buffer(1, map.atlas));
-      add_.push_constants(cmd, AddParams{count, l == 0 ? 1u : 0u});
+      add_.push_constants(cmd, LevelAddParams{count, l == 0 ? 1u : 0u});
       cmd.dispatch(groups(count, glsl::level_add::kGroupSize), 1, 1);
       gpu::barrier_compute_to_compute(cmd);
     }

@@ -4,20 +4,15 @@
 
 #include "engine/core/error.h"
 #include "engine/gpu/chart_mip_chain.h"
+#include "player/level_add.h"
 #include "shaders/constants.h"  // generated from shaders/include/*.glsl
 
 namespace rayfold::player {
 namespace {
 
-// The push constants of the three passes, mirroring shaders/include/level_add.glsl,
-// texture_compose.glsl and mip_decimate.glsl; the asserts state the offsets GLSL gives them
-// (push constants are laid out by std430 rules).
-struct AddParams {
-  uint32_t count, first;
-};
-static_assert(sizeof(AddParams) == 8);
-static_assert(offsetof(AddParams, count) == 0);
-static_assert(offsetof(AddParams, first) == 4);
+// The push constants of the compose and decimate passes, mirroring texture_compose.glsl and
+// mip_decimate.glsl; the asserts state the offsets GLSL gives them (push constants are laid out
+// by std430 rules). The add pass's are level_add.h's.
 
 // Level images per layer the compose pass reads directly.
 constexpr uint32_t kComposeLevels = glsl::texture_compose::kLevels;
@@ -64,7 +59,7 @@ TextureBuilder::TextureBuilder(gpu::Context& context, gpu::FilterMode filter, fl
       filter_(filter),
       gamma_(gamma),
       add_(context, "level_add.comp", {vk::DescriptorType::eStorageBuffer, vk::DescriptorType::eStorageBuffer},
-           sizeof(AddParams)),
+           sizeof(LevelAddParams)),
       compose_(context, "texture_compose.comp",
                std::vector<vk::DescriptorType>(2 * kComposeLevels + 1, vk::DescriptorType::eStorageBuffer),
                sizeof(ComposeParams)),
@@ -112,7 +107,7 @@ void TextureBuilder::record(const vk::raii::CommandBuffer& cmd, const codec::Blo
         add_.bind(
             cmd,
             gpu::DescriptorWrites().storage_buffer(0, *levels_of_layer[l]).storage_buffer(1, t.sums[size_t(layer)]));
-        add_.push_constants(cmd, AddParams{count, l == kComposeLevels - 1 ? 1u : 0u});
+        add_.push_constants(cmd, LevelAddParams{count, l == kComposeLevels - 1 ? 1u : 0u});
         cmd.dispatch(groups(count, glsl::level_add::kGroupSize), 1, 1);
         gpu::barrier_compute_to_compute(cmd);
       }

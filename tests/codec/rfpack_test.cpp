@@ -10,6 +10,7 @@
 #include <fstream>
 #include <random>
 #include <set>
+#include <span>
 
 #include <gtest/gtest.h>
 
@@ -527,14 +528,26 @@ TEST(Rfpack, WriterRefusesAMismatchedPack) {
   EXPECT_FALSE(fs::exists(dir / "a.rfpack"));
 }
 
-// Each case breaks one thing and names a word the message must contain.
+// One thing of a consistent info broken, and a phrase the refusal must contain.
+struct BrokenInfo {
+  const char* what;
+  void (*breaks)(ContentInfo&);
+};
+
+void expect_each_refused(const ContentInfo& good, std::span<const BrokenInfo> cases) {
+  EXPECT_NO_THROW(check_consistency(good));
+  for (const BrokenInfo& c : cases) {
+    ContentInfo info = good;
+    c.breaks(info);
+    const Error e = expect_error([&] { check_consistency(info); });
+    EXPECT_EQ(e.kind(), ErrorKind::BadInput) << c.what;
+    EXPECT_NE(std::string(e.what()).find(c.what), std::string::npos) << c.what << ": " << e.what();
+  }
+}
+
 TEST(CheckConsistency, RejectsBrokenEnvironmentMaps) {
   const ContentInfo good = pack_with_maps().info;
-  struct Case {
-    const char* what;
-    void (*breaks)(ContentInfo&);
-  };
-  const Case cases[] = {
+  const BrokenInfo cases[] = {
       {"atlas for cube faces", [](ContentInfo& i) { i.blocks[2].chart.width = 16; }},
       {"impostors for 4 samples", [](ContentInfo& i) { i.blocks[3].environment.impostors.pop_back(); }},
       {"exactly one environment pyramid",
@@ -556,23 +569,12 @@ TEST(CheckConsistency, RejectsBrokenEnvironmentMaps) {
          i.blocks.push_back(b);
        }},
   };
-  EXPECT_NO_THROW(check_consistency(good));
-  for (const Case& c : cases) {
-    ContentInfo info = good;
-    c.breaks(info);
-    const Error e = expect_error([&] { check_consistency(info); });
-    EXPECT_EQ(e.kind(), ErrorKind::BadInput) << c.what;
-    EXPECT_NE(std::string(e.what()).find(c.what), std::string::npos) << c.what << ": " << e.what();
-  }
+  expect_each_refused(good, cases);
 }
 
 TEST(CheckConsistency, RejectsBrokenInfos) {
   const ContentInfo good = synthetic_pack().info;
-  struct Case {
-    const char* what;
-    void (*breaks)(ContentInfo&);
-  };
-  const Case cases[] = {
+  const BrokenInfo cases[] = {
       {"there are", [](ContentInfo& i) { i.blocks[1].layers[0].levels[1].first_image = 40; }},
       {"shifts", [](ContentInfo& i) { i.blocks[0].layers[1].levels[1].shift = {0}; }},
       {"entry says", [](ContentInfo& i) { i.images[2].layer = Layer::Specular; }},
@@ -591,14 +593,7 @@ TEST(CheckConsistency, RejectsBrokenInfos) {
       {"overlap", [](ContentInfo& i) { i.blocks[1].object = 0; }},
       {"twice", [](ContentInfo& i) { i.objects[1] = "floor"; }},
   };
-  EXPECT_NO_THROW(check_consistency(good));
-  for (const Case& c : cases) {
-    ContentInfo info = good;
-    c.breaks(info);
-    const Error e = expect_error([&] { check_consistency(info); });
-    EXPECT_EQ(e.kind(), ErrorKind::BadInput) << c.what;
-    EXPECT_NE(std::string(e.what()).find(c.what), std::string::npos) << c.what << ": " << e.what();
-  }
+  expect_each_refused(good, cases);
 }
 
 }  // namespace
