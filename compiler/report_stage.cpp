@@ -293,6 +293,7 @@ class ReportStage {
     h += "<h2>Quality against compression</h2>\n" + plot();
     h += "<h2>Sizes</h2>\n" + sizes_table();
     h += inference_table();
+    h += environment_table();
     h += frames_table(runs_.front());
     for (size_t p = 0; (p = h.find("<table>", p)) != std::string::npos; p += 30)
       h.replace(p, 7, "<div class=\"wide\"><table>");
@@ -334,6 +335,56 @@ class ReportStage {
            escape(infer["not_applicable"]["raytraced_texture"].get<std::string>()) + ".";
     h += "</p>\n";
     for (const json& note : infer.value("notes", json::array()))
+      if (note.is_string()) h += "<p>Note: " + escape(note.get<std::string>()) + "</p>\n";
+    return h;
+  }
+
+  // The reflectors' environment maps (report.json's envmap section): their fit at the sampled
+  // views, their impostors, and what the pack spent on them (the encode section).
+  std::string environment_table() const {
+    const json report = read_report(options_.work_dir);
+    if (!report.contains("envmap") || !report["envmap"].contains("reflectors")) return {};
+    const json& envmap = report["envmap"];
+    const json bytes = report.contains("encode") ? report["encode"].value("bytes_per", json::object()) : json::object();
+    const auto db = [](const json& psnr, const char* key) -> std::string {
+      return psnr.contains(key) && psnr[key].is_number() ? fmt::format("{:.2f}", psnr[key].get<double>()) : "–";
+    };
+    std::string h =
+        "<h2>Environment maps</h2>\n<table>\n<tr><th class=\"l\">reflector</th><th class=\"l\">near</th>"
+        "<th>seen samples</th><th>rows</th><th>local rows</th><th class=\"l\">impostors</th><th>faces</th>"
+        "<th>distant dB</th><th>local dB</th><th>specular from maps dB</th><th>specular texture dB</th>"
+        "<th>local bytes</th><th>distant bytes</th></tr>\n";
+    for (const auto& [name, r] : envmap["reflectors"].items()) {
+      std::vector<std::string> near;
+      for (const json& n : r.value("near", json::array())) near.push_back(n.get<std::string>());
+      const json psnr = r.value("psnr_db", json::object());
+      const json impostors = r.value("impostors", json::object());
+      const json faces = r.value("face_size", json::object());
+      const auto shape = [&](const char* layer) {
+        return impostors.contains(layer) ? impostors[layer].value("shape", std::string("?")) : std::string("–");
+      };
+      const auto coded = [&](const char* layer) -> std::string {
+        if (!bytes.contains("objects") || !bytes["objects"].contains(name) || !bytes["objects"][name].contains(layer))
+          return "–";
+        return std::to_string(bytes["objects"][name][layer].value("bytes", uint64_t{0}));
+      };
+      h += fmt::format(
+          "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">"
+          "local {}, distant {}{}</td><td>{} / {}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
+          "<td>{}</td></tr>\n",
+          escape(name), escape(fmt::format("{}", fmt::join(near, ", "))), r.value("seen_samples", 0),
+          r.value("rows", 0), r.value("local_rows", 0), escape(shape("local")), escape(shape("distant")),
+          r.value("hull_split", false) ? "; hull split" : "", faces.value("local", 0), faces.value("distant", 0),
+          db(psnr, "distant"), db(psnr, "local"), db(psnr, "specular_from_maps"),
+          r.contains("specular_texture_psnr_db") && r["specular_texture_psnr_db"].is_number()
+              ? fmt::format("{:.2f}", r["specular_texture_psnr_db"].get<double>())
+              : "–",
+          coded("local"), coded("distant"));
+    }
+    h += "</table>\n<p>Each map against its own segmented gold layer, and the reflector's specular layer drawn from "
+         "them, F·(local + (1 − A)·distant), against the gold specular layer, at the sampled views (linear radiance, "
+         "peak 1); bytes are what the last <code>encode</code> spent on each map.</p>\n";
+    for (const json& note : envmap.value("notes", json::array()))
       if (note.is_string()) h += "<p>Note: " + escape(note.get<std::string>()) + "</p>\n";
     return h;
   }

@@ -244,6 +244,15 @@ TEST_F(Report, GoldFramesPlayedBackAreInfinitePsnrAndTheSizesAreThePacks) {
   EXPECT_EQ(html.find("href="), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
   EXPECT_EQ(html.find("src=\"http"), std::string::npos);
+  // `all` made the vase's maps (the demo's reflector): their section names it and what the pack
+  // spent on its distant map, as the work directory's report says.
+  const json work_report = json::parse(read_text_file(work() / "report.json"));
+  const size_t maps = html.find("<h2>Environment maps</h2>");
+  ASSERT_NE(maps, std::string::npos);
+  EXPECT_NE(html.find("<td class=\"l\">vase</td>", maps), std::string::npos);
+  const uint64_t distant =
+      work_report.at("encode").at("bytes_per").at("objects").at("vase").at("distant").at("bytes").get<uint64_t>();
+  EXPECT_NE(html.find(fmt::format("<td>{}</td></tr>", distant), maps), std::string::npos) << distant;
 }
 
 TEST_F(Report, PerturbedFramesHaveThePsnrComputedHere) {
