@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <sstream>
 #include <string>
@@ -423,6 +424,27 @@ int add_camera(GlbBuilder& glb, double yfov, const Placement& placement) {
   return glb.add_node(node);
 }
 
+// A point light (KHR_lights_punctual) of `watts_per_sr` radiant intensity at `position`: glTF's
+// candela are divided by 683 lm/W on loading (docs/layers.md, Units). With a radius, the extras
+// make it a sphere of that radius. Returns its node.
+int add_point_light(GlbBuilder& glb, const std::string& name, std::vector<double> color, double watts_per_sr,
+                    const glm::vec3& position, std::optional<double> sphere_radius = std::nullopt) {
+  tinygltf::Light light;
+  light.name = name;
+  light.type = "point";
+  light.color = std::move(color);
+  light.intensity = watts_per_sr * 683.0;  // candela
+  glb.model().lights.push_back(light);
+  tinygltf::Node node;
+  node.name = name;
+  node.translation = to_doubles(position);
+  node.extensions["KHR_lights_punctual"] =
+      object_value({{"light", tinygltf::Value(int(glb.model().lights.size()) - 1)}});
+  if (sphere_radius)
+    node.extras = object_value({{"rayfold", object_value({{"sphere_light_radius", tinygltf::Value(*sphere_radius)}})}});
+  return glb.add_node(node);
+}
+
 // The room's textured materials, with their textures (each sized to keep features legible at the
 // demo's viewing distance) and samplers, added in this order: floor tiles, wallpaper, wood.
 struct RoomMaterials {
@@ -487,22 +509,10 @@ int run(const std::filesystem::path& out_dir) {
   const int camera_index = add_camera(glb, 0.9, camera_on_arc(0.0f));
   scene.nodes.push_back(camera_index);
 
-  // The light: a warm point light that the extras make a sphere, hanging at rest on its rod.
-  tinygltf::Light light;
-  light.name = "swing";
-  light.type = "point";
-  light.color = {1.0, 0.92, 0.8};
-  // 5 W/sr of radiant intensity, the demo's brightness since it was made: glTF's candela are
-  // divided by 683 lm/W on loading (docs/layers.md, Units).
-  light.intensity = 5.0 * 683.0;  // candela
-  glb.model().lights.push_back(light);
-  tinygltf::Node light_node;
-  light_node.name = "swing";
-  light_node.translation = to_doubles(light_on_pendulum(0.0f));
-  light_node.extensions["KHR_lights_punctual"] = object_value({{"light", tinygltf::Value(0)}});
-  light_node.extras =
-      object_value({{"rayfold", object_value({{"sphere_light_radius", tinygltf::Value(tidy(kSphereLightRadius))}})}});
-  const int light_index = glb.add_node(light_node);
+  // The light: a warm sphere of 5 W/sr (the demo's brightness since it was made), hanging at
+  // rest on its rod.
+  const int light_index =
+      add_point_light(glb, "swing", {1.0, 0.92, 0.8}, 5.0, light_on_pendulum(0.0f), tidy(kSphereLightRadius));
   scene.nodes.push_back(light_index);
 
   glb.model().scenes.push_back(scene);
@@ -623,18 +633,8 @@ void write_glass_room(const std::filesystem::path& out_dir) {
   const glm::vec3 eye{0.0f, 1.3f, 1.7f};
   scene.nodes.push_back(add_camera(glb, 0.75, {eye, look_at(eye, {0.0f, 0.85f, 0.0f})}));
 
-  // 2 W/sr once divided by 683 lm/W (docs/layers.md, Units), in the front-left corner.
-  tinygltf::Light light;
-  light.name = "corner";
-  light.type = "point";
-  light.color = {1.0, 0.97, 0.92};
-  light.intensity = 2.0 * 683.0;
-  glb.model().lights.push_back(light);
-  tinygltf::Node light_node;
-  light_node.name = "corner";
-  light_node.translation = to_doubles(glm::vec3(-1.6f, 2.3f, 1.4f));
-  light_node.extensions["KHR_lights_punctual"] = object_value({{"light", tinygltf::Value(0)}});
-  scene.nodes.push_back(glb.add_node(light_node));
+  // 2 W/sr in the front-left corner.
+  scene.nodes.push_back(add_point_light(glb, "corner", {1.0, 0.97, 0.92}, 2.0, {-1.6f, 2.3f, 1.4f}));
 
   write_scene(glb, std::move(scene), out_dir / "glass-room.glb", std::size(objects));
 }
@@ -691,19 +691,8 @@ void write_mirror_room(const std::filesystem::path& out_dir) {
   const glm::vec3 eye{-1.25f, 1.3f, 1.5f};
   scene.nodes.push_back(add_camera(glb, 0.8, {eye, look_at(eye, {-0.9f, 0.75f, -1.2f})}));
 
-  // 3 W/sr once divided by 683 lm/W, a small sphere to the right of the table.
-  tinygltf::Light light;
-  light.name = "lamp";
-  light.type = "point";
-  light.color = {1.0, 0.95, 0.88};
-  light.intensity = 3.0 * 683.0;
-  glb.model().lights.push_back(light);
-  tinygltf::Node light_node;
-  light_node.name = "lamp";
-  light_node.translation = to_doubles(glm::vec3(1.2f, 2.2f, 0.4f));
-  light_node.extensions["KHR_lights_punctual"] = object_value({{"light", tinygltf::Value(0)}});
-  light_node.extras = object_value({{"rayfold", object_value({{"sphere_light_radius", tinygltf::Value(0.06)}})}});
-  scene.nodes.push_back(glb.add_node(light_node));
+  // 3 W/sr, a small sphere to the right of the table.
+  scene.nodes.push_back(add_point_light(glb, "lamp", {1.0, 0.95, 0.88}, 3.0, {1.2f, 2.2f, 0.4f}, 0.06));
 
   write_scene(glb, std::move(scene), out_dir / "mirror-room.glb", std::size(objects));
 }
