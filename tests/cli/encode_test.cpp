@@ -402,6 +402,22 @@ TEST_F(Encode, WorkDirectoryWithoutInferOutputNamesTheStageToRun) {
   EXPECT_FALSE(fs::exists(pack));
 }
 
+TEST_F(Encode, MapsAtSomeSamplesButNotOthersNameTheStageToRun) {
+  // The vase (the demo's reflector) gets maps at sample 0 alone: encode refuses, naming the
+  // first sample without them, and writes nothing.
+  const fs::path work = copy_work(), pack = dir_ / "out.rfpack";
+  std::string output;
+  ASSERT_EQ(test::run_command(compile() + " envmap " + space() + " --work " + work.string() + " --samples 0", &output),
+            0)
+      << output;
+  EXPECT_EQ(encode(work, "-o " + pack.string() + " --ratio 10", &output), 65) << output;
+  const std::vector<std::string> errors = error_lines(output);
+  ASSERT_EQ(errors.size(), 1u) << output;
+  EXPECT_NE(errors[0].find("sample 1 has no environment maps"), std::string::npos) << output;
+  EXPECT_NE(errors[0].find("run `rayfold-compile envmap`"), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(pack));
+}
+
 TEST_F(Encode, CorruptTextureIsBadInputAndWritesNothing) {
   const fs::path work = copy_work(), pack = dir_ / "out.rfpack";
   // A specular texture: only the encoder's first pass reads those, after the up-front checks.
